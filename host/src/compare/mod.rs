@@ -1,0 +1,1 @@
+//! `diffsweep compare`: statistical comparison of layouts from result files.

@@ -1,0 +1,1 @@
+//! Parquet output of results and traces (issue "Sweeps from the CLI").

@@ -1,0 +1,284 @@
+//! The discrete (non-numeric) choices of a variant: surfaces, road kind,
+//! differentials and layout, maneuver, tire law, vertical model.
+//!
+//! Each vocabulary is one table (`NAMES` arrays) from which parsing, listing
+//! (`diffsweep presets`) and "did you mean" hints are derived.
+
+use std::fmt;
+
+macro_rules! vocabulary {
+    ($(#[doc = $doc:expr])* $name:ident { $( $(#[doc = $vdoc:expr])* $variant:ident = $text:literal, )* }) => {
+        $(#[doc = $doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum $name { $( $(#[doc = $vdoc])* $variant, )* }
+        impl $name {
+            /// Every variant with the name users type and its description.
+            pub const ALL: &'static [($name, &'static str, &'static str)] = &[ $( ($name::$variant, $text, concat!($($vdoc),*)), )* ];
+            /// The name users type.
+            pub fn name(self) -> &'static str {
+                match self { $( $name::$variant => $text, )* }
+            }
+            /// Parse a name; the error lists the allowed names and the closest one.
+            pub fn parse(s: &str) -> Result<Self, String> {
+                for (v, t, _) in Self::ALL {
+                    if *t == s { return Ok(*v); }
+                }
+                let names: Vec<&str> = Self::ALL.iter().map(|x| x.1).collect();
+                let hint = crate::util::closest(s, names.iter().copied())
+                    .map(|c| format!(" (did you mean `{c}`?)"))
+                    .unwrap_or_default();
+                Err(format!("unknown {} `{}`{}; expected one of: {}", stringify!($name).to_lowercase(), s, hint, names.join(", ")))
+            }
+        }
+        impl fmt::Display for $name {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result { f.write_str(self.name()) }
+        }
+    };
+}
+
+vocabulary! {
+    /// Road surfaces with the magic-formula coefficients of seed 002, Table 2.
+    Surface {
+        /// Dry tarmac: B 10, C 1.9, D 1.0, E 0.97.
+        Dry = "dry",
+        /// Wet tarmac: B 12, C 2.3, D 0.82, E 1.0.
+        Wet = "wet",
+        /// Snow: B 5, C 2.0, D 0.3, E 1.0.
+        Snow = "snow",
+        /// Ice: B 4, C 2.0, D 0.1, E 1.0.
+        Ice = "ice",
+    }
+}
+
+/// Magic-formula coefficients of one surface (seed 002, Table 2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MagicFormula {
+    /// Stiffness factor B.
+    pub b: f64,
+    /// Shape factor C.
+    pub c: f64,
+    /// Peak factor D: the peak friction coefficient μ_p.
+    pub d: f64,
+    /// Curvature factor E.
+    pub e: f64,
+}
+
+impl Surface {
+    /// The seed 002 Table 2 coefficients.
+    pub fn magic_formula(self) -> MagicFormula {
+        let (b, c, d, e) = match self {
+            Surface::Dry => (10.0, 1.9, 1.0, 0.97),
+            Surface::Wet => (12.0, 2.3, 0.82, 1.0),
+            Surface::Snow => (5.0, 2.0, 0.3, 1.0),
+            Surface::Ice => (4.0, 2.0, 0.1, 1.0),
+        };
+        MagicFormula { b, c, d, e }
+    }
+}
+
+/// A rectangle of the ground (global X, Y) with its own surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Patch {
+    /// X range [x_min, x_max] in metres.
+    pub x_m: [f64; 2],
+    /// Y range [y_min, y_max] in metres.
+    pub y_m: [f64; 2],
+    /// Surface inside the rectangle.
+    pub surface: Surface,
+}
+
+/// At most this many patches per road (a fixed size keeps the GPU struct flat).
+pub const MAX_PATCHES: usize = 8;
+
+/// How friction varies over the ground. Numeric details (friction scales per
+/// side, split line, transition distance) are parameters in [`crate::Params`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum RoadSpec {
+    /// One surface everywhere.
+    Uniform { surface: Surface },
+    /// `left` for wheels with global Y above `road.split_y_m`, `right` below.
+    Split { left: Surface, right: Surface },
+    /// `first` for global X below `road.transition_x_m`, `then` beyond (seed 002 case 1).
+    Transition { first: Surface, then: Surface },
+    /// `base` everywhere except inside the patches (the first patch that contains a point wins).
+    Patches { base: Surface, patches: Vec<Patch> },
+}
+
+impl Default for RoadSpec {
+    fn default() -> Self {
+        RoadSpec::Uniform {
+            surface: Surface::Dry,
+        }
+    }
+}
+
+vocabulary! {
+    /// Road kinds (the `kind` key of a sweep's `[road]` table).
+    RoadKind {
+        /// One surface everywhere.
+        Uniform = "uniform",
+        /// Left and right wheels on different surfaces.
+        Split = "split",
+        /// One surface, then another beyond a distance.
+        Transition = "transition",
+        /// A base surface with rectangular patches.
+        Patches = "patches",
+    }
+}
+
+impl RoadSpec {
+    /// Which kind of road this is.
+    pub fn kind(&self) -> RoadKind {
+        match self {
+            RoadSpec::Uniform { .. } => RoadKind::Uniform,
+            RoadSpec::Split { .. } => RoadKind::Split,
+            RoadSpec::Transition { .. } => RoadKind::Transition,
+            RoadSpec::Patches { .. } => RoadKind::Patches,
+        }
+    }
+}
+
+vocabulary! {
+    /// Differential kinds. The kinds beyond `open` are filed as their own issue;
+    /// the driveline solver has a coupling slot for each (see driveline.rs).
+    DiffKind {
+        /// Open (bevel or planetary) differential: fixed torque ratio, free speed difference (UAB (25)–(26)).
+        Open = "open",
+    }
+}
+
+vocabulary! {
+    /// Which axles are driven.
+    Drive {
+        /// Both axles, through the center differential.
+        Awd = "awd",
+        /// Front axle only (center differential bypassed).
+        Fwd = "fwd",
+        /// Rear axle only (center differential bypassed).
+        Rwd = "rwd",
+    }
+}
+
+/// Differential kinds at the three places, and which axles are driven.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layout {
+    /// Front axle (inter-wheel) differential.
+    pub front: DiffKind,
+    /// Center (inter-axle) differential; unused unless `drive` is `awd`.
+    pub center: DiffKind,
+    /// Rear axle (inter-wheel) differential.
+    pub rear: DiffKind,
+    /// Driven axles.
+    pub drive: Drive,
+}
+
+impl Default for Layout {
+    fn default() -> Self {
+        Layout {
+            front: DiffKind::Open,
+            center: DiffKind::Open,
+            rear: DiffKind::Open,
+            drive: Drive::Awd,
+        }
+    }
+}
+
+vocabulary! {
+    /// Maneuvers (MODEL.md item 8). `drive_cycle` arrives with the powertrain issue.
+    ManeuverKind {
+        /// Straight launch from `maneuver.initial_speed_mps` with constant throttle.
+        Launch = "launch",
+        /// Straight coast with zero motor torque from `maneuver.initial_speed_mps`.
+        CoastDown = "coast_down",
+        /// Constant speed, steer closed-loop to a turn of `maneuver.radius_m`.
+        SteadyTurn = "steady_turn",
+        /// Ramp to +A, dwell, ramp to −A and hold (UAB fishhook), speed held.
+        Fishhook = "fishhook",
+        /// Fast ramp to A and hold (seed 004 step steer).
+        StepSteer = "step_steer",
+        /// +A for a dwell, then −A for a dwell, then straight (seed 004 double step steer).
+        DoubleStepSteer = "double_step_steer",
+        /// Steer rising at a constant rate up to A (seed 004 ramp steer).
+        RampSteer = "ramp_steer",
+        /// Sine with dwell (FMVSS 126 shape): 3/4 of a sine, dwell at the second peak, last quarter.
+        SineDwell = "sine_dwell",
+    }
+}
+
+vocabulary! {
+    /// What the driver does with the accelerator during a steer maneuver.
+    SpeedControl {
+        /// PI controller holds `maneuver.initial_speed_mps` (UAB holds speed constant).
+        Hold = "hold",
+        /// Constant `maneuver.throttle` (1 = wide open throttle).
+        Throttle = "throttle",
+        /// Throttle released: zero motor torque.
+        Release = "release",
+    }
+}
+
+impl ManeuverKind {
+    /// The speed control a maneuver uses unless the sweep says otherwise.
+    pub fn default_speed_control(self) -> SpeedControl {
+        match self {
+            ManeuverKind::Launch => SpeedControl::Throttle,
+            ManeuverKind::CoastDown => SpeedControl::Release,
+            _ => SpeedControl::Hold,
+        }
+    }
+}
+
+vocabulary! {
+    /// Longitudinal/lateral tire law.
+    TireModel {
+        /// Simplified magic formula of seed 002 eq. (11) with the surface's B, C, D, E.
+        MagicFormula = "magic_formula",
+        /// UAB exponential slip law (30) longitudinally, linear cornering with saturation laterally.
+        Exponential = "exponential",
+    }
+}
+
+vocabulary! {
+    /// Normal-load model.
+    Vertical {
+        /// Quasi-static load transfer only (UAB (3)–(8)).
+        Static = "static",
+        /// Plus 2-DOF quarter-car dynamics per corner over the road-height profile (UAB (9)–(11)).
+        QuarterCar = "quarter_car",
+    }
+}
+
+/// Everything discrete about one variant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Config {
+    pub layout: Layout,
+    pub maneuver: ManeuverKind,
+    pub speed_control: SpeedControl,
+    pub road: RoadSpec,
+    pub tire_model: TireModel,
+    pub vertical: Vertical,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            layout: Layout::default(),
+            maneuver: ManeuverKind::Launch,
+            speed_control: SpeedControl::Throttle,
+            road: RoadSpec::default(),
+            tire_model: TireModel::MagicFormula,
+            vertical: Vertical::Static,
+        }
+    }
+}
+
+impl Config {
+    /// A config for a maneuver with its default speed control.
+    pub fn for_maneuver(maneuver: ManeuverKind) -> Self {
+        Config {
+            maneuver,
+            speed_control: maneuver.default_speed_control(),
+            ..Config::default()
+        }
+    }
+}

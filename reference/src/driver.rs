@@ -1,0 +1,167 @@
+//! Driver: the steer, throttle and speed-hold inputs of each maneuver.
+//!
+//! Kernel name: `driver` (shaders/driver.wgsl mirrors this file).
+
+use crate::config::{ManeuverKind, SpeedControl};
+use crate::real::Real;
+
+/// Maneuver inputs in the model's number type.
+#[derive(Clone, Copy, Debug)]
+pub struct DriverModel<T> {
+    pub kind: ManeuverKind,
+    pub speed_control: SpeedControl,
+    pub v_hold: T,
+    pub throttle: T,
+    pub amplitude: T,
+    pub rate: T,
+    pub t0: T,
+    pub dwell: T,
+    pub freq: T,
+    pub radius: T,
+    pub speed_kp: T,
+    pub speed_ki: T,
+    pub yaw_kp: T,
+    pub yaw_ki: T,
+    /// Target slip of the traction control (0 = off).
+    pub slip_limit: T,
+    /// Integral gain of the traction control (1/s).
+    pub tc_gain: T,
+    /// Wheelbase (for the steady-turn feed-forward L/R).
+    pub wheelbase: T,
+}
+
+/// Controller states carried between steps.
+#[derive(Clone, Copy, Debug)]
+pub struct DriverState<T> {
+    /// Integral of the speed error (m).
+    pub speed_int: T,
+    /// Integral of the yaw-rate error (rad).
+    pub yaw_int: T,
+    /// Traction-control factor in [0, 1] applied to positive motor commands.
+    pub traction: T,
+    /// Largest wheel slip of the previous step (the traction control's input).
+    pub slip_prev: T,
+}
+
+/// What the driver commands this step.
+#[derive(Clone, Copy, Debug)]
+pub struct DriverOut<T> {
+    /// Average (bicycle) road-wheel steer angle δ (rad).
+    pub steer: T,
+    /// Motor command in [−1, 1]: fraction of the torque envelope (negative = regenerative).
+    pub command: T,
+}
+
+/// Open-loop steer profile δ(t) of the steer maneuvers (rad).
+#[inline(always)]
+pub fn steer_profile<T: Real>(d: &DriverModel<T>, t: T) -> T {
+    let zero = T::zero();
+    let a = d.amplitude;
+    let tau = t - d.t0;
+    if tau <= zero {
+        return zero;
+    }
+    let ramp_time = a.abs() / d.rate;
+    match d.kind {
+        ManeuverKind::StepSteer => a * (tau / ramp_time).min(T::one()),
+        ManeuverKind::RampSteer => a.sign() * (d.rate * tau).min(a.abs()),
+        ManeuverKind::DoubleStepSteer => {
+            // 0 → +A (ramp), hold dwell, → −A (ramp of 2A), hold dwell, → 0.
+            let t1 = ramp_time;
+            let t2 = t1 + d.dwell;
+            let t3 = t2 + ramp_time + ramp_time;
+            let t4 = t3 + d.dwell;
+            let t5 = t4 + ramp_time;
+            if tau < t1 {
+                a * tau / ramp_time
+            } else if tau < t2 {
+                a
+            } else if tau < t3 {
+                a - a * (tau - t2) / ramp_time
+            } else if tau < t4 {
+                -a
+            } else if tau < t5 {
+                -a + a * (tau - t4) / ramp_time
+            } else {
+                zero
+            }
+        }
+        ManeuverKind::Fishhook => {
+            // 0 → +A, dwell, → −A, hold to the end.
+            let t1 = ramp_time;
+            let t2 = t1 + d.dwell;
+            let t3 = t2 + ramp_time + ramp_time;
+            if tau < t1 {
+                a * tau / ramp_time
+            } else if tau < t2 {
+                a
+            } else if tau < t3 {
+                a - a * (tau - t2) / ramp_time
+            } else {
+                -a
+            }
+        }
+        ManeuverKind::SineDwell => {
+            let two_pi = T::from_f64(2.0 * std::f64::consts::PI);
+            let period = T::one() / d.freq;
+            let t_peak2 = T::from_f64(0.75) * period;
+            if tau < t_peak2 {
+                a * (two_pi * d.freq * tau).sin()
+            } else if tau < t_peak2 + d.dwell {
+                -a
+            } else if tau < period + d.dwell {
+                a * (two_pi * d.freq * (tau - d.dwell)).sin()
+            } else {
+                zero
+            }
+        }
+        _ => zero,
+    }
+}
+
+/// The driver's inputs at time t, and the controller-state update.
+#[inline(always)]
+pub fn driver<T: Real>(
+    d: &DriverModel<T>,
+    s: &mut DriverState<T>,
+    t: T,
+    vx: T,
+    yaw_rate: T,
+    dt: T,
+) -> DriverOut<T> {
+    let one = T::one();
+    let steer = if d.kind == ManeuverKind::SteadyTurn {
+        // Feed-forward L/R plus PI on the yaw-rate error; yaw-rate target v/R.
+        let r_ref = d.v_hold / d.radius;
+        let err = r_ref - yaw_rate;
+        s.yaw_int += err * dt;
+        d.wheelbase / d.radius + d.yaw_kp * err + d.yaw_ki * s.yaw_int
+    } else {
+        steer_profile(d, t)
+    };
+    let command = match d.speed_control {
+        SpeedControl::Throttle => d.throttle,
+        SpeedControl::Release => T::zero(),
+        SpeedControl::Hold => {
+            let err = d.v_hold - vx;
+            let u = d.speed_kp * err + d.speed_ki * s.speed_int;
+            // Anti-windup: integrate only while the command is not saturated
+            // or the error drives it back.
+            let saturated = (u > one && err > T::zero()) || (u < -one && err < T::zero());
+            if !saturated {
+                s.speed_int += err * dt;
+            }
+            u.clamp(-one, one)
+        }
+    };
+    // Traction control: an integral controller on the largest wheel slip of the
+    // previous step scales positive commands so that slip settles at the limit.
+    let command = if d.slip_limit > T::zero() {
+        let err = (d.slip_limit - s.slip_prev) / d.slip_limit;
+        s.traction = (s.traction + d.tc_gain * err.min(one) * dt).clamp(T::zero(), one);
+        T::select(command > T::zero(), command * s.traction, command)
+    } else {
+        command
+    };
+    DriverOut { steer, command }
+}

@@ -1,0 +1,265 @@
+//! Reading TOML with locations: every error names the file, line and column
+//! and says what was expected. Vehicle files (and the presets, which are
+//! vehicle files shipped in the crate) are read here; the sweep-file reader in
+//! host/ builds on the same helpers.
+
+use std::fmt;
+use std::ops::Range;
+
+use toml::de::{DeTable, DeValue};
+use toml::Spanned;
+
+use crate::params::{closest_param, param_def, Params, PARAMS};
+
+/// An error at a place in a text file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FileError {
+    /// File name as given by the user (or `<preset NAME>`).
+    pub file: String,
+    /// 1-based line and column (0 when the error has no location).
+    pub line: usize,
+    pub column: usize,
+    pub message: String,
+}
+
+impl fmt::Display for FileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.line > 0 {
+            write!(
+                f,
+                "{}:{}:{}: {}",
+                self.file, self.line, self.column, self.message
+            )
+        } else {
+            write!(f, "{}: {}", self.file, self.message)
+        }
+    }
+}
+
+impl std::error::Error for FileError {}
+
+/// A text with its name, to turn byte spans into line and column.
+#[derive(Clone, Copy, Debug)]
+pub struct Source<'a> {
+    pub name: &'a str,
+    pub text: &'a str,
+}
+
+impl<'a> Source<'a> {
+    /// 1-based (line, column) of a byte offset.
+    pub fn line_col(&self, offset: usize) -> (usize, usize) {
+        let offset = offset.min(self.text.len());
+        let before = &self.text[..offset];
+        let line = before.matches('\n').count() + 1;
+        let col = before.rfind('\n').map_or(offset, |p| offset - p - 1) + 1;
+        (line, col)
+    }
+
+    /// An error located at a span.
+    pub fn error(&self, span: Range<usize>, message: impl Into<String>) -> FileError {
+        let (line, column) = self.line_col(span.start);
+        FileError {
+            file: self.name.to_string(),
+            line,
+            column,
+            message: message.into(),
+        }
+    }
+
+    /// Parse the whole text as a TOML table.
+    pub fn parse(&self) -> Result<Spanned<DeTable<'a>>, FileError> {
+        DeTable::parse(self.text).map_err(|e| {
+            let span = e.span().unwrap_or(0..0);
+            let msg = e.message().trim().to_string();
+            self.error(span, format!("not valid TOML: {msg}"))
+        })
+    }
+
+    /// A number (TOML integer or float) as f64.
+    pub fn number(&self, key: &str, v: &Spanned<DeValue<'_>>) -> Result<f64, FileError> {
+        number_of(v.get_ref()).ok_or_else(|| {
+            self.error(
+                v.span(),
+                format!("`{key}` must be a number, found {}", v.get_ref().type_str()),
+            )
+        })
+    }
+
+    /// A string.
+    pub fn string<'v>(&self, key: &str, v: &'v Spanned<DeValue<'_>>) -> Result<&'v str, FileError> {
+        v.get_ref().as_str().ok_or_else(|| {
+            self.error(
+                v.span(),
+                format!("`{key}` must be a string, found {}", v.get_ref().type_str()),
+            )
+        })
+    }
+}
+
+/// The numeric value of a TOML integer or float.
+pub fn number_of(v: &DeValue<'_>) -> Option<f64> {
+    match v {
+        DeValue::Integer(i) => {
+            let s: String = i.as_str().chars().filter(|c| *c != '_').collect();
+            let (neg, body) = match s.strip_prefix('-') {
+                Some(b) => (true, b.to_string()),
+                None => (false, s.trim_start_matches('+').to_string()),
+            };
+            let body = body
+                .trim_start_matches("0x")
+                .trim_start_matches("0o")
+                .trim_start_matches("0b");
+            let x = i64::from_str_radix(body, i.radix()).ok()? as f64;
+            Some(if neg { -x } else { x })
+        }
+        DeValue::Float(f) => {
+            let s: String = f.as_str().chars().filter(|c| *c != '_').collect();
+            match s.as_str() {
+                "inf" | "+inf" => Some(f64::INFINITY),
+                "-inf" => Some(f64::NEG_INFINITY),
+                "nan" | "+nan" | "-nan" => Some(f64::NAN),
+                other => other.parse().ok(),
+            }
+        }
+        _ => None,
+    }
+}
+
+/// Apply `[group] field = value` tables to a parameter set, checking each key
+/// against the parameter table and each value against its range.
+pub fn apply_param_tables(
+    src: &Source<'_>,
+    table: &DeTable<'_>,
+    params: &mut Params,
+    skip_keys: &[&str],
+) -> Result<(), FileError> {
+    let groups: Vec<&str> = {
+        let mut g: Vec<&str> = PARAMS
+            .iter()
+            .map(|d| d.path.split('.').next().unwrap_or(""))
+            .collect();
+        g.dedup();
+        g
+    };
+    for (key, value) in table.iter() {
+        let k = key.get_ref().as_ref();
+        if skip_keys.contains(&k) {
+            continue;
+        }
+        let Some(group) = value.get_ref().as_table() else {
+            let hint =
+                crate::util::closest(k, groups.iter().copied().chain(skip_keys.iter().copied()))
+                    .map(|c| format!(" (did you mean `{c}`?)"))
+                    .unwrap_or_default();
+            return Err(src.error(
+                key.span(),
+                format!(
+                    "unknown key `{k}`{hint}; expected a parameter table ({}) or one of: {}",
+                    groups.join(", "),
+                    skip_keys.join(", ")
+                ),
+            ));
+        };
+        if !groups.contains(&k) {
+            let hint = crate::util::closest(k, groups.iter().copied())
+                .map(|c| format!(" (did you mean `{c}`?)"))
+                .unwrap_or_default();
+            return Err(src.error(
+                key.span(),
+                format!(
+                    "unknown parameter table `[{k}]`{hint}; expected one of: {}",
+                    groups.join(", ")
+                ),
+            ));
+        }
+        for (fkey, fval) in group.iter() {
+            let path = format!("{k}.{}", fkey.get_ref().as_ref());
+            let Some(def) = param_def(&path) else {
+                let hint = closest_param(&path)
+                    .map(|c| format!(" (did you mean `{c}`?)"))
+                    .unwrap_or_default();
+                return Err(src.error(fkey.span(), format!("unknown parameter `{path}`{hint}")));
+            };
+            let x = src.number(&path, fval)?;
+            def.check(x)
+                .map_err(|e| src.error(fval.span(), e.to_string()))?;
+            (def.set)(params, x);
+        }
+    }
+    Ok(())
+}
+
+/// Parse one named layout of a sweep file, e.g.
+/// `{ front = "open", center = "open", rear = "open", drive = "awd" }`.
+///
+/// Returns the differential kinds and the parameter values the layout sets
+/// (differentials with parameters, such as a torque bias ratio, set them
+/// through the parameter table so that they stay sweepable).
+pub fn parse_layout(
+    src: &Source<'_>,
+    name: &str,
+    value: &Spanned<DeValue<'_>>,
+) -> Result<(crate::config::Layout, Vec<(String, f64)>), FileError> {
+    use crate::config::{DiffKind, Drive, Layout};
+    let Some(table) = value.get_ref().as_table() else {
+        return Err(src.error(
+            value.span(),
+            format!(
+                "layout `{name}` must be a table such as {{ front = \"open\", center = \"open\", rear = \"open\" }}, found {}",
+                value.get_ref().type_str()
+            ),
+        ));
+    };
+    let mut layout = Layout::default();
+    let sets = Vec::new();
+    const KEYS: [&str; 4] = ["front", "center", "rear", "drive"];
+    for (key, v) in table.iter() {
+        let k = key.get_ref().as_ref();
+        match k {
+            "front" | "center" | "rear" => {
+                let kind = match v.get_ref() {
+                    DeValue::String(s) => DiffKind::parse(s).map_err(|e| src.error(v.span(), format!("layout `{name}`, `{k}`: {e}")))?,
+                    DeValue::Table(t) => {
+                        let first = t.iter().next().map(|(kk, _)| kk.get_ref().to_string()).unwrap_or_default();
+                        let e = DiffKind::parse(&first).err().unwrap_or_else(|| {
+                            format!("differential `{first}` takes no parameters; write it as a string")
+                        });
+                        return Err(src.error(v.span(), format!("layout `{name}`, `{k}`: {e}")));
+                    }
+                    other => {
+                        return Err(src.error(
+                            v.span(),
+                            format!(
+                                "layout `{name}`, `{k}` must be a differential name (string) or a table {{ KIND = {{ ... }} }}, found {}",
+                                other.type_str()
+                            ),
+                        ))
+                    }
+                };
+                match k {
+                    "front" => layout.front = kind,
+                    "center" => layout.center = kind,
+                    _ => layout.rear = kind,
+                }
+            }
+            "drive" => {
+                let s = src.string("drive", v)?;
+                layout.drive = Drive::parse(s)
+                    .map_err(|e| src.error(v.span(), format!("layout `{name}`: {e}")))?;
+            }
+            _ => {
+                let hint = crate::util::closest(k, KEYS)
+                    .map(|c| format!(" (did you mean `{c}`?)"))
+                    .unwrap_or_default();
+                return Err(src.error(
+                    key.span(),
+                    format!(
+                        "unknown key `{k}` in layout `{name}`{hint}; expected one of: {}",
+                        KEYS.join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    Ok((layout, sets))
+}

@@ -1,0 +1,50 @@
+//! # diffsweep-reference
+//!
+//! The CPU reference implementation of the diffsweep vehicle model: a planar
+//! four-wheel vehicle with load transfer, four wheel-spin degrees of freedom,
+//! magic-formula (or exponential) tires, a road with per-wheel friction, and a
+//! motor-driven driveline of open differentials. It is the default backend and
+//! the oracle the WGSL shaders are checked against. It has no GPU dependency.
+//!
+//! The equations, units, step order and sources are in `docs/model.md`.
+//!
+//! ```
+//! use diffsweep_reference::*;
+//! let params = preset("suv").unwrap();
+//! let cfg = Config::for_maneuver(ManeuverKind::Launch);
+//! let r = simulate::<f64>(&params, &cfg, &RunOptions::default());
+//! assert_eq!(r.status, Status::Ok);
+//! assert!(r.get(Metric::FinalSpeed) > 20.0);
+//! ```
+
+pub mod batch;
+pub mod config;
+pub mod driveline;
+pub mod driver;
+pub mod files;
+pub mod metrics;
+pub mod params;
+pub mod presets;
+pub mod real;
+pub mod road;
+pub mod sim;
+pub mod tire;
+pub mod trace;
+mod util;
+
+/// Standard gravity (m/s²).
+pub const G_MPS2: f64 = 9.81;
+
+pub use batch::{simulate_batch, simulate_batch_with_threads, Variant};
+pub use config::{
+    Config, DiffKind, Drive, Layout, MagicFormula, ManeuverKind, Patch, RoadKind, RoadSpec,
+    SpeedControl, Surface, TireModel, Vertical, MAX_PATCHES,
+};
+pub use files::{FileError, Source};
+pub use metrics::{Metric, MetricDef, Reduction, METRICS, N_METRICS};
+pub use params::{param_def, ParamDef, ParamError, Params, PARAMS};
+pub use presets::{load_vehicle, preset, preset_names, PRESETS};
+pub use real::Real;
+pub use sim::{run, simulate, step, Model, RunOptions, State, Status, StepOut, VariantResult};
+pub use trace::{Channel, ChannelDef, Trace, CHANNELS, N_CHANNELS};
+pub use util::{closest, edit_distance};

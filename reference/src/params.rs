@@ -1,0 +1,369 @@
+//! Every numeric, sweepable model parameter, defined once.
+//!
+//! The [`params!`] table below is the single source of truth for each parameter's
+//! path (as users type it in sweep and vehicle files), unit, default, allowed
+//! range and meaning. The [`Params`] struct, [`PARAMS`] (the table used for
+//! validation, sweep files, Parquet columns and docs) and the defaults are all
+//! generated from it, so they cannot drift apart.
+
+use std::fmt;
+
+/// One row of the parameter table.
+#[derive(Clone, Copy)]
+pub struct ParamDef {
+    /// Path as typed in files, e.g. `vehicle.mass_kg`.
+    pub path: &'static str,
+    /// SI unit (`-` for dimensionless).
+    pub unit: &'static str,
+    /// Default value (the `suv` preset starts from these).
+    pub default: f64,
+    /// Smallest allowed value (inclusive).
+    pub min: f64,
+    /// Largest allowed value (inclusive).
+    pub max: f64,
+    /// What the parameter means.
+    pub doc: &'static str,
+    /// Read the value from a parameter set.
+    pub get: fn(&Params) -> f64,
+    /// Write the value into a parameter set.
+    pub set: fn(&mut Params, f64),
+}
+
+impl fmt::Debug for ParamDef {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "ParamDef({})", self.path)
+    }
+}
+
+macro_rules! params {
+    ($( $(#[doc = $gdoc:expr])* $group:ident : $gty:ident {
+        $( $(#[doc = $doc:expr])+ $field:ident : $unit:literal = $default:expr, [$min:expr, $max:expr]; )*
+    } )*) => {
+        $(
+            $(#[doc = $gdoc])*
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct $gty {
+                $( $(#[doc = $doc])+ #[doc = concat!("\n\nUnit: `", $unit, "`; default ", stringify!($default), "; allowed [", stringify!($min), ", ", stringify!($max), "].")] pub $field: f64, )*
+            }
+            impl Default for $gty {
+                fn default() -> Self {
+                    Self { $( $field: $default, )* }
+                }
+            }
+        )*
+
+        /// All numeric parameters of one variant, grouped as in files (`group.field`).
+        #[derive(Clone, Copy, Debug, PartialEq, Default)]
+        pub struct Params {
+            $( $(#[doc = $gdoc])* pub $group: $gty, )*
+        }
+
+        /// The parameter table, in a fixed order (the GPU packs parameters in this order).
+        pub static PARAMS: &[ParamDef] = &[
+            $( $(
+                ParamDef {
+                    path: concat!(stringify!($group), ".", stringify!($field)),
+                    unit: $unit,
+                    default: $default,
+                    min: $min,
+                    max: $max,
+                    doc: concat!($($doc),+),
+                    get: |p: &Params| p.$group.$field,
+                    set: |p: &mut Params, v: f64| p.$group.$field = v,
+                },
+            )* )*
+        ];
+    };
+}
+
+params! {
+    /// Body: mass, geometry, aerodynamics, rolling resistance (UAB (3)–(8), (17)–(19)).
+    vehicle: Vehicle {
+        /// Total vehicle mass including wheels.
+        mass_kg: "kg" = 2050.0, [50.0, 100000.0];
+        /// Horizontal distance from the centre of gravity to the front axle (a).
+        cg_to_front_m: "m" = 1.30, [0.05, 10.0];
+        /// Horizontal distance from the centre of gravity to the rear axle (b).
+        cg_to_rear_m: "m" = 1.55, [0.05, 10.0];
+        /// Centre-of-gravity height above ground (h_g).
+        cg_height_m: "m" = 0.65, [0.0, 5.0];
+        /// Front track width (B_1).
+        track_front_m: "m" = 1.62, [0.3, 5.0];
+        /// Rear track width (B_2).
+        track_rear_m: "m" = 1.62, [0.3, 5.0];
+        /// Yaw moment of inertia about the centre of gravity (J_z).
+        yaw_inertia_kgm2: "kg·m²" = 3700.0, [1.0, 1.0e7];
+        /// Aerodynamic drag coefficient (c_x).
+        drag_coefficient: "-" = 0.36, [0.0, 3.0];
+        /// Frontal area (A_f).
+        frontal_area_m2: "m²" = 2.8, [0.0, 50.0];
+        /// Height of the aerodynamic drag resultant above ground (h_w).
+        drag_height_m: "m" = 0.75, [0.0, 5.0];
+        /// Air density (ρ).
+        air_density_kgpm3: "kg/m³" = 1.2, [0.0, 2.0];
+        /// Time constant of the load transfer: the accelerations that move load between axles and sides are
+        /// low-passed with it, standing for the pitch and roll response of the sprung mass (0 = one-step lag).
+        load_transfer_lag_s: "s" = 0.05, [0.0, 2.0];
+        /// Rolling-resistance coefficient (f, UAB (12)).
+        rolling_resistance: "-" = 0.012, [0.0, 0.3];
+    }
+    /// Wheels and tires (UAB (13), (20), (30); seed 002 eq. (11)).
+    tire: Tire {
+        /// Spin inertia of one wheel with its half shaft (J_w).
+        wheel_inertia_kgm2: "kg·m²" = 1.3, [0.01, 100.0];
+        /// Unloaded tire radius (r_0).
+        unloaded_radius_m: "m" = 0.385, [0.1, 2.0];
+        /// Radial rolling-radius stiffness at zero inflation pressure (a_1 in c_z = a_1 + a_2·p_w, UAB (13)).
+        radius_stiffness_base_npm: "N/m" = 300000.0, [1000.0, 1.0e9];
+        /// Pressure sensitivity of the rolling-radius stiffness (a_2 in c_z = a_1 + a_2·p_w).
+        radius_stiffness_per_pa: "N/(m·Pa)" = 1.5, [0.0, 1.0e4];
+        /// Inflation pressure (p_w).
+        inflation_pressure_pa: "Pa" = 240000.0, [0.0, 2.0e6];
+        /// Cornering stiffness of one tire: the slope dF_y/dα at zero slip (k_y).
+        cornering_stiffness_n_per_rad: "N/rad" = 90000.0, [100.0, 1.0e7];
+        /// Shape parameter A of the UAB exponential slip law F_x = μ F_z (1 − e^(−A s)) (UAB (30)).
+        exp_slip_shape: "-" = 20.0, [0.1, 1000.0];
+    }
+    /// Quarter-car vertical dynamics per corner (UAB (9)–(11)); used with `vertical = quarter_car`.
+    suspension: Suspension {
+        /// Unsprung mass of one corner (m_u).
+        unsprung_mass_kg: "kg" = 45.0, [1.0, 5000.0];
+        /// Suspension spring rate of one corner (k_s).
+        spring_npm: "N/m" = 38000.0, [100.0, 1.0e8];
+        /// Suspension damping of one corner (c_s).
+        damper_nspm: "N·s/m" = 3800.0, [0.0, 1.0e7];
+        /// Tire vertical stiffness (k_t).
+        tire_stiffness_npm: "N/m" = 260000.0, [1000.0, 1.0e9];
+        /// Tire vertical damping (c_t).
+        tire_damping_nspm: "N·s/m" = 150.0, [0.0, 1.0e6];
+    }
+    /// Driveline ratios (UAB (25), (36)). Torque path: motor → reduction → center
+    /// differential → front/rear final drives → axle differentials → wheels.
+    driveline: Driveline {
+        /// Motor-to-center-differential reduction ratio (u_m).
+        reduction_ratio: "-" = 2.6, [0.1, 100.0];
+        /// Front final-drive ratio (u_1), center-differential output to front axle differential carrier.
+        final_drive_front: "-" = 4.1, [0.1, 100.0];
+        /// Rear final-drive ratio (u_2), center-differential output to rear axle differential carrier.
+        final_drive_rear: "-" = 4.1, [0.1, 100.0];
+        /// Internal ratio of the center differential u_d = T_rear / T_front (1 = symmetric, UAB (25)).
+        center_torque_ratio: "-" = 1.0, [0.01, 100.0];
+        /// Internal ratio of the front axle differential u_d = T_right / T_left (1 = symmetric).
+        front_torque_ratio: "-" = 1.0, [0.01, 100.0];
+        /// Internal ratio of the rear axle differential u_d = T_right / T_left (1 = symmetric).
+        rear_torque_ratio: "-" = 1.0, [0.01, 100.0];
+        /// Mechanical efficiency of the gearing from motor to wheels (η_tr, UAB (44)).
+        efficiency: "-" = 0.96, [0.1, 1.0];
+    }
+    /// Traction motor: constant torque up to the base speed, constant power above it.
+    motor: Motor {
+        /// Peak motor torque (constant-torque region).
+        peak_torque_nm: "N·m" = 720.0, [0.0, 1.0e5];
+        /// Peak motor power (constant-power region starts at peak_power_w / peak_torque_nm).
+        peak_power_w: "W" = 260000.0, [0.0, 1.0e8];
+        /// Maximum motor speed; the envelope falls to zero above it.
+        max_speed_radps: "rad/s" = 1600.0, [1.0, 1.0e5];
+        /// Rotor inertia, plus reduction-gear inertia referred to the motor shaft (J_m).
+        rotor_inertia_kgm2: "kg·m²" = 0.06, [0.0, 100.0];
+    }
+    /// Road: friction scaling, grade, geometry of split/transition surfaces, height profile.
+    road: Road {
+        /// Friction scale applied to every surface on the left of the split line (or everywhere for non-split roads).
+        mu_scale_left: "-" = 1.0, [0.0, 5.0];
+        /// Friction scale applied to every surface on the right of the split line (or everywhere for non-split roads).
+        mu_scale_right: "-" = 1.0, [0.0, 5.0];
+        /// Longitudinal road slope α_s, positive uphill.
+        grade_rad: "rad" = 0.0, [-0.6, 0.6];
+        /// Global Y of the split line: wheels with Y above it are on the left surface.
+        split_y_m: "m" = 0.0, [-1000.0, 1000.0];
+        /// Global X at which a `transition` road changes from its first to its second surface.
+        transition_x_m: "m" = 2.0, [-1.0e6, 1.0e6];
+        /// Amplitude of a sinusoidal road-height profile q(X) (0 = flat).
+        wave_amplitude_m: "m" = 0.0, [0.0, 0.5];
+        /// Wavelength of the sinusoidal road-height profile.
+        wave_length_m: "m" = 10.0, [0.1, 1000.0];
+    }
+    /// Maneuver inputs (what each maneuver uses is listed in docs/model.md).
+    maneuver: Maneuver {
+        /// Speed at t = 0 (and the held speed for constant-speed maneuvers).
+        initial_speed_mps: "m/s" = 0.0, [0.0, 100.0];
+        /// Speed whose first crossing is reported as `time_to_speed_s`.
+        target_speed_mps: "m/s" = 27.7778, [0.1, 150.0];
+        /// Simulated time.
+        duration_s: "s" = 10.0, [0.001, 20000.0];
+        /// Throttle (fraction of the motor envelope) for open-throttle maneuvers.
+        throttle: "-" = 1.0, [0.0, 1.0];
+        /// Road-wheel steer amplitude (driver angle δ, before Ackermann).
+        steer_amplitude_rad: "rad" = 0.1, [-0.7, 0.7];
+        /// Road-wheel steer rate for ramps.
+        steer_rate_radps: "rad/s" = 0.8, [0.001, 100.0];
+        /// Time at which the steer input starts.
+        steer_start_s: "s" = 1.0, [0.0, 20000.0];
+        /// Hold time of a step or of the fishhook/sine-with-dwell dwell.
+        dwell_s: "s" = 0.5, [0.0, 20000.0];
+        /// Frequency of the sine-with-dwell steer input.
+        sine_frequency_hz: "Hz" = 0.7, [0.01, 20.0];
+        /// Turn radius of the steady-turn maneuver.
+        radius_m: "m" = 100.0, [1.0, 1.0e5];
+        /// Proportional gain of the speed-hold controller (command fraction per m/s of error).
+        speed_kp: "1/(m/s)" = 0.6, [0.0, 1000.0];
+        /// Integral gain of the speed-hold controller.
+        speed_ki: "1/m" = 0.3, [0.0, 1000.0];
+        /// Wheel slip the driver's traction control holds at most (0 disables it; seed 002 ran without).
+        slip_limit: "-" = 0.12, [0.0, 10.0];
+        /// Integral gain of the traction control: rate of throttle reduction per unit relative slip excess.
+        tc_gain_per_s: "1/s" = 30.0, [0.0, 10000.0];
+        /// Proportional gain of the steady-turn yaw-rate controller (rad of steer per rad/s of error).
+        yaw_kp: "s" = 0.05, [0.0, 100.0];
+        /// Integral gain of the steady-turn yaw-rate controller (rad of steer per rad of accumulated error).
+        yaw_ki: "-" = 0.4, [0.0, 1000.0];
+    }
+    /// Integration and numerical regularisation.
+    sim: Sim {
+        /// Fixed integration step.
+        dt_s: "s" = 0.001, [1.0e-5, 0.01];
+        /// Speed floor in the slip denominators, so slip stays defined from standstill.
+        slip_speed_floor_mps: "m/s" = 0.5, [0.01, 10.0];
+        /// Speed floor of the brake/rolling-resistance sign regularisation.
+        rolling_speed_floor_mps: "m/s" = 0.2, [0.001, 10.0];
+    }
+    /// Thresholds used by the metrics.
+    metrics: MetricsCfg {
+        /// |Body sideslip| above which a variant is flagged as spun out (while above 3 m/s).
+        spin_out_sideslip_rad: "rad" = 0.35, [0.01, 3.2];
+        /// Gripping utilisation factor above which stability is considered lost (UAB: 0.5).
+        grip_threshold: "-" = 0.5, [0.0, 10.0];
+    }
+}
+
+/// A parameter value outside its allowed range, or a relation between parameters violated.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamError {
+    /// Parameter path, e.g. `vehicle.mass_kg`.
+    pub path: String,
+    /// The offending value.
+    pub value: f64,
+    /// What was expected, e.g. `a value in [50, 100000] kg`.
+    pub expected: String,
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "invalid parameter `{}` = {}: expected {}",
+            self.path, self.value, self.expected
+        )
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+/// Look a parameter up by path.
+pub fn param_def(path: &str) -> Option<&'static ParamDef> {
+    PARAMS.iter().find(|d| d.path == path)
+}
+
+/// The closest known parameter path, for "did you mean" hints.
+pub fn closest_param(path: &str) -> Option<&'static str> {
+    crate::util::closest(path, PARAMS.iter().map(|d| d.path))
+}
+
+fn fmt_num(x: f64) -> String {
+    if x == f64::INFINITY {
+        "inf".into()
+    } else if x == f64::NEG_INFINITY {
+        "-inf".into()
+    } else {
+        format!("{x}")
+    }
+}
+
+impl ParamDef {
+    /// Check one value against this parameter's range.
+    pub fn check(&self, value: f64) -> Result<(), ParamError> {
+        if value.is_finite() && value >= self.min && value <= self.max {
+            Ok(())
+        } else {
+            Err(ParamError {
+                path: self.path.to_string(),
+                value,
+                expected: format!(
+                    "a finite value in [{}, {}] {}",
+                    fmt_num(self.min),
+                    fmt_num(self.max),
+                    self.unit
+                ),
+            })
+        }
+    }
+}
+
+impl Params {
+    /// Read a parameter by path.
+    pub fn get(&self, path: &str) -> Option<f64> {
+        param_def(path).map(|d| (d.get)(self))
+    }
+
+    /// Write a parameter by path (unchecked; call [`Params::validate`] after).
+    pub fn set(&mut self, path: &str, value: f64) -> Result<(), String> {
+        match param_def(path) {
+            Some(d) => {
+                (d.set)(self, value);
+                Ok(())
+            }
+            None => Err(match closest_param(path) {
+                Some(c) => format!("unknown parameter `{path}` (did you mean `{c}`?)"),
+                None => format!("unknown parameter `{path}`"),
+            }),
+        }
+    }
+
+    /// Check every parameter against its range and the relations between them.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for d in PARAMS {
+            d.check((d.get)(self))?;
+        }
+        let v = &self.vehicle;
+        let t = &self.tire;
+        // Static wheel load must not compress the tire to (or past) zero radius.
+        let c_z = t.radius_stiffness_base_npm + t.radius_stiffness_per_pa * t.inflation_pressure_pa;
+        let max_static = v.mass_kg * crate::G_MPS2 * v.cg_to_rear_m.max(v.cg_to_front_m)
+            / (v.cg_to_front_m + v.cg_to_rear_m);
+        if max_static / c_z > 0.5 * t.unloaded_radius_m {
+            return Err(ParamError {
+                path: "tire.radius_stiffness_base_npm".into(),
+                value: t.radius_stiffness_base_npm,
+                expected: format!(
+                    "a rolling-radius stiffness a_1 + a_2·p_w above {:.0} N/m, so the static axle load compresses the radius by less than half",
+                    2.0 * max_static / t.unloaded_radius_m
+                ),
+            });
+        }
+        let m = &self.motor;
+        if m.peak_power_w > 0.0
+            && m.peak_torque_nm > 0.0
+            && m.peak_power_w / m.peak_torque_nm > m.max_speed_radps
+        {
+            return Err(ParamError {
+                path: "motor.max_speed_radps".into(),
+                value: m.max_speed_radps,
+                expected: format!(
+                    "at least the base speed peak_power_w / peak_torque_nm = {:.1} rad/s",
+                    m.peak_power_w / m.peak_torque_nm
+                ),
+            });
+        }
+        if self.sim.dt_s > self.maneuver.duration_s {
+            return Err(ParamError {
+                path: "sim.dt_s".into(),
+                value: self.sim.dt_s,
+                expected: format!(
+                    "a step no longer than maneuver.duration_s = {} s",
+                    self.maneuver.duration_s
+                ),
+            });
+        }
+        Ok(())
+    }
+}

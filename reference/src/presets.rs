@@ -1,0 +1,129 @@
+//! Vehicle presets: vehicle files shipped inside the crate (`reference/presets/`).
+//!
+//! A vehicle file is TOML with optional `name`, `description` and `base` (a
+//! preset to start from) and one table per parameter group, keys as in
+//! [`crate::PARAMS`]. Anything not given keeps the base's value (or the
+//! documented default).
+
+use crate::files::{apply_param_tables, FileError, Source};
+use crate::params::Params;
+
+/// A named vehicle.
+#[derive(Clone, Debug)]
+pub struct Preset {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub text: &'static str,
+}
+
+/// The built-in vehicles.
+pub static PRESETS: &[Preset] = &[
+    Preset {
+        name: "suv",
+        description: "mid-size 4WD electric SUV, 2050 kg, 260 kW (the parameter defaults)",
+        text: include_str!("../presets/suv.toml"),
+    },
+    Preset {
+        name: "seed002",
+        description:
+            "the 4WD vehicle of seed 002 Table 3: 1450 kg, a 1.5 m, b 1.7 m, h 0.45 m, 160 kW",
+        text: include_str!("../presets/seed002.toml"),
+    },
+];
+
+/// The names of the built-in vehicles.
+pub fn preset_names() -> Vec<&'static str> {
+    PRESETS.iter().map(|p| p.name).collect()
+}
+
+/// Parameters of a built-in vehicle.
+pub fn preset(name: &str) -> Result<Params, String> {
+    match PRESETS.iter().find(|p| p.name == name) {
+        Some(p) => {
+            load_vehicle(&format!("<preset {}>", p.name), p.text, 0).map_err(|e| e.to_string())
+        }
+        None => {
+            let hint = crate::util::closest(name, PRESETS.iter().map(|p| p.name))
+                .map(|c| format!(" (did you mean `{c}`?)"))
+                .unwrap_or_default();
+            Err(format!(
+                "unknown vehicle preset `{name}`{hint}; expected one of: {}",
+                preset_names().join(", ")
+            ))
+        }
+    }
+}
+
+/// Read a vehicle file. `depth` guards against `base` cycles.
+pub fn load_vehicle(file: &str, text: &str, depth: usize) -> Result<Params, FileError> {
+    let src = Source { name: file, text };
+    let doc = src.parse()?;
+    let table = doc.get_ref();
+    let mut params = Params::default();
+    for key in ["name", "description"] {
+        if let Some(v) = table.get(key) {
+            src.string(key, v)?;
+        }
+    }
+    if let Some(b) = table.get("base") {
+        let base = src.string("base", b)?;
+        if depth > 4 {
+            return Err(src.error(b.span(), "`base` chain too deep (a cycle?)"));
+        }
+        let p = PRESETS
+            .iter()
+            .find(|p| p.name == base)
+            .ok_or_else(|| src.error(b.span(), preset(base).err().unwrap_or_default()))?;
+        params = load_vehicle(&format!("<preset {}>", p.name), p.text, depth + 1)?;
+    }
+    apply_param_tables(&src, table, &mut params, &["name", "description", "base"])?;
+    params.validate().map_err(|e| FileError {
+        file: file.to_string(),
+        line: 0,
+        column: 0,
+        message: e.to_string(),
+    })?;
+    Ok(params)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_load_and_validate() {
+        for p in PRESETS {
+            preset(p.name).unwrap();
+        }
+    }
+
+    #[test]
+    fn seed002_matches_table_3() {
+        let p = preset("seed002").unwrap();
+        assert_eq!(p.vehicle.mass_kg, 1450.0);
+        assert_eq!(p.vehicle.cg_to_front_m, 1.5);
+        assert_eq!(p.vehicle.cg_to_rear_m, 1.7);
+        assert_eq!(p.vehicle.cg_height_m, 0.45);
+        assert_eq!(p.vehicle.rolling_resistance, 0.018);
+        assert_eq!(p.vehicle.drag_coefficient, 0.4);
+        assert_eq!(p.vehicle.frontal_area_m2, 2.6);
+        assert_eq!(p.vehicle.air_density_kgpm3, 1.18);
+        assert_eq!(p.motor.peak_power_w, 160000.0);
+    }
+
+    #[test]
+    fn errors_have_locations_and_hints() {
+        let e = load_vehicle("v.toml", "[vehicle]\nmas_kg = 3\n", 0).unwrap_err();
+        assert_eq!((e.line, e.column), (2, 1));
+        assert!(e.message.contains("did you mean `vehicle.mass_kg`"), "{e}");
+        let e = load_vehicle("v.toml", "[vehicle]\nmass_kg = -3\n", 0).unwrap_err();
+        assert!(
+            e.message.contains("vehicle.mass_kg") && e.message.contains("[50, 100000]"),
+            "{e}"
+        );
+        let e = load_vehicle("v.toml", "[vehicle]\nmass_kg = \"heavy\"\n", 0).unwrap_err();
+        assert!(e.message.contains("must be a number"), "{e}");
+        let e = load_vehicle("v.toml", "base = \"suvv\"\n", 0).unwrap_err();
+        assert!(e.message.contains("did you mean `suv`"), "{e}");
+    }
+}

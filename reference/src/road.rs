@@ -1,0 +1,140 @@
+//! Road: friction coefficient per wheel from its ground position (uniform,
+//! split, transition, patches), side friction scales, grade and height profile.
+//!
+//! Kernel name: `road` (shaders/road.wgsl mirrors this file).
+
+use crate::config::{MagicFormula, RoadSpec, Surface, MAX_PATCHES};
+use crate::params::Params;
+use crate::real::Real;
+
+/// Surface coefficients in the model's number type.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceCoef<T> {
+    pub b: T,
+    pub c: T,
+    pub d: T,
+    pub e: T,
+}
+
+impl<T: Real> SurfaceCoef<T> {
+    fn from(mf: MagicFormula) -> Self {
+        SurfaceCoef {
+            b: T::from_f64(mf.b),
+            c: T::from_f64(mf.c),
+            d: T::from_f64(mf.d),
+            e: T::from_f64(mf.e),
+        }
+    }
+}
+
+/// Road kind as a number (the GPU reads the same codes).
+pub const ROAD_UNIFORM: u32 = 0;
+pub const ROAD_SPLIT: u32 = 1;
+pub const ROAD_TRANSITION: u32 = 2;
+pub const ROAD_PATCHES: u32 = 3;
+
+/// The road in the form the step reads.
+#[derive(Clone, Copy, Debug)]
+pub struct RoadModel<T> {
+    pub kind: u32,
+    /// Uniform: [s, s]; split: [left, right]; transition: [first, then]; patches: [base, base].
+    pub surf: [SurfaceCoef<T>; 2],
+    pub n_patches: usize,
+    /// Patch rectangles [x_min, x_max, y_min, y_max].
+    pub patch_rect: [[T; 4]; MAX_PATCHES],
+    pub patch_surf: [SurfaceCoef<T>; MAX_PATCHES],
+    pub mu_scale_left: T,
+    pub mu_scale_right: T,
+    pub split_y: T,
+    pub transition_x: T,
+    pub wave_amplitude: T,
+    /// 2π / wavelength (rad/m).
+    pub wave_number: T,
+}
+
+impl<T: Real> RoadModel<T> {
+    pub fn new(spec: &RoadSpec, p: &Params) -> Self {
+        let sc = |s: Surface| SurfaceCoef::<T>::from(s.magic_formula());
+        let dry = sc(Surface::Dry);
+        let mut patch_rect = [[T::zero(); 4]; MAX_PATCHES];
+        let mut patch_surf = [dry; MAX_PATCHES];
+        let (kind, surf, n_patches) = match spec {
+            RoadSpec::Uniform { surface } => (ROAD_UNIFORM, [sc(*surface), sc(*surface)], 0),
+            RoadSpec::Split { left, right } => (ROAD_SPLIT, [sc(*left), sc(*right)], 0),
+            RoadSpec::Transition { first, then } => (ROAD_TRANSITION, [sc(*first), sc(*then)], 0),
+            RoadSpec::Patches { base, patches } => {
+                for (k, pt) in patches.iter().take(MAX_PATCHES).enumerate() {
+                    patch_rect[k] = [pt.x_m[0], pt.x_m[1], pt.y_m[0], pt.y_m[1]].map(T::from_f64);
+                    patch_surf[k] = sc(pt.surface);
+                }
+                (
+                    ROAD_PATCHES,
+                    [sc(*base), sc(*base)],
+                    patches.len().min(MAX_PATCHES),
+                )
+            }
+        };
+        let r = &p.road;
+        RoadModel {
+            kind,
+            surf,
+            n_patches,
+            patch_rect,
+            patch_surf,
+            mu_scale_left: T::from_f64(r.mu_scale_left),
+            mu_scale_right: T::from_f64(r.mu_scale_right),
+            split_y: T::from_f64(r.split_y_m),
+            transition_x: T::from_f64(r.transition_x_m),
+            wave_amplitude: T::from_f64(r.wave_amplitude_m),
+            wave_number: T::from_f64(2.0 * std::f64::consts::PI / r.wave_length_m),
+        }
+    }
+
+    /// Surface coefficients and friction scale at ground point (x, y).
+    /// `left` says which side scale applies for non-split roads (the wheel's side).
+    #[inline(always)]
+    pub fn surface_at(&self, x: T, y: T, left: bool) -> (SurfaceCoef<T>, T) {
+        match self.kind {
+            ROAD_SPLIT => {
+                let on_left = y > self.split_y;
+                let s = if on_left { self.surf[0] } else { self.surf[1] };
+                (
+                    s,
+                    T::select(on_left, self.mu_scale_left, self.mu_scale_right),
+                )
+            }
+            ROAD_TRANSITION => {
+                let s = if x < self.transition_x {
+                    self.surf[0]
+                } else {
+                    self.surf[1]
+                };
+                (s, T::select(left, self.mu_scale_left, self.mu_scale_right))
+            }
+            ROAD_PATCHES => {
+                let mut s = self.surf[0];
+                for k in (0..self.n_patches).rev() {
+                    let r = self.patch_rect[k];
+                    if x >= r[0] && x <= r[1] && y >= r[2] && y <= r[3] {
+                        s = self.patch_surf[k];
+                    }
+                }
+                (s, T::select(left, self.mu_scale_left, self.mu_scale_right))
+            }
+            _ => (
+                self.surf[0],
+                T::select(left, self.mu_scale_left, self.mu_scale_right),
+            ),
+        }
+    }
+
+    /// Road height q (m) and its slope dq/dX at global X.
+    #[inline(always)]
+    pub fn height_at(&self, x: T) -> (T, T) {
+        let ph = self.wave_number * x;
+        (
+            self.wave_amplitude * ph.sin(),
+            self.wave_amplitude * self.wave_number * ph.cos(),
+        )
+    }
+}

@@ -1,0 +1,686 @@
+//! The model as one time step: `step(&model, &mut state, &mut out)`, and the
+//! run loop with metrics, divergence detection and traces.
+//!
+//! Step order (docs/model.md §"Step order"; shaders/step.wgsl follows it):
+//! 1. driver: steer δ and motor command at time t;
+//! 2. per-wheel steer angles (Ackermann, UAB (1)–(2));
+//! 3. normal loads: static split, longitudinal and lateral transfer from the
+//!    previous step's accelerations, quarter-car dynamic part (UAB (3)–(11));
+//! 4. rolling radii (UAB (13)); wheel-centre velocities (UAB (22)–(23));
+//! 5. slips κ and α; friction under each wheel (road);
+//! 6. tire forces (magic formula or exponential law, friction ellipse);
+//! 7. motor torque at the current motor speed; implicit wheel-spin update;
+//! 8. body accelerations (UAB (17)–(19)), explicit update of v_x, v_y, ω_z,
+//!    then positions with the new velocities (UAB (40)–(42)) and the kinematic
+//!    path (UAB (37)–(39)); quarter-car update;
+//! 9. metrics.
+
+use crate::config::{Config, Vertical};
+use crate::driveline::{motor_torque, solve_wheel_spin, DrivelineModel};
+use crate::driver::{driver, DriverModel, DriverState};
+use crate::metrics::{Metric, N_METRICS};
+use crate::params::{ParamError, Params};
+use crate::real::Real;
+use crate::road::RoadModel;
+use crate::tire::{tire_forces_exp, tire_forces_mf, TireIn, TireOut};
+use crate::trace::{Channel, Trace, N_CHANNELS};
+use crate::G_MPS2;
+
+/// Everything the step reads, in the model's number type: derived once per
+/// variant from [`Params`] and [`Config`].
+#[derive(Clone, Copy, Debug)]
+pub struct Model<T> {
+    pub mass: T,
+    pub yaw_inertia: T,
+    pub a: T,
+    pub b: T,
+    pub wheelbase: T,
+    pub cg_height: T,
+    /// Load-transfer filter factor dt / (τ + dt) (1 = no filter).
+    pub transfer_alpha: T,
+    /// Half tracks, front and rear (m).
+    pub half_track: [T; 2],
+    /// Wheel positions relative to the CG in body axes (m).
+    pub wx: [T; 4],
+    pub wy: [T; 4],
+    /// ½ ρ c_x A_f (kg/m).
+    pub drag_k: T,
+    pub drag_height: T,
+    pub f_roll: T,
+    pub sin_grade: T,
+    pub cos_grade: T,
+    pub jw: T,
+    pub r0: T,
+    /// Rolling-radius stiffness c_z = a_1 + a_2 p_w (N/m).
+    pub c_z: T,
+    pub c_alpha: T,
+    pub exp_shape: T,
+    pub tire_exponential: bool,
+    pub quarter_car: bool,
+    /// Static corner loads on level ground (N), for the quarter-car sprung masses.
+    pub fz_static: [T; 4],
+    pub m_sprung: [T; 4],
+    pub m_unsprung: T,
+    pub k_s: T,
+    pub c_s: T,
+    pub k_t: T,
+    pub c_t: T,
+    pub driveline: DrivelineModel<T>,
+    pub road: RoadModel<T>,
+    pub driver: DriverModel<T>,
+    pub dt: T,
+    pub n_steps: u64,
+    pub v_floor: T,
+    pub v_roll_floor: T,
+    pub v0: T,
+    pub v_target: T,
+    pub duration: T,
+    pub spin_out_sideslip: T,
+    pub grip_threshold: T,
+}
+
+impl<T: Real> Model<T> {
+    /// Validate the parameters and derive the model.
+    pub fn new(p: &Params, cfg: &Config) -> Result<Self, ParamError> {
+        p.validate()?;
+        let v = &p.vehicle;
+        let l = v.cg_to_front_m + v.cg_to_rear_m;
+        let hf = 0.5 * v.track_front_m;
+        let hr = 0.5 * v.track_rear_m;
+        let g = G_MPS2;
+        let fz_axle = [
+            v.mass_kg * g * v.cg_to_rear_m / l,
+            v.mass_kg * g * v.cg_to_front_m / l,
+        ];
+        let fz_static = [
+            fz_axle[0] / 2.0,
+            fz_axle[0] / 2.0,
+            fz_axle[1] / 2.0,
+            fz_axle[1] / 2.0,
+        ];
+        let s = &p.suspension;
+        let m_sprung = fz_static.map(|f| (f / g - s.unsprung_mass_kg).max(0.1 * f / g));
+        let m = &p.maneuver;
+        let t = |x: f64| T::from_f64(x);
+        let n_steps = (m.duration_s / p.sim.dt_s).round() as u64;
+        Ok(Model {
+            mass: t(v.mass_kg),
+            yaw_inertia: t(v.yaw_inertia_kgm2),
+            a: t(v.cg_to_front_m),
+            b: t(v.cg_to_rear_m),
+            wheelbase: t(l),
+            cg_height: t(v.cg_height_m),
+            transfer_alpha: t(p.sim.dt_s / (v.load_transfer_lag_s + p.sim.dt_s)),
+            half_track: [t(hf), t(hr)],
+            wx: [
+                v.cg_to_front_m,
+                v.cg_to_front_m,
+                -v.cg_to_rear_m,
+                -v.cg_to_rear_m,
+            ]
+            .map(t),
+            wy: [hf, -hf, hr, -hr].map(t),
+            drag_k: t(0.5 * v.air_density_kgpm3 * v.drag_coefficient * v.frontal_area_m2),
+            drag_height: t(v.drag_height_m),
+            f_roll: t(v.rolling_resistance),
+            sin_grade: t(p.road.grade_rad.sin()),
+            cos_grade: t(p.road.grade_rad.cos()),
+            jw: t(p.tire.wheel_inertia_kgm2),
+            r0: t(p.tire.unloaded_radius_m),
+            c_z: t(p.tire.radius_stiffness_base_npm
+                + p.tire.radius_stiffness_per_pa * p.tire.inflation_pressure_pa),
+            c_alpha: t(p.tire.cornering_stiffness_n_per_rad),
+            exp_shape: t(p.tire.exp_slip_shape),
+            tire_exponential: cfg.tire_model == crate::config::TireModel::Exponential,
+            quarter_car: cfg.vertical == Vertical::QuarterCar,
+            fz_static: fz_static.map(t),
+            m_sprung: m_sprung.map(t),
+            m_unsprung: t(s.unsprung_mass_kg),
+            k_s: t(s.spring_npm),
+            c_s: t(s.damper_nspm),
+            k_t: t(s.tire_stiffness_npm),
+            c_t: t(s.tire_damping_nspm),
+            driveline: DrivelineModel::new(p, cfg.layout.drive),
+            road: RoadModel::new(&cfg.road, p),
+            driver: DriverModel {
+                kind: cfg.maneuver,
+                speed_control: cfg.speed_control,
+                v_hold: t(m.initial_speed_mps),
+                throttle: t(m.throttle),
+                amplitude: t(m.steer_amplitude_rad),
+                rate: t(m.steer_rate_radps),
+                t0: t(m.steer_start_s),
+                dwell: t(m.dwell_s),
+                freq: t(m.sine_frequency_hz),
+                radius: t(m.radius_m),
+                speed_kp: t(m.speed_kp),
+                speed_ki: t(m.speed_ki),
+                yaw_kp: t(m.yaw_kp),
+                yaw_ki: t(m.yaw_ki),
+                slip_limit: t(m.slip_limit),
+                tc_gain: t(m.tc_gain_per_s),
+                wheelbase: t(l),
+            },
+            dt: t(p.sim.dt_s),
+            n_steps,
+            v_floor: t(p.sim.slip_speed_floor_mps),
+            v_roll_floor: t(p.sim.rolling_speed_floor_mps),
+            v0: t(m.initial_speed_mps),
+            v_target: t(m.target_speed_mps),
+            duration: t(n_steps as f64 * p.sim.dt_s),
+            spin_out_sideslip: t(p.metrics.spin_out_sideslip_rad),
+            grip_threshold: t(p.metrics.grip_threshold),
+        })
+    }
+}
+
+/// The integrated state of one variant.
+#[derive(Clone, Copy, Debug)]
+pub struct State<T> {
+    /// Step counter.
+    pub k: u64,
+    /// Body-frame velocities of the CG (m/s) and yaw rate (rad/s).
+    pub vx: T,
+    pub vy: T,
+    pub yaw_rate: T,
+    /// Global pose of the CG.
+    pub x: T,
+    pub y: T,
+    pub heading: T,
+    /// Kinematic (no-slip) path, UAB (37)–(39).
+    pub kx: T,
+    pub ky: T,
+    pub kheading: T,
+    /// Wheel spins (rad/s).
+    pub omega: [T; 4],
+    /// CG accelerations in body axes, low-passed over the load-transfer lag (m/s²).
+    pub ax: T,
+    pub ay: T,
+    /// Quarter-car states per corner: sprung and unsprung displacement (m) and velocity (m/s).
+    pub zs: [T; 4],
+    pub vzs: [T; 4],
+    pub zu: [T; 4],
+    pub vzu: [T; 4],
+    pub drv: DriverState<T>,
+}
+
+impl<T: Real> State<T> {
+    /// At rest or rolling freely straight ahead at the maneuver's initial speed.
+    pub fn initial(m: &Model<T>) -> Self {
+        let zero = T::zero();
+        let v0 = m.v0;
+        // Free rolling at the static loaded radius.
+        let omega = core::array::from_fn(|i| v0 / (m.r0 - m.fz_static[i] / m.c_z));
+        State {
+            k: 0,
+            vx: v0,
+            vy: zero,
+            yaw_rate: zero,
+            x: zero,
+            y: zero,
+            heading: zero,
+            kx: zero,
+            ky: zero,
+            kheading: zero,
+            omega,
+            ax: zero,
+            ay: zero,
+            zs: [zero; 4],
+            vzs: [zero; 4],
+            zu: [zero; 4],
+            vzu: [zero; 4],
+            drv: DriverState {
+                speed_int: zero,
+                yaw_int: zero,
+                traction: T::one(),
+                slip_prev: zero,
+            },
+        }
+    }
+}
+
+/// What one step computed (the forces of the state it started from).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StepOut<T> {
+    pub t: T,
+    pub steer: T,
+    pub tire: [TireOut<T>; 4],
+    /// Longitudinal tire force applied to wheel and body alike: the linearised
+    /// end-of-step value of the implicit update (N).
+    pub fx: [T; 4],
+    pub fz: [T; 4],
+    pub kappa: [T; 4],
+    pub alpha: [T; 4],
+    pub mu: [T; 4],
+    pub motor_torque: T,
+    pub shaft_torque: T,
+    pub motor_speed: T,
+    /// Driveline torque delivered to each wheel, recovered from its spin equation (N·m).
+    pub drive_torque: [T; 4],
+    /// CG accelerations (body axes) and yaw acceleration.
+    pub ax: T,
+    pub ay: T,
+    pub yaw_accel: T,
+    pub lifted: bool,
+}
+
+/// Advance one step of `m.dt`.
+#[inline(always)]
+pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
+    let zero = T::zero();
+    let half = T::from_f64(0.5);
+    let g = T::from_f64(G_MPS2);
+    let dt = m.dt;
+    let t = T::from_f64(s.k as f64) * dt;
+    o.t = t;
+
+    // 1. driver
+    let d = driver(&m.driver, &mut s.drv, t, s.vx, s.yaw_rate, dt);
+    o.steer = d.steer;
+
+    // 2. Ackermann steer angles of the front wheels (UAB (1)–(2)): cot δ_l = cot δ − B/2L.
+    let tan_d = d.steer.tan();
+    let bf = m.half_track[0];
+    let delta_l = (m.wheelbase * tan_d / (m.wheelbase - bf * tan_d)).atan();
+    let delta_r = (m.wheelbase * tan_d / (m.wheelbase + bf * tan_d)).atan();
+    let delta = [delta_l, delta_r, zero, zero];
+
+    // 3. normal loads (UAB (3)–(8), (11))
+    let mg = m.mass * g;
+    let drag = m.drag_k * s.vx * s.vx.abs();
+    let moment = (mg * m.sin_grade + m.mass * s.ax) * m.cg_height + drag * m.drag_height;
+    let fz_front = mg * m.cos_grade * m.b / m.wheelbase - moment / m.wheelbase;
+    let fz_rear = mg * m.cos_grade * m.a / m.wheelbase + moment / m.wheelbase;
+    let py_front = m.mass * m.b / m.wheelbase * s.ay;
+    let py_rear = m.mass * m.a / m.wheelbase * s.ay;
+    let dz_front = py_front * m.cg_height / (m.half_track[0] + m.half_track[0]);
+    let dz_rear = py_rear * m.cg_height / (m.half_track[1] + m.half_track[1]);
+    let fz_qs = [
+        half * fz_front - dz_front,
+        half * fz_front + dz_front,
+        half * fz_rear - dz_rear,
+        half * fz_rear + dz_rear,
+    ];
+    let (sin_h, cos_h) = (s.heading.sin(), s.heading.cos());
+    let mut lifted = false;
+    let mut q = [zero; 4];
+    let mut qdot = [zero; 4];
+    let mut gx = [zero; 4];
+    let mut gy = [zero; 4];
+    for i in 0..4 {
+        gx[i] = s.x + m.wx[i] * cos_h - m.wy[i] * sin_h;
+        gy[i] = s.y + m.wx[i] * sin_h + m.wy[i] * cos_h;
+        let mut fz = fz_qs[i];
+        if m.quarter_car {
+            let (qi, dq) = m.road.height_at(gx[i]);
+            // Global X velocity of the wheel centre.
+            let vwx = (s.vx - s.yaw_rate * m.wy[i]) * cos_h - (s.vy + s.yaw_rate * m.wx[i]) * sin_h;
+            q[i] = qi;
+            qdot[i] = dq * vwx;
+            fz += m.k_t * (qi - s.zu[i]) + m.c_t * (qdot[i] - s.vzu[i]);
+        }
+        lifted = lifted || fz <= zero;
+        o.fz[i] = fz.max(zero);
+    }
+    o.lifted = lifted;
+
+    // 4–6. radii, wheel-centre velocities, slips, friction, tire forces
+    let mut tau = [zero; 4];
+    let mut damping = [zero; 4];
+    let mut radius = [zero; 4];
+    let mut rolling = [zero; 4];
+    let mut slip_max = zero;
+    for i in 0..4 {
+        let fz = o.fz[i];
+        let r = (m.r0 - fz / m.c_z).max(half * m.r0);
+        let vxw = s.vx - s.yaw_rate * m.wy[i];
+        let vyw = s.vy + s.yaw_rate * m.wx[i];
+        let (sd, cd) = (delta[i].sin(), delta[i].cos());
+        let v_long = vxw * cd + vyw * sd;
+        let v_lat = -vxw * sd + vyw * cd;
+        let den = v_long.abs().max(m.v_floor);
+        let kappa = (s.omega[i] * r - v_long) / den;
+        let alpha = -(v_lat / den).atan();
+        let (sc, scale) = m.road.surface_at(gx[i], gy[i], i % 2 == 0);
+        let mu = sc.d * scale;
+        let tin = TireIn {
+            kappa,
+            alpha,
+            fz,
+            mu,
+            b: sc.b,
+            c: sc.c,
+            e: sc.e,
+            c_alpha: m.c_alpha,
+            exp_shape: m.exp_shape,
+        };
+        let tf = if m.tire_exponential {
+            tire_forces_exp(&tin)
+        } else {
+            tire_forces_mf(&tin)
+        };
+        // Rolling resistance R_f = f R_z (UAB (12)) opposing the wheel's travel.
+        rolling[i] = m.f_roll * fz * (v_long / v_long.abs().max(m.v_roll_floor));
+        radius[i] = r;
+        tau[i] = -r * tf.fx;
+        // −∂τ/∂ω = r (∂F_x/∂κ)(r/den); only the stabilising part is implicit.
+        damping[i] = (r * r * tf.dfx_dkappa / den).max(zero);
+        slip_max = slip_max.max(kappa);
+        o.tire[i] = tf;
+        o.kappa[i] = kappa;
+        o.alpha[i] = alpha;
+        o.mu[i] = mu;
+    }
+    s.drv.slip_prev = slip_max;
+
+    // 7. motor and implicit wheel-spin update
+    let omega_m = m.driveline.motor_speed(&s.omega);
+    let (tm, shaft) = motor_torque(&m.driveline, d.command, omega_m);
+    let dw = solve_wheel_spin(&m.driveline, m.jw, dt, shaft, &tau, &damping);
+    let mut fx_body = zero;
+    let mut fy_body = zero;
+    let mut mz = zero;
+    for i in 0..4 {
+        // Recover the delivered driveline torque from the wheel's own equation:
+        // J_w Δω/dt = T_drive + τ − k Δω.
+        o.drive_torque[i] = m.jw * dw[i] / dt - tau[i] + damping[i] * dw[i];
+        s.omega[i] += dw[i];
+        // The body feels the same (linearised end-of-step) tire force as the
+        // wheel, so momentum passes between them without loss.
+        let cap = o.mu[i] * o.fz[i];
+        let fx = (o.tire[i].fx + damping[i] * dw[i] / radius[i]).clamp(-cap, cap);
+        o.fx[i] = fx;
+        let fxw = fx - rolling[i];
+        let (sd, cd) = (delta[i].sin(), delta[i].cos());
+        let fxb = fxw * cd - o.tire[i].fy * sd;
+        let fyb = fxw * sd + o.tire[i].fy * cd;
+        fx_body += fxb;
+        fy_body += fyb;
+        mz += m.wx[i] * fyb - m.wy[i] * fxb;
+    }
+    o.motor_torque = tm;
+    o.shaft_torque = shaft;
+    o.motor_speed = omega_m;
+
+    // 8. body (UAB (17)–(19)) and paths (UAB (37)–(42))
+    let ax = (fx_body - drag - mg * m.sin_grade) / m.mass;
+    let ay = fy_body / m.mass;
+    let yaw_acc = mz / m.yaw_inertia;
+    let dvx = ax + s.yaw_rate * s.vy;
+    let dvy = ay - s.yaw_rate * s.vx;
+    s.vx += dvx * dt;
+    s.vy += dvy * dt;
+    s.yaw_rate += yaw_acc * dt;
+    s.ax += m.transfer_alpha * (ax - s.ax);
+    s.ay += m.transfer_alpha * (ay - s.ay);
+    o.ax = ax;
+    o.ay = ay;
+    o.yaw_accel = yaw_acc;
+    s.heading += s.yaw_rate * dt;
+    let (sin_h, cos_h) = (s.heading.sin(), s.heading.cos());
+    s.x += (s.vx * cos_h - s.vy * sin_h) * dt;
+    s.y += (s.vx * sin_h + s.vy * cos_h) * dt;
+    // Kinematic path: β = atan(b tan δ / L), speed v_x / cos β.
+    let beta_k = (m.b * tan_d / m.wheelbase).atan();
+    let vk = s.vx / beta_k.cos();
+    s.kheading += s.vx * tan_d / m.wheelbase * dt;
+    s.kx += vk * (s.kheading + beta_k).cos() * dt;
+    s.ky += vk * (s.kheading + beta_k).sin() * dt;
+
+    // Quarter cars (UAB (9)–(10)), semi-implicit Euler.
+    if m.quarter_car {
+        for i in 0..4 {
+            let fs = m.k_s * (s.zu[i] - s.zs[i]) + m.c_s * (s.vzu[i] - s.vzs[i]);
+            let ft = m.k_t * (q[i] - s.zu[i]) + m.c_t * (qdot[i] - s.vzu[i]);
+            s.vzs[i] += fs / m.m_sprung[i] * dt;
+            s.vzu[i] += (ft - fs) / m.m_unsprung * dt;
+            s.zs[i] += s.vzs[i] * dt;
+            s.zu[i] += s.vzu[i] * dt;
+        }
+    }
+    s.k += 1;
+}
+
+/// Outcome of one variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Status {
+    /// Ran to the end.
+    Ok,
+    /// A state became non-finite or left its physical bounds; metrics are NaN.
+    Diverged,
+    /// Parameters rejected before simulating; metrics are NaN.
+    Invalid,
+}
+
+impl Status {
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Diverged => "diverged",
+            Status::Invalid => "invalid",
+        }
+    }
+}
+
+/// Result of one variant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VariantResult {
+    pub status: Status,
+    /// Indexed by [`Metric`]; see [`crate::METRICS`].
+    pub metrics: [f64; N_METRICS],
+    /// Why the variant is invalid or where it diverged.
+    pub message: Option<String>,
+    /// Steps actually integrated.
+    pub steps: u64,
+    pub trace: Option<Trace>,
+}
+
+impl VariantResult {
+    /// One metric.
+    pub fn get(&self, m: Metric) -> f64 {
+        self.metrics[m as usize]
+    }
+    fn failed(status: Status, message: String, steps: u64) -> Self {
+        VariantResult {
+            status,
+            metrics: [f64::NAN; N_METRICS],
+            message: Some(message),
+            steps,
+            trace: None,
+        }
+    }
+}
+
+/// Options that do not change the physics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Record a trace row every this many steps (None: no trace).
+    pub trace_decimation: Option<u32>,
+}
+
+/// States leaving these bounds are reported as divergence.
+const MAX_SPEED_MPS: f64 = 200.0;
+const MAX_WHEEL_SPEED_RADPS: f64 = 5000.0;
+
+/// Simulate one variant from its parameters and configuration.
+pub fn simulate<T: Real>(p: &Params, cfg: &Config, opts: &RunOptions) -> VariantResult {
+    let m = match Model::<T>::new(p, cfg) {
+        Ok(m) => m,
+        Err(e) => return VariantResult::failed(Status::Invalid, e.to_string(), 0),
+    };
+    run(&m, opts)
+}
+
+/// Run a derived model to its end.
+pub fn run<T: Real>(m: &Model<T>, opts: &RunOptions) -> VariantResult {
+    let mut s = State::initial(m);
+    let mut o = StepOut::default();
+    let mut acc = Accumulator::new(m);
+    let mut trace = opts.trace_decimation.map(|dec| {
+        let dec = dec.max(1);
+        Trace {
+            decimation: dec,
+            data: Vec::with_capacity(((m.n_steps / dec as u64) as usize + 2) * N_CHANNELS),
+        }
+    });
+    let vmax = T::from_f64(MAX_SPEED_MPS);
+    let wmax = T::from_f64(MAX_WHEEL_SPEED_RADPS);
+    for k in 0..m.n_steps {
+        step(m, &mut s, &mut o);
+        let bad = !(s.vx.is_finite() && s.vy.is_finite() && s.yaw_rate.is_finite())
+            || s.vx.abs() > vmax
+            || s.vy.abs() > vmax
+            || s.omega.iter().any(|w| !w.is_finite() || w.abs() > wmax);
+        if bad {
+            return VariantResult::failed(
+                Status::Diverged,
+                format!("state left its bounds at t = {:.4} s", o.t.to_f64()),
+                k + 1,
+            );
+        }
+        acc.update(m, &s, &o);
+        if let Some(tr) = trace.as_mut() {
+            if k % tr.decimation as u64 == 0 || k + 1 == m.n_steps {
+                record(&mut tr.data, &s, &o);
+            }
+        }
+    }
+    VariantResult {
+        status: Status::Ok,
+        metrics: acc.finish(m, &s, &o),
+        message: None,
+        steps: m.n_steps,
+        trace,
+    }
+}
+
+fn record<T: Real>(data: &mut Vec<f64>, s: &State<T>, o: &StepOut<T>) {
+    let mut row = [0.0; N_CHANNELS];
+    let f = |x: T| x.to_f64();
+    row[Channel::Time as usize] = f(o.t); // time at the start of the step
+    row[Channel::X as usize] = f(s.x);
+    row[Channel::Y as usize] = f(s.y);
+    row[Channel::Heading as usize] = f(s.heading);
+    row[Channel::Vx as usize] = f(s.vx);
+    row[Channel::Vy as usize] = f(s.vy);
+    row[Channel::YawRate as usize] = f(s.yaw_rate);
+    row[Channel::Ax as usize] = f(o.ax);
+    row[Channel::Ay as usize] = f(o.ay);
+    row[Channel::Steer as usize] = f(o.steer);
+    row[Channel::Sideslip as usize] = sideslip(s).to_degrees();
+    row[Channel::MotorTorque as usize] = f(o.motor_torque);
+    row[Channel::MotorSpeed as usize] = f(o.motor_speed);
+    row[Channel::ShaftTorque as usize] = f(o.shaft_torque);
+    row[Channel::KinX as usize] = f(s.kx);
+    row[Channel::KinY as usize] = f(s.ky);
+    for i in 0..4 {
+        row[Channel::OmegaFl as usize + i] = f(s.omega[i]);
+        row[Channel::FxFl as usize + i] = f(o.fx[i]);
+        row[Channel::FyFl as usize + i] = f(o.tire[i].fy);
+        row[Channel::FzFl as usize + i] = f(o.fz[i]);
+        row[Channel::SlipFl as usize + i] = f(o.kappa[i]);
+        row[Channel::AlphaFl as usize + i] = f(o.alpha[i]);
+        row[Channel::MuFl as usize + i] = f(o.mu[i]);
+        row[Channel::GripFl as usize + i] = f(o.tire[i].grip);
+        row[Channel::DriveFl as usize + i] = f(o.drive_torque[i]);
+    }
+    data.extend_from_slice(&row);
+}
+
+/// Body sideslip β = atan2(v_y, v_x) in rad, 0 below 1 m/s.
+fn sideslip<T: Real>(s: &State<T>) -> f64 {
+    let (vx, vy) = (s.vx.to_f64(), s.vy.to_f64());
+    if vx.hypot(vy) > 1.0 {
+        vy.atan2(vx)
+    } else {
+        0.0
+    }
+}
+
+/// Running reductions of the metrics (kernel `metrics`).
+struct Accumulator {
+    m: [f64; N_METRICS],
+}
+
+impl Accumulator {
+    fn new<T: Real>(_m: &Model<T>) -> Self {
+        let mut a = [0.0; N_METRICS];
+        a[Metric::TimeToSpeed as usize] = f64::NAN;
+        Accumulator { m: a }
+    }
+
+    #[inline(always)]
+    fn peak(&mut self, k: Metric, v: f64) {
+        let slot = &mut self.m[k as usize];
+        if v > *slot {
+            *slot = v;
+        }
+    }
+
+    #[inline(always)]
+    fn update<T: Real>(&mut self, m: &Model<T>, s: &State<T>, o: &StepOut<T>) {
+        let dt = m.dt.to_f64();
+        let t_end = o.t.to_f64() + dt;
+        let speed = s.vx.to_f64().hypot(s.vy.to_f64());
+        self.m[Metric::Distance as usize] += speed * dt;
+        if self.m[Metric::TimeToSpeed as usize].is_nan() && speed >= m.v_target.to_f64() {
+            self.m[Metric::TimeToSpeed as usize] = t_end;
+        }
+        self.peak(Metric::PeakLongAccel, o.ax.to_f64());
+        let mut traction = 0.0;
+        let mut grip = 0.0f64;
+        let mut slip = 0.0f64;
+        for i in 0..4 {
+            traction += o.fx[i].to_f64();
+            if o.fz[i] > T::zero() {
+                grip = grip.max(o.tire[i].grip.to_f64());
+            }
+            slip = slip.max(o.kappa[i].to_f64().abs());
+        }
+        self.peak(Metric::PeakTraction, traction);
+        let beta = sideslip(s);
+        self.peak(Metric::PeakSideslip, beta.abs().to_degrees());
+        self.peak(Metric::PeakYawRate, s.yaw_rate.to_f64().abs());
+        self.peak(Metric::PeakYawAccel, o.yaw_accel.to_f64().abs());
+        self.peak(Metric::PeakLatAccel, o.ay.to_f64().abs());
+        self.peak(Metric::PeakGripUtilization, grip);
+        if grip > m.grip_threshold.to_f64() {
+            self.m[Metric::TimeGripAboveThreshold as usize] += dt;
+        }
+        self.peak(Metric::PeakWheelSlip, slip);
+        if o.lifted {
+            self.m[Metric::LiftOff as usize] = 1.0;
+            self.m[Metric::LiftOffTime as usize] += dt;
+        }
+        if speed > 3.0 && beta.abs() > m.spin_out_sideslip.to_f64() {
+            self.m[Metric::SpinOut as usize] = 1.0;
+        }
+        let dev = (s.x.to_f64() - s.kx.to_f64()).hypot(s.y.to_f64() - s.ky.to_f64());
+        self.peak(Metric::MaxPathDeviation, dev);
+        self.peak(Metric::PeakSteer, o.steer.to_f64().abs());
+        let p_motor = o.motor_torque.to_f64() * o.motor_speed.to_f64();
+        self.m[Metric::MotorWork as usize] += p_motor * dt;
+        self.peak(Metric::PeakMotorPower, p_motor);
+    }
+
+    fn finish<T: Real>(mut self, m: &Model<T>, s: &State<T>, o: &StepOut<T>) -> [f64; N_METRICS] {
+        let speed = s.vx.to_f64().hypot(s.vy.to_f64());
+        let mut set = |k: Metric, v: f64| self.m[k as usize] = v;
+        set(Metric::FinalSpeed, speed);
+        set(
+            Metric::AvgAccel,
+            (speed - m.v0.to_f64()) / m.duration.to_f64(),
+        );
+        set(
+            Metric::FinalPathDeviation,
+            (s.x.to_f64() - s.kx.to_f64()).hypot(s.y.to_f64() - s.ky.to_f64()),
+        );
+        set(Metric::FinalX, s.x.to_f64());
+        set(Metric::FinalY, s.y.to_f64());
+        set(Metric::FinalHeading, s.heading.to_f64());
+        set(Metric::FinalYawRate, s.yaw_rate.to_f64());
+        set(Metric::FinalSteer, o.steer.to_f64());
+        set(Metric::FinalLatAccel, o.ay.to_f64());
+        self.m
+    }
+}

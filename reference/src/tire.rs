@@ -1,0 +1,173 @@
+//! Tire forces: seed 002's simplified magic formula (eq. (11)) or the UAB
+//! exponential slip law (30), combined by the friction ellipse.
+//!
+//! Kernel name: `tire_forces` (shaders/tire_forces.wgsl mirrors this file).
+
+use crate::real::Real;
+
+/// Magic-formula shape function y = sin(C·atan(Bx − E(Bx − atan Bx))) and its
+/// derivative dy/dx; the peak factor D is applied by the caller.
+#[inline(always)]
+pub fn magic_formula<T: Real>(x: T, b: T, c: T, e: T) -> (T, T) {
+    let bx = b * x;
+    let atan_bx = bx.atan();
+    let phi = bx - e * (bx - atan_bx);
+    let ang = c * phi.atan();
+    let y = ang.sin();
+    // d phi/dx = B − E(B − B/(1 + (Bx)²))
+    let one = T::one();
+    let dphi = b - e * (b - b / (one + bx * bx));
+    let dy = ang.cos() * c / (one + phi * phi) * dphi;
+    (y, dy)
+}
+
+/// Pure-slip inputs of one tire.
+#[derive(Clone, Copy, Debug)]
+pub struct TireIn<T> {
+    /// Longitudinal slip ratio κ (−).
+    pub kappa: T,
+    /// Slip angle α (rad), positive gives a force to the left of the wheel.
+    pub alpha: T,
+    /// Normal load F_z (N), ≥ 0.
+    pub fz: T,
+    /// Peak friction coefficient μ_p (the surface's D times the road's friction scale).
+    pub mu: T,
+    /// Surface B, C, E.
+    pub b: T,
+    pub c: T,
+    pub e: T,
+    /// Cornering stiffness k_y (N/rad).
+    pub c_alpha: T,
+    /// UAB exponential shape A (−).
+    pub exp_shape: T,
+}
+
+/// Combined-slip forces of one tire in the wheel frame.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TireOut<T> {
+    /// Longitudinal (circumferential) force R_x (N).
+    pub fx: T,
+    /// Lateral force R_y (N).
+    pub fy: T,
+    /// ∂F_x/∂κ at the current point, for the implicit wheel-spin update (N).
+    pub dfx_dkappa: T,
+    /// Gripping utilisation factor K = √(F_x² + F_y²)/(μ_p F_z), UAB (43).
+    pub grip: T,
+}
+
+/// Minimum load used inside the lateral stiffness factor, so B_y stays finite at lift-off.
+const FZ_FLOOR_N: f64 = 1.0;
+
+/// Tire forces with the magic formula of seed 002 (longitudinal and lateral),
+/// lateral B chosen so that the slope at zero slip equals the cornering stiffness.
+#[inline(always)]
+pub fn tire_forces_mf<T: Real>(i: &TireIn<T>) -> TireOut<T> {
+    let fz_safe = i.fz.max(T::from_f64(FZ_FLOOR_N));
+    let mu_fz = i.mu * i.fz;
+    let (yx, dyx) = magic_formula(i.kappa, i.b, i.c, i.e);
+    let fx0 = mu_fz * yx;
+    let dfx0 = mu_fz * dyx;
+    // Lateral: slope C·D·B_y·F_z = k_y  ⇒  B_y = k_y / (C μ F_z).
+    let mu_safe = i.mu.max(T::from_f64(1e-6));
+    let by = i.c_alpha / (i.c * mu_safe * fz_safe);
+    let (yy, _) = magic_formula(i.alpha, by, i.c, i.e);
+    let fy0 = mu_fz * yy;
+    combine(fx0, fy0, dfx0, mu_fz)
+}
+
+/// Tire forces with the UAB exponential slip law (30) and a linear lateral law
+/// (20) saturated smoothly at μ_p F_z.
+#[inline(always)]
+pub fn tire_forces_exp<T: Real>(i: &TireIn<T>) -> TireOut<T> {
+    let mu_fz = i.mu * i.fz;
+    let one = T::one();
+    let ek = (-(i.exp_shape * i.kappa.abs())).exp();
+    let fx0 = mu_fz * (one - ek) * i.kappa.sign();
+    let dfx0 = mu_fz * i.exp_shape * ek;
+    // F_y = μF_z·tanh(k_y α / (μ F_z)): slope k_y at zero, saturating at μ F_z.
+    let cap = mu_fz.max(T::from_f64(1e-9));
+    let x = i.c_alpha * i.alpha / cap;
+    let x2 = (x + x).clamp(T::from_f64(-60.0), T::from_f64(60.0));
+    let tanh = one - (one + one) / (x2.exp() + one);
+    let fy0 = mu_fz * tanh;
+    combine(fx0, fy0, dfx0, mu_fz)
+}
+
+/// Friction ellipse: scale both pure-slip forces so that the resultant never
+/// exceeds μ_p F_z.
+#[inline(always)]
+fn combine<T: Real>(fx0: T, fy0: T, dfx0: T, mu_fz: T) -> TireOut<T> {
+    let cap = mu_fz.max(T::from_f64(1e-9));
+    let s = (fx0 * fx0 + fy0 * fy0).sqrt() / cap;
+    let scale = T::one() / s.max(T::one());
+    let fx = fx0 * scale;
+    let fy = fy0 * scale;
+    TireOut {
+        fx,
+        fy,
+        dfx_dkappa: dfx0 * scale,
+        grip: T::select(mu_fz > T::from_f64(1e-9), s.min(T::one()), T::zero()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn input(kappa: f64, alpha: f64) -> TireIn<f64> {
+        TireIn {
+            kappa,
+            alpha,
+            fz: 4000.0,
+            mu: 1.0,
+            b: 10.0,
+            c: 1.9,
+            e: 0.97,
+            c_alpha: 90000.0,
+            exp_shape: 20.0,
+        }
+    }
+
+    #[test]
+    fn magic_formula_derivative_matches_finite_difference() {
+        for &x in &[-0.5, -0.1, 0.0, 0.03, 0.1, 0.3, 1.0] {
+            let (_, d) = magic_formula(x, 10.0, 1.9, 0.97);
+            let h = 1e-6;
+            let fd = (magic_formula(x + h, 10.0, 1.9, 0.97).0
+                - magic_formula(x - h, 10.0, 1.9, 0.97).0)
+                / (2.0 * h);
+            assert!((d - fd).abs() < 1e-5, "x={x}: {d} vs {fd}");
+        }
+    }
+
+    #[test]
+    fn lateral_slope_is_the_cornering_stiffness() {
+        for f in [tire_forces_mf::<f64>, tire_forces_exp::<f64>] {
+            let a = 1e-5;
+            let slope = f(&input(0.0, a)).fy / a;
+            assert!((slope / 90000.0 - 1.0).abs() < 1e-4, "slope {slope}");
+        }
+    }
+
+    #[test]
+    fn resultant_never_exceeds_friction() {
+        for f in [tire_forces_mf::<f64>, tire_forces_exp::<f64>] {
+            for &k in &[-1.0, -0.2, 0.0, 0.05, 0.12, 0.5, 2.0] {
+                for &a in &[-0.5, -0.05, 0.0, 0.02, 0.2, 1.0] {
+                    let o = f(&input(k, a));
+                    let r = (o.fx * o.fx + o.fy * o.fy).sqrt();
+                    assert!(r <= 4000.0 * (1.0 + 1e-12), "k={k} a={a}: {r}");
+                    assert!(o.grip <= 1.0 + 1e-12);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn dry_peak_is_mu_fz() {
+        let peak = (0..2000)
+            .map(|i| tire_forces_mf(&input(i as f64 * 5e-4, 0.0)).fx)
+            .fold(0.0, f64::max);
+        assert!((peak / 4000.0 - 1.0).abs() < 1e-3, "{peak}");
+    }
+}
