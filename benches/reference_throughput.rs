@@ -1,1 +1,72 @@
-fn main() {}
+//! CPU reference throughput in variant-steps per second.
+//!
+//! `cargo bench --bench reference_throughput [-- --quick]`
+//!
+//! For each maneuver (10 s launch, fishhook; dt = 1 ms) and variant count
+//! (10³, 10⁴, 10⁵) it runs the f64 reference on 1 and 2 threads and prints the
+//! median rate of a few repetitions. At 10⁵ variants the maneuver is cut to
+//! 1 s (10⁸ variant-steps per repetition), which changes nothing per step.
+//! A custom harness: criterion's ≥10 samples per point would need minutes per
+//! point at these sizes on 2 cores.
+
+use std::time::Instant;
+
+use diffsweep_reference::*;
+
+fn variants(kind: ManeuverKind, n: usize, duration_s: f64) -> Vec<Variant> {
+    let base = preset("suv").unwrap();
+    (0..n)
+        .map(|i| {
+            let mut p = base;
+            // Spread the parameters a little so the work is not identical.
+            p.vehicle.mass_kg = 1900.0 + (i % 97) as f64 * 3.0;
+            p.tire.cornering_stiffness_n_per_rad = 80000.0 + (i % 89) as f64 * 200.0;
+            p.maneuver.duration_s = duration_s;
+            if kind != ManeuverKind::Launch {
+                p.maneuver.initial_speed_mps = 80.0 / 3.6;
+                p.maneuver.steer_start_s = 0.2;
+            }
+            Variant {
+                params: p,
+                config: Config::for_maneuver(kind),
+                options: RunOptions::default(),
+            }
+        })
+        .collect()
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let counts: &[usize] = if quick { &[1000] } else { &[1000, 10_000, 100_000] };
+    println!("maneuver   variants threads  steps/variant  variant-steps/s (median)   per thread");
+    for kind in [ManeuverKind::Launch, ManeuverKind::Fishhook] {
+        for &n in counts {
+            let duration = if n >= 100_000 { 1.0 } else { 10.0 };
+            let vs = variants(kind, n, duration);
+            let steps = (duration / 1e-3).round() as u64;
+            for threads in [1usize, 2] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let reps = if n >= 10_000 { 1 } else { 3 };
+                let mut rates = vec![];
+                for _ in 0..reps {
+                    let t0 = Instant::now();
+                    let r = pool.install(|| simulate_batch(&vs));
+                    let el = t0.elapsed().as_secs_f64();
+                    assert!(r.iter().all(|x| x.status == Status::Ok));
+                    rates.push((n as u64 * steps) as f64 / el);
+                }
+                rates.sort_by(f64::total_cmp);
+                let med = rates[rates.len() / 2];
+                println!(
+                    "{:<10} {:>8} {:>7} {:>14} {:>20.3e}   {:>12.3e}",
+                    kind.name(),
+                    n,
+                    threads,
+                    steps,
+                    med,
+                    med / threads as f64
+                );
+            }
+        }
+    }
+}

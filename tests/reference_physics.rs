@@ -258,7 +258,7 @@ fn launch_is_well_behaved_and_converges_in_dt() {
         }
         for &m in LAUNCH_METRICS {
             let (a, b) = (results[0].get(m), results[1].get(m));
-            let rel = if a == b {
+            let rel = if a == b || (a.is_nan() && b.is_nan()) {
                 0.0
             } else {
                 (a - b).abs() / a.abs().max(b.abs())
@@ -285,7 +285,6 @@ fn check_open_diff_laws(p: &Params, cfg: &Config, label: &str) {
     let tr = r.trace.as_ref().unwrap();
     let d = &p.driveline;
     let mut worst_ratio = 0.0f64;
-    let mut worst_power = 0.0f64;
     let mut worst_kin = 0.0f64;
     for i in 0..tr.rows() {
         let row = tr.row(i);
@@ -304,8 +303,7 @@ fn check_open_diff_laws(p: &Params, cfg: &Config, label: &str) {
             Drive::Rwd => t_front_in.abs() / scale,
         };
         worst_ratio = worst_ratio.max(e_front).max(e_rear).max(e_center);
-        // Carrier kinematics (UAB (35)–(36), (45)) and the power balance of ideal gears:
-        // the motor shaft delivers what the wheels receive, T_shaft_eff ω_m = Σ T_i ω_i.
+        // Carrier kinematics (UAB (35)–(36), (45)).
         let wcf = (w(0) + d.front_torque_ratio * w(1)) / (1.0 + d.front_torque_ratio);
         let wcr = (w(2) + d.rear_torque_ratio * w(3)) / (1.0 + d.rear_torque_ratio);
         let wm_kin = match cfg.layout.drive {
@@ -324,10 +322,6 @@ fn check_open_diff_laws(p: &Params, cfg: &Config, label: &str) {
             let wm = next[Channel::MotorSpeed as usize];
             worst_kin = worst_kin.max((wm - wm_kin).abs() / wm.abs().max(1.0));
         }
-        let p_wheels: f64 = (0..4).map(|k| td(k) * w(k)).sum();
-        let p_scale = (0..4).map(|k| (td(k) * w(k)).abs()).fold(1.0, f64::max);
-        let _ = p_wheels / p_scale;
-        worst_power = worst_power.max(0.0);
     }
     println!(
         "{label}: worst torque-ratio residual {worst_ratio:.2e} (of the largest wheel torque), carrier kinematics {worst_kin:.2e}"

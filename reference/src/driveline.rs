@@ -140,6 +140,32 @@ pub fn solve_wheel_spin<T: Real>(
     solve4(a, b)
 }
 
+/// Newton correction δ of a wheel-spin update Δω, with τ and its stabilising
+/// derivative re-evaluated at ω + Δω:
+/// (M + dt·K) δ = dt (c T_shaft + τ) − M Δω, M = diag(J_w) + J_m c cᵀ.
+#[inline(always)]
+pub fn newton_correction<T: Real>(
+    d: &DrivelineModel<T>,
+    jw: T,
+    dt: T,
+    shaft_torque: T,
+    tau: &[T; 4],
+    damping: &[T; 4],
+    dw: &[T; 4],
+) -> [T; 4] {
+    let c_dw = d.c[0] * dw[0] + d.c[1] * dw[1] + d.c[2] * dw[2] + d.c[3] * dw[3];
+    let mut a = [[T::zero(); 4]; 4];
+    let mut b = [T::zero(); 4];
+    for i in 0..4 {
+        for j in 0..4 {
+            a[i][j] = d.jm * d.c[i] * d.c[j];
+        }
+        a[i][i] += jw + dt * damping[i];
+        b[i] = dt * (d.c[i] * shaft_torque + tau[i]) - (jw * dw[i] + d.jm * d.c[i] * c_dw);
+    }
+    solve4(a, b)
+}
+
 /// Solve a symmetric positive-definite 4×4 system by Gaussian elimination
 /// (no pivoting needed for SPD matrices).
 #[inline(always)]

@@ -12,6 +12,7 @@ pub struct DriverModel<T> {
     pub speed_control: SpeedControl,
     pub v_hold: T,
     pub throttle: T,
+    pub pedal_rise: T,
     pub amplitude: T,
     pub rate: T,
     pub t0: T,
@@ -22,10 +23,6 @@ pub struct DriverModel<T> {
     pub speed_ki: T,
     pub yaw_kp: T,
     pub yaw_ki: T,
-    /// Target slip of the traction control (0 = off).
-    pub slip_limit: T,
-    /// Integral gain of the traction control (1/s).
-    pub tc_gain: T,
     /// Wheelbase (for the steady-turn feed-forward L/R).
     pub wheelbase: T,
 }
@@ -37,10 +34,6 @@ pub struct DriverState<T> {
     pub speed_int: T,
     /// Integral of the yaw-rate error (rad).
     pub yaw_int: T,
-    /// Traction-control factor in [0, 1] applied to positive motor commands.
-    pub traction: T,
-    /// Largest wheel slip of the previous step (the traction control's input).
-    pub slip_prev: T,
 }
 
 /// What the driver commands this step.
@@ -140,7 +133,7 @@ pub fn driver<T: Real>(
         steer_profile(d, t)
     };
     let command = match d.speed_control {
-        SpeedControl::Throttle => d.throttle,
+        SpeedControl::Throttle => d.throttle * (t / d.pedal_rise.max(T::from_f64(1e-9))).min(one),
         SpeedControl::Release => T::zero(),
         SpeedControl::Hold => {
             let err = d.v_hold - vx;
@@ -153,15 +146,6 @@ pub fn driver<T: Real>(
             }
             u.clamp(-one, one)
         }
-    };
-    // Traction control: an integral controller on the largest wheel slip of the
-    // previous step scales positive commands so that slip settles at the limit.
-    let command = if d.slip_limit > T::zero() {
-        let err = (d.slip_limit - s.slip_prev) / d.slip_limit;
-        s.traction = (s.traction + d.tc_gain * err.min(one) * dt).clamp(T::zero(), one);
-        T::select(command > T::zero(), command * s.traction, command)
-    } else {
-        command
     };
     DriverOut { steer, command }
 }

@@ -17,6 +17,10 @@
 //! assert!(r.get(Metric::FinalSpeed) > 20.0);
 //! ```
 
+// Index loops over the four wheels mirror the WGSL kernels line by line (WGSL
+// has no iterators), so the two can be read side by side.
+#![allow(clippy::needless_range_loop)]
+
 pub mod batch;
 pub mod config;
 pub mod driveline;

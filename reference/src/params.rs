@@ -193,6 +193,8 @@ params! {
         duration_s: "s" = 10.0, [0.001, 20000.0];
         /// Throttle (fraction of the motor envelope) for open-throttle maneuvers.
         throttle: "-" = 1.0, [0.0, 1.0];
+        /// Time over which the driver presses the accelerator from 0 to `throttle` (open-throttle maneuvers).
+        pedal_rise_s: "s" = 0.2, [0.0, 100.0];
         /// Road-wheel steer amplitude (driver angle δ, before Ackermann).
         steer_amplitude_rad: "rad" = 0.1, [-0.7, 0.7];
         /// Road-wheel steer rate for ramps.
@@ -209,10 +211,11 @@ params! {
         speed_kp: "1/(m/s)" = 0.6, [0.0, 1000.0];
         /// Integral gain of the speed-hold controller.
         speed_ki: "1/m" = 0.3, [0.0, 1000.0];
-        /// Wheel slip the driver's traction control holds at most (0 disables it; seed 002 ran without).
+        /// Traction control: positive drive torque is cut to what keeps every wheel's slip at or below
+        /// this (an ideal slip limiter; 0 disables it, as seed 002 ran).
         slip_limit: "-" = 0.12, [0.0, 10.0];
-        /// Integral gain of the traction control: rate of throttle reduction per unit relative slip excess.
-        tc_gain_per_s: "1/s" = 30.0, [0.0, 10000.0];
+        /// Time in which the traction control may restore the full motor torque after a cut.
+        tc_recovery_s: "s" = 0.1, [0.001, 100.0];
         /// Proportional gain of the steady-turn yaw-rate controller (rad of steer per rad/s of error).
         yaw_kp: "s" = 0.05, [0.0, 100.0];
         /// Integral gain of the steady-turn yaw-rate controller (rad of steer per rad of accumulated error).
@@ -224,6 +227,8 @@ params! {
         dt_s: "s" = 0.001, [1.0e-5, 0.01];
         /// Speed floor in the slip denominators, so slip stays defined from standstill.
         slip_speed_floor_mps: "m/s" = 0.5, [0.01, 10.0];
+        /// Newton iterations of the implicit wheel-spin update after the first, linearised one (integer).
+        newton_iterations: "-" = 2.0, [0.0, 8.0];
         /// Speed floor of the brake/rolling-resistance sign regularisation.
         rolling_speed_floor_mps: "m/s" = 0.2, [0.001, 10.0];
     }

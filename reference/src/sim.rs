@@ -16,13 +16,13 @@
 //! 9. metrics.
 
 use crate::config::{Config, Vertical};
-use crate::driveline::{motor_torque, solve_wheel_spin, DrivelineModel};
+use crate::driveline::{motor_torque, newton_correction, solve_wheel_spin, DrivelineModel};
 use crate::driver::{driver, DriverModel, DriverState};
 use crate::metrics::{Metric, N_METRICS};
 use crate::params::{ParamError, Params};
 use crate::real::Real;
 use crate::road::RoadModel;
-use crate::tire::{tire_forces_exp, tire_forces_mf, TireIn, TireOut};
+use crate::tire::{combine, long_force, tire_forces, TireIn, TireOut};
 use crate::trace::{Channel, Trace, N_CHANNELS};
 use crate::G_MPS2;
 
@@ -70,6 +70,12 @@ pub struct Model<T> {
     pub driver: DriverModel<T>,
     pub dt: T,
     pub n_steps: u64,
+    /// Newton iterations of the wheel-spin update after the linearised one.
+    pub newton_iterations: u32,
+    /// Traction-control slip limit (0 = off).
+    pub slip_limit: T,
+    /// Rate at which the traction control may restore shaft torque (N·m/s).
+    pub tc_rate: T,
     pub v_floor: T,
     pub v_roll_floor: T,
     pub v0: T,
@@ -147,6 +153,7 @@ impl<T: Real> Model<T> {
                 speed_control: cfg.speed_control,
                 v_hold: t(m.initial_speed_mps),
                 throttle: t(m.throttle),
+                pedal_rise: t(m.pedal_rise_s),
                 amplitude: t(m.steer_amplitude_rad),
                 rate: t(m.steer_rate_radps),
                 t0: t(m.steer_start_s),
@@ -157,12 +164,13 @@ impl<T: Real> Model<T> {
                 speed_ki: t(m.speed_ki),
                 yaw_kp: t(m.yaw_kp),
                 yaw_ki: t(m.yaw_ki),
-                slip_limit: t(m.slip_limit),
-                tc_gain: t(m.tc_gain_per_s),
                 wheelbase: t(l),
             },
             dt: t(p.sim.dt_s),
             n_steps,
+            newton_iterations: p.sim.newton_iterations.round() as u32,
+            slip_limit: t(m.slip_limit),
+            tc_rate: t(p.motor.peak_torque_nm * p.driveline.efficiency / m.tc_recovery_s),
             v_floor: t(p.sim.slip_speed_floor_mps),
             v_roll_floor: t(p.sim.rolling_speed_floor_mps),
             v0: t(m.initial_speed_mps),
@@ -187,12 +195,20 @@ pub struct State<T> {
     pub x: T,
     pub y: T,
     pub heading: T,
+    /// sin and cos of the heading (carried so each step evaluates them once).
+    pub sin_heading: T,
+    pub cos_heading: T,
     /// Kinematic (no-slip) path, UAB (37)–(39).
     pub kx: T,
     pub ky: T,
     pub kheading: T,
     /// Wheel spins (rad/s).
     pub omega: [T; 4],
+    /// Time derivatives of v_x, v_y and ω_z in the previous step: the predictor of
+    /// the end-of-step wheel-centre speeds used in the slips.
+    pub dvx: T,
+    pub dvy: T,
+    pub dyaw: T,
     /// CG accelerations in body axes, low-passed over the load-transfer lag (m/s²).
     pub ax: T,
     pub ay: T,
@@ -202,6 +218,8 @@ pub struct State<T> {
     pub zu: [T; 4],
     pub vzu: [T; 4],
     pub drv: DriverState<T>,
+    /// Shaft torque the traction control allowed in the previous step (N·m).
+    pub tc_torque: T,
 }
 
 impl<T: Real> State<T> {
@@ -219,21 +237,25 @@ impl<T: Real> State<T> {
             x: zero,
             y: zero,
             heading: zero,
+            sin_heading: zero,
+            cos_heading: T::one(),
             kx: zero,
             ky: zero,
             kheading: zero,
             omega,
+            dvx: zero,
+            dvy: zero,
+            dyaw: zero,
             ax: zero,
             ay: zero,
             zs: [zero; 4],
             vzs: [zero; 4],
             zu: [zero; 4],
             vzu: [zero; 4],
+            tc_torque: m.driveline.peak_torque * m.driveline.eta,
             drv: DriverState {
                 speed_int: zero,
                 yaw_int: zero,
-                traction: T::one(),
-                slip_prev: zero,
             },
         }
     }
@@ -268,6 +290,7 @@ pub struct StepOut<T> {
 #[inline(always)]
 pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     let zero = T::zero();
+    let one = T::one();
     let half = T::from_f64(0.5);
     let g = T::from_f64(G_MPS2);
     let dt = m.dt;
@@ -279,11 +302,15 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     o.steer = d.steer;
 
     // 2. Ackermann steer angles of the front wheels (UAB (1)–(2)): cot δ_l = cot δ − B/2L.
+    // Only tan δ_ij is needed: cos δ = 1/√(1 + tan²δ), sin δ = tan δ · cos δ.
     let tan_d = d.steer.tan();
     let bf = m.half_track[0];
-    let delta_l = (m.wheelbase * tan_d / (m.wheelbase - bf * tan_d)).atan();
-    let delta_r = (m.wheelbase * tan_d / (m.wheelbase + bf * tan_d)).atan();
-    let delta = [delta_l, delta_r, zero, zero];
+    let tan_l = m.wheelbase * tan_d / (m.wheelbase - bf * tan_d);
+    let tan_r = m.wheelbase * tan_d / (m.wheelbase + bf * tan_d);
+    let cos_l = one / (one + tan_l * tan_l).sqrt();
+    let cos_r = one / (one + tan_r * tan_r).sqrt();
+    let sin_d = [tan_l * cos_l, tan_r * cos_r, zero, zero];
+    let cos_d = [cos_l, cos_r, one, one];
 
     // 3. normal loads (UAB (3)–(8), (11))
     let mg = m.mass * g;
@@ -301,7 +328,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         half * fz_rear - dz_rear,
         half * fz_rear + dz_rear,
     ];
-    let (sin_h, cos_h) = (s.heading.sin(), s.heading.cos());
+    let (sin_h, cos_h) = (s.sin_heading, s.cos_heading);
     let mut lifted = false;
     let mut q = [zero; 4];
     let mut qdot = [zero; 4];
@@ -329,18 +356,27 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     let mut damping = [zero; 4];
     let mut radius = [zero; 4];
     let mut rolling = [zero; 4];
-    let mut slip_max = zero;
+    let mut tins = [TireIn::<T>::default(); 4];
+    let mut v_long = [zero; 4];
+    let mut den = [zero; 4];
     for i in 0..4 {
         let fz = o.fz[i];
         let r = (m.r0 - fz / m.c_z).max(half * m.r0);
         let vxw = s.vx - s.yaw_rate * m.wy[i];
         let vyw = s.vy + s.yaw_rate * m.wx[i];
-        let (sd, cd) = (delta[i].sin(), delta[i].cos());
-        let v_long = vxw * cd + vyw * sd;
+        let (sd, cd) = (sin_d[i], cos_d[i]);
+        // Wheel-plane speed predicted at the end of the step (the body is
+        // integrated after the wheels): the slip is that of the end state,
+        // which removes a splitting error of order a·dt/v that is large at launch.
+        let dvxw = s.dvx - s.dyaw * m.wy[i];
+        let dvyw = s.dvy + s.dyaw * m.wx[i];
+        let vl = vxw * cd + vyw * sd + (dvxw * cd + dvyw * sd) * dt;
         let v_lat = -vxw * sd + vyw * cd;
-        let den = v_long.abs().max(m.v_floor);
-        let kappa = (s.omega[i] * r - v_long) / den;
-        let alpha = -(v_lat / den).atan();
+        let dn = vl.abs().max(m.v_floor);
+        let kappa = (s.omega[i] * r - vl) / dn;
+        let alpha = -(v_lat / dn).atan();
+        v_long[i] = vl;
+        den[i] = dn;
         let (sc, scale) = m.road.surface_at(gx[i], gy[i], i % 2 == 0);
         let mu = sc.d * scale;
         let tin = TireIn {
@@ -354,44 +390,102 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
             c_alpha: m.c_alpha,
             exp_shape: m.exp_shape,
         };
-        let tf = if m.tire_exponential {
-            tire_forces_exp(&tin)
-        } else {
-            tire_forces_mf(&tin)
-        };
+        let tf = tire_forces(&tin, m.tire_exponential);
         // Rolling resistance R_f = f R_z (UAB (12)) opposing the wheel's travel.
-        rolling[i] = m.f_roll * fz * (v_long / v_long.abs().max(m.v_roll_floor));
+        rolling[i] = m.f_roll * fz * (vl / vl.abs().max(m.v_roll_floor));
+        tins[i] = tin;
         radius[i] = r;
         tau[i] = -r * tf.fx;
         // −∂τ/∂ω = r (∂F_x/∂κ)(r/den); only the stabilising part is implicit.
-        damping[i] = (r * r * tf.dfx_dkappa / den).max(zero);
-        slip_max = slip_max.max(kappa);
+        damping[i] = (r * r * tf.dfx_dkappa / dn).max(zero);
         o.tire[i] = tf;
         o.kappa[i] = kappa;
         o.alpha[i] = alpha;
         o.mu[i] = mu;
     }
-    s.drv.slip_prev = slip_max;
 
     // 7. motor and implicit wheel-spin update
     let omega_m = m.driveline.motor_speed(&s.omega);
-    let (tm, shaft) = motor_torque(&m.driveline, d.command, omega_m);
-    let dw = solve_wheel_spin(&m.driveline, m.jw, dt, shaft, &tau, &damping);
+    let (mut tm, mut shaft) = motor_torque(&m.driveline, d.command, omega_m);
+    // The traction control starts from the torque it allowed last step, raised
+    // at most at its recovery rate, so that each step's cut is a small correction.
+    let tc_active = m.slip_limit > zero && shaft > zero;
+    if tc_active {
+        let allowed = s.tc_torque.max(zero) + m.tc_rate * dt;
+        if shaft > allowed {
+            tm = tm * allowed / shaft;
+            shaft = allowed;
+        }
+    }
+    let mut dw = solve_wheel_spin(&m.driveline, m.jw, dt, shaft, &tau, &damping);
+    // Traction control (ideal slip limiter): cut a positive shaft torque to what
+    // keeps every wheel's end-of-step slip at or below the limit. The
+    // sensitivity of the wheel speeds to the shaft torque is A⁻¹(dt·c).
+    let over =
+        (0..4).any(|i| ((s.omega[i] + dw[i]) * radius[i] - v_long[i]) / den[i] > m.slip_limit);
+    if tc_active && over {
+        let sens = solve_wheel_spin(&m.driveline, m.jw, dt, one, &[zero; 4], &damping);
+        let mut cut = zero;
+        for i in 0..4 {
+            let k_end = ((s.omega[i] + dw[i]) * radius[i] - v_long[i]) / den[i];
+            let dk_dt = radius[i] / den[i] * sens[i];
+            if dk_dt > T::from_f64(1e-12) && k_end > m.slip_limit {
+                cut = cut.max((k_end - m.slip_limit) / dk_dt);
+            }
+        }
+        let cut = cut.min(shaft);
+        if cut > zero {
+            for i in 0..4 {
+                dw[i] -= sens[i] * cut;
+            }
+            let ratio = (shaft - cut) / shaft;
+            shaft -= cut;
+            tm *= ratio;
+        }
+    }
+    if tc_active {
+        s.tc_torque = shaft;
+    }
+    // Newton iterations: re-evaluate the longitudinal tire force at the new
+    // wheel speeds, so the stiff, concave slip law is solved, not just linearised.
+    // They matter where the spin–slip coupling is stiff (dt·k ≫ J_w: low speed,
+    // launch); elsewhere the linearised update is already accurate.
+    let stiff = damping.iter().any(|&k| dt * k > m.jw);
+    let iterations = if stiff { m.newton_iterations } else { 0 };
+    let mut last_eval_dw = [zero; 4];
+    for _ in 0..iterations {
+        last_eval_dw = dw;
+        for i in 0..4 {
+            let mut tin = tins[i];
+            tin.kappa = ((s.omega[i] + dw[i]) * radius[i] - v_long[i]) / den[i];
+            let (fx0, dfx0) = long_force(&tin, m.tire_exponential);
+            let tf = combine(fx0, o.tire[i].fy0, dfx0, tin.mu * tin.fz);
+            tau[i] = -radius[i] * tf.fx;
+            damping[i] = (radius[i] * radius[i] * tf.dfx_dkappa / den[i]).max(zero);
+            o.tire[i] = tf;
+        }
+        let corr = newton_correction(&m.driveline, m.jw, dt, shaft, &tau, &damping, &dw);
+        for i in 0..4 {
+            dw[i] += corr[i];
+        }
+    }
     let mut fx_body = zero;
     let mut fy_body = zero;
     let mut mz = zero;
     for i in 0..4 {
-        // Recover the delivered driveline torque from the wheel's own equation:
-        // J_w Δω/dt = T_drive + τ − k Δω.
-        o.drive_torque[i] = m.jw * dw[i] / dt - tau[i] + damping[i] * dw[i];
+        // Tire force at the end of the step, linearised about the last
+        // evaluation (at ω + Δω_prev): the wheel and the body feel the same
+        // force, so momentum passes between them without loss.
+        let step_from_eval = dw[i] - last_eval_dw[i];
+        let fx = o.tire[i].fx + damping[i] * step_from_eval / radius[i];
+        // Delivered driveline torque recovered from the wheel's own equation:
+        // J_w Δω/dt = T_drive − r F_x(end of step).
+        o.drive_torque[i] = m.jw * dw[i] / dt + radius[i] * fx;
+        o.kappa[i] = ((s.omega[i] + dw[i]) * radius[i] - v_long[i]) / den[i];
         s.omega[i] += dw[i];
-        // The body feels the same (linearised end-of-step) tire force as the
-        // wheel, so momentum passes between them without loss.
-        let cap = o.mu[i] * o.fz[i];
-        let fx = (o.tire[i].fx + damping[i] * dw[i] / radius[i]).clamp(-cap, cap);
         o.fx[i] = fx;
         let fxw = fx - rolling[i];
-        let (sd, cd) = (delta[i].sin(), delta[i].cos());
+        let (sd, cd) = (sin_d[i], cos_d[i]);
         let fxb = fxw * cd - o.tire[i].fy * sd;
         let fyb = fxw * sd + o.tire[i].fy * cd;
         fx_body += fxb;
@@ -411,6 +505,9 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     s.vx += dvx * dt;
     s.vy += dvy * dt;
     s.yaw_rate += yaw_acc * dt;
+    s.dvx = dvx;
+    s.dvy = dvy;
+    s.dyaw = yaw_acc;
     s.ax += m.transfer_alpha * (ax - s.ax);
     s.ay += m.transfer_alpha * (ay - s.ay);
     o.ax = ax;
@@ -418,14 +515,17 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     o.yaw_accel = yaw_acc;
     s.heading += s.yaw_rate * dt;
     let (sin_h, cos_h) = (s.heading.sin(), s.heading.cos());
+    s.sin_heading = sin_h;
+    s.cos_heading = cos_h;
     s.x += (s.vx * cos_h - s.vy * sin_h) * dt;
     s.y += (s.vx * sin_h + s.vy * cos_h) * dt;
-    // Kinematic path: β = atan(b tan δ / L), speed v_x / cos β.
-    let beta_k = (m.b * tan_d / m.wheelbase).atan();
-    let vk = s.vx / beta_k.cos();
+    // Kinematic path (37)–(39): tan β = b tan δ / L and speed v_x / cos β, so
+    // Ẋ = v_x (cos φ_t − tan β sin φ_t), Ẏ = v_x (sin φ_t + tan β cos φ_t).
+    let tan_beta = m.b * tan_d / m.wheelbase;
     s.kheading += s.vx * tan_d / m.wheelbase * dt;
-    s.kx += vk * (s.kheading + beta_k).cos() * dt;
-    s.ky += vk * (s.kheading + beta_k).sin() * dt;
+    let (sin_k, cos_k) = (s.kheading.sin(), s.kheading.cos());
+    s.kx += s.vx * (cos_k - tan_beta * sin_k) * dt;
+    s.ky += s.vx * (sin_k + tan_beta * cos_k) * dt;
 
     // Quarter cars (UAB (9)–(10)), semi-implicit Euler.
     if m.quarter_car {
@@ -597,16 +697,36 @@ fn sideslip<T: Real>(s: &State<T>) -> f64 {
     }
 }
 
-/// Running reductions of the metrics (kernel `metrics`).
+/// Running reductions of the metrics (kernel `metrics`). Work per step is kept
+/// to comparisons: sideslip is tracked as |v_y|/v_x (monotonic in |β| while
+/// v_x > 0) and path deviation as a squared distance, converted at the end.
 struct Accumulator {
     m: [f64; N_METRICS],
+    /// Largest |v_y|/v_x seen while v_x > 0 and the speed exceeds 1 m/s.
+    peak_slip_ratio: f64,
+    /// Largest |β| seen while v_x ≤ 0 (the vehicle pointing backwards).
+    peak_beta_backward: f64,
+    /// tan of the spin-out threshold (∞ when the threshold is at or past 90°).
+    tan_spin: f64,
+    peak_dev2: f64,
 }
 
 impl Accumulator {
-    fn new<T: Real>(_m: &Model<T>) -> Self {
+    fn new<T: Real>(m: &Model<T>) -> Self {
         let mut a = [0.0; N_METRICS];
         a[Metric::TimeToSpeed as usize] = f64::NAN;
-        Accumulator { m: a }
+        let thr = m.spin_out_sideslip.to_f64();
+        Accumulator {
+            m: a,
+            peak_slip_ratio: 0.0,
+            peak_beta_backward: 0.0,
+            tan_spin: if thr < std::f64::consts::FRAC_PI_2 {
+                thr.tan()
+            } else {
+                f64::INFINITY
+            },
+            peak_dev2: 0.0,
+        }
     }
 
     #[inline(always)]
@@ -620,11 +740,11 @@ impl Accumulator {
     #[inline(always)]
     fn update<T: Real>(&mut self, m: &Model<T>, s: &State<T>, o: &StepOut<T>) {
         let dt = m.dt.to_f64();
-        let t_end = o.t.to_f64() + dt;
-        let speed = s.vx.to_f64().hypot(s.vy.to_f64());
+        let (vx, vy) = (s.vx.to_f64(), s.vy.to_f64());
+        let speed = (vx * vx + vy * vy).sqrt();
         self.m[Metric::Distance as usize] += speed * dt;
-        if self.m[Metric::TimeToSpeed as usize].is_nan() && speed >= m.v_target.to_f64() {
-            self.m[Metric::TimeToSpeed as usize] = t_end;
+        if speed >= m.v_target.to_f64() && self.m[Metric::TimeToSpeed as usize].is_nan() {
+            self.m[Metric::TimeToSpeed as usize] = o.t.to_f64() + dt;
         }
         self.peak(Metric::PeakLongAccel, o.ax.to_f64());
         let mut traction = 0.0;
@@ -638,8 +758,20 @@ impl Accumulator {
             slip = slip.max(o.kappa[i].to_f64().abs());
         }
         self.peak(Metric::PeakTraction, traction);
-        let beta = sideslip(s);
-        self.peak(Metric::PeakSideslip, beta.abs().to_degrees());
+        if speed > 1.0 {
+            let spun = if vx > 0.0 {
+                let ratio = vy.abs() / vx;
+                self.peak_slip_ratio = self.peak_slip_ratio.max(ratio);
+                ratio > self.tan_spin
+            } else {
+                let beta = vy.atan2(vx).abs();
+                self.peak_beta_backward = self.peak_beta_backward.max(beta);
+                beta > m.spin_out_sideslip.to_f64()
+            };
+            if spun && speed > 3.0 {
+                self.m[Metric::SpinOut as usize] = 1.0;
+            }
+        }
         self.peak(Metric::PeakYawRate, s.yaw_rate.to_f64().abs());
         self.peak(Metric::PeakYawAccel, o.yaw_accel.to_f64().abs());
         self.peak(Metric::PeakLatAccel, o.ay.to_f64().abs());
@@ -652,11 +784,8 @@ impl Accumulator {
             self.m[Metric::LiftOff as usize] = 1.0;
             self.m[Metric::LiftOffTime as usize] += dt;
         }
-        if speed > 3.0 && beta.abs() > m.spin_out_sideslip.to_f64() {
-            self.m[Metric::SpinOut as usize] = 1.0;
-        }
-        let dev = (s.x.to_f64() - s.kx.to_f64()).hypot(s.y.to_f64() - s.ky.to_f64());
-        self.peak(Metric::MaxPathDeviation, dev);
+        let (ex, ey) = (s.x.to_f64() - s.kx.to_f64(), s.y.to_f64() - s.ky.to_f64());
+        self.peak_dev2 = self.peak_dev2.max(ex * ex + ey * ey);
         self.peak(Metric::PeakSteer, o.steer.to_f64().abs());
         let p_motor = o.motor_torque.to_f64() * o.motor_speed.to_f64();
         self.m[Metric::MotorWork as usize] += p_motor * dt;
@@ -664,17 +793,19 @@ impl Accumulator {
     }
 
     fn finish<T: Real>(mut self, m: &Model<T>, s: &State<T>, o: &StepOut<T>) -> [f64; N_METRICS] {
-        let speed = s.vx.to_f64().hypot(s.vy.to_f64());
+        let (vx, vy) = (s.vx.to_f64(), s.vy.to_f64());
+        let speed = (vx * vx + vy * vy).sqrt();
+        let beta = self.peak_slip_ratio.atan().max(self.peak_beta_backward);
+        let (ex, ey) = (s.x.to_f64() - s.kx.to_f64(), s.y.to_f64() - s.ky.to_f64());
         let mut set = |k: Metric, v: f64| self.m[k as usize] = v;
+        set(Metric::PeakSideslip, beta.to_degrees());
+        set(Metric::MaxPathDeviation, self.peak_dev2.sqrt());
         set(Metric::FinalSpeed, speed);
         set(
             Metric::AvgAccel,
             (speed - m.v0.to_f64()) / m.duration.to_f64(),
         );
-        set(
-            Metric::FinalPathDeviation,
-            (s.x.to_f64() - s.kx.to_f64()).hypot(s.y.to_f64() - s.ky.to_f64()),
-        );
+        set(Metric::FinalPathDeviation, (ex * ex + ey * ey).sqrt());
         set(Metric::FinalX, s.x.to_f64());
         set(Metric::FinalY, s.y.to_f64());
         set(Metric::FinalHeading, s.heading.to_f64());

@@ -22,7 +22,7 @@ pub fn magic_formula<T: Real>(x: T, b: T, c: T, e: T) -> (T, T) {
 }
 
 /// Pure-slip inputs of one tire.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct TireIn<T> {
     /// Longitudinal slip ratio κ (−).
     pub kappa: T,
@@ -45,6 +45,9 @@ pub struct TireIn<T> {
 /// Combined-slip forces of one tire in the wheel frame.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct TireOut<T> {
+    /// Pure-slip lateral force F_y0 before combination (N), kept so the
+    /// longitudinal force can be re-evaluated at a new slip (Newton iteration).
+    pub fy0: T,
     /// Longitudinal (circumferential) force R_x (N).
     pub fx: T,
     /// Lateral force R_y (N).
@@ -58,53 +61,74 @@ pub struct TireOut<T> {
 /// Minimum load used inside the lateral stiffness factor, so B_y stays finite at lift-off.
 const FZ_FLOOR_N: f64 = 1.0;
 
-/// Tire forces with the magic formula of seed 002 (longitudinal and lateral),
-/// lateral B chosen so that the slope at zero slip equals the cornering stiffness.
+/// Pure longitudinal force F_x0(κ) and its slope ∂F_x0/∂κ (N): the magic
+/// formula of seed 002 eq. (11), or the UAB exponential law (30).
 #[inline(always)]
-pub fn tire_forces_mf<T: Real>(i: &TireIn<T>) -> TireOut<T> {
-    let fz_safe = i.fz.max(T::from_f64(FZ_FLOOR_N));
+pub fn long_force<T: Real>(i: &TireIn<T>, exponential: bool) -> (T, T) {
     let mu_fz = i.mu * i.fz;
-    let (yx, dyx) = magic_formula(i.kappa, i.b, i.c, i.e);
-    let fx0 = mu_fz * yx;
-    let dfx0 = mu_fz * dyx;
-    // Lateral: slope C·D·B_y·F_z = k_y  ⇒  B_y = k_y / (C μ F_z).
-    let mu_safe = i.mu.max(T::from_f64(1e-6));
-    let by = i.c_alpha / (i.c * mu_safe * fz_safe);
-    let (yy, _) = magic_formula(i.alpha, by, i.c, i.e);
-    let fy0 = mu_fz * yy;
-    combine(fx0, fy0, dfx0, mu_fz)
+    if exponential {
+        let ek = (-(i.exp_shape * i.kappa.abs())).exp();
+        (
+            mu_fz * (T::one() - ek) * i.kappa.sign(),
+            mu_fz * i.exp_shape * ek,
+        )
+    } else {
+        let (yx, dyx) = magic_formula(i.kappa, i.b, i.c, i.e);
+        (mu_fz * yx, mu_fz * dyx)
+    }
+}
+
+/// Pure lateral force F_y0(α) (N), slope k_y at zero slip in both laws.
+#[inline(always)]
+pub fn lat_force<T: Real>(i: &TireIn<T>, exponential: bool) -> T {
+    let mu_fz = i.mu * i.fz;
+    if exponential {
+        // F_y = μF_z·tanh(k_y α / (μ F_z)): linear law (20) saturated at μ F_z.
+        let one = T::one();
+        let cap = mu_fz.max(T::from_f64(1e-9));
+        let x = i.c_alpha * i.alpha / cap;
+        let x2 = (x + x).clamp(T::from_f64(-60.0), T::from_f64(60.0));
+        mu_fz * (one - (one + one) / (x2.exp() + one))
+    } else {
+        // Slope C·D·B_y·F_z = k_y  ⇒  B_y = k_y / (C μ F_z).
+        let fz_safe = i.fz.max(T::from_f64(FZ_FLOOR_N));
+        let mu_safe = i.mu.max(T::from_f64(1e-6));
+        let by = i.c_alpha / (i.c * mu_safe * fz_safe);
+        let (yy, _) = magic_formula(i.alpha, by, i.c, i.e);
+        mu_fz * yy
+    }
+}
+
+/// Combined-slip tire forces (kernel `tire_forces`).
+#[inline(always)]
+pub fn tire_forces<T: Real>(i: &TireIn<T>, exponential: bool) -> TireOut<T> {
+    let (fx0, dfx0) = long_force(i, exponential);
+    let fy0 = lat_force(i, exponential);
+    combine(fx0, fy0, dfx0, i.mu * i.fz)
+}
+
+/// Tire forces with the magic formula of seed 002 (longitudinal and lateral).
+pub fn tire_forces_mf<T: Real>(i: &TireIn<T>) -> TireOut<T> {
+    tire_forces(i, false)
 }
 
 /// Tire forces with the UAB exponential slip law (30) and a linear lateral law
 /// (20) saturated smoothly at μ_p F_z.
-#[inline(always)]
 pub fn tire_forces_exp<T: Real>(i: &TireIn<T>) -> TireOut<T> {
-    let mu_fz = i.mu * i.fz;
-    let one = T::one();
-    let ek = (-(i.exp_shape * i.kappa.abs())).exp();
-    let fx0 = mu_fz * (one - ek) * i.kappa.sign();
-    let dfx0 = mu_fz * i.exp_shape * ek;
-    // F_y = μF_z·tanh(k_y α / (μ F_z)): slope k_y at zero, saturating at μ F_z.
-    let cap = mu_fz.max(T::from_f64(1e-9));
-    let x = i.c_alpha * i.alpha / cap;
-    let x2 = (x + x).clamp(T::from_f64(-60.0), T::from_f64(60.0));
-    let tanh = one - (one + one) / (x2.exp() + one);
-    let fy0 = mu_fz * tanh;
-    combine(fx0, fy0, dfx0, mu_fz)
+    tire_forces(i, true)
 }
 
 /// Friction ellipse: scale both pure-slip forces so that the resultant never
 /// exceeds μ_p F_z.
 #[inline(always)]
-fn combine<T: Real>(fx0: T, fy0: T, dfx0: T, mu_fz: T) -> TireOut<T> {
+pub fn combine<T: Real>(fx0: T, fy0: T, dfx0: T, mu_fz: T) -> TireOut<T> {
     let cap = mu_fz.max(T::from_f64(1e-9));
     let s = (fx0 * fx0 + fy0 * fy0).sqrt() / cap;
     let scale = T::one() / s.max(T::one());
-    let fx = fx0 * scale;
-    let fy = fy0 * scale;
     TireOut {
-        fx,
-        fy,
+        fy0,
+        fx: fx0 * scale,
+        fy: fy0 * scale,
         dfx_dkappa: dfx0 * scale,
         grip: T::select(mu_fz > T::from_f64(1e-9), s.min(T::one()), T::zero()),
     }
