@@ -23,6 +23,7 @@
 
 pub mod batch;
 pub mod config;
+pub mod doc_tables;
 pub mod driveline;
 pub mod driver;
 pub mod files;

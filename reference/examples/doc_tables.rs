@@ -1,0 +1,4 @@
+//! Print docs/parameters.md (generated from the parameter, metric and channel tables).
+fn main() {
+    print!("{}", diffsweep_reference::doc_tables::parameters_markdown());
+}
