@@ -14,6 +14,10 @@ use std::time::Instant;
 use diffsweep_reference::*;
 
 fn variants(kind: ManeuverKind, n: usize, duration_s: f64) -> Vec<Variant> {
+    variants_with(kind, n, duration_s, Layout::default())
+}
+
+fn variants_with(kind: ManeuverKind, n: usize, duration_s: f64, layout: Layout) -> Vec<Variant> {
     let base = preset("suv").unwrap();
     (0..n)
         .map(|i| {
@@ -26,18 +30,79 @@ fn variants(kind: ManeuverKind, n: usize, duration_s: f64) -> Vec<Variant> {
                 p.maneuver.initial_speed_mps = 80.0 / 3.6;
                 p.maneuver.steer_start_s = 0.2;
             }
+            let mut config = Config::for_maneuver(kind);
+            config.layout = layout;
             Variant {
                 params: p,
-                config: Config::for_maneuver(kind),
+                config,
                 options: RunOptions::default(),
             }
         })
         .collect()
 }
 
+/// Rate of one layout on one thread (median of three), variant-steps/s.
+fn layout_rate(kind: ManeuverKind, layout: Layout, n: usize) -> f64 {
+    let vs = variants_with(kind, n, 10.0, layout);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let mut rates: Vec<f64> = (0..3)
+        .map(|_| {
+            let t0 = Instant::now();
+            let r = pool.install(|| simulate_batch(&vs));
+            assert!(r.iter().all(|x| x.status == Status::Ok));
+            (n as f64 * 10_000.0) / t0.elapsed().as_secs_f64()
+        })
+        .collect();
+    rates.sort_by(f64::total_cmp);
+    rates[1]
+}
+
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
-    let counts: &[usize] = if quick { &[1000] } else { &[1000, 10_000, 100_000] };
+    println!("differential cost (1 thread, 10 s, dt 1 ms, relative to all-open in the same run)");
+    println!("maneuver   layout                          variant-steps/s   vs open");
+    let n = if quick { 100 } else { 400 };
+    for kind in [ManeuverKind::Launch, ManeuverKind::Fishhook] {
+        let all = |k: DiffKind| Layout {
+            front: k,
+            center: k,
+            rear: k,
+            drive: Drive::Awd,
+        };
+        let open = layout_rate(kind, Layout::default(), n);
+        println!(
+            "{:<10} {:<30} {:>16.3e}   {:>6.3}",
+            kind.name(),
+            "open ×3",
+            open,
+            1.0
+        );
+        for k in [
+            DiffKind::Locked,
+            DiffKind::Viscous,
+            DiffKind::Torsen,
+            DiffKind::ClutchLsd,
+            DiffKind::Active,
+        ] {
+            let r = layout_rate(kind, all(k), n);
+            println!(
+                "{:<10} {:<30} {:>16.3e}   {:>6.3}",
+                kind.name(),
+                format!("{k} ×3"),
+                r,
+                r / open
+            );
+        }
+    }
+    println!();
+    let counts: &[usize] = if quick {
+        &[1000]
+    } else {
+        &[1000, 10_000, 100_000]
+    };
     println!("maneuver   variants threads  steps/variant  variant-steps/s (median)   per thread");
     for kind in [ManeuverKind::Launch, ManeuverKind::Fishhook] {
         for &n in counts {
@@ -45,7 +110,10 @@ fn main() {
             let vs = variants(kind, n, duration);
             let steps = (duration / 1e-3).round() as u64;
             for threads in [1usize, 2] {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
                 let reps = if n >= 10_000 { 1 } else { 3 };
                 let mut rates = vec![];
                 for _ in 0..reps {

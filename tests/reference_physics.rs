@@ -42,7 +42,7 @@ fn coast_down_matches_closed_form() {
 
     // m_eff v̇ = −(f m g + ½ρc_xA v²), m_eff including wheel and motor spin inertia.
     let radii = static_radii(&p);
-    let d = diffsweep_reference::driveline::DrivelineModel::<f64>::new(&p, Drive::Awd);
+    let d = diffsweep_reference::driveline::DrivelineModel::<f64>::new(&p, &Layout::default());
     let sum_c_over_r: f64 = (0..4).map(|i| d.c[i] / radii[i]).sum();
     let m_eff = p.vehicle.mass_kg
         + radii
@@ -299,8 +299,8 @@ fn check_open_diff_laws(p: &Params, cfg: &Config, label: &str) {
         let t_rear_in = (td(2) + td(3)) / d.final_drive_rear;
         let e_center = match cfg.layout.drive {
             Drive::Awd => (t_rear_in - d.center_torque_ratio * t_front_in).abs() / scale,
-            Drive::Fwd => t_rear_in.abs() / scale,
-            Drive::Rwd => t_front_in.abs() / scale,
+            Drive::Fwd | Drive::FrontPrimary => t_rear_in.abs() / scale,
+            Drive::Rwd | Drive::RearPrimary => t_front_in.abs() / scale,
         };
         worst_ratio = worst_ratio.max(e_front).max(e_rear).max(e_center);
         // Carrier kinematics (UAB (35)–(36), (45)).
@@ -312,8 +312,8 @@ fn check_open_diff_laws(p: &Params, cfg: &Config, label: &str) {
                     * (d.final_drive_front * wcf + d.center_torque_ratio * d.final_drive_rear * wcr)
                     / (1.0 + d.center_torque_ratio)
             }
-            Drive::Fwd => d.reduction_ratio * d.final_drive_front * wcf,
-            Drive::Rwd => d.reduction_ratio * d.final_drive_rear * wcr,
+            Drive::Fwd | Drive::FrontPrimary => d.reduction_ratio * d.final_drive_front * wcf,
+            Drive::Rwd | Drive::RearPrimary => d.reduction_ratio * d.final_drive_rear * wcr,
         };
         if i + 1 < tr.rows() {
             // The trace's motor speed is that at the start of the step, i.e. the

@@ -139,11 +139,38 @@ impl RoadSpec {
 }
 
 vocabulary! {
-    /// Differential kinds. The kinds beyond `open` are filed as their own issue;
-    /// the driveline solver has a coupling slot for each (see driveline.rs).
+    /// Differential kinds: an open differential plus the coupling element across
+    /// its outputs (docs/model.md §6). Parameters at each place are in `diff.*`.
     DiffKind {
         /// Open (bevel or planetary) differential: fixed torque ratio, free speed difference (UAB (25)–(26)).
         Open = "open",
+        /// Locked (spool): equal output speeds, any torque split.
+        Locked = "locked",
+        /// Open differential with a viscous coupling across its outputs, T = C sgn(Δω)|Δω|ⁿ (seed 004 PSS).
+        Viscous = "viscous",
+        /// Torque-sensing (Torsen, seed 004 TS1–TS3): output torques within the torque bias ratio.
+        Torsen = "torsen",
+        /// Clutch-pack limited slip: capacity = preload + ramp·|input torque|.
+        ClutchLsd = "clutch_lsd",
+        /// Active clutch (seed 004 ASS): capacity commanded from |Δω| through a first-order hydraulic lag.
+        Active = "active",
+    }
+}
+
+impl DiffKind {
+    /// The parameters a layout may set for this kind: (key in the layout table, parameter field suffix).
+    pub fn parameter_keys(self) -> &'static [(&'static str, &'static str)] {
+        match self {
+            DiffKind::Open | DiffKind::Locked => &[],
+            DiffKind::Viscous => &[("c", "viscous_c"), ("n", "viscous_n")],
+            DiffKind::Torsen => &[("tbr", "tbr")],
+            DiffKind::ClutchLsd => &[("preload_nm", "clutch_preload_nm"), ("ramp", "clutch_ramp")],
+            DiffKind::Active => &[
+                ("gain_nms", "active_gain_nms"),
+                ("lag_s", "active_lag_s"),
+                ("max_nm", "active_max_nm"),
+            ],
+        }
     }
 }
 
@@ -156,6 +183,10 @@ vocabulary! {
         Fwd = "fwd",
         /// Rear axle only (center differential bypassed).
         Rwd = "rwd",
+        /// Front axle driven; the rear is driven through the center coupling only (on demand; seed 004 PSS/ASS layouts).
+        FrontPrimary = "front_primary",
+        /// Rear axle driven; the front is driven through the center coupling only (on demand).
+        RearPrimary = "rear_primary",
     }
 }
 
@@ -181,6 +212,163 @@ impl Default for Layout {
             drive: Drive::Awd,
         }
     }
+}
+
+/// A named layout: the configurations the seeds compare.
+#[derive(Clone, Copy, Debug)]
+pub struct LayoutPreset {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub layout: Layout,
+    /// Parameter values the layout sets (paths in [`crate::PARAMS`]).
+    pub sets: &'static [(&'static str, f64)],
+}
+
+const fn lay(front: DiffKind, center: DiffKind, rear: DiffKind, drive: Drive) -> Layout {
+    Layout {
+        front,
+        center,
+        rear,
+        drive,
+    }
+}
+
+/// Layout presets (usable by name in sweep files).
+pub static LAYOUT_PRESETS: &[LayoutPreset] = &[
+    LayoutPreset {
+        name: "open",
+        description: "open differentials at front, center and rear, 4WD",
+        layout: lay(DiffKind::Open, DiffKind::Open, DiffKind::Open, Drive::Awd),
+        sets: &[],
+    },
+    LayoutPreset {
+        name: "fwd",
+        description: "front-wheel drive, open front differential (seed 004 2WD reference)",
+        layout: lay(DiffKind::Open, DiffKind::Open, DiffKind::Open, Drive::Fwd),
+        sets: &[],
+    },
+    LayoutPreset {
+        name: "rwd",
+        description: "rear-wheel drive, open rear differential (seed 004 2WD reference)",
+        layout: lay(DiffKind::Open, DiffKind::Open, DiffKind::Open, Drive::Rwd),
+        sets: &[],
+    },
+    LayoutPreset {
+        name: "fwd_ts_front",
+        description:
+            "FWD with a torque-sensing front differential, TBR 2.07 (seed 004, 2WD split-μ test)",
+        layout: lay(DiffKind::Torsen, DiffKind::Open, DiffKind::Open, Drive::Fwd),
+        sets: &[("diff.front_tbr", 2.07)],
+    },
+    LayoutPreset {
+        name: "rwd_ts_rear",
+        description:
+            "RWD with a torque-sensing rear differential, TBR 2.07 (seed 004, 2WD split-μ test)",
+        layout: lay(DiffKind::Open, DiffKind::Open, DiffKind::Torsen, Drive::Rwd),
+        sets: &[("diff.rear_tbr", 2.07)],
+    },
+    LayoutPreset {
+        name: "s004_ass_center",
+        description: "seed 004 Fig. 17(a): front-primary, active clutch (ASS) to the rear",
+        layout: lay(
+            DiffKind::Open,
+            DiffKind::Active,
+            DiffKind::Open,
+            Drive::FrontPrimary,
+        ),
+        sets: &[],
+    },
+    LayoutPreset {
+        name: "s004_pss_center",
+        description: "seed 004 Fig. 17(b): front-primary, viscous coupling (PSS) to the rear",
+        layout: lay(
+            DiffKind::Open,
+            DiffKind::Viscous,
+            DiffKind::Open,
+            Drive::FrontPrimary,
+        ),
+        sets: &[],
+    },
+    LayoutPreset {
+        name: "s004_open_center",
+        description: "seed 004 Fig. 17(c): open center differential",
+        layout: lay(DiffKind::Open, DiffKind::Open, DiffKind::Open, Drive::Awd),
+        sets: &[],
+    },
+    LayoutPreset {
+        name: "s004_ts_center",
+        description: "seed 004 Fig. 17(c): torque-sensing center differential, TBR 3",
+        layout: lay(DiffKind::Open, DiffKind::Torsen, DiffKind::Open, Drive::Awd),
+        sets: &[("diff.center_tbr", 3.0)],
+    },
+    LayoutPreset {
+        name: "s004_open_pss_center",
+        description: "seed 004 Fig. 17(d): open center differential with a viscous coupling (PSS)",
+        layout: lay(
+            DiffKind::Open,
+            DiffKind::Viscous,
+            DiffKind::Open,
+            Drive::Awd,
+        ),
+        sets: &[],
+    },
+    LayoutPreset {
+        name: "s002_open_open",
+        description: "seed 002: open front and rear axle differentials (open transfer box)",
+        layout: lay(DiffKind::Open, DiffKind::Open, DiffKind::Open, Drive::Awd),
+        sets: &[],
+    },
+    LayoutPreset {
+        name: "s002_open_torsen",
+        description: "seed 002: open front, Torsen rear axle differential",
+        layout: lay(DiffKind::Open, DiffKind::Open, DiffKind::Torsen, Drive::Awd),
+        sets: &[("diff.rear_tbr", 3.0)],
+    },
+    LayoutPreset {
+        name: "s002_torsen_open",
+        description: "seed 002: Torsen front, open rear axle differential",
+        layout: lay(DiffKind::Torsen, DiffKind::Open, DiffKind::Open, Drive::Awd),
+        sets: &[("diff.front_tbr", 3.0)],
+    },
+    LayoutPreset {
+        name: "s002_torsen_torsen",
+        description: "seed 002: Torsen front and rear axle differentials",
+        layout: lay(
+            DiffKind::Torsen,
+            DiffKind::Open,
+            DiffKind::Torsen,
+            Drive::Awd,
+        ),
+        sets: &[("diff.front_tbr", 3.0), ("diff.rear_tbr", 3.0)],
+    },
+    LayoutPreset {
+        name: "locked",
+        description: "locked center and rear, open front (the issue's sweep example)",
+        layout: lay(
+            DiffKind::Open,
+            DiffKind::Locked,
+            DiffKind::Locked,
+            Drive::Awd,
+        ),
+        sets: &[],
+    },
+];
+
+/// Look a layout preset up by name.
+pub fn layout_preset(name: &str) -> Result<&'static LayoutPreset, String> {
+    LAYOUT_PRESETS
+        .iter()
+        .find(|l| l.name == name)
+        .ok_or_else(|| {
+            let hint = crate::util::closest(name, LAYOUT_PRESETS.iter().map(|l| l.name))
+                .map(|c| format!(" (did you mean `{c}`?)"))
+                .unwrap_or_default();
+            let names: Vec<&str> = LAYOUT_PRESETS.iter().map(|l| l.name).collect();
+            format!(
+                "unknown layout preset `{name}`{hint}; expected one of: {}",
+                names.join(", ")
+            )
+        })
 }
 
 vocabulary! {

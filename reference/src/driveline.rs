@@ -13,11 +13,23 @@
 //! and they are integrated by linearised backward Euler: the tire force is
 //! expanded as F_x(ω + Δω) ≈ F_x + (∂F_x/∂κ)(r/v_den) Δω, so the stiff
 //! slip–spin coupling (large at launch, where the slip denominator is small) is
-//! unconditionally stable at a 1 ms step. The limited-slip, locked, viscous and
-//! active differentials of the next issue enter the same 4×4 system as coupling
-//! rows g gᵀ (viscous) or constraints (locked, stuck clutch).
+//! unconditionally stable at a 1 ms step.
+//!
+//! Differentials. Every differential is an open differential (the torque split
+//! and carrier kinematics above) plus a coupling element between its two
+//! outputs: none (open), a constraint (locked), a viscous coupling, or a friction
+//! element with a torque capacity (torque-sensing bias, clutch-pack LSD, active
+//! clutch). Coupling k acts on the speed difference of its outputs,
+//! Δω_k = g_kᵀ ω, with the generalised force −g_k T_k (virtual work). Viscous
+//! couplings enter the implicit system as dt·C_eff g gᵀ (a secant
+//! linearisation, so the dissipated power T·Δω is never negative); friction
+//! couplings and locks are solved with the end-of-step slip speeds as a small
+//! box-constrained complementarity problem: each either sticks (Δω_k = 0 at the
+//! end of the step, |T_k| within capacity) or slips at a capacity bound in the
+//! direction of slip. A locked differential is a friction element of unbounded
+//! capacity, i.e. an exact constraint. See docs/model.md §6.
 
-use crate::config::Drive;
+use crate::config::{DiffKind, Drive, Layout};
 use crate::params::Params;
 use crate::real::Real;
 
@@ -47,19 +59,226 @@ pub struct DrivelineModel<T> {
     pub reduction: T,
     pub final_front: T,
     pub final_rear: T,
+    /// Coupling element at each place ([`FRONT`], [`CENTER`], [`REAR`]).
+    pub coupling: [CouplingModel<T>; 3],
+    /// Whether any place has a coupling element (otherwise the cheaper open solve runs).
+    pub has_couplings: bool,
+    /// Whether any coupling's capacity depends on the input torque (torque-sensing, clutch ramp).
+    pub torque_dependent: bool,
+}
+
+/// Places of the three differentials, indexing [`DrivelineModel::coupling`].
+pub const FRONT: usize = 0;
+pub const CENTER: usize = 1;
+pub const REAR: usize = 2;
+
+/// Coupling kinds as numbers (the GPU reads the same codes).
+pub const COUPLING_NONE: u32 = 0;
+pub const COUPLING_LOCKED: u32 = 1;
+pub const COUPLING_VISCOUS: u32 = 2;
+pub const COUPLING_TORSEN: u32 = 3;
+pub const COUPLING_CLUTCH: u32 = 4;
+pub const COUPLING_ACTIVE: u32 = 5;
+
+/// A capacity standing for "unbounded" (locked), N·m.
+pub const LOCKED_CAPACITY_NM: f64 = 1.0e12;
+
+/// The coupling element across the outputs of one differential.
+#[derive(Clone, Copy, Debug)]
+pub struct CouplingModel<T> {
+    /// One of the `COUPLING_*` codes.
+    pub kind: u32,
+    /// Δω = gᵀ ω: speed of output a minus speed of output b (rad/s), at the
+    /// differential's outputs (before the final drives for the center).
+    pub g: [T; 4],
+    /// Internal torque ratio u_d of the differential (for the bias bounds).
+    pub u: T,
+    /// Viscous law T = C sgn(Δω)|Δω|ⁿ.
+    pub visc_c: T,
+    pub visc_n: T,
+    /// Torque bias ratio T_high/T_low (torque-sensing).
+    pub tbr: T,
+    /// Clutch-pack LSD: capacity = preload + ramp·|T_in|.
+    pub preload: T,
+    pub ramp: T,
+    /// Active clutch: commanded capacity gain·|Δω| (N·m per rad/s), first-order lag, limit.
+    pub active_gain: T,
+    pub active_lag: T,
+    pub active_max: T,
+}
+
+impl<T: Real> CouplingModel<T> {
+    fn new(kind: DiffKind, g: [f64; 4], u: f64, p: &crate::params::DiffPlace) -> Self {
+        let code = match kind {
+            DiffKind::Open => COUPLING_NONE,
+            DiffKind::Locked => COUPLING_LOCKED,
+            DiffKind::Viscous => COUPLING_VISCOUS,
+            DiffKind::Torsen => COUPLING_TORSEN,
+            DiffKind::ClutchLsd => COUPLING_CLUTCH,
+            DiffKind::Active => COUPLING_ACTIVE,
+        };
+        let t = T::from_f64;
+        CouplingModel {
+            kind: code,
+            g: g.map(t),
+            u: t(u),
+            visc_c: t(p.viscous_c),
+            visc_n: t(p.viscous_n),
+            tbr: t(p.tbr),
+            preload: t(p.clutch_preload_nm),
+            ramp: t(p.clutch_ramp),
+            active_gain: t(p.active_gain_nms),
+            active_lag: t(p.active_lag_s),
+            active_max: t(p.active_max_nm),
+        }
+    }
+
+    /// Speed difference of the outputs for wheel speeds ω (rad/s).
+    #[inline(always)]
+    pub fn slip_speed(&self, omega: &[T; 4]) -> T {
+        self.g[0] * omega[0] + self.g[1] * omega[1] + self.g[2] * omega[2] + self.g[3] * omega[3]
+    }
+}
+
+/// Speed below which the viscous law is linearised (rad/s), so C_eff stays
+/// finite for exponents n < 1.
+pub const VISCOUS_SPEED_FLOOR_RADPS: f64 = 0.05;
+
+/// What the couplings allow this step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CouplingBounds<T> {
+    /// Friction (or lock) elements: torque bounds [lo, hi], lo ≤ 0 ≤ hi; positive
+    /// T moves torque from output a to output b (it resists Δω > 0).
+    pub friction: [bool; 3],
+    pub lo: [T; 3],
+    pub hi: [T; 3],
+    /// Viscous elements: secant coefficient C_eff = T(Δω₀)/Δω₀ (N·m·s/rad).
+    pub visc: [T; 3],
+}
+
+/// Bounds and viscous coefficients of the three couplings for this step, from
+/// the input torques of the previous step, the active-clutch capacities and the
+/// slip speeds at the start of the step.
+#[inline(always)]
+pub fn coupling_bounds<T: Real>(
+    d: &DrivelineModel<T>,
+    omega: &[T; 4],
+    t_in: &[T; 3],
+    active_cap: &[T; 3],
+) -> CouplingBounds<T> {
+    let zero = T::zero();
+    let one = T::one();
+    let mut b = CouplingBounds::default();
+    for k in 0..3 {
+        let c = &d.coupling[k];
+        let tin = t_in[k].abs();
+        match c.kind {
+            COUPLING_LOCKED => {
+                b.friction[k] = true;
+                b.lo[k] = T::from_f64(-LOCKED_CAPACITY_NM);
+                b.hi[k] = T::from_f64(LOCKED_CAPACITY_NM);
+            }
+            COUPLING_VISCOUS => {
+                let w = c
+                    .slip_speed(omega)
+                    .abs()
+                    .max(T::from_f64(VISCOUS_SPEED_FLOOR_RADPS));
+                b.visc[k] = c.visc_c * w.powf(c.visc_n - one);
+            }
+            COUPLING_TORSEN => {
+                // Output torques T_a = T_in/(1+u) − T, T_b = u T_in/(1+u) + T with
+                // (T_b/u)/T_a and T_a/(T_b/u) both ≤ TBR give these bounds.
+                let u = c.u;
+                let k_b = u * (c.tbr - one) / ((one + u) * (one + u * c.tbr));
+                let k_a = u * (c.tbr - one) / ((one + u) * (u + c.tbr));
+                b.friction[k] = true;
+                b.lo[k] = -k_a * tin;
+                b.hi[k] = k_b * tin;
+            }
+            COUPLING_CLUTCH => {
+                let cap = c.preload + c.ramp * tin;
+                b.friction[k] = true;
+                b.lo[k] = -cap;
+                b.hi[k] = cap;
+            }
+            COUPLING_ACTIVE => {
+                let cap = active_cap[k].max(zero);
+                b.friction[k] = true;
+                b.lo[k] = -cap;
+                b.hi[k] = cap;
+            }
+            _ => {}
+        }
+    }
+    b
+}
+
+/// One implicit solve of the coupled wheel spins.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DriveSolve<T> {
+    /// Δω of the four wheels.
+    pub dw: [T; 4],
+    /// Coupling torque at each place (friction, lock or viscous), N·m.
+    pub torque: [T; 3],
+    /// Slip speed of each coupling at the end of the step, rad/s.
+    pub slip_end: [T; 3],
+    /// Which friction couplings ended stuck.
+    pub stick: [bool; 3],
+}
+
+/// ∂Δω/∂T_shaft of a prepared update with its final stick set (for the traction
+/// control): stuck couplings keep their slip speed at zero, slipping ones hold
+/// their torque.
+#[inline(always)]
+pub fn shaft_sensitivity<T: Real>(
+    d: &DrivelineModel<T>,
+    dt: T,
+    prep: &DrivePrep<T>,
+    stick: &[bool; 3],
+) -> [T; 4] {
+    let zero = T::zero();
+    let (x, w) = (&prep.x, &prep.w);
+    let mut sens = x[1];
+    if stick[0] || stick[1] || stick[2] {
+        let mut ws = [[zero; 3]; 3];
+        let mut rs = [zero; 3];
+        for j in 0..3 {
+            if stick[j] {
+                let g = &d.coupling[j].g;
+                rs[j] = g[0] * x[1][0] + g[1] * x[1][1] + g[2] * x[1][2] + g[3] * x[1][3];
+                for k in 0..3 {
+                    ws[j][k] = if stick[k] { w[j][k] } else { zero };
+                }
+            } else {
+                ws[j][j] = T::one();
+            }
+        }
+        let dt_s = solve3(ws, rs);
+        for k in 0..3 {
+            if stick[k] {
+                for i in 0..4 {
+                    sens[i] -= dt * x[2 + k][i] * dt_s[k];
+                }
+            }
+        }
+    }
+    sens
 }
 
 impl<T: Real> DrivelineModel<T> {
-    pub fn new(p: &Params, drive: Drive) -> Self {
+    pub fn new(p: &Params, layout: &Layout) -> Self {
         let d = &p.driveline;
+        let drive = layout.drive;
         // Share of the center-differential input torque reaching each axle (UAB (25)).
+        // On-demand layouts drive the primary axle and couple the other through the
+        // center element.
         let (front_share, rear_share) = match drive {
             Drive::Awd => (
                 1.0 / (1.0 + d.center_torque_ratio),
                 d.center_torque_ratio / (1.0 + d.center_torque_ratio),
             ),
-            Drive::Fwd => (1.0, 0.0),
-            Drive::Rwd => (0.0, 1.0),
+            Drive::Fwd | Drive::FrontPrimary => (1.0, 0.0),
+            Drive::Rwd | Drive::RearPrimary => (0.0, 1.0),
         };
         let left = |u: f64| 1.0 / (1.0 + u);
         let right = |u: f64| u / (1.0 + u);
@@ -71,7 +290,39 @@ impl<T: Real> DrivelineModel<T> {
             gr * left(d.rear_torque_ratio),
             gr * right(d.rear_torque_ratio),
         ];
+        // Coupling directions: axle outputs are the wheels; the center's outputs
+        // are the front and rear final-drive inputs, ω_o = u_final·ω_carrier.
+        let uf = d.front_torque_ratio;
+        let ur = d.rear_torque_ratio;
+        let g_front = [1.0, -1.0, 0.0, 0.0];
+        let g_rear = [0.0, 0.0, 1.0, -1.0];
+        let g_center = [
+            d.final_drive_front / (1.0 + uf),
+            d.final_drive_front * uf / (1.0 + uf),
+            -d.final_drive_rear / (1.0 + ur),
+            -d.final_drive_rear * ur / (1.0 + ur),
+        ];
+        // The center element exists only where a center is present.
+        let center_kind = match drive {
+            Drive::Fwd | Drive::Rwd => DiffKind::Open,
+            _ => layout.center,
+        };
+        let center_u = if drive == Drive::Awd {
+            d.center_torque_ratio
+        } else {
+            1.0
+        };
+        let coupling: [CouplingModel<T>; 3] = [
+            CouplingModel::new(layout.front, g_front, uf, &p.diff.place(FRONT)),
+            CouplingModel::new(center_kind, g_center, center_u, &p.diff.place(CENTER)),
+            CouplingModel::new(layout.rear, g_rear, ur, &p.diff.place(REAR)),
+        ];
         DrivelineModel {
+            has_couplings: coupling.iter().any(|c| c.kind != COUPLING_NONE),
+            torque_dependent: coupling.iter().any(|c| {
+                c.kind == COUPLING_TORSEN || (c.kind == COUPLING_CLUTCH && c.ramp > T::zero())
+            }),
+            coupling,
             c: c.map(T::from_f64),
             jm: T::from_f64(p.motor.rotor_inertia_kgm2),
             eta: T::from_f64(d.efficiency),
@@ -95,12 +346,14 @@ impl<T: Real> DrivelineModel<T> {
 }
 
 /// Motor torque envelope: T_peak up to the base speed P/T_peak, P/|ω| above it,
-/// zero beyond the maximum speed (N·m).
+/// tapering linearly to zero over the last 5 % below the maximum speed (a
+/// step to zero there would make the torque chatter at the speed limit), N·m.
 #[inline(always)]
 pub fn motor_envelope<T: Real>(d: &DrivelineModel<T>, omega_m: T) -> T {
     let w = omega_m.abs();
     let by_power = d.peak_power / w.max(T::from_f64(1e-6));
-    T::select(w <= d.max_speed, d.peak_torque.min(by_power), T::zero())
+    let taper = ((d.max_speed - w) / (T::from_f64(0.05) * d.max_speed)).clamp(T::zero(), T::one());
+    d.peak_torque.min(by_power) * taper
 }
 
 /// Motor torque for a command in [−1, 1] and the shaft torque after the gearing
@@ -114,56 +367,350 @@ pub fn motor_torque<T: Real>(d: &DrivelineModel<T>, command: T, omega_m: T) -> (
     (tm, shaft)
 }
 
-/// One linearised backward-Euler update of the wheel spins.
-///
-/// `tau` is the torque on each wheel other than the driveline's (−r F_x, brakes),
-/// `damping` its stabilising derivative −∂τ/∂ω ≥ 0. Returns Δω.
-#[inline(always)]
-pub fn solve_wheel_spin<T: Real>(
-    d: &DrivelineModel<T>,
-    jw: T,
-    dt: T,
-    shaft_torque: T,
-    tau: &[T; 4],
-    damping: &[T; 4],
-) -> [T; 4] {
-    // A = diag(J_w + dt·k_i) + J_m c cᵀ, b = dt (c T_shaft + τ).
-    let mut a = [[T::zero(); 4]; 4];
-    let mut b = [T::zero(); 4];
-    for i in 0..4 {
-        for j in 0..4 {
-            a[i][j] = d.jm * d.c[i] * d.c[j];
-        }
-        a[i][i] += jw + dt * damping[i];
-        b[i] = dt * (d.c[i] * shaft_torque + tau[i]);
-    }
-    solve4(a, b)
+/// The part of a wheel-spin update that does not depend on the friction
+/// bounds: the factorised system's free solution, A⁻¹(dt·c), A⁻¹g_k, the Schur
+/// complement W and the free end-of-step slip speeds. The torque-dependent
+/// bound passes and the traction control reuse it.
+#[derive(Clone, Copy, Debug)]
+pub struct DrivePrep<T> {
+    /// [0] free update, [1] A⁻¹(dt·c), [2 + k] A⁻¹ g_k.
+    pub x: [[T; 4]; 5],
+    /// W_jk = dt g_jᵀ A⁻¹ g_k.
+    pub w: [[T; 3]; 3],
+    /// Free end-of-step slip speeds g_kᵀ(ω + x₀).
+    pub v: [T; 3],
 }
 
-/// Newton correction δ of a wheel-spin update Δω, with τ and its stabilising
-/// derivative re-evaluated at ω + Δω:
-/// (M + dt·K) δ = dt (c T_shaft + τ) − M Δω, M = diag(J_w) + J_m c cᵀ.
+/// Build and factorise the implicit system of one wheel-spin update.
+///
+/// The tire torque is linearised about the evaluation point ω + Δω_eval:
+/// τ(ω + Δω) ≈ τ_eval − K (Δω − Δω_eval), K = diag(`damping`) ≥ 0. With
+/// M = diag(J_w) + J_m c cᵀ + dt Σ C_eff g gᵀ (viscous couplings) the update is
+///
+///   (M + dt K) Δω = dt (c T_shaft + τ_eval + K Δω_eval − Σ_visc C_eff g gᵀω) − dt Σ_fric g T_k,
+///
+/// with the friction torques T_k found by [`finish_driveline`].
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn newton_correction<T: Real>(
+pub fn prepare_driveline<T: Real>(
     d: &DrivelineModel<T>,
     jw: T,
     dt: T,
     shaft_torque: T,
+    omega: &[T; 4],
     tau: &[T; 4],
     damping: &[T; 4],
-    dw: &[T; 4],
-) -> [T; 4] {
-    let c_dw = d.c[0] * dw[0] + d.c[1] * dw[1] + d.c[2] * dw[2] + d.c[3] * dw[3];
-    let mut a = [[T::zero(); 4]; 4];
-    let mut b = [T::zero(); 4];
+    eval_dw: &[T; 4],
+    bounds: &CouplingBounds<T>,
+) -> DrivePrep<T> {
+    let zero = T::zero();
+    let mut a = [[zero; 4]; 4];
+    let mut rhs = [[zero; 4]; 5];
+    let mut g_omega = [zero; 3];
+    for k in 0..3 {
+        g_omega[k] = d.coupling[k].slip_speed(omega);
+    }
+    let any_visc = bounds.visc[0] != zero || bounds.visc[1] != zero || bounds.visc[2] != zero;
+    for i in 0..4 {
+        for j in 0..4 {
+            let mut aij = d.jm * d.c[i] * d.c[j];
+            if any_visc {
+                for k in 0..3 {
+                    aij += dt * bounds.visc[k] * d.coupling[k].g[i] * d.coupling[k].g[j];
+                }
+            }
+            a[i][j] = aij;
+        }
+        a[i][i] += jw + dt * damping[i];
+        let mut b = d.c[i] * shaft_torque + tau[i] + damping[i] * eval_dw[i];
+        if any_visc {
+            for k in 0..3 {
+                b -= bounds.visc[k] * d.coupling[k].g[i] * g_omega[k];
+            }
+        }
+        rhs[0][i] = dt * b;
+        rhs[1][i] = dt * d.c[i];
+        for k in 0..3 {
+            rhs[2 + k][i] = d.coupling[k].g[i];
+        }
+    }
+    let x = solve4_multi(a, rhs);
+    let mut w = [[zero; 3]; 3];
+    let mut v = [zero; 3];
+    for j in 0..3 {
+        let g = &d.coupling[j].g;
+        for k in 0..3 {
+            w[j][k] = dt
+                * (g[0] * x[2 + k][0]
+                    + g[1] * x[2 + k][1]
+                    + g[2] * x[2 + k][2]
+                    + g[3] * x[2 + k][3]);
+        }
+        v[j] = g_omega[j] + g[0] * x[0][0] + g[1] * x[0][1] + g[2] * x[0][2] + g[3] * x[0][3];
+    }
+    DrivePrep { x, w, v }
+}
+
+/// Change the shaft torque of a prepared update by `delta` (the system is linear in it).
+#[inline(always)]
+pub fn shift_shaft<T: Real>(d: &DrivelineModel<T>, prep: &mut DrivePrep<T>, delta: T) {
+    for i in 0..4 {
+        let xi = prep.x[1][i];
+        prep.x[0][i] += delta * xi;
+    }
+    for k in 0..3 {
+        let g = &d.coupling[k].g;
+        prep.v[k] += delta
+            * (g[0] * prep.x[1][0]
+                + g[1] * prep.x[1][1]
+                + g[2] * prep.x[1][2]
+                + g[3] * prep.x[1][3]);
+    }
+}
+
+/// The friction torques of a prepared update: a box-constrained problem on the
+/// end-of-step slip speeds (stick: gᵀ(ω + Δω) = 0 with T within [lo, hi]; slip:
+/// T at the bound in the direction of slip), solved by an active-set iteration;
+/// then Δω, the end slip speeds and ∂Δω/∂T_shaft.
+#[inline(always)]
+pub fn finish_driveline<T: Real>(
+    d: &DrivelineModel<T>,
+    dt: T,
+    omega: &[T; 4],
+    prep: &DrivePrep<T>,
+    bounds: &CouplingBounds<T>,
+) -> DriveSolve<T> {
+    let zero = T::zero();
+    let (x, w, v) = (&prep.x, &prep.w, &prep.v);
+    // Active set: start with every friction coupling stuck.
+    let mut stick = bounds.friction;
+    let mut t = [zero; 3];
+    let any_friction = stick[0] || stick[1] || stick[2];
+    for _ in 0..if any_friction { 8 } else { 0 } {
+        // Solve W_SS T_S = v_S − W_SB T_B (identity rows for the others).
+        let mut ws = [[zero; 3]; 3];
+        let mut rs = [zero; 3];
+        for j in 0..3 {
+            if stick[j] {
+                let mut r = v[j];
+                for k in 0..3 {
+                    if stick[k] {
+                        ws[j][k] = w[j][k];
+                    } else {
+                        r -= w[j][k] * t[k];
+                    }
+                }
+                rs[j] = r;
+            } else {
+                ws[j][j] = T::one();
+                rs[j] = t[j];
+            }
+        }
+        let ts = solve3(ws, rs);
+        for k in 0..3 {
+            if stick[k] {
+                t[k] = ts[k];
+            }
+        }
+        let mut changed = false;
+        for k in 0..3 {
+            if stick[k] && (t[k] > bounds.hi[k] || t[k] < bounds.lo[k]) {
+                t[k] = t[k].clamp(bounds.lo[k], bounds.hi[k]);
+                stick[k] = false;
+                changed = true;
+            }
+        }
+        if !changed {
+            // A slipping element whose end speed reversed must stick instead.
+            for k in 0..3 {
+                if bounds.friction[k] && !stick[k] {
+                    let mut vk = v[k];
+                    for j in 0..3 {
+                        vk -= w[k][j] * t[j];
+                    }
+                    let wrong =
+                        (t[k] >= bounds.hi[k] && vk < zero) || (t[k] <= bounds.lo[k] && vk > zero);
+                    if wrong {
+                        stick[k] = true;
+                        changed = true;
+                    }
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let mut dw = x[0];
+    for k in 0..3 {
+        for i in 0..4 {
+            dw[i] -= dt * x[2 + k][i] * t[k];
+        }
+    }
+    let mut end = [zero; 4];
+    for i in 0..4 {
+        end[i] = omega[i] + dw[i];
+    }
+    let mut out = DriveSolve {
+        dw,
+        torque: t,
+        slip_end: [zero; 3],
+        stick,
+    };
+    for k in 0..3 {
+        out.slip_end[k] = d.coupling[k].slip_speed(&end);
+        if d.coupling[k].kind == COUPLING_VISCOUS {
+            out.torque[k] = bounds.visc[k] * out.slip_end[k];
+        }
+    }
+    out
+}
+
+/// One implicit (linearised backward-Euler) update of the coupled wheel spins:
+/// [`prepare_driveline`] then [`finish_driveline`] (or the cheaper open solve
+/// when the layout has no coupling elements).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn solve_driveline<T: Real>(
+    d: &DrivelineModel<T>,
+    jw: T,
+    dt: T,
+    shaft_torque: T,
+    omega: &[T; 4],
+    tau: &[T; 4],
+    damping: &[T; 4],
+    eval_dw: &[T; 4],
+    bounds: &CouplingBounds<T>,
+) -> DriveSolve<T> {
+    if !d.has_couplings {
+        return solve_open(d, jw, dt, shaft_torque, omega, tau, damping, eval_dw);
+    }
+    let prep = prepare_driveline(
+        d,
+        jw,
+        dt,
+        shaft_torque,
+        omega,
+        tau,
+        damping,
+        eval_dw,
+        bounds,
+    );
+    finish_driveline(d, dt, omega, &prep, bounds)
+}
+
+/// [`solve_driveline`] for layouts without coupling elements (all open).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn solve_open<T: Real>(
+    d: &DrivelineModel<T>,
+    jw: T,
+    dt: T,
+    shaft_torque: T,
+    omega: &[T; 4],
+    tau: &[T; 4],
+    damping: &[T; 4],
+    eval_dw: &[T; 4],
+) -> DriveSolve<T> {
+    let zero = T::zero();
+    let mut a = [[zero; 4]; 4];
+    let mut rhs = [[zero; 4]; 1];
     for i in 0..4 {
         for j in 0..4 {
             a[i][j] = d.jm * d.c[i] * d.c[j];
         }
         a[i][i] += jw + dt * damping[i];
-        b[i] = dt * (d.c[i] * shaft_torque + tau[i]) - (jw * dw[i] + d.jm * d.c[i] * c_dw);
+        rhs[0][i] = dt * (d.c[i] * shaft_torque + tau[i] + damping[i] * eval_dw[i]);
     }
-    solve4(a, b)
+    let x = solve4_multi(a, rhs);
+    let mut end = [zero; 4];
+    for i in 0..4 {
+        end[i] = omega[i] + x[0][i];
+    }
+    DriveSolve {
+        dw: x[0],
+        torque: [zero; 3],
+        slip_end: [
+            d.coupling[0].slip_speed(&end),
+            d.coupling[1].slip_speed(&end),
+            d.coupling[2].slip_speed(&end),
+        ],
+        stick: [false; 3],
+    }
+}
+
+/// ∂Δω/∂T_shaft = A⁻¹(dt·c) for layouts without coupling elements.
+#[inline(always)]
+pub fn open_sensitivity<T: Real>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &[T; 4]) -> [T; 4] {
+    let mut a = [[T::zero(); 4]; 4];
+    let mut rhs = [[T::zero(); 4]; 1];
+    for i in 0..4 {
+        for j in 0..4 {
+            a[i][j] = d.jm * d.c[i] * d.c[j];
+        }
+        a[i][i] += jw + dt * damping[i];
+        rhs[0][i] = dt * d.c[i];
+    }
+    solve4_multi(a, rhs)[0]
+}
+
+/// Solve the 4×4 SPD system A X = B for several right-hand sides.
+#[inline(always)]
+pub fn solve4_multi<T: Real, const N: usize>(
+    mut a: [[T; 4]; 4],
+    mut b: [[T; 4]; N],
+) -> [[T; 4]; N] {
+    for k in 0..4 {
+        let inv = T::one() / a[k][k];
+        for i in (k + 1)..4 {
+            let f = a[i][k] * inv;
+            for j in k..4 {
+                let akj = a[k][j];
+                a[i][j] -= f * akj;
+            }
+            for r in 0..N {
+                let bk = b[r][k];
+                b[r][i] -= f * bk;
+            }
+        }
+    }
+    let mut x = [[T::zero(); 4]; N];
+    for r in 0..N {
+        for k in (0..4).rev() {
+            let mut s = b[r][k];
+            for j in (k + 1)..4 {
+                s -= a[k][j] * x[r][j];
+            }
+            x[r][k] = s / a[k][k];
+        }
+    }
+    x
+}
+
+/// Solve a 3×3 SPD system (Gaussian elimination).
+#[inline(always)]
+pub fn solve3<T: Real>(mut a: [[T; 3]; 3], mut b: [T; 3]) -> [T; 3] {
+    for k in 0..3 {
+        let inv = T::one() / a[k][k];
+        for i in (k + 1)..3 {
+            let f = a[i][k] * inv;
+            for j in k..3 {
+                let akj = a[k][j];
+                a[i][j] -= f * akj;
+            }
+            let bk = b[k];
+            b[i] -= f * bk;
+        }
+    }
+    let mut x = [T::zero(); 3];
+    for k in (0..3).rev() {
+        let mut s = b[k];
+        for j in (k + 1)..3 {
+            s -= a[k][j] * x[j];
+        }
+        x[k] = s / a[k][k];
+    }
+    x
 }
 
 /// Solve a symmetric positive-definite 4×4 system by Gaussian elimination
@@ -221,7 +768,7 @@ mod tests {
     #[test]
     fn envelope_is_constant_torque_then_constant_power() {
         let p = Params::default();
-        let d = DrivelineModel::<f64>::new(&p, Drive::Awd);
+        let d = DrivelineModel::<f64>::new(&p, &Layout::default());
         let base = p.motor.peak_power_w / p.motor.peak_torque_nm;
         assert_eq!(motor_envelope(&d, 0.5 * base), p.motor.peak_torque_nm);
         let w = 2.0 * base;
@@ -234,7 +781,7 @@ mod tests {
         let mut p = Params::default();
         p.driveline.center_torque_ratio = 1.5;
         p.driveline.front_torque_ratio = 1.2;
-        let d = DrivelineModel::<f64>::new(&p, Drive::Awd);
+        let d = DrivelineModel::<f64>::new(&p, &Layout::default());
         // Rear/front torque ratio equals u_center (with equal final drives).
         let front = d.c[FL] + d.c[FR];
         let rear = d.c[RL] + d.c[RR];

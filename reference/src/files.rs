@@ -189,42 +189,87 @@ pub fn apply_param_tables(
     Ok(())
 }
 
-/// Parse one named layout of a sweep file, e.g.
-/// `{ front = "open", center = "open", rear = "open", drive = "awd" }`.
+/// Parse one named layout of a sweep file: either the name of a layout preset
+/// (`"s004_ts_center"`) or a table such as
+/// `{ front = "open", center = { torsen = { tbr = 3.0 } }, rear = "locked", drive = "awd" }`.
 ///
 /// Returns the differential kinds and the parameter values the layout sets
-/// (differentials with parameters, such as a torque bias ratio, set them
-/// through the parameter table so that they stay sweepable).
+/// (differential parameters live in the parameter table, `diff.<place>_*`, so
+/// they stay sweepable).
 pub fn parse_layout(
     src: &Source<'_>,
     name: &str,
     value: &Spanned<DeValue<'_>>,
 ) -> Result<(crate::config::Layout, Vec<(String, f64)>), FileError> {
-    use crate::config::{DiffKind, Drive, Layout};
+    use crate::config::{layout_preset, DiffKind, Drive, Layout};
+    if let Some(preset) = value.get_ref().as_str() {
+        let p = layout_preset(preset)
+            .map_err(|e| src.error(value.span(), format!("layout `{name}`: {e}")))?;
+        return Ok((
+            p.layout,
+            p.sets.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
+        ));
+    }
     let Some(table) = value.get_ref().as_table() else {
         return Err(src.error(
             value.span(),
             format!(
-                "layout `{name}` must be a table such as {{ front = \"open\", center = \"open\", rear = \"open\" }}, found {}",
+                "layout `{name}` must be a layout preset name or a table such as {{ front = \"open\", center = \"open\", rear = \"open\" }}, found {}",
                 value.get_ref().type_str()
             ),
         ));
     };
     let mut layout = Layout::default();
-    let sets = Vec::new();
+    let mut sets = Vec::new();
     const KEYS: [&str; 4] = ["front", "center", "rear", "drive"];
     for (key, v) in table.iter() {
         let k = key.get_ref().as_ref();
         match k {
             "front" | "center" | "rear" => {
                 let kind = match v.get_ref() {
-                    DeValue::String(s) => DiffKind::parse(s).map_err(|e| src.error(v.span(), format!("layout `{name}`, `{k}`: {e}")))?,
+                    DeValue::String(s) => DiffKind::parse(s)
+                        .map_err(|e| src.error(v.span(), format!("layout `{name}`, `{k}`: {e}")))?,
                     DeValue::Table(t) => {
-                        let first = t.iter().next().map(|(kk, _)| kk.get_ref().to_string()).unwrap_or_default();
-                        let e = DiffKind::parse(&first).err().unwrap_or_else(|| {
-                            format!("differential `{first}` takes no parameters; write it as a string")
-                        });
-                        return Err(src.error(v.span(), format!("layout `{name}`, `{k}`: {e}")));
+                        let mut it = t.iter();
+                        let (Some((kind_key, params)), None) = (it.next(), it.next()) else {
+                            return Err(src.error(
+                                v.span(),
+                                format!("layout `{name}`, `{k}`: expected exactly one differential, e.g. {{ torsen = {{ tbr = 3.0 }} }}"),
+                            ));
+                        };
+                        let kind = DiffKind::parse(kind_key.get_ref())
+                            .map_err(|e| src.error(kind_key.span(), format!("layout `{name}`, `{k}`: {e}")))?;
+                        let allowed = kind.parameter_keys();
+                        let Some(ptable) = params.get_ref().as_table() else {
+                            return Err(src.error(
+                                params.span(),
+                                format!("layout `{name}`, `{k}`: the parameters of `{}` must be a table", kind.name()),
+                            ));
+                        };
+                        for (pk, pv) in ptable.iter() {
+                            let pkey = pk.get_ref().as_ref();
+                            let Some((_, field)) = allowed.iter().find(|(key, _)| *key == pkey) else {
+                                let names: Vec<&str> = allowed.iter().map(|(key, _)| *key).collect();
+                                let hint = crate::util::closest(pkey, names.iter().copied())
+                                    .map(|c| format!(" (did you mean `{c}`?)"))
+                                    .unwrap_or_default();
+                                let expected = if names.is_empty() {
+                                    "it takes no parameters".to_string()
+                                } else {
+                                    format!("expected one of: {}", names.join(", "))
+                                };
+                                return Err(src.error(
+                                    pk.span(),
+                                    format!("layout `{name}`, `{k}`: unknown parameter `{pkey}` of `{}`{hint}; {expected}", kind.name()),
+                                ));
+                            };
+                            let path = format!("diff.{k}_{field}");
+                            let x = src.number(&path, pv)?;
+                            let def = param_def(&path).expect("every differential parameter is in the table");
+                            def.check(x).map_err(|e| src.error(pv.span(), format!("layout `{name}`: {e}")))?;
+                            sets.push((path, x));
+                        }
+                        kind
                     }
                     other => {
                         return Err(src.error(

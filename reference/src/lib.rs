@@ -42,8 +42,9 @@ pub const G_MPS2: f64 = 9.81;
 
 pub use batch::{simulate_batch, simulate_batch_with_threads, Variant};
 pub use config::{
-    Config, DiffKind, Drive, Layout, MagicFormula, ManeuverKind, Patch, RoadKind, RoadSpec,
-    SpeedControl, Surface, TireModel, Vertical, MAX_PATCHES,
+    layout_preset, Config, DiffKind, Drive, Layout, LayoutPreset, MagicFormula, ManeuverKind,
+    Patch, RoadKind, RoadSpec, SpeedControl, Surface, TireModel, Vertical, LAYOUT_PRESETS,
+    MAX_PATCHES,
 };
 pub use files::{FileError, Source};
 pub use metrics::{Metric, MetricDef, Reduction, METRICS, N_METRICS};

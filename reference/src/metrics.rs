@@ -101,6 +101,8 @@ metrics! {
     MotorWork = "motor_work_j", "J", Integral;
     /// Maximum motor mechanical power T_m ω_m.
     PeakMotorPower = "peak_motor_power_w", "W", Peak;
+    /// Energy dissipated in the differential couplings, ∫ Σ T_k Δω_k dt (never negative).
+    CouplingDissipation = "coupling_dissipation_j", "J", Integral;
 }
 
 impl Metric {

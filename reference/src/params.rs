@@ -221,6 +221,57 @@ params! {
         /// Integral gain of the steady-turn yaw-rate controller (rad of steer per rad of accumulated error).
         yaw_ki: "-" = 0.4, [0.0, 1000.0];
     }
+    /// Differential parameters at each place (used by the kind the layout selects there).
+    diff: Diff {
+        /// Front axle: Viscous coupling coefficient C in T = C sgn(Δω)|Δω|ⁿ (seed 004 PSS).
+        front_viscous_c: "N·m·(s/rad)^n" = 20.0, [0.0, 1.0e6];
+        /// Front axle: Viscous coupling exponent n (1 = Newtonian; silicone fluids are degressive, n < 1).
+        front_viscous_n: "-" = 1.0, [0.05, 2.0];
+        /// Front axle: Torque bias ratio T_high/T_low of a torque-sensing differential (Torsen; seed 004 TS1–TS3).
+        front_tbr: "-" = 2.5, [1.0, 50.0];
+        /// Front axle: Clutch-pack LSD preload torque (capacity at zero input torque).
+        front_clutch_preload_nm: "N·m" = 40.0, [0.0, 1.0e5];
+        /// Front axle: Clutch-pack LSD ramp: capacity added per N·m of differential input torque.
+        front_clutch_ramp: "-" = 0.3, [0.0, 10.0];
+        /// Front axle: Active clutch (seed 004 ASS): commanded clutch torque per rad/s of output speed difference.
+        front_active_gain_nms: "N·m·s/rad" = 60.0, [0.0, 1.0e6];
+        /// Front axle: Active clutch: time constant of the first-order hydraulic lag.
+        front_active_lag_s: "s" = 0.1, [0.001, 10.0];
+        /// Front axle: Active clutch: largest clutch torque.
+        front_active_max_nm: "N·m" = 800.0, [0.0, 1.0e5];
+        /// Center: Viscous coupling coefficient C in T = C sgn(Δω)|Δω|ⁿ (seed 004 PSS).
+        center_viscous_c: "N·m·(s/rad)^n" = 40.0, [0.0, 1.0e6];
+        /// Center: Viscous coupling exponent n (1 = Newtonian; silicone fluids are degressive, n < 1).
+        center_viscous_n: "-" = 1.0, [0.05, 2.0];
+        /// Center: Torque bias ratio T_high/T_low of a torque-sensing differential (Torsen; seed 004 TS1–TS3).
+        center_tbr: "-" = 3.0, [1.0, 50.0];
+        /// Center: Clutch-pack LSD preload torque (capacity at zero input torque).
+        center_clutch_preload_nm: "N·m" = 80.0, [0.0, 1.0e5];
+        /// Center: Clutch-pack LSD ramp: capacity added per N·m of differential input torque.
+        center_clutch_ramp: "-" = 0.3, [0.0, 10.0];
+        /// Center: Active clutch (seed 004 ASS): commanded clutch torque per rad/s of output speed difference.
+        center_active_gain_nms: "N·m·s/rad" = 120.0, [0.0, 1.0e6];
+        /// Center: Active clutch: time constant of the first-order hydraulic lag.
+        center_active_lag_s: "s" = 0.1, [0.001, 10.0];
+        /// Center: Active clutch: largest clutch torque.
+        center_active_max_nm: "N·m" = 1500.0, [0.0, 1.0e5];
+        /// Rear axle: Viscous coupling coefficient C in T = C sgn(Δω)|Δω|ⁿ (seed 004 PSS).
+        rear_viscous_c: "N·m·(s/rad)^n" = 20.0, [0.0, 1.0e6];
+        /// Rear axle: Viscous coupling exponent n (1 = Newtonian; silicone fluids are degressive, n < 1).
+        rear_viscous_n: "-" = 1.0, [0.05, 2.0];
+        /// Rear axle: Torque bias ratio T_high/T_low of a torque-sensing differential (Torsen; seed 004 TS1–TS3).
+        rear_tbr: "-" = 2.5, [1.0, 50.0];
+        /// Rear axle: Clutch-pack LSD preload torque (capacity at zero input torque).
+        rear_clutch_preload_nm: "N·m" = 40.0, [0.0, 1.0e5];
+        /// Rear axle: Clutch-pack LSD ramp: capacity added per N·m of differential input torque.
+        rear_clutch_ramp: "-" = 0.3, [0.0, 10.0];
+        /// Rear axle: Active clutch (seed 004 ASS): commanded clutch torque per rad/s of output speed difference.
+        rear_active_gain_nms: "N·m·s/rad" = 60.0, [0.0, 1.0e6];
+        /// Rear axle: Active clutch: time constant of the first-order hydraulic lag.
+        rear_active_lag_s: "s" = 0.1, [0.001, 10.0];
+        /// Rear axle: Active clutch: largest clutch torque.
+        rear_active_max_nm: "N·m" = 800.0, [0.0, 1.0e5];
+    }
     /// Integration and numerical regularisation.
     sim: Sim {
         /// Fixed integration step.
@@ -238,6 +289,48 @@ params! {
         spin_out_sideslip_rad: "rad" = 0.35, [0.01, 3.2];
         /// Gripping utilisation factor above which stability is considered lost (UAB: 0.5).
         grip_threshold: "-" = 0.5, [0.0, 10.0];
+    }
+}
+
+/// The eight parameters of the differential at one place.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DiffPlace {
+    pub viscous_c: f64,
+    pub viscous_n: f64,
+    pub tbr: f64,
+    pub clutch_preload_nm: f64,
+    pub clutch_ramp: f64,
+    pub active_gain_nms: f64,
+    pub active_lag_s: f64,
+    pub active_max_nm: f64,
+}
+
+macro_rules! diff_place {
+    ($d:expr, $($f:ident => $g:ident),*) => {
+        DiffPlace { $($g: $d.$f,)* }
+    };
+}
+
+impl Diff {
+    /// Parameters at place 0 (front), 1 (center) or 2 (rear).
+    pub fn place(&self, k: usize) -> DiffPlace {
+        match k {
+            0 => {
+                diff_place!(self, front_viscous_c => viscous_c, front_viscous_n => viscous_n, front_tbr => tbr,
+                front_clutch_preload_nm => clutch_preload_nm, front_clutch_ramp => clutch_ramp,
+                front_active_gain_nms => active_gain_nms, front_active_lag_s => active_lag_s, front_active_max_nm => active_max_nm)
+            }
+            1 => {
+                diff_place!(self, center_viscous_c => viscous_c, center_viscous_n => viscous_n, center_tbr => tbr,
+                center_clutch_preload_nm => clutch_preload_nm, center_clutch_ramp => clutch_ramp,
+                center_active_gain_nms => active_gain_nms, center_active_lag_s => active_lag_s, center_active_max_nm => active_max_nm)
+            }
+            _ => {
+                diff_place!(self, rear_viscous_c => viscous_c, rear_viscous_n => viscous_n, rear_tbr => tbr,
+                rear_clutch_preload_nm => clutch_preload_nm, rear_clutch_ramp => clutch_ramp,
+                rear_active_gain_nms => active_gain_nms, rear_active_lag_s => active_lag_s, rear_active_max_nm => active_max_nm)
+            }
+        }
     }
 }
 

@@ -16,7 +16,11 @@
 //! 9. metrics.
 
 use crate::config::{Config, Vertical};
-use crate::driveline::{motor_torque, newton_correction, solve_wheel_spin, DrivelineModel};
+use crate::driveline::{
+    coupling_bounds, finish_driveline, motor_torque, open_sensitivity, prepare_driveline,
+    shaft_sensitivity, shift_shaft, solve_open, DrivelineModel, CENTER, COUPLING_ACTIVE, FRONT,
+    REAR,
+};
 use crate::driver::{driver, DriverModel, DriverState};
 use crate::metrics::{Metric, N_METRICS};
 use crate::params::{ParamError, Params};
@@ -146,7 +150,7 @@ impl<T: Real> Model<T> {
             c_s: t(s.damper_nspm),
             k_t: t(s.tire_stiffness_npm),
             c_t: t(s.tire_damping_nspm),
-            driveline: DrivelineModel::new(p, cfg.layout.drive),
+            driveline: DrivelineModel::new(p, &cfg.layout),
             road: RoadModel::new(&cfg.road, p),
             driver: DriverModel {
                 kind: cfg.maneuver,
@@ -220,6 +224,11 @@ pub struct State<T> {
     pub drv: DriverState<T>,
     /// Shaft torque the traction control allowed in the previous step (N·m).
     pub tc_torque: T,
+    /// Active-clutch capacity at each place (the hydraulic lag's state), N·m.
+    pub clutch_cap: [T; 3],
+    /// Input torque of each differential in the previous step (N·m), for the
+    /// torque-sensing and ramp capacities.
+    pub diff_input: [T; 3],
 }
 
 impl<T: Real> State<T> {
@@ -253,6 +262,8 @@ impl<T: Real> State<T> {
             zu: [zero; 4],
             vzu: [zero; 4],
             tc_torque: m.driveline.peak_torque * m.driveline.eta,
+            clutch_cap: [zero; 3],
+            diff_input: [zero; 3],
             drv: DriverState {
                 speed_int: zero,
                 yaw_int: zero,
@@ -279,6 +290,13 @@ pub struct StepOut<T> {
     pub motor_speed: T,
     /// Driveline torque delivered to each wheel, recovered from its spin equation (N·m).
     pub drive_torque: [T; 4],
+    /// Coupling torque at each differential (front, center, rear), N·m.
+    pub coupling_torque: [T; 3],
+    /// Output speed difference of each differential at the end of the step, rad/s.
+    pub coupling_slip: [T; 3],
+    /// Capacity bounds [lo, hi] of each friction coupling this step, N·m.
+    pub coupling_lo: [T; 3],
+    pub coupling_hi: [T; 3],
     /// CG accelerations (body axes) and yaw acceleration.
     pub ax: T,
     pub ay: T,
@@ -357,6 +375,9 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     let mut radius = [zero; 4];
     let mut rolling = [zero; 4];
     let mut tins = [TireIn::<T>::default(); 4];
+    // Largest slip stiffness each wheel can meet (at zero slip): decides whether
+    // the spin update is stiff enough to need Newton iterations.
+    let mut stiff = false;
     let mut v_long = [zero; 4];
     let mut den = [zero; 4];
     for i in 0..4 {
@@ -394,6 +415,13 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         // Rolling resistance R_f = f R_z (UAB (12)) opposing the wheel's travel.
         rolling[i] = m.f_roll * fz * (vl / vl.abs().max(m.v_roll_floor));
         tins[i] = tin;
+        let k0 = if m.tire_exponential {
+            m.exp_shape
+        } else {
+            sc.b * sc.c
+        } * mu
+            * fz;
+        stiff = stiff || dt * r * r * k0 / dn > m.jw;
         radius[i] = r;
         tau[i] = -r * tf.fx;
         // −∂τ/∂ω = r (∂F_x/∂κ)(r/den); only the stabilising part is implicit.
@@ -417,17 +445,60 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
             shaft = allowed;
         }
     }
-    let mut dw = solve_wheel_spin(&m.driveline, m.jw, dt, shaft, &tau, &damping);
+    // Active clutches: capacity follows K·|Δω| through the hydraulic lag.
+    for k in 0..3 {
+        let c = &m.driveline.coupling[k];
+        if c.kind == COUPLING_ACTIVE {
+            let cmd = (c.active_gain * c.slip_speed(&s.omega).abs()).min(c.active_max);
+            s.clutch_cap[k] += dt / (c.active_lag + dt) * (cmd - s.clutch_cap[k]);
+        }
+    }
+    let mut bounds = coupling_bounds(&m.driveline, &s.omega, &s.diff_input, &s.clutch_cap);
+    let zero4 = [zero; 4];
+    // Layouts with coupling elements keep the prepared (factorised) system, so
+    // the traction control and the torque passes only redo the cheap part.
+    let coupled = m.driveline.has_couplings;
+    let mut prep = if coupled {
+        Some(prepare_driveline(
+            &m.driveline,
+            m.jw,
+            dt,
+            shaft,
+            &s.omega,
+            &tau,
+            &damping,
+            &zero4,
+            &bounds,
+        ))
+    } else {
+        None
+    };
+    let mut sol = match &prep {
+        Some(p) => finish_driveline(&m.driveline, dt, &s.omega, p, &bounds),
+        None => solve_open(
+            &m.driveline,
+            m.jw,
+            dt,
+            shaft,
+            &s.omega,
+            &tau,
+            &damping,
+            &zero4,
+        ),
+    };
     // Traction control (ideal slip limiter): cut a positive shaft torque to what
-    // keeps every wheel's end-of-step slip at or below the limit. The
-    // sensitivity of the wheel speeds to the shaft torque is A⁻¹(dt·c).
+    // keeps every wheel's end-of-step slip at or below the limit, using the
+    // sensitivity ∂Δω/∂T_shaft of the same solve; then solve again.
     let over =
-        (0..4).any(|i| ((s.omega[i] + dw[i]) * radius[i] - v_long[i]) / den[i] > m.slip_limit);
+        (0..4).any(|i| ((s.omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i] > m.slip_limit);
     if tc_active && over {
-        let sens = solve_wheel_spin(&m.driveline, m.jw, dt, one, &[zero; 4], &damping);
+        let sens = match &prep {
+            Some(p) => shaft_sensitivity(&m.driveline, dt, p, &sol.stick),
+            None => open_sensitivity(&m.driveline, m.jw, dt, &damping),
+        };
         let mut cut = zero;
         for i in 0..4 {
-            let k_end = ((s.omega[i] + dw[i]) * radius[i] - v_long[i]) / den[i];
+            let k_end = ((s.omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i];
             let dk_dt = radius[i] / den[i] * sens[i];
             if dk_dt > T::from_f64(1e-12) && k_end > m.slip_limit {
                 cut = cut.max((k_end - m.slip_limit) / dk_dt);
@@ -435,40 +506,109 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         }
         let cut = cut.min(shaft);
         if cut > zero {
-            for i in 0..4 {
-                dw[i] -= sens[i] * cut;
-            }
             let ratio = (shaft - cut) / shaft;
             shaft -= cut;
             tm *= ratio;
+            sol = match &mut prep {
+                Some(p) => {
+                    shift_shaft(&m.driveline, p, -cut);
+                    finish_driveline(&m.driveline, dt, &s.omega, p, &bounds)
+                }
+                None => solve_open(
+                    &m.driveline,
+                    m.jw,
+                    dt,
+                    shaft,
+                    &s.omega,
+                    &tau,
+                    &damping,
+                    &zero4,
+                ),
+            };
         }
     }
     if tc_active {
         s.tc_torque = shaft;
     }
     // Newton iterations: re-evaluate the longitudinal tire force at the new
-    // wheel speeds, so the stiff, concave slip law is solved, not just linearised.
-    // They matter where the spin–slip coupling is stiff (dt·k ≫ J_w: low speed,
-    // launch); elsewhere the linearised update is already accurate.
-    let stiff = damping.iter().any(|&k| dt * k > m.jw);
+    // wheel speeds and solve again, so the stiff, concave slip law is solved, not
+    // just linearised. They matter where the spin–slip coupling can be stiff
+    // (dt·r²·∂F/∂κ|₀/v > J_w: low speed, launch); elsewhere the linearised update
+    // suffices.
     let iterations = if stiff { m.newton_iterations } else { 0 };
-    let mut last_eval_dw = [zero; 4];
+    let mut last_eval_dw = zero4;
     for _ in 0..iterations {
-        last_eval_dw = dw;
+        last_eval_dw = sol.dw;
         for i in 0..4 {
             let mut tin = tins[i];
-            tin.kappa = ((s.omega[i] + dw[i]) * radius[i] - v_long[i]) / den[i];
+            tin.kappa = ((s.omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i];
             let (fx0, dfx0) = long_force(&tin, m.tire_exponential);
-            let tf = combine(fx0, o.tire[i].fy0, dfx0, tin.mu * tin.fz);
+            let tf = combine(
+                fx0,
+                o.tire[i].fy0,
+                dfx0,
+                tin.mu * tin.fz,
+                tin.kappa,
+                tin.alpha,
+            );
             tau[i] = -radius[i] * tf.fx;
             damping[i] = (radius[i] * radius[i] * tf.dfx_dkappa / den[i]).max(zero);
             o.tire[i] = tf;
         }
-        let corr = newton_correction(&m.driveline, m.jw, dt, shaft, &tau, &damping, &dw);
-        for i in 0..4 {
-            dw[i] += corr[i];
+        if coupled {
+            let p = prepare_driveline(
+                &m.driveline,
+                m.jw,
+                dt,
+                shaft,
+                &s.omega,
+                &tau,
+                &damping,
+                &last_eval_dw,
+                &bounds,
+            );
+            sol = finish_driveline(&m.driveline, dt, &s.omega, &p, &bounds);
+            prep = Some(p);
+        } else {
+            sol = solve_open(
+                &m.driveline,
+                m.jw,
+                dt,
+                shaft,
+                &s.omega,
+                &tau,
+                &damping,
+                &last_eval_dw,
+            );
         }
     }
+    // Torque-sensing and ramp capacities depend on the differentials' input
+    // torques, which the solve itself decides: fixed-point passes with the
+    // inputs of the current solution until they agree (to 1e-7 relative, at most
+    // `TORQUE_PASSES`) keep the bias law exact within the step.
+    if let (true, Some(p)) = (m.driveline.torque_dependent, &prep) {
+        let mut inputs = s.diff_input;
+        for _ in 0..TORQUE_PASSES {
+            let next = diff_inputs(m, &sol.dw, &last_eval_dw, &o.tire, &damping, &radius, dt);
+            let mut change = zero;
+            let mut size = one;
+            for k in 0..3 {
+                change = change.max((next[k] - inputs[k]).abs());
+                size = size.max(next[k].abs());
+            }
+            if change <= T::from_f64(1e-7) * size {
+                break;
+            }
+            inputs = next;
+            bounds = coupling_bounds(&m.driveline, &s.omega, &inputs, &s.clutch_cap);
+            sol = finish_driveline(&m.driveline, dt, &s.omega, p, &bounds);
+        }
+    }
+    let dw = sol.dw;
+    o.coupling_torque = sol.torque;
+    o.coupling_slip = sol.slip_end;
+    o.coupling_lo = bounds.lo;
+    o.coupling_hi = bounds.hi;
     let mut fx_body = zero;
     let mut fy_body = zero;
     let mut mz = zero;
@@ -495,6 +635,13 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     o.motor_torque = tm;
     o.shaft_torque = shaft;
     o.motor_speed = omega_m;
+    // Input torques of the differentials, for next step's capacities.
+    let td = &o.drive_torque;
+    let front_in = td[0] + td[1];
+    let rear_in = td[2] + td[3];
+    s.diff_input[FRONT] = front_in;
+    s.diff_input[REAR] = rear_in;
+    s.diff_input[CENTER] = front_in / m.driveline.final_front + rear_in / m.driveline.final_rear;
 
     // 8. body (UAB (17)–(19)) and paths (UAB (37)–(42))
     let ax = (fx_body - drag - mg * m.sin_grade) / m.mass;
@@ -539,6 +686,35 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         }
     }
     s.k += 1;
+}
+
+/// Fixed-point passes of the torque-dependent coupling capacities per step.
+const TORQUE_PASSES: usize = 6;
+
+/// Input torques of the three differentials (front, center, rear) implied by a
+/// wheel update: each wheel's delivered torque J_w Δω/dt + r F_x(end of step).
+#[inline(always)]
+fn diff_inputs<T: Real>(
+    m: &Model<T>,
+    dw: &[T; 4],
+    eval_dw: &[T; 4],
+    tire: &[TireOut<T>; 4],
+    damping: &[T; 4],
+    radius: &[T; 4],
+    dt: T,
+) -> [T; 3] {
+    let mut td = [T::zero(); 4];
+    for i in 0..4 {
+        let fx = tire[i].fx + damping[i] * (dw[i] - eval_dw[i]) / radius[i];
+        td[i] = m.jw * dw[i] / dt + radius[i] * fx;
+    }
+    let front = td[0] + td[1];
+    let rear = td[2] + td[3];
+    [
+        front,
+        front / m.driveline.final_front + rear / m.driveline.final_rear,
+        rear,
+    ]
 }
 
 /// Outcome of one variant.
@@ -684,6 +860,12 @@ fn record<T: Real>(data: &mut Vec<f64>, s: &State<T>, o: &StepOut<T>) {
         row[Channel::GripFl as usize + i] = f(o.tire[i].grip);
         row[Channel::DriveFl as usize + i] = f(o.drive_torque[i]);
     }
+    for k in 0..3 {
+        row[Channel::CouplingFront as usize + k] = f(o.coupling_torque[k]);
+        row[Channel::SlipSpeedFront as usize + k] = f(o.coupling_slip[k]);
+        row[Channel::CapLoFront as usize + k] = f(o.coupling_lo[k]);
+        row[Channel::CapHiFront as usize + k] = f(o.coupling_hi[k]);
+    }
     data.extend_from_slice(&row);
 }
 
@@ -789,6 +971,11 @@ impl Accumulator {
         self.peak(Metric::PeakSteer, o.steer.to_f64().abs());
         let p_motor = o.motor_torque.to_f64() * o.motor_speed.to_f64();
         self.m[Metric::MotorWork as usize] += p_motor * dt;
+        let mut diss = 0.0;
+        for k in 0..3 {
+            diss += o.coupling_torque[k].to_f64() * o.coupling_slip[k].to_f64();
+        }
+        self.m[Metric::CouplingDissipation as usize] += diss * dt;
         self.peak(Metric::PeakMotorPower, p_motor);
     }
 

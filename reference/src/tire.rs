@@ -99,12 +99,25 @@ pub fn lat_force<T: Real>(i: &TireIn<T>, exponential: bool) -> T {
     }
 }
 
+/// Combined-slip weighting factors of Pacejka's magic formula with C = 1
+/// (equations.md §14), where cos(atan x) = 1/√(1 + x²):
+/// G_xα = cos(atan(B_xα α)), B_xα = 13 cos(atan(10 κ)) weights the longitudinal
+/// force; G_yκ = cos(atan(B_yκ κ)), B_yκ = 10.6 cos(atan(7.8 α)) the lateral one.
+#[inline(always)]
+pub fn combined_weights<T: Real>(kappa: T, alpha: T) -> (T, T) {
+    let one = T::one();
+    let inv_hyp = |x: T| one / (one + x * x).sqrt();
+    let bxa = T::from_f64(13.0) * inv_hyp(T::from_f64(10.0) * kappa);
+    let byk = T::from_f64(10.6) * inv_hyp(T::from_f64(7.8) * alpha);
+    (inv_hyp(bxa * alpha), inv_hyp(byk * kappa))
+}
+
 /// Combined-slip tire forces (kernel `tire_forces`).
 #[inline(always)]
 pub fn tire_forces<T: Real>(i: &TireIn<T>, exponential: bool) -> TireOut<T> {
     let (fx0, dfx0) = long_force(i, exponential);
     let fy0 = lat_force(i, exponential);
-    combine(fx0, fy0, dfx0, i.mu * i.fz)
+    combine(fx0, fy0, dfx0, i.mu * i.fz, i.kappa, i.alpha)
 }
 
 /// Tire forces with the magic formula of seed 002 (longitudinal and lateral).
@@ -118,18 +131,22 @@ pub fn tire_forces_exp<T: Real>(i: &TireIn<T>) -> TireOut<T> {
     tire_forces(i, true)
 }
 
-/// Friction ellipse: scale both pure-slip forces so that the resultant never
-/// exceeds μ_p F_z.
+/// Combined slip: Pacejka's weighting of the pure-slip forces (lateral force
+/// falls with longitudinal slip and vice versa), then the friction ellipse
+/// scales both so that the resultant never exceeds μ_p F_z.
 #[inline(always)]
-pub fn combine<T: Real>(fx0: T, fy0: T, dfx0: T, mu_fz: T) -> TireOut<T> {
+pub fn combine<T: Real>(fx0: T, fy0: T, dfx0: T, mu_fz: T, kappa: T, alpha: T) -> TireOut<T> {
+    let (gx, gy) = combined_weights(kappa, alpha);
+    let fxw = fx0 * gx;
+    let fyw = fy0 * gy;
     let cap = mu_fz.max(T::from_f64(1e-9));
-    let s = (fx0 * fx0 + fy0 * fy0).sqrt() / cap;
+    let s = (fxw * fxw + fyw * fyw).sqrt() / cap;
     let scale = T::one() / s.max(T::one());
     TireOut {
         fy0,
-        fx: fx0 * scale,
-        fy: fy0 * scale,
-        dfx_dkappa: dfx0 * scale,
+        fx: fxw * scale,
+        fy: fyw * scale,
+        dfx_dkappa: dfx0 * gx * scale,
         grip: T::select(mu_fz > T::from_f64(1e-9), s.min(T::one()), T::zero()),
     }
 }

@@ -73,6 +73,18 @@ channels! {
     DriveFr = "drive_torque_fr_nm", "driveline torque delivered to the front-right wheel";
     DriveRl = "drive_torque_rl_nm", "driveline torque delivered to the rear-left wheel";
     DriveRr = "drive_torque_rr_nm", "driveline torque delivered to the rear-right wheel";
+    CouplingFront = "coupling_front_nm", "coupling torque of the front differential (positive moves torque from left to right)";
+    CouplingCenter = "coupling_center_nm", "coupling torque of the center differential (positive moves torque from front to rear)";
+    CouplingRear = "coupling_rear_nm", "coupling torque of the rear differential (positive moves torque from left to right)";
+    SlipSpeedFront = "diff_speed_front_radps", "output speed difference of the front differential (left − right), end of step";
+    SlipSpeedCenter = "diff_speed_center_radps", "output speed difference of the center differential (front − rear), end of step";
+    SlipSpeedRear = "diff_speed_rear_radps", "output speed difference of the rear differential (left − right), end of step";
+    CapLoFront = "capacity_lo_front_nm", "lower torque bound of the front friction coupling this step";
+    CapLoCenter = "capacity_lo_center_nm", "lower torque bound of the center friction coupling this step";
+    CapLoRear = "capacity_lo_rear_nm", "lower torque bound of the rear friction coupling this step";
+    CapHiFront = "capacity_hi_front_nm", "upper torque bound of the front friction coupling this step";
+    CapHiCenter = "capacity_hi_center_nm", "upper torque bound of the center friction coupling this step";
+    CapHiRear = "capacity_hi_rear_nm", "upper torque bound of the rear friction coupling this step";
 }
 
 /// A decimated time trace: `rows` rows of [`N_CHANNELS`] values, row-major.
