@@ -98,6 +98,9 @@ pub struct CouplingModel<T> {
     pub visc_n: T,
     /// Torque bias ratio T_high/T_low (torque-sensing).
     pub tbr: T,
+    /// Torque-sensing bound factors: T ∈ [−k_a|T_in|, k_b|T_in|] (derived from u and TBR).
+    pub bias_ka: T,
+    pub bias_kb: T,
     /// Clutch-pack LSD: capacity = preload + ramp·|T_in|.
     pub preload: T,
     pub ramp: T,
@@ -118,7 +121,14 @@ impl<T: Real> CouplingModel<T> {
             DiffKind::Active => COUPLING_ACTIVE,
         };
         let t = T::from_f64;
+        // Output torques T_a = T_in/(1+u) − T, T_b = u T_in/(1+u) + T with
+        // (T_b/u)/T_a and T_a/(T_b/u) both ≤ TBR give these bounds.
+        let tbr = p.tbr;
+        let bias_kb = u * (tbr - 1.0) / ((1.0 + u) * (1.0 + u * tbr));
+        let bias_ka = u * (tbr - 1.0) / ((1.0 + u) * (u + tbr));
         CouplingModel {
+            bias_ka: t(bias_ka),
+            bias_kb: t(bias_kb),
             kind: code,
             g: g.map(t),
             u: t(u),
@@ -131,6 +141,12 @@ impl<T: Real> CouplingModel<T> {
             active_lag: t(p.active_lag_s),
             active_max: t(p.active_max_nm),
         }
+    }
+
+    /// Whether the capacity depends on the input torque (torque-sensing, clutch ramp).
+    #[inline(always)]
+    pub fn torque_dependent(&self) -> bool {
+        self.kind == COUPLING_TORSEN || (self.kind == COUPLING_CLUTCH && self.ramp > T::zero())
     }
 
     /// Speed difference of the outputs for wheel speeds ω (rad/s).
@@ -186,14 +202,9 @@ pub fn coupling_bounds<T: Real>(
                 b.visc[k] = c.visc_c * w.powf(c.visc_n - one);
             }
             COUPLING_TORSEN => {
-                // Output torques T_a = T_in/(1+u) − T, T_b = u T_in/(1+u) + T with
-                // (T_b/u)/T_a and T_a/(T_b/u) both ≤ TBR give these bounds.
-                let u = c.u;
-                let k_b = u * (c.tbr - one) / ((one + u) * (one + u * c.tbr));
-                let k_a = u * (c.tbr - one) / ((one + u) * (u + c.tbr));
                 b.friction[k] = true;
-                b.lo[k] = -k_a * tin;
-                b.hi[k] = k_b * tin;
+                b.lo[k] = -c.bias_ka * tin;
+                b.hi[k] = c.bias_kb * tin;
             }
             COUPLING_CLUTCH => {
                 let cap = c.preload + c.ramp * tin;
@@ -479,66 +490,89 @@ pub fn finish_driveline<T: Real>(
     omega: &[T; 4],
     prep: &DrivePrep<T>,
     bounds: &CouplingBounds<T>,
+    guess: &[bool; 3],
 ) -> DriveSolve<T> {
     let zero = T::zero();
     let (x, w, v) = (&prep.x, &prep.w, &prep.v);
-    // Active set: start with every friction coupling stuck.
-    let mut stick = bounds.friction;
+    // Active set, warm-started from `guess` (e.g. the previous step's stick
+    // set); should that not settle, start again with every element stuck.
     let mut t = [zero; 3];
-    let any_friction = stick[0] || stick[1] || stick[2];
-    for _ in 0..if any_friction { 8 } else { 0 } {
-        // Solve W_SS T_S = v_S − W_SB T_B (identity rows for the others).
-        let mut ws = [[zero; 3]; 3];
-        let mut rs = [zero; 3];
-        for j in 0..3 {
-            if stick[j] {
-                let mut r = v[j];
-                for k in 0..3 {
-                    if stick[k] {
-                        ws[j][k] = w[j][k];
-                    } else {
-                        r -= w[j][k] * t[k];
-                    }
-                }
-                rs[j] = r;
-            } else {
-                ws[j][j] = T::one();
-                rs[j] = t[j];
-            }
+    let mut stick = [
+        guess[0] && bounds.friction[0],
+        guess[1] && bounds.friction[1],
+        guess[2] && bounds.friction[2],
+    ];
+    for k in 0..3 {
+        if bounds.friction[k] && !stick[k] {
+            // Slipping start: at the bound in the direction of the free slip speed.
+            t[k] = T::select(v[k] > zero, bounds.hi[k], bounds.lo[k]);
         }
-        let ts = solve3(ws, rs);
-        for k in 0..3 {
-            if stick[k] {
-                t[k] = ts[k];
-            }
-        }
-        let mut changed = false;
-        for k in 0..3 {
-            if stick[k] && (t[k] > bounds.hi[k] || t[k] < bounds.lo[k]) {
-                t[k] = t[k].clamp(bounds.lo[k], bounds.hi[k]);
-                stick[k] = false;
-                changed = true;
-            }
-        }
-        if !changed {
-            // A slipping element whose end speed reversed must stick instead.
-            for k in 0..3 {
-                if bounds.friction[k] && !stick[k] {
-                    let mut vk = v[k];
-                    for j in 0..3 {
-                        vk -= w[k][j] * t[j];
-                    }
-                    let wrong =
-                        (t[k] >= bounds.hi[k] && vk < zero) || (t[k] <= bounds.lo[k] && vk > zero);
-                    if wrong {
-                        stick[k] = true;
-                        changed = true;
-                    }
-                }
-            }
-        }
-        if !changed {
+    }
+    let any_friction = bounds.friction[0] || bounds.friction[1] || bounds.friction[2];
+    let mut settled = !any_friction;
+    for attempt in 0..2 {
+        if settled {
             break;
+        }
+        if attempt == 1 {
+            stick = bounds.friction;
+            t = [zero; 3];
+        }
+        for _ in 0..8 {
+            // Solve W_SS T_S = v_S − W_SB T_B (identity rows for the others).
+            let mut ws = [[zero; 3]; 3];
+            let mut rs = [zero; 3];
+            for j in 0..3 {
+                if stick[j] {
+                    let mut r = v[j];
+                    for k in 0..3 {
+                        if stick[k] {
+                            ws[j][k] = w[j][k];
+                        } else {
+                            r -= w[j][k] * t[k];
+                        }
+                    }
+                    rs[j] = r;
+                } else {
+                    ws[j][j] = T::one();
+                    rs[j] = t[j];
+                }
+            }
+            let ts = solve3(ws, rs);
+            for k in 0..3 {
+                if stick[k] {
+                    t[k] = ts[k];
+                }
+            }
+            let mut changed = false;
+            for k in 0..3 {
+                if stick[k] && (t[k] > bounds.hi[k] || t[k] < bounds.lo[k]) {
+                    t[k] = t[k].clamp(bounds.lo[k], bounds.hi[k]);
+                    stick[k] = false;
+                    changed = true;
+                }
+            }
+            if !changed {
+                // A slipping element whose end speed reversed must stick instead.
+                for k in 0..3 {
+                    if bounds.friction[k] && !stick[k] {
+                        let mut vk = v[k];
+                        for j in 0..3 {
+                            vk -= w[k][j] * t[j];
+                        }
+                        let wrong = (t[k] >= bounds.hi[k] && vk < zero)
+                            || (t[k] <= bounds.lo[k] && vk > zero);
+                        if wrong {
+                            stick[k] = true;
+                            changed = true;
+                        }
+                    }
+                }
+            }
+            if !changed {
+                settled = true;
+                break;
+            }
         }
     }
     let mut dw = x[0];
@@ -596,7 +630,7 @@ pub fn solve_driveline<T: Real>(
         eval_dw,
         bounds,
     );
-    finish_driveline(d, dt, omega, &prep, bounds)
+    finish_driveline(d, dt, omega, &prep, bounds, &bounds.friction)
 }
 
 /// [`solve_driveline`] for layouts without coupling elements (all open).

@@ -224,6 +224,9 @@ pub struct State<T> {
     pub drv: DriverState<T>,
     /// Shaft torque the traction control allowed in the previous step (N·m).
     pub tc_torque: T,
+    /// Which friction couplings were stuck at the end of the previous step (the
+    /// warm start of the active-set solve).
+    pub stick: [bool; 3],
     /// Active-clutch capacity at each place (the hydraulic lag's state), N·m.
     pub clutch_cap: [T; 3],
     /// Input torque of each differential in the previous step (N·m), for the
@@ -262,6 +265,7 @@ impl<T: Real> State<T> {
             zu: [zero; 4],
             vzu: [zero; 4],
             tc_torque: m.driveline.peak_torque * m.driveline.eta,
+            stick: [true; 3],
             clutch_cap: [zero; 3],
             diff_input: [zero; 3],
             drv: DriverState {
@@ -455,6 +459,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     }
     let mut bounds = coupling_bounds(&m.driveline, &s.omega, &s.diff_input, &s.clutch_cap);
     let zero4 = [zero; 4];
+    let guess = s.stick;
     // Layouts with coupling elements keep the prepared (factorised) system, so
     // the traction control and the torque passes only redo the cheap part.
     let coupled = m.driveline.has_couplings;
@@ -474,7 +479,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         None
     };
     let mut sol = match &prep {
-        Some(p) => finish_driveline(&m.driveline, dt, &s.omega, p, &bounds),
+        Some(p) => finish_driveline(&m.driveline, dt, &s.omega, p, &bounds, &guess),
         None => solve_open(
             &m.driveline,
             m.jw,
@@ -512,7 +517,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
             sol = match &mut prep {
                 Some(p) => {
                     shift_shaft(&m.driveline, p, -cut);
-                    finish_driveline(&m.driveline, dt, &s.omega, p, &bounds)
+                    finish_driveline(&m.driveline, dt, &s.omega, p, &bounds, &guess)
                 }
                 None => solve_open(
                     &m.driveline,
@@ -567,7 +572,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
                 &last_eval_dw,
                 &bounds,
             );
-            sol = finish_driveline(&m.driveline, dt, &s.omega, &p, &bounds);
+            sol = finish_driveline(&m.driveline, dt, &s.omega, &p, &bounds, &sol.stick);
             prep = Some(p);
         } else {
             sol = solve_open(
@@ -600,10 +605,25 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
                 break;
             }
             inputs = next;
-            bounds = coupling_bounds(&m.driveline, &s.omega, &inputs, &s.clutch_cap);
-            sol = finish_driveline(&m.driveline, dt, &s.omega, p, &bounds);
+            let next_bounds = coupling_bounds(&m.driveline, &s.omega, &inputs, &s.clutch_cap);
+            // Only a torque-dependent element at a bound, or one the new bounds
+            // no longer contain, changes the solution.
+            let mut needed = false;
+            for k in 0..3 {
+                if m.driveline.coupling[k].torque_dependent() {
+                    let t = sol.torque[k];
+                    needed =
+                        needed || !sol.stick[k] || t > next_bounds.hi[k] || t < next_bounds.lo[k];
+                }
+            }
+            bounds = next_bounds;
+            if !needed {
+                break;
+            }
+            sol = finish_driveline(&m.driveline, dt, &s.omega, p, &bounds, &sol.stick);
         }
     }
+    s.stick = sol.stick;
     let dw = sol.dw;
     o.coupling_torque = sol.torque;
     o.coupling_slip = sol.slip_end;
