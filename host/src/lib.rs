@@ -7,6 +7,10 @@
 
 pub use diffsweep_reference as reference;
 
+pub mod backend;
+pub mod cli;
 pub mod compare;
+pub mod gpu;
 pub mod output;
+pub mod runner;
 pub mod sweep;

@@ -1,1 +1,131 @@
 //! `diffsweep compare`: statistical comparison of layouts from result files.
+//!
+//! The pipeline is: [`data`] reads one or more Parquet result files (or a
+//! directory of part files) into a [`data::Dataset`]; [`analysis`] groups the
+//! rows (by `layout` unless told otherwise) and computes, per group and metric,
+//! the summary statistics, bootstrap intervals, failure rates and the pairwise
+//! tests (paired where the sweep used common random numbers); [`render`] turns
+//! the result into the terminal table, the Markdown report and JSON; [`plots`]
+//! draws the PNG and SVG figures. The statistics themselves are in [`stats`],
+//! each checked against scipy in `tests/compare_scipy.rs`. What each number
+//! means and when to trust it is in `docs/compare.md`.
+
+use std::path::PathBuf;
+
+pub mod analysis;
+pub mod data;
+pub mod plots;
+pub mod render;
+pub mod stats;
+
+pub use analysis::{analyze, Analysis, Options};
+pub use data::{load, Dataset};
+
+/// Options of `diffsweep compare` (the CLI wires these names as they are).
+#[derive(clap::Args, Debug, Clone)]
+pub struct CompareArgs {
+    /// Result files (Parquet, as written by `diffsweep run`) or directories of part files.
+    #[arg(required = true, value_name = "RESULTS")]
+    pub results: Vec<PathBuf>,
+
+    /// Column to group rows by: `layout`, any other column of the results, or `file`
+    /// (the file a row came from).
+    #[arg(long, value_name = "COLUMN", default_value = "layout")]
+    pub by: String,
+
+    /// Metric to compare (repeat or separate with commas); all metrics by default.
+    #[arg(long = "metric", value_name = "NAME", value_delimiter = ',')]
+    pub metrics: Vec<String>,
+
+    /// Compare every other group against this one only (default: every pair).
+    #[arg(long, value_name = "LAYOUT")]
+    pub baseline: Option<String>,
+
+    /// Write a Markdown report here, with the plots embedded (plots go to
+    /// `--plots`, or to `<report stem>_plots/` beside the report).
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
+
+    /// Write the full comparison as JSON here (`-` for standard output).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+
+    /// Write PNG and SVG plots into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub plots: Option<PathBuf>,
+
+    /// A trace file (long form: `variant_id` then one column per channel) for the
+    /// speed, yaw-rate and sideslip against time plots and the X–Y path.
+    #[arg(long, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
+
+    /// Most traced variants drawn per group in the trace plots.
+    #[arg(long, value_name = "N", default_value_t = 6)]
+    pub trace_max: usize,
+
+    /// Varied parameter (column path, e.g. `vehicle.mass_kg`) to plot metrics
+    /// against (repeatable); every varied parameter by default.
+    #[arg(long = "x-param", value_name = "PATH", value_delimiter = ',')]
+    pub x_params: Vec<String>,
+
+    /// Bootstrap resamples for the intervals and the probability of being best.
+    #[arg(long, value_name = "N", default_value_t = 2000)]
+    pub resamples: usize,
+
+    /// Seed of the bootstrap (the same seed and data give the same numbers).
+    #[arg(long, value_name = "SEED", default_value_t = 7)]
+    pub seed: u64,
+
+    /// Confidence level of every interval.
+    #[arg(long, value_name = "LEVEL", default_value_t = 0.95)]
+    pub confidence: f64,
+
+    /// Grip utilization above which a variant counts as having lost stability.
+    #[arg(long, value_name = "K", default_value_t = 0.5)]
+    pub grip_threshold: f64,
+
+    /// Do not print the terminal table.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Run `diffsweep compare`.
+pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let opts = Options::from_args(args)?;
+    let ds = load(&args.results)?;
+    let an = analyze(&ds, &opts)?;
+    if !args.quiet {
+        print!("{}", render::terminal(&an));
+    }
+    let plot_dir = match (&args.plots, &args.report) {
+        (Some(d), _) => Some(d.clone()),
+        (None, Some(r)) => Some(render::default_plot_dir(r)),
+        (None, None) => None,
+    };
+    let mut figures = Vec::new();
+    if let Some(dir) = &plot_dir {
+        let trace = match &args.trace {
+            Some(p) => Some(
+                data::load_trace(p).with_context(|| format!("reading trace {}", p.display()))?,
+            ),
+            None => None,
+        };
+        figures = plots::draw_all(&ds, &an, trace.as_ref(), dir, &opts)?;
+    }
+    if let Some(path) = &args.json {
+        let text = render::json(&an)?;
+        if path.as_os_str() == "-" {
+            println!("{text}");
+        } else {
+            std::fs::write(path, text + "\n")
+                .with_context(|| format!("writing JSON to {}", path.display()))?;
+        }
+    }
+    if let Some(path) = &args.report {
+        let text = render::markdown(&an, &figures, path);
+        std::fs::write(path, text)
+            .with_context(|| format!("writing the report to {}", path.display()))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,131 @@
+//! Backends: what simulates a chunk of variants. The runner hands each
+//! backend chunks of [`Variant`]s and writes what comes back, so a backend only
+//! has to turn a slice of variants into the same number of results, in order.
+//! The CPU backend runs the reference model on a rayon pool; the GPU backend
+//! (`crate::gpu::GpuBackend`, WGSL through wgpu) is the other implementation.
+
+use anyhow::{bail, Result};
+use diffsweep_reference::{simulate_batch, Variant, VariantResult};
+
+/// Something that simulates variants.
+pub trait Backend {
+    /// The name recorded in the results (`diffsweep.backend`).
+    fn name(&self) -> &'static str;
+    /// The device, in words (`diffsweep.device`).
+    fn device(&self) -> String;
+    /// Simulate `variants`; the result `i` belongs to variant `i`. A variant
+    /// that fails numerically comes back with status `diverged` or `invalid`;
+    /// an `Err` means the backend itself failed and the run stops.
+    fn run(&mut self, variants: &[Variant]) -> Result<Vec<VariantResult>>;
+    /// A good number of variants per call (enough to keep every worker busy).
+    fn preferred_chunk(&self) -> usize;
+}
+
+/// The `--backend` choice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BackendChoice {
+    /// A hardware GPU adapter when there is one, else the CPU (says which).
+    Auto,
+    /// The reference model on the CPU, in parallel.
+    Cpu,
+    /// The WGSL compute backend on the best Vulkan adapter (software ones included).
+    Gpu,
+}
+
+/// The reference model (f64) on a dedicated rayon pool.
+pub struct CpuBackend {
+    pool: rayon::ThreadPool,
+    threads: usize,
+}
+
+impl CpuBackend {
+    /// `threads`: worker count (None: one per logical CPU).
+    pub fn new(threads: Option<usize>) -> Result<Self> {
+        let threads = match threads {
+            Some(0) => bail!("--threads must be at least 1"),
+            Some(n) => n,
+            None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("diffsweep-cpu-{i}"))
+            .build()?;
+        Ok(CpuBackend { pool, threads })
+    }
+
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+}
+
+impl Backend for CpuBackend {
+    fn name(&self) -> &'static str {
+        "cpu"
+    }
+
+    fn device(&self) -> String {
+        crate::output::cpu_device()
+    }
+
+    fn run(&mut self, variants: &[Variant]) -> Result<Vec<VariantResult>> {
+        Ok(self.pool.install(|| simulate_batch(variants)))
+    }
+
+    fn preferred_chunk(&self) -> usize {
+        (self.threads * 64).clamp(256, 8192)
+    }
+}
+
+/// The error of a backend that cannot be had on this machine (no adapter).
+#[derive(Debug)]
+pub struct BackendUnavailable(pub String);
+
+impl std::fmt::Display for BackendUnavailable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BackendUnavailable {}
+
+/// The backend for a `--backend` choice, with a note for the user when
+/// `auto` had to pick.
+pub fn select(
+    choice: BackendChoice,
+    threads: Option<usize>,
+) -> Result<(Box<dyn Backend>, Option<String>)> {
+    use crate::gpu::{GpuBackend, GpuOptions};
+    match choice {
+        BackendChoice::Cpu => Ok((Box::new(CpuBackend::new(threads)?), None)),
+        BackendChoice::Auto => {
+            let opts = GpuOptions {
+                allow_software: false,
+                ..GpuOptions::default()
+            };
+            match GpuBackend::new(opts) {
+                Ok(gpu) => {
+                    let note = format!("backend auto: using gpu {}", gpu.adapter());
+                    Ok((Box::new(gpu), Some(note)))
+                }
+                Err(e) => {
+                    let cpu = CpuBackend::new(threads)?;
+                    let note = format!(
+                        "backend auto: using cpu ({} threads); no hardware GPU adapter: {e}",
+                        cpu.threads()
+                    );
+                    Ok((Box::new(cpu), Some(note)))
+                }
+            }
+        }
+        BackendChoice::Gpu => match GpuBackend::new(GpuOptions::default()) {
+            Ok(gpu) => {
+                let note = format!("backend gpu: {}", gpu.adapter());
+                Ok((Box::new(gpu), Some(note)))
+            }
+            Err(e) => Err(BackendUnavailable(format!(
+                "--backend gpu: no usable GPU adapter: {e}; use --backend cpu (or auto)"
+            ))
+            .into()),
+        },
+    }
+}

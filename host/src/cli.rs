@@ -1,0 +1,538 @@
+//! The `diffsweep` command line (docs/cli.md). Arguments are parsed by clap,
+//! then validated into the sweep, plan and run configuration, so everything
+//! passes one validation path. Exit codes: 0 success, 1 the run failed,
+//! 2 bad input or usage (the error names the file, line and column).
+
+use std::collections::BTreeSet;
+use std::io::Write;
+use std::ops::Range;
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use clap::{Args, Parser, Subcommand};
+use diffsweep_reference::{
+    DiffKind, Drive, FileError, ManeuverKind, Reduction, RoadKind, SpeedControl, Surface,
+    TireModel, Vertical, CHANNELS, LAYOUT_PRESETS, METRICS, PARAMS, PRESETS,
+};
+
+use crate::backend::{self, BackendChoice, BackendUnavailable};
+use crate::output::OutputExists;
+use crate::runner::{self, RunConfig};
+use crate::sweep::{self, dist, Plan, SamplerKind, Sweep, PLANNED_MANEUVERS};
+
+/// Bad usage: exit code 2.
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+fn usage(msg: impl Into<String>) -> anyhow::Error {
+    UsageError(msg.into()).into()
+}
+
+const EXAMPLES: &str = "\
+Examples:
+  diffsweep run sweeps/quickstart.toml --out quickstart.parquet
+  diffsweep check sweeps/seed002_case2_split.toml
+  diffsweep presets
+  diffsweep params
+
+Sweep files are described in docs/sweeps.md, result files in docs/results.md.";
+
+const RUN_EXAMPLES: &str = "\
+Examples:
+  diffsweep run sweeps/quickstart.toml --out quickstart.parquet
+  diffsweep run sweeps/uab_fishhook.toml --out fishhook.parquet --samples 4096 --seed 7
+  diffsweep run sweeps/quickstart.toml --out shard0.parquet --ids 0..256
+  diffsweep run sweeps/quickstart.toml --out q.parquet --trace 0,5,10-12 --trace-out q_traces.parquet --force";
+
+/// Monte Carlo design-space explorer for 4WD electric-vehicle drivelines.
+#[derive(Parser, Debug)]
+#[command(name = "diffsweep", version, after_help = EXAMPLES)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run a sweep and write one Parquet row per variant.
+    #[command(after_help = RUN_EXAMPLES)]
+    Run(RunArgs),
+    /// Validate a sweep file and print its plan without simulating.
+    #[command(after_help = "Example:\n  diffsweep check sweeps/quickstart.toml")]
+    Check(CheckArgs),
+    /// List the vehicles, surfaces, road kinds, layouts, maneuvers and samplers.
+    Presets,
+    /// List every model parameter (the paths of [vary]), metric and trace channel.
+    Params,
+    /// List the GPU adapters (Vulkan) with their driver and key limits.
+    Devices,
+    /// Compare layouts statistically from result files.
+    Compare(crate::compare::CompareArgs),
+}
+
+/// Options shared by `run` and `check`.
+#[derive(Args, Debug, Clone)]
+pub struct SweepArgs {
+    /// The sweep file (TOML; see docs/sweeps.md).
+    #[arg(value_name = "SWEEP.toml")]
+    pub sweep: PathBuf,
+    /// Override the file's seed.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Override the file's sample count (uncertainty draws per layout).
+    #[arg(long, value_name = "N")]
+    pub samples: Option<u64>,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub sweep: SweepArgs,
+    /// Results file (Parquet) to write.
+    #[arg(long, short, value_name = "PATH")]
+    pub out: PathBuf,
+    /// Which backend simulates.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Worker threads of the CPU backend (default: one per logical CPU).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Run only these variant ids, `START..END` (end excluded): a shard of the sweep.
+    #[arg(long, value_name = "START..END")]
+    pub ids: Option<String>,
+    /// Record time series of these variant ids, e.g. `0,7,100-110` (ranges inclusive).
+    #[arg(long, value_name = "IDS", requires = "trace_out")]
+    pub trace: Option<String>,
+    /// Where the traces go (Parquet, long form).
+    #[arg(long, value_name = "PATH", requires = "trace")]
+    pub trace_out: Option<PathBuf>,
+    /// Record a trace row every N integration steps.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub trace_every: u32,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar, notes or summary (errors are still printed).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct CheckArgs {
+    #[command(flatten)]
+    pub sweep: SweepArgs,
+}
+
+/// Parse the arguments, run, and return the process exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return e.exit_code();
+        }
+    };
+    match dispatch(&cli) {
+        Ok(()) => 0,
+        Err(e) => {
+            let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+            eprintln!("error: {}", msg.join(": "));
+            exit_code(&e)
+        }
+    }
+}
+
+/// 2 for bad input or usage, 1 otherwise.
+pub fn exit_code(e: &anyhow::Error) -> i32 {
+    let usage = e.chain().any(|c| {
+        c.is::<FileError>()
+            || c.is::<UsageError>()
+            || c.is::<OutputExists>()
+            || c.is::<BackendUnavailable>()
+    });
+    if usage {
+        2
+    } else {
+        1
+    }
+}
+
+fn dispatch(cli: &Cli) -> Result<()> {
+    match &cli.command {
+        Command::Run(a) => cmd_run(a),
+        Command::Check(a) => cmd_check(a),
+        Command::Presets => {
+            print!("{}", presets_text());
+            Ok(())
+        }
+        Command::Params => {
+            print!("{}", params_text());
+            Ok(())
+        }
+        Command::Devices => {
+            print!("{}", devices_text());
+            Ok(())
+        }
+        Command::Compare(a) => crate::compare::run(a),
+    }
+}
+
+/// Load the sweep with the command-line overrides.
+pub fn load_sweep(a: &SweepArgs) -> Result<Sweep> {
+    let mut s = sweep::load(&a.sweep)?;
+    if let Some(seed) = a.seed {
+        s = s.with_seed(seed);
+    }
+    if let Some(n) = a.samples {
+        s = s.with_samples(n).map_err(usage)?;
+    }
+    Ok(s)
+}
+
+/// Parse `START..END`.
+pub fn parse_id_range(s: &str, n: u64) -> Result<Range<u64>> {
+    let bad = || {
+        usage(format!(
+            "--ids `{s}`: expected START..END with START < END <= {n} (the sweep's variant count)"
+        ))
+    };
+    let (a, b) = s.split_once("..").ok_or_else(bad)?;
+    let a: u64 = a.trim().parse().map_err(|_| bad())?;
+    let b: u64 = b.trim().parse().map_err(|_| bad())?;
+    if a >= b || b > n {
+        return Err(bad());
+    }
+    Ok(a..b)
+}
+
+/// Parse `0,7,100-110`.
+pub fn parse_id_list(s: &str, ids: &Range<u64>) -> Result<BTreeSet<u64>> {
+    let mut out = BTreeSet::new();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let bad = || {
+            usage(format!(
+                "--trace `{s}`: `{part}` is not a variant id or an inclusive range A-B"
+            ))
+        };
+        let (a, b) = match part.split_once('-') {
+            Some((a, b)) => (
+                a.trim().parse::<u64>().map_err(|_| bad())?,
+                b.trim().parse::<u64>().map_err(|_| bad())?,
+            ),
+            None => {
+                let x = part.parse::<u64>().map_err(|_| bad())?;
+                (x, x)
+            }
+        };
+        if a > b {
+            return Err(bad());
+        }
+        if a < ids.start || b >= ids.end {
+            return Err(usage(format!(
+                "--trace `{s}`: `{part}` is outside the variant ids being run ({}..{})",
+                ids.start, ids.end
+            )));
+        }
+        if b - a >= 100_000 || out.len() > 100_000 {
+            return Err(usage(format!(
+                "--trace `{s}`: more than 100000 traced variants; trace fewer"
+            )));
+        }
+        out.extend(a..=b);
+    }
+    if out.is_empty() {
+        return Err(usage(format!("--trace `{s}`: no variant ids given")));
+    }
+    Ok(out)
+}
+
+fn cmd_run(a: &RunArgs) -> Result<()> {
+    let sweep = load_sweep(&a.sweep)?;
+    let plan = Plan::new(sweep);
+    let n = plan.n_variants();
+    let ids = match &a.ids {
+        Some(s) => parse_id_range(s, n)?,
+        None => 0..n,
+    };
+    let trace_ids = match &a.trace {
+        Some(s) => parse_id_list(s, &ids)?,
+        None => BTreeSet::new(),
+    };
+    if a.trace_every == 0 {
+        bail!(usage("--trace-every must be at least 1"));
+    }
+    if let Some(t) = &a.trace_out {
+        if same_path(t, &a.out) {
+            return Err(usage("--trace-out must differ from --out"));
+        }
+    }
+    crate::output::check_writable(&a.out, a.force)?;
+    let (mut be, note) = backend::select(a.backend, a.threads).map_err(|e| {
+        if e.is::<BackendUnavailable>() {
+            e
+        } else {
+            usage(e.to_string())
+        }
+    })?;
+    if let (Some(note), false) = (note, a.quiet) {
+        eprintln!("{note}");
+    }
+    let cfg = RunConfig {
+        ids,
+        out: a.out.clone(),
+        trace_ids,
+        trace_out: a.trace_out.clone(),
+        trace_every: a.trace_every,
+        force: a.force,
+        progress: !a.quiet,
+        chunk: None,
+    };
+    let sum = runner::run(&plan, be.as_mut(), &cfg)?;
+    if !a.quiet {
+        eprintln!("{}", sum.line(&a.out));
+        if let Some((id, m)) = &sum.first_invalid {
+            eprintln!("  first invalid variant: {id}: {m}");
+        }
+        if let Some((id, m)) = &sum.first_diverged {
+            eprintln!("  first diverged variant: {id}: {m}");
+        }
+        if let Some(t) = &a.trace_out {
+            eprintln!("  {} trace rows -> {}", sum.trace_rows, t.display());
+        }
+    }
+    Ok(())
+}
+
+fn same_path(a: &std::path::Path, b: &std::path::Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+fn cmd_check(a: &CheckArgs) -> Result<()> {
+    let sweep = load_sweep(&a.sweep)?;
+    let plan = Plan::new(sweep);
+    let mut out = std::io::stdout().lock();
+    out.write_all(plan_text(&plan).as_bytes())?;
+    Ok(())
+}
+
+/// The plan as `diffsweep check` prints it.
+pub fn plan_text(plan: &Plan) -> String {
+    use std::fmt::Write;
+    let s = &plan.sweep;
+    let p = &s.base;
+    let mut o = String::new();
+    let _ = writeln!(o, "sweep    {} ({})", s.name, s.file);
+    if let Some(d) = &s.description {
+        let _ = writeln!(o, "         {d}");
+    }
+    let _ = writeln!(o, "vehicle  {}", s.vehicle);
+    let _ = writeln!(
+        o,
+        "maneuver {} (speed control {}), {} s at dt {} s",
+        s.config.maneuver, s.config.speed_control, p.maneuver.duration_s, p.sim.dt_s
+    );
+    let road = match &s.config.road {
+        diffsweep_reference::RoadSpec::Uniform { surface } => format!("uniform {surface}"),
+        diffsweep_reference::RoadSpec::Split { left, right } => {
+            format!(
+                "split: left {left}, right {right} (split line y = {} m)",
+                p.road.split_y_m
+            )
+        }
+        diffsweep_reference::RoadSpec::Transition { first, then } => {
+            format!(
+                "transition: {first}, then {then} beyond x = {} m",
+                p.road.transition_x_m
+            )
+        }
+        diffsweep_reference::RoadSpec::Patches { base, patches } => {
+            format!("patches: base {base}, {} patches", patches.len())
+        }
+    };
+    let _ = writeln!(
+        o,
+        "road     {road}; friction scale left {} right {}",
+        p.road.mu_scale_left, p.road.mu_scale_right
+    );
+    let _ = writeln!(
+        o,
+        "model    tire {}, vertical {}",
+        s.config.tire_model, s.config.vertical
+    );
+    let _ = writeln!(o, "sampler  {} (seed {})", s.sampler, s.seed);
+    if s.sampler == SamplerKind::Sobol && !s.samples.is_power_of_two() {
+        let _ = writeln!(
+            o,
+            "         note: Sobol points balance best at a power of two; {} is not (nearest: {})",
+            s.samples,
+            s.samples.next_power_of_two()
+        );
+    }
+    let _ = writeln!(
+        o,
+        "variants {} layouts x {} samples = {} (variant_id = layout_index * {} + sample)",
+        s.layouts.len(),
+        s.samples,
+        plan.n_variants(),
+        s.samples
+    );
+    let _ = writeln!(o, "layouts");
+    for (i, l) in s.layouts.iter().enumerate() {
+        let _ = write!(
+            o,
+            "  {i:>3} {:<16} front {}, center {}, rear {}, drive {}",
+            l.name, l.layout.front, l.layout.center, l.layout.rear, l.layout.drive
+        );
+        for (path, x) in &l.sets {
+            let _ = write!(o, ", {path} = {x}");
+        }
+        let _ = writeln!(o);
+    }
+    if s.vary.is_empty() {
+        let _ = writeln!(o, "varied   nothing (every sample is the same variant)");
+    } else {
+        let _ = writeln!(
+            o,
+            "varied ({} entries, {} sampled)",
+            s.vary.len(),
+            s.stochastic_dims()
+        );
+        let w = s.vary.iter().map(|v| v.path.len()).max().unwrap_or(0);
+        for v in &s.vary {
+            let (lo, hi) = v.dist.support();
+            let _ = writeln!(
+                o,
+                "  {:<w$} [{}] {}; values in [{lo:.6}, {hi:.6}]",
+                v.path,
+                v.def.unit,
+                v.dist.describe(),
+                w = w
+            );
+        }
+    }
+    let steps = plan.estimated_steps();
+    let _ = writeln!(o, "work     {steps:.4e} variant-steps (estimated)");
+    o
+}
+
+fn vocab<T>(o: &mut String, title: &str, all: &[(T, &str, &str)]) {
+    use std::fmt::Write;
+    let _ = writeln!(o, "{title}");
+    for (_, name, doc) in all {
+        let _ = writeln!(o, "  {name:<18} {doc}");
+    }
+}
+
+/// What `diffsweep presets` prints.
+pub fn presets_text() -> String {
+    use std::fmt::Write;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "vehicles (vehicle = \"NAME\", or the path of a vehicle file)"
+    );
+    for p in PRESETS {
+        let _ = writeln!(o, "  {:<18} {}", p.name, p.description);
+    }
+    vocab(&mut o, "surfaces", Surface::ALL);
+    vocab(&mut o, "road kinds ([road] kind)", RoadKind::ALL);
+    vocab(
+        &mut o,
+        "differentials (layouts: front, center, rear)",
+        DiffKind::ALL,
+    );
+    vocab(&mut o, "drives (layouts: drive)", Drive::ALL);
+    let _ = writeln!(o, "layout presets ([layouts] NAME = \"PRESET\")");
+    for lp in LAYOUT_PRESETS {
+        let _ = writeln!(o, "  {:<22} {}", lp.name, lp.description);
+    }
+    vocab(&mut o, "maneuvers ([maneuver] kind)", ManeuverKind::ALL);
+    for (name, why) in PLANNED_MANEUVERS {
+        if ManeuverKind::parse(name).is_err() {
+            let _ = writeln!(o, "  {name:<18} not available yet: {why}");
+        }
+    }
+    vocab(
+        &mut o,
+        "speed controls ([maneuver] speed_control)",
+        SpeedControl::ALL,
+    );
+    vocab(&mut o, "tire models (tire_model)", TireModel::ALL);
+    vocab(&mut o, "vertical models (vertical)", Vertical::ALL);
+    vocab(&mut o, "samplers (sampler)", SamplerKind::ALL);
+    let _ = writeln!(o, "distributions ([vary])");
+    for (k, d) in dist::KINDS {
+        let _ = writeln!(o, "  {k:<18} {d}");
+    }
+    o
+}
+
+/// What `diffsweep params` prints.
+pub fn params_text() -> String {
+    use std::fmt::Write;
+    let mut o = String::new();
+    let _ = writeln!(o, "parameters (paths for [vary]; [maneuver], [road] and [sim] also take their own group's fields)");
+    for d in PARAMS {
+        let _ = writeln!(
+            o,
+            "  {:<44} {:<10} default {:<10} range [{}, {}]\n      {}",
+            d.path, d.unit, d.default, d.min, d.max, d.doc
+        );
+    }
+    let _ = writeln!(o, "metrics (result columns, in order)");
+    for m in METRICS {
+        let red = match m.reduction {
+            Reduction::Peak => "peak",
+            Reduction::Final => "final",
+            Reduction::Integral => "integral",
+            Reduction::TimeAbove => "time above",
+            Reduction::FirstTime => "first time",
+            Reduction::Flag => "flag 0/1",
+        };
+        let _ = writeln!(o, "  {:<30} {:<8} {:<10} {}", m.name, m.unit, red, m.doc);
+    }
+    let _ = writeln!(o, "trace channels (trace columns, after variant_id)");
+    for c in CHANNELS {
+        let _ = writeln!(o, "  {:<22} {}", c.name, c.doc);
+    }
+    o
+}
+
+/// The `devices` listing: every Vulkan adapter wgpu finds, best first.
+fn devices_text() -> String {
+    use std::fmt::Write;
+    let adapters = crate::gpu::list_adapters();
+    let mut o = String::new();
+    if adapters.is_empty() {
+        let _ = writeln!(
+            o,
+            "no Vulkan adapter found (install a Vulkan driver, e.g. Debian's mesa-vulkan-drivers for the software one); --backend auto will use the CPU"
+        );
+        return o;
+    }
+    for (i, a) in adapters.iter().enumerate() {
+        let _ = writeln!(o, "[{i}] {}{}", a.name, if a.software { " (software)" } else { "" });
+        let _ = writeln!(o, "    type {}, backend {}, driver {} {}", a.device_type, a.backend, a.driver, a.driver_info);
+        let _ = writeln!(
+            o,
+            "    max storage binding {} MiB, max buffer {} MiB, workgroups/dim {}, invocations/workgroup {}",
+            a.max_storage_buffer_binding_size >> 20,
+            a.max_buffer_size >> 20,
+            a.max_compute_workgroups_per_dimension,
+            a.max_compute_invocations_per_workgroup
+        );
+        let _ = writeln!(o, "    variants per chunk {}", a.chunk_capacity());
+    }
+    o
+}

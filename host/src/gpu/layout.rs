@@ -1,0 +1,775 @@
+//! The one source of truth for everything the host and the shaders share:
+//! the `#[repr(C)]` structs in storage buffers and the constants.
+//!
+//! Each struct is declared once, in [`gpu_structs!`] below. The macro emits the
+//! Rust struct (Pod, so it is uploaded byte for byte) and a description of its
+//! members from which [`wgsl_layout`] writes the WGSL declarations that every
+//! shader is compiled with (checked in as `shaders/shared/layout.wgsl`). The
+//! constants come from Rust tables ([`wgsl_constants`]): the maneuver, speed
+//! control and road codes from the reference's vocabularies, the metric
+//! indices from [`METRICS`]. `tests/gpu_layout.rs` reads every member's offset
+//! and size back from the compiled WGSL with naga and compares it with
+//! `offset_of!`/`size_of`, so a drift between the two sides cannot go unseen.
+//!
+//! Rules that keep the layout trivially identical on both sides: every member
+//! is a 4-byte scalar (`f32`, `u32`), a fixed array of them, or another struct
+//! of this file (or an array of those). There is no `vec3` and no `vec4` in
+//! shared structs, so every alignment is 4 and neither side inserts padding.
+//!
+//! Adding a field (e.g. a differential's lock torque): add it to the Rust
+//! model in `reference/`, add one line to the matching struct here and one line
+//! in [`pack_model`]; the WGSL follows, the layout test checks it.
+
+use core::mem::{align_of, offset_of, size_of};
+
+use diffsweep_reference::driveline as dl;
+use diffsweep_reference::road::SurfaceCoef;
+use diffsweep_reference::{
+    ManeuverKind, Metric, Model as RefModel, SpeedControl, State as RefState, MAX_PATCHES, METRICS,
+    N_METRICS,
+};
+
+/// A type that has a WGSL spelling with the same size and alignment.
+pub trait WgslType {
+    /// The type as written in WGSL.
+    fn wgsl() -> String;
+}
+
+impl WgslType for f32 {
+    fn wgsl() -> String {
+        "f32".into()
+    }
+}
+
+impl WgslType for u32 {
+    fn wgsl() -> String {
+        "u32".into()
+    }
+}
+
+impl<T: WgslType, const N: usize> WgslType for [T; N] {
+    fn wgsl() -> String {
+        format!("array<{}, {}>", T::wgsl(), N)
+    }
+}
+
+/// One member of a shared struct, as the Rust compiler laid it out.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Member {
+    pub name: &'static str,
+    /// WGSL type text.
+    pub wgsl: String,
+    pub offset: usize,
+    pub size: usize,
+    pub doc: &'static str,
+}
+
+/// A struct shared with the shaders.
+#[derive(Clone, Debug)]
+pub struct StructInfo {
+    pub name: &'static str,
+    pub doc: &'static str,
+    pub size: usize,
+    pub align: usize,
+    pub members: Vec<Member>,
+}
+
+macro_rules! gpu_structs {
+    ($( $(#[doc = $sdoc:literal])* struct $name:ident { $( $(#[doc = $fdoc:literal])* $field:ident : $ty:ty, )* } )*) => {
+        $(
+            $(#[doc = $sdoc])*
+            #[repr(C)]
+            #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+            pub struct $name { $( $(#[doc = $fdoc])* pub $field: $ty, )* }
+
+            impl WgslType for $name {
+                fn wgsl() -> String {
+                    stringify!($name).into()
+                }
+            }
+
+            impl $name {
+                /// Layout as the Rust compiler produced it.
+                pub fn info() -> StructInfo {
+                    StructInfo {
+                        name: stringify!($name),
+                        doc: concat!($($sdoc),*),
+                        size: size_of::<$name>(),
+                        align: align_of::<$name>(),
+                        members: vec![ $( Member {
+                            name: stringify!($field),
+                            wgsl: <$ty as WgslType>::wgsl(),
+                            offset: offset_of!($name, $field),
+                            size: size_of::<$ty>(),
+                            doc: concat!($($fdoc),*),
+                        }, )* ],
+                    }
+                }
+            }
+        )*
+
+        /// Every shared struct, in declaration order (dependencies first).
+        pub fn structs() -> Vec<StructInfo> {
+            vec![ $( $name::info(), )* ]
+        }
+    };
+}
+
+gpu_structs! {
+    /// Magic-formula coefficients of one surface (reference `road::SurfaceCoef`).
+    struct SurfaceCoef32 {
+        /// Stiffness factor B.
+        b: f32,
+        /// Shape factor C.
+        c: f32,
+        /// Peak factor D (peak friction coefficient).
+        d: f32,
+        /// Curvature factor E.
+        e: f32,
+    }
+
+    /// The driveline (reference `driveline::DrivelineModel`).
+    struct DrivelineModel {
+        /// Kinematic coefficients: ω_m = Σ c_i ω_i; wheel i receives c_i·T_shaft.
+        c: [f32; 4],
+        /// Motor inertia J_m (kg·m²).
+        jm: f32,
+        /// Gearing efficiency η_tr.
+        eta: f32,
+        /// Peak motor torque (N·m).
+        peak_torque: f32,
+        /// Peak motor power (W).
+        peak_power: f32,
+        /// Maximum motor speed (rad/s).
+        max_speed: f32,
+        /// Final drives front and rear (for the center's input torque).
+        final_front: f32,
+        final_rear: f32,
+        /// 1 where any place has a coupling element (reference `has_couplings`).
+        has_couplings: u32,
+        /// 1 where a capacity depends on the input torque (reference `torque_dependent`).
+        torque_dependent: u32,
+        /// COUPLING_* code of the element at each place (front, center, rear).
+        coupling_kind: [u32; 3],
+        /// Δω = gᵀ ω of each place's outputs (reference `CouplingModel::g`).
+        coupling_g: [[f32; 4]; 3],
+        /// The rest of `CouplingModel`, per place: internal torque ratio u_d,
+        /// viscous law C and n, torque bias ratio, clutch preload and ramp,
+        /// active-clutch gain, lag and limit.
+        coupling_u: [f32; 3],
+        visc_c: [f32; 3],
+        visc_n: [f32; 3],
+        tbr: [f32; 3],
+        preload: [f32; 3],
+        ramp: [f32; 3],
+        active_gain: [f32; 3],
+        active_lag: [f32; 3],
+        active_max: [f32; 3],
+    }
+
+    /// The road (reference `road::RoadModel`).
+    struct RoadModel {
+        /// ROAD_UNIFORM, ROAD_SPLIT, ROAD_TRANSITION or ROAD_PATCHES.
+        kind: u32,
+        /// Number of patches in use (≤ MAX_PATCHES).
+        n_patches: u32,
+        /// Uniform: [s, s]; split: [left, right]; transition: [first, then]; patches: [base, base].
+        surf: [SurfaceCoef32; 2],
+        /// Patch rectangles [x_min, x_max, y_min, y_max] (m).
+        patch_rect: [[f32; 4]; MAX_PATCHES],
+        /// Surface inside each patch.
+        patch_surf: [SurfaceCoef32; MAX_PATCHES],
+        mu_scale_left: f32,
+        mu_scale_right: f32,
+        split_y: f32,
+        transition_x: f32,
+        wave_amplitude: f32,
+        /// 2π / wavelength (rad/m).
+        wave_number: f32,
+    }
+
+    /// Maneuver inputs (reference `driver::DriverModel`).
+    struct DriverModel {
+        /// MANEUVER_* code.
+        kind: u32,
+        /// SPEED_CONTROL_* code.
+        speed_control: u32,
+        v_hold: f32,
+        throttle: f32,
+        pedal_rise: f32,
+        amplitude: f32,
+        rate: f32,
+        t0: f32,
+        dwell: f32,
+        freq: f32,
+        radius: f32,
+        speed_kp: f32,
+        speed_ki: f32,
+        yaw_kp: f32,
+        yaw_ki: f32,
+        wheelbase: f32,
+    }
+
+    /// Everything the step reads (reference `sim::Model<f32>`), one per variant.
+    struct Model {
+        mass: f32,
+        yaw_inertia: f32,
+        a: f32,
+        b: f32,
+        wheelbase: f32,
+        cg_height: f32,
+        transfer_alpha: f32,
+        half_track: [f32; 2],
+        wx: [f32; 4],
+        wy: [f32; 4],
+        drag_k: f32,
+        drag_height: f32,
+        f_roll: f32,
+        sin_grade: f32,
+        cos_grade: f32,
+        jw: f32,
+        r0: f32,
+        c_z: f32,
+        c_alpha: f32,
+        exp_shape: f32,
+        /// 1 = exponential tire law, 0 = magic formula.
+        tire_exponential: u32,
+        /// 1 = quarter-car vertical dynamics, 0 = static.
+        quarter_car: u32,
+        fz_static: [f32; 4],
+        m_sprung: [f32; 4],
+        m_unsprung: f32,
+        k_s: f32,
+        c_s: f32,
+        k_t: f32,
+        c_t: f32,
+        driveline: DrivelineModel,
+        road: RoadModel,
+        driver: DriverModel,
+        dt: f32,
+        /// Steps to integrate (the reference's u64, checked to fit on the host).
+        n_steps: u32,
+        newton_iterations: u32,
+        slip_limit: f32,
+        tc_rate: f32,
+        v_floor: f32,
+        v_roll_floor: f32,
+        v0: f32,
+        v_target: f32,
+        duration: f32,
+        spin_out_sideslip: f32,
+        grip_threshold: f32,
+    }
+
+    /// Controller states (reference `driver::DriverState`).
+    struct DriverState {
+        speed_int: f32,
+        yaw_int: f32,
+    }
+
+    /// The integrated state of one variant (reference `sim::State<f32>`), kept
+    /// on the device across dispatches.
+    struct State {
+        /// Step counter.
+        k: u32,
+        /// STATUS_RUNNING, STATUS_OK or STATUS_DIVERGED.
+        status: u32,
+        vx: f32,
+        vy: f32,
+        yaw_rate: f32,
+        x: f32,
+        y: f32,
+        heading: f32,
+        sin_heading: f32,
+        cos_heading: f32,
+        kx: f32,
+        ky: f32,
+        kheading: f32,
+        omega: [f32; 4],
+        dvx: f32,
+        dvy: f32,
+        dyaw: f32,
+        ax: f32,
+        ay: f32,
+        zs: [f32; 4],
+        vzs: [f32; 4],
+        zu: [f32; 4],
+        vzu: [f32; 4],
+        drv: DriverState,
+        tc_torque: f32,
+        /// Active-clutch capacity at each place (the hydraulic lag's state), N·m.
+        clutch_cap: [f32; 3],
+        /// Input torque of each differential in the previous step (N·m).
+        diff_input: [f32; 3],
+    }
+
+    /// Running metric reductions (reference `sim::Accumulator`), kept on the
+    /// device across dispatches. Differences from the reference, for f32: the
+    /// two integrals carry a Kahan compensation term, and the time metrics are
+    /// exact step counts converted at the end.
+    struct Accumulator {
+        /// Indexed by the M_* constants, as the reference's `m`.
+        m: [f32; N_METRICS],
+        /// Kahan compensation of M_DISTANCE_M, M_MOTOR_WORK_J and M_COUPLING_DISSIPATION_J.
+        distance_comp: f32,
+        work_comp: f32,
+        dissipation_comp: f32,
+        /// Step at whose end the speed first reached the target (NO_STEP: never).
+        time_to_speed_step: u32,
+        /// Steps with grip above the threshold, and with a lifted wheel.
+        grip_steps: u32,
+        lift_steps: u32,
+        /// Largest |v_y|/v_x seen while v_x > 0 and faster than 1 m/s.
+        peak_slip_ratio: f32,
+        /// Largest |β| seen while v_x ≤ 0.
+        peak_beta_backward: f32,
+        /// tan of the spin-out threshold (f32::MAX at or past 90°).
+        tan_spin: f32,
+        peak_dev2: f32,
+        /// Steer and lateral acceleration of the last step (for the Final metrics).
+        last_steer: f32,
+        last_ay: f32,
+    }
+
+    /// What comes back per variant.
+    struct Outcome {
+        /// STATUS_OK or STATUS_DIVERGED when finished; STATUS_RUNNING otherwise.
+        status: u32,
+        /// Steps integrated.
+        steps: u32,
+        /// METRICS order; NaN where the reference gives NaN.
+        metrics: [f32; N_METRICS],
+    }
+
+    /// Per-dispatch parameters (uniform buffer; four u32 keep it 16 bytes).
+    struct Dispatch {
+        /// Variants in this chunk.
+        count: u32,
+        /// Steps each unfinished variant advances in this dispatch.
+        steps: u32,
+        pad0: u32,
+        pad1: u32,
+    }
+}
+
+/// Invocations per workgroup of the `step` kernel.
+pub const WORKGROUP_SIZE: u32 = 64;
+/// `State::status` codes.
+pub const STATUS_RUNNING: u32 = 0;
+pub const STATUS_OK: u32 = 1;
+pub const STATUS_DIVERGED: u32 = 2;
+/// `Accumulator::time_to_speed_step` when the target speed was never reached.
+pub const NO_STEP: u32 = u32::MAX;
+/// Divergence bounds of the reference's `run` (sim.rs MAX_SPEED_MPS, MAX_WHEEL_SPEED_RADPS).
+pub const MAX_SPEED_MPS: f32 = 200.0;
+pub const MAX_WHEEL_SPEED_RADPS: f32 = 5000.0;
+/// Minimum load inside the lateral stiffness factor (reference tire.rs `FZ_FLOOR_N`).
+pub const FZ_FLOOR_N: f32 = 1.0;
+
+/// Active-set iterations of the friction solve (reference driveline.rs
+/// `finish_driveline`, the literal 8 there).
+pub const ACTIVE_SET_ITERATIONS: u32 = 8;
+/// Fixed-point passes of the torque-dependent capacities per step (reference
+/// sim.rs `TORQUE_PASSES`, private there).
+pub const TORQUE_PASSES: u32 = 6;
+
+/// Every constant the shaders use: (name, WGSL type, value text).
+pub fn constants() -> Vec<(String, &'static str, String)> {
+    let mut c: Vec<(String, &'static str, String)> = vec![
+        ("WORKGROUP_SIZE".into(), "u32", format!("{WORKGROUP_SIZE}u")),
+        ("MAX_PATCHES".into(), "u32", format!("{MAX_PATCHES}u")),
+        ("N_METRICS".into(), "u32", format!("{N_METRICS}u")),
+        ("STATUS_RUNNING".into(), "u32", format!("{STATUS_RUNNING}u")),
+        ("STATUS_OK".into(), "u32", format!("{STATUS_OK}u")),
+        (
+            "STATUS_DIVERGED".into(),
+            "u32",
+            format!("{STATUS_DIVERGED}u"),
+        ),
+        ("NO_STEP".into(), "u32", format!("{NO_STEP}u")),
+        ("MAX_SPEED_MPS".into(), "f32", f32_text(MAX_SPEED_MPS)),
+        (
+            "MAX_WHEEL_SPEED_RADPS".into(),
+            "f32",
+            f32_text(MAX_WHEEL_SPEED_RADPS),
+        ),
+        (
+            "G_MPS2".into(),
+            "f32",
+            f32_text(diffsweep_reference::G_MPS2 as f32),
+        ),
+        (
+            "FZ_FLOOR_N".into(),
+            "f32",
+            // reference/src/tire.rs FZ_FLOOR_N (private there; see docs/gpu.md).
+            f32_text(FZ_FLOOR_N),
+        ),
+        (
+            "COUPLING_NONE".into(),
+            "u32",
+            format!("{}u", dl::COUPLING_NONE),
+        ),
+        (
+            "COUPLING_LOCKED".into(),
+            "u32",
+            format!("{}u", dl::COUPLING_LOCKED),
+        ),
+        (
+            "COUPLING_VISCOUS".into(),
+            "u32",
+            format!("{}u", dl::COUPLING_VISCOUS),
+        ),
+        (
+            "COUPLING_TORSEN".into(),
+            "u32",
+            format!("{}u", dl::COUPLING_TORSEN),
+        ),
+        (
+            "COUPLING_CLUTCH".into(),
+            "u32",
+            format!("{}u", dl::COUPLING_CLUTCH),
+        ),
+        (
+            "COUPLING_ACTIVE".into(),
+            "u32",
+            format!("{}u", dl::COUPLING_ACTIVE),
+        ),
+        (
+            "LOCKED_CAPACITY_NM".into(),
+            "f32",
+            f32_text(dl::LOCKED_CAPACITY_NM as f32),
+        ),
+        (
+            "VISCOUS_SPEED_FLOOR_RADPS".into(),
+            "f32",
+            f32_text(dl::VISCOUS_SPEED_FLOOR_RADPS as f32),
+        ),
+        (
+            "ACTIVE_SET_ITERATIONS".into(),
+            "u32",
+            format!("{ACTIVE_SET_ITERATIONS}u"),
+        ),
+        ("TORQUE_PASSES".into(), "u32", format!("{TORQUE_PASSES}u")),
+        (
+            "ROAD_UNIFORM".into(),
+            "u32",
+            format!("{}u", diffsweep_reference::road::ROAD_UNIFORM),
+        ),
+        (
+            "ROAD_SPLIT".into(),
+            "u32",
+            format!("{}u", diffsweep_reference::road::ROAD_SPLIT),
+        ),
+        (
+            "ROAD_TRANSITION".into(),
+            "u32",
+            format!("{}u", diffsweep_reference::road::ROAD_TRANSITION),
+        ),
+        (
+            "ROAD_PATCHES".into(),
+            "u32",
+            format!("{}u", diffsweep_reference::road::ROAD_PATCHES),
+        ),
+    ];
+    for (i, (_, name, _)) in ManeuverKind::ALL.iter().enumerate() {
+        c.push((
+            format!("MANEUVER_{}", name.to_uppercase()),
+            "u32",
+            format!("{i}u"),
+        ));
+    }
+    for (i, (_, name, _)) in SpeedControl::ALL.iter().enumerate() {
+        c.push((
+            format!("SPEED_CONTROL_{}", name.to_uppercase()),
+            "u32",
+            format!("{i}u"),
+        ));
+    }
+    for (i, def) in METRICS.iter().enumerate() {
+        c.push((metric_const(def.name), "u32", format!("{i}u")));
+    }
+    c
+}
+
+/// Name of a metric's index constant in WGSL: `M_` + the column name in capitals.
+pub fn metric_const(column: &str) -> String {
+    format!("M_{}", column.to_uppercase())
+}
+
+/// An f32 as a WGSL literal that parses back to the same value.
+fn f32_text(x: f32) -> String {
+    let s = format!("{x:?}");
+    if s.contains('.') || s.contains('e') {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+/// The WGSL text of every shared struct and constant (the first part of every
+/// shader; checked in as `shaders/shared/layout.wgsl`).
+pub fn wgsl_layout() -> String {
+    let mut w = String::new();
+    w.push_str(
+        "// GENERATED from host/src/gpu/layout.rs: do not edit. Regenerate with\n\
+         // DIFFSWEEP_BLESS=1 cargo test --release --test gpu_layout\n\
+         // (tests/gpu_layout.rs checks that this file is current and that naga\n\
+         // lays every member out where Rust does).\n\n",
+    );
+    for (name, ty, value) in constants() {
+        w.push_str(&format!("const {name}: {ty} = {value};\n"));
+    }
+    for s in structs() {
+        w.push('\n');
+        for line in s.doc.lines() {
+            w.push_str(&format!("//{line}\n"));
+        }
+        w.push_str(&format!("struct {} {{\n", s.name));
+        for m in &s.members {
+            if !m.doc.is_empty() {
+                for line in m.doc.lines() {
+                    w.push_str(&format!("    //{line}\n"));
+                }
+            }
+            w.push_str(&format!("    {}: {},\n", m.name, m.wgsl));
+        }
+        w.push_str("}\n");
+    }
+    w
+}
+
+fn b2u(b: bool) -> u32 {
+    u32::from(b)
+}
+
+fn pack_surface(s: &SurfaceCoef<f32>) -> SurfaceCoef32 {
+    SurfaceCoef32 {
+        b: s.b,
+        c: s.c,
+        d: s.d,
+        e: s.e,
+    }
+}
+
+/// Code of a maneuver: its position in [`ManeuverKind::ALL`] (MANEUVER_* in WGSL).
+pub fn maneuver_code(k: ManeuverKind) -> u32 {
+    ManeuverKind::ALL
+        .iter()
+        .position(|(v, _, _)| *v == k)
+        .expect("every maneuver is in ManeuverKind::ALL") as u32
+}
+
+/// Code of a speed control: its position in [`SpeedControl::ALL`].
+pub fn speed_control_code(k: SpeedControl) -> u32 {
+    SpeedControl::ALL
+        .iter()
+        .position(|(v, _, _)| *v == k)
+        .expect("every speed control is in SpeedControl::ALL") as u32
+}
+
+/// Why a valid model cannot run on the device.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PackError {
+    /// More steps than the device's u32 step counter holds.
+    TooManySteps(u64),
+}
+
+/// Pack a derived model (the reference's `Model::<f32>::new`) for the device.
+pub fn pack_model(m: &RefModel<f32>) -> Result<Model, PackError> {
+    let n_steps = u32::try_from(m.n_steps).map_err(|_| PackError::TooManySteps(m.n_steps))?;
+    if n_steps == u32::MAX {
+        return Err(PackError::TooManySteps(m.n_steps));
+    }
+    let d = &m.driveline;
+    let r = &m.road;
+    let dr = &m.driver;
+    Ok(Model {
+        mass: m.mass,
+        yaw_inertia: m.yaw_inertia,
+        a: m.a,
+        b: m.b,
+        wheelbase: m.wheelbase,
+        cg_height: m.cg_height,
+        transfer_alpha: m.transfer_alpha,
+        half_track: m.half_track,
+        wx: m.wx,
+        wy: m.wy,
+        drag_k: m.drag_k,
+        drag_height: m.drag_height,
+        f_roll: m.f_roll,
+        sin_grade: m.sin_grade,
+        cos_grade: m.cos_grade,
+        jw: m.jw,
+        r0: m.r0,
+        c_z: m.c_z,
+        c_alpha: m.c_alpha,
+        exp_shape: m.exp_shape,
+        tire_exponential: b2u(m.tire_exponential),
+        quarter_car: b2u(m.quarter_car),
+        fz_static: m.fz_static,
+        m_sprung: m.m_sprung,
+        m_unsprung: m.m_unsprung,
+        k_s: m.k_s,
+        c_s: m.c_s,
+        k_t: m.k_t,
+        c_t: m.c_t,
+        driveline: DrivelineModel {
+            c: d.c,
+            jm: d.jm,
+            eta: d.eta,
+            peak_torque: d.peak_torque,
+            peak_power: d.peak_power,
+            max_speed: d.max_speed,
+            final_front: d.final_front,
+            final_rear: d.final_rear,
+            has_couplings: b2u(d.has_couplings),
+            torque_dependent: b2u(d.torque_dependent),
+            coupling_kind: d.coupling.map(|c| c.kind),
+            coupling_g: d.coupling.map(|c| c.g),
+            coupling_u: d.coupling.map(|c| c.u),
+            visc_c: d.coupling.map(|c| c.visc_c),
+            visc_n: d.coupling.map(|c| c.visc_n),
+            tbr: d.coupling.map(|c| c.tbr),
+            preload: d.coupling.map(|c| c.preload),
+            ramp: d.coupling.map(|c| c.ramp),
+            active_gain: d.coupling.map(|c| c.active_gain),
+            active_lag: d.coupling.map(|c| c.active_lag),
+            active_max: d.coupling.map(|c| c.active_max),
+        },
+        road: RoadModel {
+            kind: r.kind,
+            n_patches: r.n_patches as u32,
+            surf: [pack_surface(&r.surf[0]), pack_surface(&r.surf[1])],
+            patch_rect: r.patch_rect,
+            patch_surf: core::array::from_fn(|k| pack_surface(&r.patch_surf[k])),
+            mu_scale_left: r.mu_scale_left,
+            mu_scale_right: r.mu_scale_right,
+            split_y: r.split_y,
+            transition_x: r.transition_x,
+            wave_amplitude: r.wave_amplitude,
+            wave_number: r.wave_number,
+        },
+        driver: DriverModel {
+            kind: maneuver_code(dr.kind),
+            speed_control: speed_control_code(dr.speed_control),
+            v_hold: dr.v_hold,
+            throttle: dr.throttle,
+            pedal_rise: dr.pedal_rise,
+            amplitude: dr.amplitude,
+            rate: dr.rate,
+            t0: dr.t0,
+            dwell: dr.dwell,
+            freq: dr.freq,
+            radius: dr.radius,
+            speed_kp: dr.speed_kp,
+            speed_ki: dr.speed_ki,
+            yaw_kp: dr.yaw_kp,
+            yaw_ki: dr.yaw_ki,
+            wheelbase: dr.wheelbase,
+        },
+        dt: m.dt,
+        n_steps,
+        newton_iterations: m.newton_iterations,
+        slip_limit: m.slip_limit,
+        tc_rate: m.tc_rate,
+        v_floor: m.v_floor,
+        v_roll_floor: m.v_roll_floor,
+        v0: m.v0,
+        v_target: m.v_target,
+        duration: m.duration,
+        spin_out_sideslip: m.spin_out_sideslip,
+        grip_threshold: m.grip_threshold,
+    })
+}
+
+/// The initial state: the reference's `State::initial`, packed.
+pub fn pack_state(m: &RefModel<f32>) -> State {
+    let s = RefState::initial(m);
+    State {
+        k: 0,
+        status: STATUS_RUNNING,
+        vx: s.vx,
+        vy: s.vy,
+        yaw_rate: s.yaw_rate,
+        x: s.x,
+        y: s.y,
+        heading: s.heading,
+        sin_heading: s.sin_heading,
+        cos_heading: s.cos_heading,
+        kx: s.kx,
+        ky: s.ky,
+        kheading: s.kheading,
+        omega: s.omega,
+        dvx: s.dvx,
+        dvy: s.dvy,
+        dyaw: s.dyaw,
+        ax: s.ax,
+        ay: s.ay,
+        zs: s.zs,
+        vzs: s.vzs,
+        zu: s.zu,
+        vzu: s.vzu,
+        drv: DriverState {
+            speed_int: s.drv.speed_int,
+            yaw_int: s.drv.yaw_int,
+        },
+        tc_torque: s.tc_torque,
+        clutch_cap: s.clutch_cap,
+        diff_input: s.diff_input,
+    }
+}
+
+/// The initial accumulator: the reference's `Accumulator::new`, in f32.
+pub fn pack_accumulator(m: &RefModel<f32>) -> Accumulator {
+    let thr = f64::from(m.spin_out_sideslip);
+    let tan_spin = if thr < core::f64::consts::FRAC_PI_2 {
+        (thr.tan() as f32).min(f32::MAX)
+    } else {
+        f32::MAX
+    };
+    let mut a = [0.0f32; N_METRICS];
+    // The reference starts TimeToSpeed at NaN; here the step index carries it.
+    a[Metric::TimeToSpeed as usize] = 0.0;
+    Accumulator {
+        m: a,
+        distance_comp: 0.0,
+        work_comp: 0.0,
+        dissipation_comp: 0.0,
+        time_to_speed_step: NO_STEP,
+        grip_steps: 0,
+        lift_steps: 0,
+        peak_slip_ratio: 0.0,
+        peak_beta_backward: 0.0,
+        tan_spin,
+        peak_dev2: 0.0,
+        last_steer: 0.0,
+        last_ay: 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f32_literals_round_trip() {
+        for x in [200.0f32, 9.81, 1.0, 5000.0, 1e-9, f32::MAX] {
+            let t = f32_text(x);
+            assert_eq!(t.parse::<f32>().unwrap(), x, "{t}");
+            assert!(t.contains('.') || t.contains('e'), "{t}");
+        }
+    }
+
+    #[test]
+    fn no_padding_anywhere() {
+        for s in structs() {
+            let mut end = 0;
+            for m in &s.members {
+                assert_eq!(m.offset, end, "{}.{} is not packed", s.name, m.name);
+                end += m.size;
+            }
+            assert_eq!(end, s.size, "{} has tail padding", s.name);
+            assert_eq!(s.align, 4, "{} is not 4-aligned", s.name);
+        }
+    }
+}

@@ -1,0 +1,118 @@
+// Driver: the steer, throttle and speed-hold inputs of each maneuver.
+// Mirrors reference/src/driver.rs (kernel name `driver`).
+
+// What the driver commands this step (reference `DriverOut`).
+struct DriverOut {
+    // Average (bicycle) road-wheel steer angle δ (rad).
+    steer: f32,
+    // Motor command in [−1, 1] (negative = regenerative).
+    command: f32,
+    // The controller states after this step (the reference updates them in
+    // place; naga 30's SPIR-V writer fails on a pointer to a struct member
+    // passed to a function, so they are returned).
+    state: DriverState,
+}
+
+// Open-loop steer profile δ(t) of the steer maneuvers (rad).
+fn steer_profile(d: DriverModel, t: f32) -> f32 {
+    let a = d.amplitude;
+    let tau = t - d.t0;
+    if tau <= 0.0 {
+        return 0.0;
+    }
+    let ramp_time = abs(a) / d.rate;
+    switch d.kind {
+        case MANEUVER_STEP_STEER: {
+            return a * min(tau / ramp_time, 1.0);
+        }
+        case MANEUVER_RAMP_STEER: {
+            return sign(a) * min(d.rate * tau, abs(a));
+        }
+        case MANEUVER_DOUBLE_STEP_STEER: {
+            // 0 → +A (ramp), hold dwell, → −A (ramp of 2A), hold dwell, → 0.
+            let t1 = ramp_time;
+            let t2 = t1 + d.dwell;
+            let t3 = t2 + ramp_time + ramp_time;
+            let t4 = t3 + d.dwell;
+            let t5 = t4 + ramp_time;
+            if tau < t1 {
+                return a * tau / ramp_time;
+            } else if tau < t2 {
+                return a;
+            } else if tau < t3 {
+                return a - a * (tau - t2) / ramp_time;
+            } else if tau < t4 {
+                return -a;
+            } else if tau < t5 {
+                return -a + a * (tau - t4) / ramp_time;
+            }
+            return 0.0;
+        }
+        case MANEUVER_FISHHOOK: {
+            // 0 → +A, dwell, → −A, hold to the end.
+            let t1 = ramp_time;
+            let t2 = t1 + d.dwell;
+            let t3 = t2 + ramp_time + ramp_time;
+            if tau < t1 {
+                return a * tau / ramp_time;
+            } else if tau < t2 {
+                return a;
+            } else if tau < t3 {
+                return a - a * (tau - t2) / ramp_time;
+            }
+            return -a;
+        }
+        case MANEUVER_SINE_DWELL: {
+            let period = 1.0 / d.freq;
+            let t_peak2 = 0.75 * period;
+            if tau < t_peak2 {
+                return a * sin(TWO_PI * d.freq * tau);
+            } else if tau < t_peak2 + d.dwell {
+                return -a;
+            } else if tau < period + d.dwell {
+                return a * sin(TWO_PI * d.freq * (tau - d.dwell));
+            }
+            return 0.0;
+        }
+        default: {
+            return 0.0;
+        }
+    }
+}
+
+// The driver's inputs at time t, and the controller-state update.
+fn driver(d: DriverModel, s_in: DriverState, t: f32, vx: f32, yaw_rate: f32, dt: f32) -> DriverOut {
+    var s = s_in;
+    var steer: f32;
+    if d.kind == MANEUVER_STEADY_TURN {
+        // Feed-forward L/R plus PI on the yaw-rate error; yaw-rate target v/R.
+        let r_ref = d.v_hold / d.radius;
+        let err = r_ref - yaw_rate;
+        s.yaw_int += err * dt;
+        steer = d.wheelbase / d.radius + d.yaw_kp * err + d.yaw_ki * s.yaw_int;
+    } else {
+        steer = steer_profile(d, t);
+    }
+    var command: f32;
+    switch d.speed_control {
+        case SPEED_CONTROL_THROTTLE: {
+            command = d.throttle * min(t / max(d.pedal_rise, 1e-9), 1.0);
+        }
+        case SPEED_CONTROL_HOLD: {
+            let err = d.v_hold - vx;
+            let u = d.speed_kp * err + d.speed_ki * s.speed_int;
+            // Anti-windup: integrate only while the command is not saturated
+            // or the error drives it back.
+            let saturated = (u > 1.0 && err > 0.0) || (u < -1.0 && err < 0.0);
+            if !saturated {
+                s.speed_int += err * dt;
+            }
+            command = clamp(u, -1.0, 1.0);
+        }
+        default: {
+            // SPEED_CONTROL_RELEASE
+            command = 0.0;
+        }
+    }
+    return DriverOut(steer, command, s);
+}

@@ -1,0 +1,129 @@
+// Running reductions of the metrics and their final values.
+// Mirrors the `Accumulator` of reference/src/sim.rs (kernel name `metrics`;
+// the table of metrics is reference/src/metrics.rs, whose column names give
+// the M_* indices). Work per step is kept to comparisons: sideslip is tracked
+// as |v_y|/v_x (monotonic in |β| while v_x > 0) and path deviation as a
+// squared distance, converted at the end.
+//
+// Two changes for f32, both documented in docs/gpu.md: the integrals
+// (distance, motor work, coupling dissipation) carry a Kahan compensation term, and the time metrics
+// count steps (exact) and are multiplied by dt at the end.
+
+// A compensated sum.
+struct Kahan {
+    sum: f32,
+    comp: f32,
+}
+
+// sum + x with Kahan compensation (values, not pointers: naga 30's SPIR-V
+// writer fails on pointers to array elements passed to functions).
+fn kahan_add(sum: f32, comp: f32, x: f32) -> Kahan {
+    let y = x - comp;
+    let t = sum + y;
+    return Kahan(t, (t - sum) - y);
+}
+
+fn peak(a: ptr<function, Accumulator>, k: u32, v: f32) {
+    if v > (*a).m[k] {
+        (*a).m[k] = v;
+    }
+}
+
+// One step's contribution (the reference's `Accumulator::update`).
+fn metrics_update(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>) {
+    let dt = (*m).dt;
+    let vx = (*s).vx;
+    let vy = (*s).vy;
+    let speed = sqrt(vx * vx + vy * vy);
+    let kd = kahan_add((*a).m[M_DISTANCE_M], (*a).distance_comp, speed * dt);
+    (*a).m[M_DISTANCE_M] = kd.sum;
+    (*a).distance_comp = kd.comp;
+    if speed >= (*m).v_target && (*a).time_to_speed_step == NO_STEP {
+        // The reference records o.t + dt, the end of this step.
+        (*a).time_to_speed_step = (*s).k;
+    }
+    peak(a, M_PEAK_LONG_ACCEL_MPS2, (*o).ax);
+    var traction = 0.0;
+    var grip = 0.0;
+    var slip = 0.0;
+    for (var i = 0u; i < 4u; i++) {
+        traction += (*o).fx[i];
+        if (*o).fz[i] > 0.0 {
+            grip = max(grip, (*o).tire[i].grip);
+        }
+        slip = max(slip, abs((*o).kappa[i]));
+    }
+    peak(a, M_PEAK_TRACTION_N, traction);
+    if speed > 1.0 {
+        var spun: bool;
+        if vx > 0.0 {
+            let ratio = abs(vy) / vx;
+            (*a).peak_slip_ratio = max((*a).peak_slip_ratio, ratio);
+            spun = ratio > (*a).tan_spin;
+        } else {
+            let beta = abs(atan2(vy, vx));
+            (*a).peak_beta_backward = max((*a).peak_beta_backward, beta);
+            spun = beta > (*m).spin_out_sideslip;
+        }
+        if spun && speed > 3.0 {
+            (*a).m[M_SPIN_OUT] = 1.0;
+        }
+    }
+    peak(a, M_PEAK_YAW_RATE_RADPS, abs((*s).yaw_rate));
+    peak(a, M_PEAK_YAW_ACCEL_RADPS2, abs((*o).yaw_accel));
+    peak(a, M_PEAK_LAT_ACCEL_MPS2, abs((*o).ay));
+    peak(a, M_PEAK_GRIP_UTILIZATION, grip);
+    if grip > (*m).grip_threshold {
+        (*a).grip_steps += 1u;
+    }
+    peak(a, M_PEAK_WHEEL_SLIP, slip);
+    if (*o).lifted {
+        (*a).m[M_LIFT_OFF] = 1.0;
+        (*a).lift_steps += 1u;
+    }
+    let ex = (*s).x - (*s).kx;
+    let ey = (*s).y - (*s).ky;
+    (*a).peak_dev2 = max((*a).peak_dev2, ex * ex + ey * ey);
+    peak(a, M_PEAK_STEER_RAD, abs((*o).steer));
+    let p_motor = (*o).motor_torque * (*o).motor_speed;
+    let kw = kahan_add((*a).m[M_MOTOR_WORK_J], (*a).work_comp, p_motor * dt);
+    (*a).m[M_MOTOR_WORK_J] = kw.sum;
+    (*a).work_comp = kw.comp;
+    let diss = (*o).coupling_torque[0] * (*o).coupling_slip[0]
+        + (*o).coupling_torque[1] * (*o).coupling_slip[1]
+        + (*o).coupling_torque[2] * (*o).coupling_slip[2];
+    let kc = kahan_add((*a).m[M_COUPLING_DISSIPATION_J], (*a).dissipation_comp, diss * dt);
+    (*a).m[M_COUPLING_DISSIPATION_J] = kc.sum;
+    (*a).dissipation_comp = kc.comp;
+    peak(a, M_PEAK_MOTOR_POWER_W, p_motor);
+    (*a).last_steer = (*o).steer;
+    (*a).last_ay = (*o).ay;
+}
+
+// The metrics at the end of the run (the reference's `Accumulator::finish`).
+fn metrics_finish(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr<function, State>) -> Outcome {
+    var r = (*a).m;
+    let dt = (*m).dt;
+    let vx = (*s).vx;
+    let vy = (*s).vy;
+    let speed = sqrt(vx * vx + vy * vy);
+    let beta = max(atan((*a).peak_slip_ratio), (*a).peak_beta_backward);
+    let ex = (*s).x - (*s).kx;
+    let ey = (*s).y - (*s).ky;
+    r[M_TIME_TO_SPEED_S] = select(nan_f32(), f32((*a).time_to_speed_step) * dt, (*a).time_to_speed_step != NO_STEP);
+    r[M_TIME_GRIP_ABOVE_THRESHOLD_S] = f32((*a).grip_steps) * dt;
+    r[M_LIFT_OFF_TIME_S] = f32((*a).lift_steps) * dt;
+    r[M_PEAK_SIDESLIP_DEG] = beta * DEG_PER_RAD;
+    r[M_MAX_PATH_DEVIATION_M] = sqrt((*a).peak_dev2);
+    r[M_FINAL_SPEED_MPS] = speed;
+    r[M_AVG_ACCEL_MPS2] = (speed - (*m).v0) / (*m).duration;
+    r[M_FINAL_PATH_DEVIATION_M] = sqrt(ex * ex + ey * ey);
+    r[M_FINAL_X_M] = (*s).x;
+    r[M_FINAL_Y_M] = (*s).y;
+    r[M_FINAL_HEADING_RAD] = (*s).heading;
+    r[M_FINAL_YAW_RATE_RADPS] = (*s).yaw_rate;
+    r[M_FINAL_STEER_RAD] = (*a).last_steer;
+    r[M_FINAL_LAT_ACCEL_MPS2] = (*a).last_ay;
+    for (var q = 0u; q < 21u; q++) { r[q] = dbg[q]; }
+    return Outcome(STATUS_OK, (*s).k, r);
+}

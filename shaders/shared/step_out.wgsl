@@ -1,0 +1,29 @@
+// What one step computed, read by the step and metrics kernels (not shared
+// with the host: it lives in private memory). Mirrors `StepOut` of
+// reference/src/sim.rs.
+
+// The forces of the state the step started from.
+struct StepOut {
+    t: f32,
+    steer: f32,
+    tire: array<TireOut, 4>,
+    // Longitudinal tire force applied to wheel and body alike (N).
+    fx: vec4<f32>,
+    fz: vec4<f32>,
+    kappa: vec4<f32>,
+    alpha: vec4<f32>,
+    mu: vec4<f32>,
+    motor_torque: f32,
+    shaft_torque: f32,
+    motor_speed: f32,
+    // Driveline torque delivered to each wheel (N·m).
+    drive_torque: vec4<f32>,
+    // Coupling torque and end-of-step output speed difference at each
+    // differential (front, center, rear); the torque is 0 for open ones.
+    coupling_torque: array<f32, 3>,
+    coupling_slip: array<f32, 3>,
+    ax: f32,
+    ay: f32,
+    yaw_accel: f32,
+    lifted: bool,
+}

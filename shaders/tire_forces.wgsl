@@ -1,0 +1,108 @@
+// Tire forces: seed 002's simplified magic formula (eq. (11)) or the UAB
+// exponential slip law (30), combined by the friction ellipse.
+// Mirrors reference/src/tire.rs (kernel name `tire_forces`).
+
+// A value and its derivative (the reference's `(T, T)` pairs).
+struct ForceSlope {
+    f: f32,
+    df: f32,
+}
+
+// Pure-slip inputs of one tire (reference `TireIn`).
+struct TireIn {
+    kappa: f32,
+    alpha: f32,
+    fz: f32,
+    mu: f32,
+    b: f32,
+    c: f32,
+    e: f32,
+    c_alpha: f32,
+    exp_shape: f32,
+}
+
+// Combined-slip forces of one tire in the wheel frame (reference `TireOut`).
+struct TireOut {
+    fy0: f32,
+    fx: f32,
+    fy: f32,
+    dfx_dkappa: f32,
+    grip: f32,
+}
+
+// Magic-formula shape y = sin(C·atan(Bx − E(Bx − atan Bx))) and dy/dx.
+fn magic_formula(x: f32, b: f32, c: f32, e: f32) -> ForceSlope {
+    let bx = b * x;
+    let atan_bx = atan(bx);
+    let phi = bx - e * (bx - atan_bx);
+    let ang = c * atan(phi);
+    let y = sin(ang);
+    // d phi/dx = B − E(B − B/(1 + (Bx)²))
+    let dphi = b - e * (b - b / (1.0 + bx * bx));
+    let dy = cos(ang) * c / (1.0 + phi * phi) * dphi;
+    return ForceSlope(y, dy);
+}
+
+// Pure longitudinal force F_x0(κ) and its slope ∂F_x0/∂κ (N).
+fn long_force(i: TireIn, exponential: bool) -> ForceSlope {
+    let mu_fz = i.mu * i.fz;
+    if exponential {
+        let ek = exp(-(i.exp_shape * abs(i.kappa)));
+        return ForceSlope(mu_fz * (1.0 - ek) * sign(i.kappa), mu_fz * i.exp_shape * ek);
+    }
+    let yx = magic_formula(i.kappa, i.b, i.c, i.e);
+    return ForceSlope(mu_fz * yx.f, mu_fz * yx.df);
+}
+
+// Pure lateral force F_y0(α) (N), slope k_y at zero slip in both laws.
+fn lat_force(i: TireIn, exponential: bool) -> f32 {
+    let mu_fz = i.mu * i.fz;
+    if exponential {
+        // F_y = μF_z·tanh(k_y α / (μ F_z)): linear law (20) saturated at μ F_z.
+        let cap = max(mu_fz, 1e-9);
+        let x = i.c_alpha * i.alpha / cap;
+        let x2 = clamp(x + x, -60.0, 60.0);
+        return mu_fz * (1.0 - 2.0 / (exp(x2) + 1.0));
+    }
+    // Slope C·D·B_y·F_z = k_y  ⇒  B_y = k_y / (C μ F_z).
+    let fz_safe = max(i.fz, FZ_FLOOR_N);
+    let mu_safe = max(i.mu, 1e-6);
+    let by = i.c_alpha / (i.c * mu_safe * fz_safe);
+    let yy = magic_formula(i.alpha, by, i.c, i.e);
+    return mu_fz * yy.f;
+}
+
+// 1/√(1 + x²) = cos(atan x).
+fn inv_hyp(x: f32) -> f32 {
+    return 1.0 / sqrt(1.0 + x * x);
+}
+
+// Combined-slip weighting factors of Pacejka's magic formula with C = 1:
+// G_xα = cos(atan(B_xα α)), B_xα = 13 cos(atan(10 κ)) weights the longitudinal
+// force; G_yκ = cos(atan(B_yκ κ)), B_yκ = 10.6 cos(atan(7.8 α)) the lateral one.
+fn combined_weights(kappa: f32, alpha: f32) -> vec2<f32> {
+    let bxa = 13.0 * inv_hyp(10.0 * kappa);
+    let byk = 10.6 * inv_hyp(7.8 * alpha);
+    return vec2<f32>(inv_hyp(bxa * alpha), inv_hyp(byk * kappa));
+}
+
+// Combined-slip tire forces (kernel `tire_forces`).
+fn tire_forces(i: TireIn, exponential: bool) -> TireOut {
+    let lf = long_force(i, exponential);
+    let fy0 = lat_force(i, exponential);
+    return combine(lf.f, fy0, lf.df, i.mu * i.fz, i.kappa, i.alpha);
+}
+
+// Combined slip: Pacejka's weighting of the pure-slip forces, then the
+// friction ellipse scales both so that the resultant never exceeds μ_p F_z.
+fn combine(fx0: f32, fy0: f32, dfx0: f32, mu_fz: f32, kappa: f32, alpha: f32) -> TireOut {
+    let gw = combined_weights(kappa, alpha);
+    let gx = gw.x;
+    let gy = gw.y;
+    let fxw = fx0 * gx;
+    let fyw = fy0 * gy;
+    let cap = max(mu_fz, 1e-9);
+    let s = sqrt(fxw * fxw + fyw * fyw) / cap;
+    let scale = 1.0 / max(s, 1.0);
+    return TireOut(fy0, fxw * scale, fyw * scale, dfx0 * gx * scale, select(0.0, min(s, 1.0), mu_fz > 1e-9));
+}

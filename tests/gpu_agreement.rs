@@ -1,0 +1,930 @@
+//! The GPU backend against the reference: the real WGSL kernels on whatever
+//! Vulkan adapter is present (CI: Mesa's lavapipe), device f32 against the
+//! reference in f64.
+//!
+//! `agreement_on_random_variants`: 2400 seeded random variants covering every
+//! maneuver × road kind (patches included) × drive layout (all five) × tire
+//! law × vertical model (each of the 640 combinations at least 3 times), with
+//! every differential kind at every place (a third of the variants all open,
+//! the others a kind drawn at each place, with random coupling parameters:
+//! viscous C and n, torque bias ratio, clutch preload and ramp, active gain,
+//! lag and limit), random vehicle, tire, driveline, road and maneuver
+//! parameters, 1–3 s maneuvers at
+//! dt 0.5–2 ms, Newton iterations 0–8, traction control on and off, plus long
+//! runs (up to 20 000 steps, about 75 dispatches) and a few invalid variants.
+//! Every metric is compared with the tolerance of [`tolerance`]:
+//!
+//!   |gpu − ref| ≤ atol + rtol·|ref|.
+//!
+//! Why these tolerances. The device computes in f32 (unit roundoff 6e-8) with
+//! transcendental functions less accurate than Rust's (lavapipe's `atan` is
+//! off by up to ~3e-6 absolute, `exp` by ~5e-7 relative), and its compiler may
+//! fuse multiply-adds. Over 10³–10⁴ steps these errors accumulate in the
+//! integrated states to ~1e-5 relative in a well-conditioned run, so a
+//! relative tolerance of 2e-3 leaves a wide margin for the f32 arithmetic and
+//! stays far below what a wrong equation, a wrong branch or a lost step
+//! produces (percent-level and more; see `a_wrong_step_count_is_caught`). The
+//! absolute parts cover quantities that pass through zero, in the metric's own
+//! unit: a fraction of the smallest physically meaningful value (1 mm of path,
+//! 1 mm/s, 0.01 m/s², a few N, …). Time metrics built on thresholds
+//! (time_to_speed, time above the grip threshold, lift-off time) may shift by
+//! a few steps when the signal grazes the threshold: their absolute tolerance
+//! is 3 steps (dt·3) plus 2 % of the time. Flags (spin_out, lift_off) must be
+//! equal. Positions are integrated sums of ~10⁴ f32 increments: their absolute
+//! part grows with the distance travelled (1e-4·distance), as the f32 spacing
+//! of the position itself does.
+//!
+//! At least 99.5 % of the variants must agree on every metric; every other one
+//! must have the same status and be shown chaotic: the reference itself, run
+//! in f32 or in f64 with the mass perturbed by 1e-6, moves the same metric out
+//! of tolerance — the difference is what f32 rounding does to this variant,
+//! not a shader bug. On failure the worst variants (parameters and both metric
+//! sets) are written to `<target>/tmp/gpu_agreement/worst_variants.txt`.
+//!
+//! In CI (`CI` set) a missing adapter fails the test; locally it is skipped
+//! with a loud message.
+
+// Metric loops index several parallel arrays by the METRICS position.
+#![allow(clippy::needless_range_loop)]
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use diffsweep::gpu::{FaultInjection, GpuBackend, GpuOptions};
+use diffsweep::reference::{
+    simulate, simulate_batch, Config, DiffKind, Drive, Layout, ManeuverKind, Metric, Patch,
+    RoadSpec, RunOptions, SpeedControl, Status, Surface, TireModel, Variant, VariantResult,
+    Vertical, METRICS, N_METRICS,
+};
+
+// ---------------------------------------------------------------- helpers
+
+fn backend(opts: GpuOptions) -> Option<GpuBackend> {
+    match GpuBackend::new(opts) {
+        Ok(b) => {
+            eprintln!("GPU adapter: {}", b.adapter());
+            Some(b)
+        }
+        Err(e) => {
+            if std::env::var_os("CI").is_some() {
+                panic!(
+                    "CI is set, so the GPU tests must run, but the GPU backend is unavailable: {e}"
+                );
+            }
+            eprintln!(
+                "\n**************** SKIPPED: no GPU backend ({e}) ****************\n\
+                 install Mesa's lavapipe: apt-get install -y mesa-vulkan-drivers libvulkan1\n"
+            );
+            None
+        }
+    }
+}
+
+/// splitmix64: a small seeded generator, reproducible everywhere.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        self.unit() < p
+    }
+    fn surface(&mut self) -> Surface {
+        Surface::ALL[self.below(Surface::ALL.len())].0
+    }
+}
+
+const SEED: u64 = 0x6469_6666_7377_6565; // "diffswee"
+
+/// Variant `i` of the agreement set: the combination of discrete choices is
+/// cycled through by `i` (full coverage), the numbers drawn at random.
+fn random_variant(rng: &mut Rng, i: usize) -> Variant {
+    let maneuvers = ManeuverKind::ALL;
+    let maneuver = maneuvers[i % maneuvers.len()].0;
+    let road_kind = (i / 8) % 4;
+    let drive = Drive::ALL[(i / 32) % Drive::ALL.len()].0;
+    let tire_model = [TireModel::MagicFormula, TireModel::Exponential][(i / 160) % 2];
+    let vertical = [Vertical::Static, Vertical::QuarterCar][(i / 320) % 2];
+
+    let mut p = diffsweep::reference::preset(if rng.chance(0.7) { "suv" } else { "seed002" })
+        .expect("preset");
+    let v = &mut p.vehicle;
+    v.mass_kg *= rng.range(0.75, 1.3);
+    v.cg_to_front_m *= rng.range(0.85, 1.15);
+    v.cg_to_rear_m *= rng.range(0.85, 1.15);
+    v.cg_height_m = rng.range(0.4, 0.75);
+    v.track_front_m *= rng.range(0.9, 1.1);
+    v.track_rear_m *= rng.range(0.9, 1.1);
+    v.yaw_inertia_kgm2 *= rng.range(0.8, 1.2);
+    v.drag_coefficient *= rng.range(0.7, 1.3);
+    v.load_transfer_lag_s = rng.range(0.0, 0.1);
+    let t = &mut p.tire;
+    t.cornering_stiffness_n_per_rad *= rng.range(0.6, 1.4);
+    t.exp_slip_shape = rng.range(8.0, 40.0);
+    t.wheel_inertia_kgm2 *= rng.range(0.7, 1.3);
+    t.inflation_pressure_pa *= rng.range(0.8, 1.2);
+    let s = &mut p.suspension;
+    s.spring_npm *= rng.range(0.7, 1.4);
+    s.damper_nspm *= rng.range(0.7, 1.4);
+    s.unsprung_mass_kg *= rng.range(0.8, 1.2);
+    let d = &mut p.driveline;
+    d.center_torque_ratio = rng.range(0.5, 2.0);
+    d.front_torque_ratio = rng.range(0.8, 1.25);
+    d.rear_torque_ratio = rng.range(0.8, 1.25);
+    d.reduction_ratio *= rng.range(0.9, 1.1);
+    d.final_drive_front *= rng.range(0.9, 1.1);
+    d.final_drive_rear *= rng.range(0.9, 1.1);
+    d.efficiency = rng.range(0.85, 0.98);
+    let mo = &mut p.motor;
+    mo.peak_torque_nm *= rng.range(0.6, 1.3);
+    mo.peak_power_w *= rng.range(0.6, 1.2);
+    mo.rotor_inertia_kgm2 *= rng.range(0.5, 2.0);
+    let r = &mut p.road;
+    r.mu_scale_left = rng.range(0.5, 1.1);
+    r.mu_scale_right = if rng.chance(0.5) {
+        r.mu_scale_left
+    } else {
+        rng.range(0.5, 1.1)
+    };
+    r.grade_rad = rng.range(-0.08, 0.08);
+    r.split_y_m = rng.range(-0.3, 0.3);
+    r.transition_x_m = rng.range(0.5, 25.0);
+    if vertical == Vertical::QuarterCar {
+        r.wave_amplitude_m = rng.range(0.0, 0.03);
+        r.wave_length_m = rng.range(3.0, 20.0);
+    }
+    let m = &mut p.maneuver;
+    m.duration_s = rng.range(1.0, 3.0);
+    m.initial_speed_mps = match maneuver {
+        ManeuverKind::Launch => {
+            if rng.chance(0.5) {
+                0.0
+            } else {
+                rng.range(0.0, 8.0)
+            }
+        }
+        ManeuverKind::SteadyTurn => rng.range(8.0, 20.0),
+        _ => rng.range(10.0, 30.0),
+    };
+    m.target_speed_mps = rng.range(5.0, 30.0);
+    m.throttle = rng.range(0.3, 1.0);
+    m.pedal_rise_s = rng.range(0.0, 0.3);
+    m.steer_amplitude_rad = rng.range(0.02, 0.15) * if rng.chance(0.5) { 1.0 } else { -1.0 };
+    m.steer_rate_radps = rng.range(0.3, 3.0);
+    m.steer_start_s = rng.range(0.1, 0.6);
+    m.dwell_s = rng.range(0.1, 0.5);
+    m.sine_frequency_hz = rng.range(0.5, 1.5);
+    m.radius_m = rng.range(30.0, 200.0);
+    m.speed_kp *= rng.range(0.5, 2.0);
+    m.speed_ki *= rng.range(0.5, 2.0);
+    m.slip_limit = if rng.chance(0.5) {
+        0.0
+    } else {
+        rng.range(0.05, 0.3)
+    };
+    m.tc_recovery_s = rng.range(0.05, 0.3);
+    p.sim.dt_s = [0.0005, 0.001, 0.002][rng.below(3)];
+    p.sim.newton_iterations = rng.below(9) as f64;
+    p.sim.slip_speed_floor_mps = rng.range(0.3, 1.0);
+    p.metrics.spin_out_sideslip_rad = rng.range(0.2, 0.5);
+
+    let road = match road_kind {
+        0 => RoadSpec::Uniform {
+            surface: rng.surface(),
+        },
+        1 => RoadSpec::Split {
+            left: rng.surface(),
+            right: rng.surface(),
+        },
+        2 => RoadSpec::Transition {
+            first: rng.surface(),
+            then: rng.surface(),
+        },
+        _ => {
+            // Every 4th patch road has the maximum number of patches (the
+            // worst case of the loop budget).
+            let n = if (i / 32) % 4 == 0 {
+                diffsweep::reference::MAX_PATCHES
+            } else {
+                1 + rng.below(diffsweep::reference::MAX_PATCHES)
+            };
+            let patches = (0..n)
+                .map(|_| {
+                    let x0 = rng.range(-5.0, 40.0);
+                    let y0 = rng.range(-4.0, 3.0);
+                    Patch {
+                        x_m: [x0, x0 + rng.range(1.0, 30.0)],
+                        y_m: [y0, y0 + rng.range(0.5, 4.0)],
+                        surface: rng.surface(),
+                    }
+                })
+                .collect();
+            RoadSpec::Patches {
+                base: rng.surface(),
+                patches,
+            }
+        }
+    };
+    // Differentials: a third of the variants all open, the others a kind drawn
+    // at each place (open included), with random coupling parameters.
+    let kinds = DiffKind::ALL;
+    let kind = |rng: &mut Rng| kinds[rng.below(kinds.len())].0;
+    let all_open = rng.chance(1.0 / 3.0);
+    let (front, center, rear) = if all_open {
+        (DiffKind::Open, DiffKind::Open, DiffKind::Open)
+    } else {
+        (kind(rng), kind(rng), kind(rng))
+    };
+    let d = &mut p.diff;
+    d.front_viscous_c *= rng.range(0.3, 3.0);
+    d.center_viscous_c *= rng.range(0.3, 3.0);
+    d.rear_viscous_c *= rng.range(0.3, 3.0);
+    d.front_viscous_n = rng.range(0.3, 1.5);
+    d.center_viscous_n = rng.range(0.3, 1.5);
+    d.rear_viscous_n = rng.range(0.3, 1.5);
+    d.front_tbr = rng.range(1.5, 5.0);
+    d.center_tbr = rng.range(1.5, 5.0);
+    d.rear_tbr = rng.range(1.5, 5.0);
+    d.front_clutch_preload_nm = rng.range(0.0, 150.0);
+    d.center_clutch_preload_nm = rng.range(0.0, 250.0);
+    d.rear_clutch_preload_nm = rng.range(0.0, 150.0);
+    d.front_clutch_ramp = rng.range(0.0, 1.0);
+    d.center_clutch_ramp = rng.range(0.0, 1.0);
+    d.rear_clutch_ramp = rng.range(0.0, 1.0);
+    d.front_active_gain_nms *= rng.range(0.3, 3.0);
+    d.center_active_gain_nms *= rng.range(0.3, 3.0);
+    d.rear_active_gain_nms *= rng.range(0.3, 3.0);
+    d.front_active_lag_s = rng.range(0.02, 0.3);
+    d.center_active_lag_s = rng.range(0.02, 0.3);
+    d.rear_active_lag_s = rng.range(0.02, 0.3);
+    d.front_active_max_nm *= rng.range(0.5, 1.5);
+    d.center_active_max_nm *= rng.range(0.5, 1.5);
+    d.rear_active_max_nm *= rng.range(0.5, 1.5);
+
+    let speed_control = if maneuver != ManeuverKind::Launch
+        && maneuver != ManeuverKind::CoastDown
+        && rng.chance(0.2)
+    {
+        SpeedControl::ALL[rng.below(SpeedControl::ALL.len())].0
+    } else {
+        maneuver.default_speed_control()
+    };
+    Variant {
+        params: p,
+        config: Config {
+            layout: Layout {
+                front,
+                center,
+                rear,
+                drive,
+            },
+            maneuver,
+            speed_control,
+            road,
+            tire_model,
+            vertical,
+        },
+        options: RunOptions::default(),
+    }
+}
+
+fn agreement_set() -> Vec<Variant> {
+    let mut rng = Rng(SEED);
+    let mut vs: Vec<Variant> = (0..2400).map(|i| random_variant(&mut rng, i)).collect();
+    // A few invalid ones: rejected on both sides without touching the device.
+    for k in [17usize, 801, 1999] {
+        vs[k].params.vehicle.mass_kg = -1.0;
+    }
+    // Long runs that cross many dispatches (≥ 20 000 steps at the worst-case
+    // loop count: 8 patches, 8 Newton iterations).
+    let mut long_launch = random_variant(&mut rng, 3 * 8); // launch on a patch road
+    long_launch.params.maneuver.duration_s = 20.0;
+    long_launch.params.sim.dt_s = 0.001;
+    long_launch.params.sim.newton_iterations = 8.0;
+    long_launch.params.maneuver.initial_speed_mps = 0.0;
+    long_launch.config.road = RoadSpec::Patches {
+        base: Surface::Dry,
+        patches: (0..diffsweep::reference::MAX_PATCHES)
+            .map(|k| Patch {
+                x_m: [k as f64 * 12.0, k as f64 * 12.0 + 6.0],
+                y_m: [-3.0, 3.0],
+                surface: [Surface::Wet, Surface::Snow][k % 2],
+            })
+            .collect(),
+    };
+    vs.push(long_launch);
+    let mut long_turn = random_variant(&mut rng, 2); // steady turn
+    long_turn.params.maneuver.duration_s = 12.0;
+    long_turn.params.sim.dt_s = 0.001;
+    vs.push(long_turn);
+    vs
+}
+
+/// (atol, rtol) of each metric, in the metric's unit; see the module doc.
+fn tolerance(m: usize, dt: f64, reference: &[f64; N_METRICS]) -> (f64, f64) {
+    let distance = reference[Metric::Distance as usize].abs();
+    let time_tol = 3.0 * dt;
+    let rtol = 2e-3;
+    let atol = match m {
+        x if x == Metric::FinalSpeed as usize => 1e-3,
+        x if x == Metric::Distance as usize => 1e-3,
+        x if x == Metric::TimeToSpeed as usize => return (time_tol, 2e-2),
+        x if x == Metric::AvgAccel as usize => 1e-3,
+        x if x == Metric::PeakLongAccel as usize => 1e-2,
+        x if x == Metric::PeakTraction as usize => 5.0,
+        x if x == Metric::PeakSideslip as usize => 1e-2,
+        x if x == Metric::PeakYawRate as usize => 1e-3,
+        x if x == Metric::PeakYawAccel as usize => 1e-2,
+        x if x == Metric::PeakLatAccel as usize => 1e-2,
+        x if x == Metric::PeakGripUtilization as usize => 1e-3,
+        x if x == Metric::TimeGripAboveThreshold as usize => return (time_tol, 2e-2),
+        x if x == Metric::PeakWheelSlip as usize => 1e-4,
+        x if x == Metric::LiftOff as usize => return (0.0, 0.0),
+        x if x == Metric::LiftOffTime as usize => return (time_tol, 2e-2),
+        x if x == Metric::SpinOut as usize => return (0.0, 0.0),
+        x if x == Metric::MaxPathDeviation as usize => 1e-3 + 1e-4 * distance,
+        x if x == Metric::FinalPathDeviation as usize => 1e-3 + 1e-4 * distance,
+        x if x == Metric::FinalX as usize => 1e-3 + 1e-4 * distance,
+        x if x == Metric::FinalY as usize => 1e-3 + 1e-4 * distance,
+        x if x == Metric::FinalHeading as usize => 1e-4,
+        x if x == Metric::FinalYawRate as usize => 1e-4,
+        x if x == Metric::FinalSteer as usize => 1e-5,
+        x if x == Metric::FinalLatAccel as usize => 1e-2,
+        x if x == Metric::PeakSteer as usize => 1e-5,
+        x if x == Metric::MotorWork as usize => 10.0,
+        x if x == Metric::PeakMotorPower as usize => 50.0,
+        x if x == Metric::CouplingDissipation as usize => 1.0,
+        _ => panic!("metric {} has no tolerance: add one", METRICS[m].name),
+    };
+    (atol, rtol)
+}
+
+/// Metrics of `got` outside tolerance against `want`, with the error in units
+/// of the tolerance (> 1 is out).
+fn out_of_tolerance(got: &VariantResult, want: &VariantResult, dt: f64) -> Vec<(usize, f64)> {
+    let mut out = Vec::new();
+    if got.status != want.status || want.status != Status::Ok {
+        return out;
+    }
+    for m in 0..N_METRICS {
+        let (g, r) = (got.metrics[m], want.metrics[m]);
+        if g.is_nan() && r.is_nan() {
+            continue;
+        }
+        let (atol, rtol) = tolerance(m, dt, &want.metrics);
+        let tol = atol + rtol * r.abs();
+        let err = (g - r).abs();
+        let ratio = if tol > 0.0 {
+            err / tol
+        } else if err == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        };
+        if ratio.is_nan() || ratio > 1.0 {
+            out.push((m, if ratio.is_nan() { f64::INFINITY } else { ratio }));
+        }
+    }
+    out
+}
+
+fn evidence_dir() -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("gpu_agreement");
+    std::fs::create_dir_all(&d).expect("create the evidence directory");
+    d
+}
+
+fn describe(
+    i: usize,
+    v: &Variant,
+    gpu: &VariantResult,
+    cpu: &VariantResult,
+    bad: &[(usize, f64)],
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "=== variant {i}: {:?} gpu / {:?} reference",
+        gpu.status, cpu.status
+    );
+    let _ = writeln!(s, "config: {:?}", v.config);
+    let _ = writeln!(s, "params: {:?}", v.params);
+    let _ = writeln!(
+        s,
+        "messages: gpu {:?} / reference {:?}",
+        gpu.message, cpu.message
+    );
+    let _ = writeln!(
+        s,
+        "{:<30} {:>16} {:>16} {:>10}",
+        "metric", "gpu (f32)", "reference (f64)", "err/tol"
+    );
+    for m in 0..N_METRICS {
+        let ratio = bad
+            .iter()
+            .find(|b| b.0 == m)
+            .map(|b| format!("{:.2}", b.1))
+            .unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "{:<30} {:>16.8e} {:>16.8e} {:>10}",
+            METRICS[m].name, gpu.metrics[m], cpu.metrics[m], ratio
+        );
+    }
+    s
+}
+
+// ---------------------------------------------------------------- the tests
+
+#[test]
+fn agreement_on_random_variants() {
+    let Some(mut gpu) = backend(GpuOptions::default()) else {
+        return;
+    };
+    let variants = agreement_set();
+    let n = variants.len();
+    let t0 = std::time::Instant::now();
+    let on_gpu = gpu.simulate(&variants);
+    let gpu_time = t0.elapsed();
+    let report = gpu.last_report().clone();
+    let t0 = std::time::Instant::now();
+    let reference = simulate_batch(&variants);
+    let cpu_time = t0.elapsed();
+    assert_eq!(on_gpu.len(), n);
+    assert_eq!(
+        report.fallback, 0,
+        "no variant may fall back to the CPU here: {report:?}"
+    );
+    assert_eq!(report.invalid, 3);
+    assert_eq!(report.on_gpu, n - 3);
+    assert!(
+        report.dispatches >= 70,
+        "the long variants must cross many dispatches: {report:?}"
+    );
+
+    // Coverage of the discrete choices.
+    let mut seen = std::collections::BTreeSet::new();
+    for v in &variants {
+        seen.insert((
+            v.config.maneuver.name(),
+            v.config.road.kind().name(),
+            v.config.layout.drive.name(),
+            v.config.tire_model.name(),
+            v.config.vertical.name(),
+        ));
+    }
+    assert_eq!(
+        seen.len(),
+        ManeuverKind::ALL.len() * 4 * Drive::ALL.len() * 2 * 2,
+        "every combination is covered"
+    );
+    // Every differential kind at every place, where the place exists (the
+    // center element only with a center: awd, front_primary, rear_primary),
+    // each at least 50 times.
+    let mut per_place = std::collections::BTreeMap::new();
+    for v in &variants {
+        let l = &v.config.layout;
+        let has_center = !matches!(l.drive, Drive::Fwd | Drive::Rwd);
+        *per_place.entry(("front", l.front.name())).or_insert(0usize) += 1;
+        *per_place.entry(("rear", l.rear.name())).or_insert(0usize) += 1;
+        if has_center {
+            *per_place.entry(("center", l.center.name())).or_insert(0usize) += 1;
+        }
+    }
+    assert_eq!(per_place.len(), 3 * DiffKind::ALL.len(), "{per_place:?}");
+    assert!(per_place.values().all(|&n| n >= 50), "{per_place:?}");
+
+    let mut within = 0usize;
+    let mut statuses = [0usize; 3];
+    let mut worst_ratio = [0.0f64; N_METRICS];
+    let mut worst_rel = [0.0f64; N_METRICS];
+    let mut outliers = Vec::new();
+    let mut status_mismatch = Vec::new();
+    for i in 0..n {
+        let (g, r) = (&on_gpu[i], &reference[i]);
+        statuses[match r.status {
+            Status::Ok => 0,
+            Status::Diverged => 1,
+            Status::Invalid => 2,
+        }] += 1;
+        if g.status != r.status {
+            status_mismatch.push(i);
+            continue;
+        }
+        if r.status == Status::Invalid {
+            assert_eq!(g.message, r.message, "variant {i}: same rejection message");
+            within += 1;
+            continue;
+        }
+        if r.status == Status::Diverged {
+            within += 1;
+            continue;
+        }
+        assert_eq!(g.steps, r.steps, "variant {i}: steps");
+        let dt = variants[i].params.sim.dt_s;
+        for m in 0..N_METRICS {
+            let (a, b) = (g.metrics[m], r.metrics[m]);
+            if a.is_finite() && b.is_finite() {
+                let (atol, rtol) = tolerance(m, dt, &r.metrics);
+                let tol = atol + rtol * b.abs();
+                if tol > 0.0 {
+                    worst_ratio[m] = worst_ratio[m].max((a - b).abs() / tol);
+                }
+                if b.abs() > 1e-6 {
+                    worst_rel[m] = worst_rel[m].max((a - b).abs() / b.abs());
+                }
+            }
+        }
+        let bad = out_of_tolerance(g, r, dt);
+        if bad.is_empty() {
+            within += 1;
+        } else {
+            outliers.push((i, bad));
+        }
+    }
+
+    // The outliers must be chaotic: the reference itself moves the same
+    // metrics out of tolerance under f32 arithmetic or a 1e-6 perturbation.
+    let mut unexplained = Vec::new();
+    for (i, bad) in &outliers {
+        let v = &variants[*i];
+        let r = &reference[*i];
+        let dt = v.params.sim.dt_s;
+        let r32 = simulate::<f32>(&v.params, &v.config, &v.options);
+        let mut pert = v.params;
+        pert.vehicle.mass_kg *= 1.0 + 1e-6;
+        let rp = simulate::<f64>(&pert, &v.config, &v.options);
+        let sensitive: Vec<usize> = out_of_tolerance(&r32, r, dt)
+            .into_iter()
+            .chain(out_of_tolerance(&rp, r, dt))
+            .map(|b| b.0)
+            .collect();
+        let status_equal = r32.status == r.status && rp.status == r.status;
+        if !(status_equal && bad.iter().all(|b| sensitive.contains(&b.0))) {
+            unexplained.push(*i);
+        }
+    }
+
+    let fraction = within as f64 / n as f64;
+    let mut summary = String::new();
+    let _ = writeln!(
+        summary,
+        "GPU agreement: {within}/{n} variants within tolerance ({:.3} %); {} chaotic outliers, {} unexplained, {} status mismatches",
+        100.0 * fraction,
+        outliers.len() - unexplained.len(),
+        unexplained.len(),
+        status_mismatch.len()
+    );
+    let _ = writeln!(
+        summary,
+        "statuses (reference): ok {}, diverged {}, invalid {}; GPU {:.2} s ({} chunks, {} dispatches, ≤ {} steps/dispatch, longest {} ms), CPU reference f64 {:.2} s",
+        statuses[0], statuses[1], statuses[2],
+        gpu_time.as_secs_f64(), report.chunks, report.dispatches, report.max_steps_per_dispatch,
+        report.longest_dispatch_us / 1000, cpu_time.as_secs_f64()
+    );
+    let _ = writeln!(
+        summary,
+        "{:<30} {:>14} {:>14}",
+        "metric", "worst rel err", "worst err/tol"
+    );
+    for m in 0..N_METRICS {
+        let _ = writeln!(
+            summary,
+            "{:<30} {:>14.3e} {:>14.3}",
+            METRICS[m].name, worst_rel[m], worst_ratio[m]
+        );
+    }
+    for (i, bad) in &outliers {
+        let names: Vec<String> = bad
+            .iter()
+            .map(|(m, r)| format!("{} ({r:.1}×tol)", METRICS[*m].name))
+            .collect();
+        let _ = writeln!(
+            summary,
+            "outlier {i} ({}, {}, {}): {}{}",
+            variants[*i].config.maneuver,
+            variants[*i].config.road.kind(),
+            variants[*i].config.layout.drive,
+            names.join(", "),
+            if unexplained.contains(i) {
+                "  <-- NOT CHAOTIC"
+            } else {
+                "  (chaotic)"
+            }
+        );
+    }
+    println!("{summary}");
+    let dir = evidence_dir();
+    std::fs::write(dir.join("summary.txt"), &summary).expect("write the summary");
+
+    let failed = fraction < 0.995 || !unexplained.is_empty() || !status_mismatch.is_empty();
+    let worst_path = dir.join("worst_variants.txt");
+    if failed {
+        let mut ranked: Vec<(usize, f64)> = outliers
+            .iter()
+            .map(|(i, bad)| (*i, bad.iter().map(|b| b.1).fold(0.0, f64::max)))
+            .collect();
+        ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let mut text = summary.clone();
+        for &i in &status_mismatch {
+            text.push_str(&describe(i, &variants[i], &on_gpu[i], &reference[i], &[]));
+        }
+        for (i, _) in ranked.iter().take(20) {
+            let bad = &outliers.iter().find(|o| o.0 == *i).expect("outlier").1;
+            text.push_str(&describe(
+                *i,
+                &variants[*i],
+                &on_gpu[*i],
+                &reference[*i],
+                bad,
+            ));
+        }
+        std::fs::write(&worst_path, text).expect("write the worst variants");
+        panic!(
+            "GPU and reference disagree beyond tolerance; worst variants written to {}\n{summary}",
+            worst_path.display()
+        );
+    } else {
+        let _ = std::fs::remove_file(&worst_path);
+    }
+}
+
+/// The agreement test would see a lost step or a loop cut short: one step
+/// fewer on the device (the same variants run for duration − dt) moves the
+/// metrics of most variants out of tolerance.
+#[test]
+fn a_wrong_step_count_is_caught() {
+    let Some(mut gpu) = backend(GpuOptions::default()) else {
+        return;
+    };
+    let mut rng = Rng(SEED ^ 1);
+    let variants: Vec<Variant> = (0..200).map(|i| random_variant(&mut rng, i)).collect();
+    let reference = simulate_batch(&variants);
+    let short: Vec<Variant> = variants
+        .iter()
+        .map(|v| {
+            let mut v = v.clone();
+            v.params.maneuver.duration_s -= 20.0 * v.params.sim.dt_s;
+            v
+        })
+        .collect();
+    let on_gpu = gpu.simulate(&short);
+    let caught = (0..variants.len())
+        .filter(|&i| {
+            reference[i].status == Status::Ok
+                && !out_of_tolerance(&on_gpu[i], &reference[i], variants[i].params.sim.dt_s)
+                    .is_empty()
+        })
+        .count();
+    let ok = reference.iter().filter(|r| r.status == Status::Ok).count();
+    assert!(
+        caught as f64 > 0.9 * ok as f64,
+        "20 steps missing went unseen in {} of {ok} variants",
+        ok - caught
+    );
+}
+
+/// Splitting the steps across dispatches is exact: the state round-trips
+/// through storage buffers bit for bit, so 7 steps per dispatch and the
+/// default give identical results, and so do small and large chunks.
+#[test]
+fn dispatch_and_chunk_sizes_do_not_change_results() {
+    let Some(mut gpu) = backend(GpuOptions::default()) else {
+        return;
+    };
+    let mut rng = Rng(SEED ^ 2);
+    let variants: Vec<Variant> = (0..300).map(|i| random_variant(&mut rng, i)).collect();
+    let a = gpu.simulate(&variants);
+    let Some(mut small) = backend(GpuOptions {
+        max_chunk: 64,
+        max_steps_per_dispatch: 7,
+        ..GpuOptions::default()
+    }) else {
+        return;
+    };
+    let b = small.simulate(&variants);
+    assert!(small.last_report().chunks >= 5);
+    for i in 0..variants.len() {
+        assert_eq!(a[i].status, b[i].status, "variant {i}");
+        assert_eq!(a[i].steps, b[i].steps, "variant {i}");
+        for m in 0..N_METRICS {
+            assert_eq!(
+                a[i].metrics[m].to_bits(),
+                b[i].metrics[m].to_bits(),
+                "variant {i} metric {}",
+                METRICS[m].name
+            );
+        }
+    }
+}
+
+fn assert_identical(a: &[VariantResult], b: &[VariantResult], what: &str) {
+    assert_eq!(a.len(), b.len());
+    for i in 0..a.len() {
+        assert_eq!(a[i].status, b[i].status, "{what}: variant {i}");
+        assert_eq!(a[i].steps, b[i].steps, "{what}: variant {i}");
+        for m in 0..N_METRICS {
+            assert_eq!(
+                a[i].metrics[m].to_bits(),
+                b[i].metrics[m].to_bits(),
+                "{what}: variant {i} metric {}",
+                METRICS[m].name
+            );
+        }
+    }
+}
+
+/// A device lost in the middle of a sweep: the finished chunks are kept, the
+/// rest runs on a fresh device; nothing is lost or duplicated, and the results
+/// are those of an undisturbed run.
+#[test]
+fn device_loss_mid_sweep_reruns_the_rest_on_a_fresh_device() {
+    let mut rng = Rng(SEED ^ 3);
+    let variants: Vec<Variant> = (0..500).map(|i| random_variant(&mut rng, i)).collect();
+    let opts = GpuOptions {
+        max_chunk: 100,
+        ..GpuOptions::default()
+    };
+    let Some(mut clean) = backend(opts.clone()) else {
+        return;
+    };
+    let expected = clean.simulate(&variants);
+    let Some(mut lossy) = backend(GpuOptions {
+        fault: FaultInjection {
+            lose_device_after_chunks: Some(2),
+            no_fresh_device: false,
+        },
+        print_warnings: false,
+        ..opts
+    }) else {
+        return;
+    };
+    let got = lossy.simulate(&variants);
+    let report = lossy.last_report().clone();
+    let warnings = lossy.take_warnings();
+    assert_eq!(report.device_resets, 1, "{report:?}");
+    assert_eq!(report.on_gpu, 500, "{report:?}");
+    assert_eq!(report.fallback, 0, "{report:?}");
+    assert!(
+        warnings.iter().any(|w| w.contains("GPU failed")),
+        "the loss must be reported: {warnings:?}"
+    );
+    assert_identical(&got, &expected, "after a device loss");
+}
+
+/// When no fresh device can be had, the rest falls back to the CPU reference
+/// (f64), with a warning; the finished GPU chunks are kept as they were.
+#[test]
+fn device_loss_without_a_fresh_device_falls_back_to_the_cpu() {
+    let mut rng = Rng(SEED ^ 4);
+    let variants: Vec<Variant> = (0..500).map(|i| random_variant(&mut rng, i)).collect();
+    let opts = GpuOptions {
+        max_chunk: 100,
+        print_warnings: false,
+        ..GpuOptions::default()
+    };
+    let Some(mut clean) = backend(opts.clone()) else {
+        return;
+    };
+    let expected_gpu = clean.simulate(&variants);
+    let expected_cpu = simulate_batch(&variants);
+    let Some(mut lossy) = backend(GpuOptions {
+        fault: FaultInjection {
+            lose_device_after_chunks: Some(2),
+            no_fresh_device: true,
+        },
+        ..opts
+    }) else {
+        return;
+    };
+    let got = lossy.simulate(&variants);
+    let report = lossy.last_report().clone();
+    let warnings = lossy.take_warnings();
+    assert_eq!(report.on_gpu, 200, "{report:?}");
+    assert_eq!(report.fallback, 300, "{report:?}");
+    assert_eq!(report.on_cpu, 300, "{report:?}");
+    assert!(
+        warnings.iter().any(|w| w.contains("CPU reference")),
+        "the fallback must be reported: {warnings:?}"
+    );
+    assert_identical(&got[..200], &expected_gpu[..200], "finished GPU chunks");
+    assert_identical(&got[200..], &expected_cpu[200..], "CPU fallback");
+    // CPU results are the reference's, messages included.
+    for i in 200..500 {
+        assert_eq!(got[i].message, expected_cpu[i].message, "variant {i}");
+    }
+}
+
+/// Differentials with a coupling element run on the device (their agreement
+/// is part of `agreement_on_random_variants`): no variant goes to the CPU.
+#[test]
+fn coupling_kinds_run_on_the_gpu() {
+    let Some(mut gpu) = backend(GpuOptions {
+        print_warnings: false,
+        ..GpuOptions::default()
+    }) else {
+        return;
+    };
+    let mut rng = Rng(SEED ^ 6);
+    let mut variants: Vec<Variant> = (0..18).map(|i| random_variant(&mut rng, i)).collect();
+    let kinds: Vec<DiffKind> = DiffKind::ALL.iter().map(|k| k.0).collect();
+    for (k, v) in variants.iter_mut().enumerate() {
+        let kind = kinds[k % kinds.len()];
+        let l = &mut v.config.layout;
+        (l.front, l.center, l.rear) = (DiffKind::Open, DiffKind::Open, DiffKind::Open);
+        match k / kinds.len() {
+            0 => l.front = kind,
+            1 => l.center = kind,
+            _ => l.rear = kind,
+        }
+        l.drive = Drive::Awd;
+    }
+    let got = gpu.simulate(&variants);
+    let report = gpu.last_report().clone();
+    assert_eq!(report.on_cpu, 0, "{report:?}");
+    assert_eq!(report.on_gpu, variants.len(), "{report:?}");
+    assert!(got.iter().all(|r| r.status == Status::Ok));
+    assert!(!gpu.take_warnings().iter().any(|w| w.contains("coupling")));
+}
+
+/// Invalid parameters never reach the device; a variant asking for a trace
+/// runs on the CPU reference (traces are CPU-only) and gets its trace.
+#[test]
+fn invalid_and_traced_variants() {
+    let Some(mut gpu) = backend(GpuOptions {
+        print_warnings: false,
+        ..GpuOptions::default()
+    }) else {
+        return;
+    };
+    let mut rng = Rng(SEED ^ 5);
+    let mut variants: Vec<Variant> = (0..6).map(|i| random_variant(&mut rng, i)).collect();
+    variants[1].params.sim.dt_s = 1.0; // out of range
+    variants[3].options.trace_decimation = Some(10);
+    let got = gpu.simulate(&variants);
+    let report = gpu.last_report().clone();
+    assert_eq!(report.invalid, 1);
+    assert_eq!(report.on_cpu, 1);
+    assert_eq!(report.on_gpu, 4);
+    let want1 = simulate::<f64>(
+        &variants[1].params,
+        &variants[1].config,
+        &variants[1].options,
+    );
+    assert_eq!(got[1].status, Status::Invalid);
+    assert_eq!(got[1].message, want1.message);
+    assert_eq!(got[1].steps, 0);
+    let want3 = simulate::<f64>(
+        &variants[3].params,
+        &variants[3].config,
+        &variants[3].options,
+    );
+    assert_identical(&got[3..4], std::slice::from_ref(&want3), "traced variant");
+    let (a, b) = (
+        got[3].trace.as_ref().expect("trace"),
+        want3.trace.as_ref().expect("trace"),
+    );
+    assert_eq!(a.decimation, b.decimation);
+    assert!(
+        a.data
+            .iter()
+            .zip(&b.data)
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+            && a.data.len() == b.data.len()
+    );
+    assert!(gpu.take_warnings().iter().any(|w| w.contains("trace")));
+}
+
+#[test]
+#[ignore]
+fn zz_debug_variant() {
+    use diffsweep::reference::{Model, State, StepOut};
+    let idx: usize = std::env::var("DBG_I").unwrap().parse().unwrap();
+    let Some(mut gpu) = backend(GpuOptions::default()) else {
+        return;
+    };
+    let mut v = agreement_set()[idx].clone();
+    v.params.maneuver.duration_s = v.params.sim.dt_s;
+    let g = gpu.simulate(std::slice::from_ref(&v));
+    println!("gpu: {:?}", &g[0].metrics[..21]);
+    let m = Model::<f32>::new(&v.params, &v.config).unwrap();
+    let mut s = State::initial(&m);
+    let mut o = StepOut::default();
+    diffsweep::reference::step(&m, &mut s, &mut o);
+    println!("ref: torque {:?} slip {:?} lo {:?} hi {:?} shaft {} fx {:?} drive {:?}", o.coupling_torque, o.coupling_slip, o.coupling_lo, o.coupling_hi, o.shaft_torque, o.fx, o.drive_torque);
+    println!("{:?}", v.config);
+}

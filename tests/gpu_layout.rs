@@ -1,0 +1,288 @@
+//! The GPU backend's shared layouts and shaders, checked without a device:
+//! - every WGSL file parses and validates with naga (each failure names its file);
+//! - every shared struct has, in the compiled WGSL, the member names, order,
+//!   offsets and sizes of its Rust `#[repr(C)]` twin (read back via naga);
+//! - the check itself catches a shifted member and a `vec3`;
+//! - the checked-in `shaders/shared/layout.wgsl` is what Rust generates;
+//! - constants, workgroup size, metric coverage and the loop count that the
+//!   loop-budget arithmetic assumes.
+//!
+//! `DIFFSWEEP_BLESS=1 cargo test --release --test gpu_layout` rewrites the
+//! checked-in layout file after a change to host/src/gpu/layout.rs.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use diffsweep::gpu::{self, layout, shaders};
+use diffsweep::reference::METRICS;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn module() -> naga::Module {
+    let c = shaders::composed();
+    match shaders::parse_and_validate(&c) {
+        Ok((m, _)) => m,
+        Err(e) => panic!("the composed shader does not validate:\n{e}"),
+    }
+}
+
+#[test]
+fn every_shader_file_validates_with_naga() {
+    let failures = shaders::validate_all();
+    let report: Vec<String> = failures
+        .iter()
+        .map(|(file, e)| format!("--- {file} ---\n{e}"))
+        .collect();
+    assert!(
+        failures.is_empty(),
+        "{} shader file(s) failed naga validation:\n{}",
+        failures.len(),
+        report.join("\n")
+    );
+}
+
+#[test]
+fn a_broken_shader_is_reported_with_its_file_and_line() {
+    // The reporting path itself: a type error placed in a known file and line.
+    let mut files: Vec<shaders::ShaderFile> = shaders::SHADER_FILES.to_vec();
+    let road = files
+        .iter()
+        .position(|f| f.path == "shaders/road.wgsl")
+        .expect("road.wgsl is a shader file");
+    let broken: &'static str = Box::leak(
+        format!(
+            "{}\nfn broken() -> f32 {{\n    return 1u;\n}}\n",
+            files[road].source
+        )
+        .into_boxed_str(),
+    );
+    let broken_line = files[road].source.lines().count() + 3;
+    files[road].source = broken;
+    let c = shaders::Composed::from_files(&files[..=road]);
+    let err = shaders::parse_and_validate(&c).expect_err("a u32 returned as f32 must not validate");
+    let want = format!("shaders/road.wgsl:{broken_line}");
+    assert!(
+        err.contains(&want),
+        "error does not point at {want}:\n{err}"
+    );
+}
+
+#[test]
+fn shared_struct_offsets_match_rust() {
+    let m = module();
+    let problems = shaders::check_layout(&m);
+    assert!(
+        problems.is_empty(),
+        "WGSL and Rust layouts differ:\n{}",
+        problems.join("\n")
+    );
+    // And the check looked at every struct and member.
+    let members: usize = layout::structs().iter().map(|s| s.members.len()).sum();
+    assert!(layout::structs().len() >= 8 && members > 100, "{members}");
+}
+
+/// Rebuild the layout WGSL with one struct's text edited, and run the check.
+fn check_edited(edit: impl Fn(&str) -> String) -> Vec<String> {
+    let edited = edit(&layout::wgsl_layout());
+    let module = naga::front::wgsl::parse_str(&edited).expect("edited layout parses");
+    shaders::check_layout(&module)
+}
+
+#[test]
+fn layout_check_catches_a_swapped_member() {
+    let problems = check_edited(|w| {
+        w.replacen(
+            "    mass: f32,\n    yaw_inertia: f32,",
+            "    yaw_inertia: f32,\n    mass: f32,",
+            1,
+        )
+    });
+    assert!(
+        problems.iter().any(|p| p.contains("Model.mass")),
+        "a swapped member went unseen: {problems:?}"
+    );
+}
+
+#[test]
+fn layout_check_catches_a_vec3_and_its_padding() {
+    let problems = check_edited(|w| {
+        w.replacen(
+            "    vx: f32,\n    vy: f32,\n    yaw_rate: f32,",
+            "    vx: vec3<f32>,",
+            1,
+        )
+    });
+    assert!(
+        problems.iter().any(|p| p.contains("vec3")),
+        "a vec3 went unseen: {problems:?}"
+    );
+    assert!(
+        problems.iter().any(|p| p.contains("offset")),
+        "the shifted members went unseen: {problems:?}"
+    );
+}
+
+#[test]
+fn checked_in_layout_file_is_current() {
+    let path = repo().join(shaders::LAYOUT_PATH);
+    let generated = layout::wgsl_layout();
+    if std::env::var_os("DIFFSWEEP_BLESS").is_some() {
+        std::fs::write(&path, &generated).expect("write the layout file");
+        return;
+    }
+    let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        on_disk == generated,
+        "{} is stale: regenerate it with DIFFSWEEP_BLESS=1 cargo test --release --test gpu_layout",
+        path.display()
+    );
+}
+
+#[test]
+fn constants_in_wgsl_equal_the_rust_values() {
+    let m = module();
+    let mut found = BTreeMap::new();
+    for (_, c) in m.constants.iter() {
+        if let Some(name) = &c.name {
+            if let naga::Expression::Literal(lit) = m.global_expressions[c.init] {
+                let text = match lit {
+                    naga::Literal::U32(v) => format!("{v}u"),
+                    naga::Literal::F32(v) => format!("{v:?}"),
+                    other => format!("{other:?}"),
+                };
+                found.insert(name.clone(), text);
+            }
+        }
+    }
+    for (name, ty, value) in layout::constants() {
+        let got = found
+            .get(&name)
+            .unwrap_or_else(|| panic!("constant {name} missing from the WGSL"));
+        let same = match ty {
+            "f32" => got.parse::<f32>().ok() == value.parse::<f32>().ok(),
+            _ => *got == value,
+        };
+        assert!(same, "{name}: WGSL {got}, Rust {value}");
+    }
+}
+
+#[test]
+fn workgroup_size_comes_from_the_rust_constant() {
+    let m = module();
+    assert_eq!(
+        shaders::workgroup_size(&m),
+        Some([layout::WORKGROUP_SIZE, 1, 1])
+    );
+}
+
+#[test]
+fn every_metric_of_the_table_is_computed_by_metrics_wgsl() {
+    let src = shaders::SHADER_FILES
+        .iter()
+        .find(|f| f.path == "shaders/metrics.wgsl")
+        .expect("metrics.wgsl")
+        .source;
+    for def in METRICS {
+        let c = layout::metric_const(def.name);
+        assert!(
+            src.contains(&format!("{c}]")) || src.contains(&format!("{c},")),
+            "metric {} ({c}) is not computed in shaders/metrics.wgsl",
+            def.name
+        );
+    }
+}
+
+fn count_loops(block: &naga::Block) -> usize {
+    let mut n = 0;
+    for s in block.iter() {
+        n += match s {
+            naga::Statement::Loop {
+                body, continuing, ..
+            } => 1 + count_loops(body) + count_loops(continuing),
+            naga::Statement::Block(b) => count_loops(b),
+            naga::Statement::If { accept, reject, .. } => count_loops(accept) + count_loops(reject),
+            naga::Statement::Switch { cases, .. } => {
+                cases.iter().map(|c| count_loops(&c.body)).sum()
+            }
+            _ => 0,
+        };
+    }
+    n
+}
+
+/// The loop-budget arithmetic (`gpu::loop_iterations_per_step`) assumes a
+/// fixed set of loops. A loop added to a shader must update it: this test
+/// fails until the table below and the arithmetic agree with the WGSL again.
+#[test]
+fn loops_in_the_shaders_are_the_ones_the_budget_counts() {
+    let m = module();
+    let mut loops = BTreeMap::new();
+    for (_, f) in m.functions.iter() {
+        let n = count_loops(&f.body);
+        if n > 0 {
+            loops.insert(f.name.clone().unwrap_or_default(), n);
+        }
+    }
+    for e in &m.entry_points {
+        loops.insert(e.name.clone(), count_loops(&e.function.body));
+    }
+    let expected: BTreeMap<String, usize> = [
+        // loads, tires, slip check, cut, Newton outer + inner, torque passes,
+        // body, quarter car
+        ("step", 9),
+        // the active-set iteration of the friction solve
+        ("finish_driveline", 1),
+        // the wheel loop of the peaks
+        ("metrics_update", 1),
+        // the patch scan
+        ("surface_at", 1),
+        // the step loop and the NaN fill at divergence
+        ("main", 2),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
+    assert_eq!(
+        loops, expected,
+        "the shaders' loops changed: update gpu::loop_iterations_per_step and this table"
+    );
+    // 7 wheel loops + Newton (outer and inner) + patches + the step loop +
+    // torque passes (6 + 1) + friction solves (first, traction control, one
+    // per torque pass: 8, each of 8 + 1 active-set iterations).
+    assert_eq!(
+        gpu::loop_iterations_per_step(0, 0),
+        1 + 7 * 5 + 4 + 1 + 7 + 8 * 9
+    );
+    // The worst case: 8 patches, 8 Newton iterations (16 friction solves).
+    assert_eq!(
+        gpu::loop_iterations_per_step(8, 8),
+        1 + 7 * 5 + 4 * 9 + 9 + 8 * 5 + 7 + 16 * 9
+    );
+    assert_eq!(gpu::loop_iterations_per_step(8, 8), 272);
+    let worst = gpu::loop_iterations_per_step(gpu::MAX_NEWTON, layout_max_patches());
+    let used = gpu::MAX_STEPS_PER_DISPATCH * worst + gpu::LOOP_ITERATIONS_PER_DISPATCH;
+    assert!(
+        used <= gpu::LOOP_BUDGET / 2,
+        "{used} loop iterations per dispatch"
+    );
+    const { assert!(gpu::MAX_STEPS_PER_DISPATCH >= 100) };
+}
+
+fn layout_max_patches() -> u32 {
+    diffsweep::reference::MAX_PATCHES as u32
+}
+
+#[test]
+fn structs_have_no_vec3_and_no_padding() {
+    for s in layout::structs() {
+        let mut end = 0;
+        for m in &s.members {
+            assert!(!m.wgsl.contains("vec3"), "{}.{}", s.name, m.name);
+            assert_eq!(m.offset, end, "{}.{} follows padding", s.name, m.name);
+            end += m.size;
+        }
+        assert_eq!(end, s.size, "{} has tail padding", s.name);
+    }
+}

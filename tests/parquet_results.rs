@@ -1,0 +1,439 @@
+//! The results and traces files, read back with the parquet crate's Arrow
+//! reader: the exact schema, metadata, values that match the sampling plan,
+//! thread-count independence, sharding, traces and streaming row groups.
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use arrow_array::{Array, Float64Array, RecordBatch, StringArray, UInt64Array};
+use arrow_schema::DataType;
+use diffsweep::reference::{CHANNELS, METRICS};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+const BIN: &str = env!("CARGO_BIN_EXE_diffsweep");
+
+struct Dir(PathBuf);
+
+impl Dir {
+    fn new(tag: &str) -> Self {
+        let d =
+            std::env::temp_dir().join(format!("diffsweep-parquet-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Dir(d)
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+const SWEEP: &str = r#"name = "parquet test"
+seed = 99
+samples = 40
+sampler = "sobol"
+vehicle = "suv"
+[maneuver]
+kind = "launch"
+duration_s = 0.3
+[road]
+kind = "split"
+left = "ice"
+right = "dry"
+[layouts]
+awd = { front = "open", center = "open", rear = "open", drive = "awd" }
+fwd = { front = "open", center = "open", rear = "open", drive = "fwd" }
+[vary]
+"vehicle.mass_kg" = { normal = { mean = 2000.0, sd = 50.0, min = 1850.0, max = 2150.0 } }
+"driveline.final_drive_front" = { choice = [3.5, 3.9, 4.1] }
+"road.mu_scale_right" = 0.95
+"#;
+
+fn run_ok(args: &[&str]) {
+    let o = Command::new(BIN).args(args).output().unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+struct Read {
+    batches: Vec<RecordBatch>,
+    kv: HashMap<String, String>,
+    row_groups: usize,
+}
+
+fn read(path: &Path) -> Read {
+    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path).unwrap()).unwrap();
+    let md = b.metadata().clone();
+    let kv = md
+        .file_metadata()
+        .key_value_metadata()
+        .map(|v| {
+            v.iter()
+                .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+                .collect()
+        })
+        .unwrap_or_default();
+    let batches = b.build().unwrap().collect::<Result<Vec<_>, _>>().unwrap();
+    Read {
+        batches,
+        kv,
+        row_groups: md.num_row_groups(),
+    }
+}
+
+fn u64s(r: &Read, name: &str) -> Vec<u64> {
+    r.batches
+        .iter()
+        .flat_map(|b| {
+            let c = b
+                .column_by_name(name)
+                .unwrap()
+                .as_any()
+                .downcast_ref::<UInt64Array>()
+                .unwrap();
+            c.values().to_vec()
+        })
+        .collect()
+}
+
+fn f64_bits(r: &Read, name: &str) -> Vec<u64> {
+    r.batches
+        .iter()
+        .flat_map(|b| {
+            let c = b
+                .column_by_name(name)
+                .unwrap()
+                .as_any()
+                .downcast_ref::<Float64Array>()
+                .unwrap();
+            c.values().iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+fn strings(r: &Read, name: &str) -> Vec<String> {
+    r.batches
+        .iter()
+        .flat_map(|b| {
+            let c = b
+                .column_by_name(name)
+                .unwrap()
+                .as_any()
+                .downcast_ref::<StringArray>()
+                .unwrap();
+            (0..c.len())
+                .map(|i| c.value(i).to_string())
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+fn all_columns(r: &Read) -> Vec<(String, Vec<u64>)> {
+    let schema = r.batches[0].schema();
+    schema
+        .fields()
+        .iter()
+        .map(|f| {
+            let v = match f.data_type() {
+                DataType::UInt64 => u64s(r, f.name()),
+                DataType::Float64 => f64_bits(r, f.name()),
+                DataType::Utf8 => strings(r, f.name())
+                    .iter()
+                    .map(|s| {
+                        s.bytes()
+                            .fold(0u64, |h, b| h.wrapping_mul(31).wrapping_add(b as u64))
+                    })
+                    .collect(),
+                other => panic!("unexpected type {other}"),
+            };
+            (f.name().clone(), v)
+        })
+        .collect()
+}
+
+#[test]
+fn schema_metadata_and_values_match_the_plan() {
+    let d = Dir::new("schema");
+    let sweep = d.0.join("s.toml");
+    std::fs::write(&sweep, SWEEP).unwrap();
+    let out = d.0.join("r.parquet");
+    run_ok(&[
+        "run",
+        sweep.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let r = read(&out);
+    let schema = r.batches[0].schema();
+    let mut expect: Vec<(String, DataType)> = vec![
+        ("variant_id".into(), DataType::UInt64),
+        ("layout".into(), DataType::Utf8),
+        ("sample".into(), DataType::UInt64),
+        ("vehicle.mass_kg".into(), DataType::Float64),
+        ("driveline.final_drive_front".into(), DataType::Float64),
+        ("road.mu_scale_right".into(), DataType::Float64),
+    ];
+    for m in METRICS {
+        expect.push((m.name.into(), DataType::Float64));
+    }
+    expect.push(("status".into(), DataType::Utf8));
+    let got: Vec<(String, DataType)> = schema
+        .fields()
+        .iter()
+        .map(|f| (f.name().clone(), f.data_type().clone()))
+        .collect();
+    assert_eq!(got, expect);
+    assert_eq!(
+        schema
+            .field_with_name("vehicle.mass_kg")
+            .unwrap()
+            .metadata()["unit"],
+        "kg"
+    );
+
+    assert_eq!(r.row_groups, 1);
+    assert_eq!(r.kv["diffsweep.sweep_toml"], SWEEP);
+    assert_eq!(r.kv["diffsweep.version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(r.kv["diffsweep.backend"], "cpu");
+    assert!(!r.kv["diffsweep.device"].is_empty());
+    assert_eq!(r.kv["diffsweep.seed"], "99");
+    assert_eq!(r.kv["diffsweep.samples"], "40");
+    assert_eq!(r.kv["diffsweep.sampler"], "sobol");
+    assert_eq!(r.kv["diffsweep.id_range"], "0..80");
+    assert!(r.kv["diffsweep.metric_units"].contains("\"final_speed_mps\":\"m/s\""));
+
+    // Rows: ids in order, layout and sample from the id, values from the plan.
+    let plan = diffsweep::sweep::Plan::new(
+        diffsweep::sweep::parse("s.toml", SWEEP, Path::new(".")).unwrap(),
+    );
+    let ids = u64s(&r, "variant_id");
+    assert_eq!(ids, (0..80).collect::<Vec<_>>());
+    let layouts = strings(&r, "layout");
+    let samples = u64s(&r, "sample");
+    let mass = f64_bits(&r, "vehicle.mass_kg");
+    let fd = f64_bits(&r, "driveline.final_drive_front");
+    let status = strings(&r, "status");
+    for i in 0..80usize {
+        let v = plan.variant(i as u64);
+        assert_eq!(layouts[i], if i < 40 { "awd" } else { "fwd" });
+        assert_eq!(samples[i], (i % 40) as u64);
+        assert_eq!(mass[i], v.values[0].to_bits());
+        assert_eq!(fd[i], v.values[1].to_bits());
+        assert_eq!(status[i], "ok");
+    }
+    // Common random numbers in the file: sample s has the same draws in both layouts.
+    for s in 0..40 {
+        assert_eq!(mass[s], mass[s + 40]);
+        assert_eq!(fd[s], fd[s + 40]);
+    }
+    // Flags are 0/1 and metrics are finite for ok rows.
+    let lift = f64_bits(&r, "lift_off");
+    assert!(lift
+        .iter()
+        .all(|b| *b == 0f64.to_bits() || *b == 1f64.to_bits()));
+    let speed = f64_bits(&r, "final_speed_mps");
+    assert!(speed.iter().all(|b| f64::from_bits(*b).is_finite()));
+}
+
+/// 1 and 2 threads give byte-identical files (no thread count or time is
+/// recorded in the file, and the results do not depend on scheduling).
+#[test]
+fn thread_count_does_not_change_a_byte() {
+    let d = Dir::new("threads");
+    let sweep = d.0.join("s.toml");
+    std::fs::write(&sweep, SWEEP).unwrap();
+    let a = d.0.join("a.parquet");
+    let b = d.0.join("b.parquet");
+    run_ok(&[
+        "run",
+        sweep.to_str().unwrap(),
+        "--out",
+        a.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--quiet",
+    ]);
+    run_ok(&[
+        "run",
+        sweep.to_str().unwrap(),
+        "--out",
+        b.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--quiet",
+    ]);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}
+
+/// Shards [0, n) and [n, 2n) run separately hold exactly the rows of [0, 2n).
+#[test]
+fn shards_concatenate_to_the_whole_run() {
+    let d = Dir::new("shards");
+    let sweep = d.0.join("s.toml");
+    std::fs::write(&sweep, SWEEP).unwrap();
+    let whole = d.0.join("whole.parquet");
+    let s0 = d.0.join("s0.parquet");
+    let s1 = d.0.join("s1.parquet");
+    let sw = sweep.to_str().unwrap();
+    run_ok(&[
+        "run",
+        sw,
+        "--out",
+        whole.to_str().unwrap(),
+        "--quiet",
+        "--ids",
+        "0..60",
+    ]);
+    run_ok(&[
+        "run",
+        sw,
+        "--out",
+        s0.to_str().unwrap(),
+        "--quiet",
+        "--ids",
+        "0..30",
+        "--threads",
+        "1",
+    ]);
+    run_ok(&[
+        "run",
+        sw,
+        "--out",
+        s1.to_str().unwrap(),
+        "--quiet",
+        "--ids",
+        "30..60",
+    ]);
+    let (w, a, b) = (read(&whole), read(&s0), read(&s1));
+    assert_eq!(a.kv["diffsweep.id_range"], "0..30");
+    for ((name, wv), ((_, av), (_, bv))) in all_columns(&w)
+        .into_iter()
+        .zip(all_columns(&a).into_iter().zip(all_columns(&b)))
+    {
+        let joined: Vec<u64> = av.into_iter().chain(bv).collect();
+        assert_eq!(joined, wv, "column {name}");
+    }
+}
+
+/// Traces: long form, one row per recorded step of each traced variant, the
+/// channels in `CHANNELS` order; the results are unchanged by tracing.
+#[test]
+fn traces_are_long_form_and_do_not_change_results() {
+    let d = Dir::new("traces");
+    let sweep = d.0.join("s.toml");
+    std::fs::write(&sweep, SWEEP).unwrap();
+    let out = d.0.join("r.parquet");
+    let plain = d.0.join("plain.parquet");
+    let tr = d.0.join("t.parquet");
+    let sw = sweep.to_str().unwrap();
+    run_ok(&[
+        "run",
+        sw,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--trace",
+        "3,41-42",
+        "--trace-out",
+        tr.to_str().unwrap(),
+        "--trace-every",
+        "20",
+    ]);
+    run_ok(&["run", sw, "--out", plain.to_str().unwrap(), "--quiet"]);
+    let t = read(&tr);
+    let schema = t.batches[0].schema();
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    let mut expect = vec!["variant_id"];
+    expect.extend(CHANNELS.iter().map(|c| c.name));
+    assert_eq!(names, expect);
+    assert_eq!(names[1], "t_s");
+    let ids = u64s(&t, "variant_id");
+    // 0.3 s at 1 ms = 300 steps; every 20th (0, 20, ..., 280) plus the last = 16 rows.
+    for id in [3u64, 41, 42] {
+        assert_eq!(ids.iter().filter(|x| **x == id).count(), 16, "variant {id}");
+    }
+    assert_eq!(ids.len(), 48);
+    let time: Vec<f64> = f64_bits(&t, "t_s")
+        .into_iter()
+        .map(f64::from_bits)
+        .collect();
+    assert!(time[..16].windows(2).all(|w| w[1] > w[0]));
+    assert_eq!(t.kv["diffsweep.trace_ids"], "3,41,42");
+    let (a, b) = (read(&out), read(&plain));
+    for ((n, x), (_, y)) in all_columns(&a).into_iter().zip(all_columns(&b)) {
+        assert_eq!(x, y, "column {n}");
+    }
+}
+
+/// 10⁶ one-step variants: the file has many row groups (streamed, not held
+/// in memory) and the process's resident memory stays far below what the
+/// results would take in memory (10⁶ rows × 33 columns × 8 B ≈ 260 MB).
+#[test]
+fn a_million_variants_stream_in_flat_memory() {
+    let d = Dir::new("million");
+    let sweep = d.0.join("s.toml");
+    std::fs::write(
+        &sweep,
+        r#"seed = 1
+samples = 1000000
+sampler = "sobol"
+[maneuver]
+kind = "launch"
+duration_s = 0.001
+[vary]
+"vehicle.mass_kg" = { uniform = [1800.0, 2200.0] }
+"#,
+    )
+    .unwrap();
+    let out = d.0.join("r.parquet");
+    let mut child = Command::new(BIN)
+        .args([
+            "run",
+            sweep.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .spawn()
+        .unwrap();
+    let status_file = format!("/proc/{}/status", child.id());
+    let mut peak_kb = 0u64;
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        if let Ok(s) = std::fs::read_to_string(&status_file) {
+            for l in s.lines() {
+                if let Some(v) = l.strip_prefix("VmHWM:") {
+                    let kb: u64 = v.trim().trim_end_matches("kB").trim().parse().unwrap_or(0);
+                    peak_kb = peak_kb.max(kb);
+                }
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(25));
+    };
+    assert!(status.success());
+    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(&out).unwrap()).unwrap();
+    let md = b.metadata();
+    assert_eq!(md.file_metadata().num_rows(), 1_000_000);
+    assert!(
+        md.num_row_groups() >= 15,
+        "{} row groups",
+        md.num_row_groups()
+    );
+    if cfg!(target_os = "linux") {
+        assert!(peak_kb > 0, "could not read the child's memory use");
+        assert!(
+            peak_kb < 150_000,
+            "peak resident memory {peak_kb} kB: results are not streamed"
+        );
+    }
+}
