@@ -110,7 +110,7 @@ pub fn select(
                 Err(e) => {
                     let cpu = CpuBackend::new(threads)?;
                     let note = format!(
-                        "backend auto: using cpu ({} threads); no hardware GPU adapter: {e}",
+                        "backend auto: using cpu ({} threads), no hardware GPU: {e}",
                         cpu.threads()
                     );
                     Ok((Box::new(cpu), Some(note)))

@@ -522,8 +522,17 @@ fn devices_text() -> String {
         return o;
     }
     for (i, a) in adapters.iter().enumerate() {
-        let _ = writeln!(o, "[{i}] {}{}", a.name, if a.software { " (software)" } else { "" });
-        let _ = writeln!(o, "    type {}, backend {}, driver {} {}", a.device_type, a.backend, a.driver, a.driver_info);
+        let _ = writeln!(
+            o,
+            "[{i}] {}{}",
+            a.name,
+            if a.software { " (software)" } else { "" }
+        );
+        let _ = writeln!(
+            o,
+            "    type {}, backend {}, driver {} {}",
+            a.device_type, a.backend, a.driver, a.driver_info
+        );
         let _ = writeln!(
             o,
             "    max storage binding {} MiB, max buffer {} MiB, workgroups/dim {}, invocations/workgroup {}",
