@@ -2,6 +2,9 @@
 //! couplings stay stable, and the seeds' comparisons come out as published.
 //! Each test prints its figures so a reader can see the margins.
 
+// Places are indexed 0..3 (front, center, rear) as in the model and the trace.
+#![allow(clippy::needless_range_loop)]
+
 use diffsweep_reference::*;
 
 const PLACES: [&str; 3] = ["front", "center", "rear"];
@@ -349,7 +352,7 @@ fn seed002_launch(name: &str, road: RoadSpec, tbr: Option<f64>) -> (VariantResul
 fn seed002_case2_split_friction_torsen_outpulls_open() {
     let (open, open_s) = seed002_launch("s002_open_open", split(), None);
     let (ts, ts_s) = seed002_launch("s002_torsen_torsen", split(), None);
-    let (ts47, ts47_s) = seed002_launch("s002_torsen_torsen", split(), Some(4.7));
+    let (ts47, _) = seed002_launch("s002_torsen_torsen", split(), Some(4.7));
     let peak_ratio = ts.get(Metric::PeakTraction) / open.get(Metric::PeakTraction);
     let sust_ratio = ts_s / open_s;
     println!(

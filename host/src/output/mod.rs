@@ -294,7 +294,7 @@ impl TracesWriter {
             return Ok(());
         }
         let mut cols: Vec<ArrayRef> = vec![Arc::new(UInt64Array::from_iter_values(
-            std::iter::repeat(id).take(rows),
+            std::iter::repeat_n(id, rows),
         ))];
         for c in 0..N_CHANNELS {
             cols.push(Arc::new(Float64Array::from_iter_values(
