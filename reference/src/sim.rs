@@ -232,6 +232,8 @@ pub struct State<T> {
     /// Input torque of each differential in the previous step (N·m), for the
     /// torque-sensing and ramp capacities.
     pub diff_input: [T; 3],
+    /// The same one step earlier (for the extrapolated prediction).
+    pub diff_input_prev: [T; 3],
 }
 
 impl<T: Real> State<T> {
@@ -268,6 +270,7 @@ impl<T: Real> State<T> {
             stick: [true; 3],
             clutch_cap: [zero; 3],
             diff_input: [zero; 3],
+            diff_input_prev: [zero; 3],
             drv: DriverState {
                 speed_int: zero,
                 yaw_int: zero,
@@ -457,7 +460,13 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
             s.clutch_cap[k] += dt / (c.active_lag + dt) * (cmd - s.clutch_cap[k]);
         }
     }
-    let mut bounds = coupling_bounds(&m.driveline, &s.omega, &s.diff_input, &s.clutch_cap);
+    // Input torques predicted by linear extrapolation of the last two steps:
+    // the torque-dependent capacities then usually start converged.
+    let mut predicted = s.diff_input;
+    for k in 0..3 {
+        predicted[k] += s.diff_input[k] - s.diff_input_prev[k];
+    }
+    let mut bounds = coupling_bounds(&m.driveline, &s.omega, &predicted, &s.clutch_cap);
     let zero4 = [zero; 4];
     let guess = s.stick;
     // Layouts with coupling elements keep the prepared (factorised) system, so
@@ -592,7 +601,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     // inputs of the current solution until they agree (to 1e-7 relative, at most
     // `TORQUE_PASSES`) keep the bias law exact within the step.
     if let (true, Some(p)) = (m.driveline.torque_dependent, &prep) {
-        let mut inputs = s.diff_input;
+        let mut inputs = predicted;
         for _ in 0..TORQUE_PASSES {
             let next = diff_inputs(m, &sol.dw, &last_eval_dw, &o.tire, &damping, &radius, dt);
             let mut change = zero;
@@ -659,6 +668,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     let td = &o.drive_torque;
     let front_in = td[0] + td[1];
     let rear_in = td[2] + td[3];
+    s.diff_input_prev = s.diff_input;
     s.diff_input[FRONT] = front_in;
     s.diff_input[REAR] = rear_in;
     s.diff_input[CENTER] = front_in / m.driveline.final_front + rear_in / m.driveline.final_rear;
