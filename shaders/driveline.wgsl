@@ -9,7 +9,7 @@
 // lavapipe stops a shader after 65 535 loop iterations per invocation
 // (docs/gpu.md, "Loop budget"). The one loop here is the active-set
 // iteration of `finish_driveline` (≤ ACTIVE_SET_ITERATIONS + 1 iterations per
-// call). Everything is passed by value: naga 30's SPIR-V writer fails on
+// call, two attempts). Everything is passed by value: naga 30's SPIR-V writer fails on
 // pointers to struct members or array elements passed to functions.
 
 // Motor torque and shaft torque after the gearing efficiency (N·m).
@@ -148,13 +148,8 @@ fn place_bound(d: DrivelineModel, k: u32, omega: vec4<f32>, t_in: f32, active_ca
             b.visc = d.visc_c[k] * pow(w, d.visc_n[k] - 1.0);
         }
         case COUPLING_TORSEN: {
-            // Output torques T_a = T_in/(1+u) − T, T_b = u T_in/(1+u) + T with
-            // (T_b/u)/T_a and T_a/(T_b/u) both ≤ TBR give these bounds.
-            let u = d.coupling_u[k];
-            let tbr = d.tbr[k];
-            let k_b = u * (tbr - 1.0) / ((1.0 + u) * (1.0 + u * tbr));
-            let k_a = u * (tbr - 1.0) / ((1.0 + u) * (u + tbr));
-            b = PlaceBound(true, -k_a * tin, k_b * tin, 0.0);
+            // T ∈ [−k_a|T_in|, k_b|T_in|] (factors derived on the host from u and TBR).
+            b = PlaceBound(true, -d.bias_ka[k] * tin, d.bias_kb[k] * tin, 0.0);
         }
         case COUPLING_CLUTCH: {
             let cap = d.preload[k] + d.ramp[k] * tin;
@@ -182,6 +177,13 @@ fn coupling_bounds(d: DrivelineModel, omega: vec4<f32>, t_in: vec3<f32>, active_
         vec3<f32>(b0.hi, b1.hi, b2.hi),
         vec3<f32>(b0.visc, b1.visc, b2.visc),
     );
+}
+
+// Whether the capacity at place k depends on the input torque
+// (torque-sensing, clutch ramp; reference `CouplingModel::torque_dependent`).
+fn torque_dependent(d: DrivelineModel, k: u32) -> bool {
+    let kind = d.coupling_kind[k];
+    return kind == COUPLING_TORSEN || (kind == COUPLING_CLUTCH && d.ramp[k] > 0.0);
 }
 
 // Active clutch at place k: the capacity follows K·|Δω| through the
@@ -284,17 +286,20 @@ fn stuck_rhs(vj: f32, wj: vec3<f32>, t: vec3<f32>, stick: vec3<bool>) -> f32 {
     return r;
 }
 
-// The friction torques of a prepared update (reference `finish_driveline`):
-// a box-constrained problem on the end-of-step slip speeds (stick:
-// gᵀ(ω + Δω) = 0 with T within [lo, hi]; slip: T at the bound in the
-// direction of slip), solved by an active-set iteration; then Δω and the end
-// slip speeds.
-fn finish_driveline(d: DrivelineModel, dt: f32, omega: vec4<f32>, p: DrivePrep, bounds: CouplingBounds) -> DriveSolve {
-    // Active set: start with every friction coupling stuck.
-    var stick = bounds.friction;
-    var t = vec3<f32>(0.0);
-    let iterations = select(0u, ACTIVE_SET_ITERATIONS, any(bounds.friction));
-    for (var it = 0u; it < iterations; it++) {
+// The active-set state of the friction solve.
+struct ActiveSet {
+    stick: vec3<bool>,
+    t: vec3<f32>,
+    settled: bool,
+}
+
+// Up to ACTIVE_SET_ITERATIONS active-set iterations from (stick, t): one
+// attempt of the reference's `finish_driveline`.
+fn active_set(p: DrivePrep, bounds: CouplingBounds, stick_in: vec3<bool>, t_in: vec3<f32>) -> ActiveSet {
+    var stick = stick_in;
+    var t = t_in;
+    var settled = false;
+    for (var it = 0u; it < ACTIVE_SET_ITERATIONS; it++) {
         // Solve W_SS T_S = v_S − W_SB T_B (identity rows for the others).
         let ws0 = select(vec3<f32>(1.0, 0.0, 0.0), select(vec3<f32>(0.0), p.w0, stick), stick[0]);
         let ws1 = select(vec3<f32>(0.0, 1.0, 0.0), select(vec3<f32>(0.0), p.w1, stick), stick[1]);
@@ -324,9 +329,33 @@ fn finish_driveline(d: DrivelineModel, dt: f32, omega: vec4<f32>, p: DrivePrep, 
             changed = any(wrong);
         }
         if !changed {
+            settled = true;
             break;
         }
     }
+    return ActiveSet(stick, t, settled);
+}
+
+// The friction torques of a prepared update (reference `finish_driveline`):
+// a box-constrained problem on the end-of-step slip speeds (stick:
+// gᵀ(ω + Δω) = 0 with T within [lo, hi]; slip: T at the bound in the
+// direction of slip), solved by an active-set iteration warm-started from
+// `guess` (slipping elements start at the bound in the direction of their
+// free slip speed); should that not settle, a second attempt starts with
+// every element stuck (the reference's `for attempt in 0..2`, written out).
+// Then Δω and the end slip speeds.
+fn finish_driveline(d: DrivelineModel, dt: f32, omega: vec4<f32>, p: DrivePrep, bounds: CouplingBounds, guess: vec3<bool>) -> DriveSolve {
+    let stick0 = guess & bounds.friction;
+    let start = select(bounds.lo, bounds.hi, p.v > vec3<f32>(0.0));
+    let t0 = select(vec3<f32>(0.0), start, bounds.friction & !stick0);
+    var st = ActiveSet(stick0, t0, !any(bounds.friction));
+    if !st.settled {
+        st = active_set(p, bounds, st.stick, st.t);
+    }
+    if !st.settled {
+        st = active_set(p, bounds, bounds.friction, vec3<f32>(0.0));
+    }
+    let t = st.t;
     var dw = p.x0;
     dw -= dt * p.xg0 * t[0];
     dw -= dt * p.xg1 * t[1];
@@ -334,7 +363,7 @@ fn finish_driveline(d: DrivelineModel, dt: f32, omega: vec4<f32>, p: DrivePrep, 
     let slip_end = slip_speeds(d, omega + dw);
     let kinds = vec3<u32>(d.coupling_kind[0], d.coupling_kind[1], d.coupling_kind[2]);
     let torque = select(t, bounds.visc * slip_end, kinds == vec3<u32>(COUPLING_VISCOUS));
-    return DriveSolve(dw, torque, slip_end, stick);
+    return DriveSolve(dw, torque, slip_end, st.stick);
 }
 
 // ∂Δω/∂T_shaft of a prepared update with its final stick set (reference

@@ -124,6 +124,5 @@ fn metrics_finish(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
     r[M_FINAL_YAW_RATE_RADPS] = (*s).yaw_rate;
     r[M_FINAL_STEER_RAD] = (*a).last_steer;
     r[M_FINAL_LAT_ACCEL_MPS2] = (*a).last_ay;
-    for (var q = 0u; q < 21u; q++) { r[q] = dbg[q]; }
     return Outcome(STATUS_OK, (*s).k, r);
 }

@@ -18,7 +18,8 @@
 // `loop_iterations_per_step`): one step runs at most 1 + 7 loops of 4 wheels,
 // 4 × (MAX_PATCHES + 1) patch tests, newton_iterations × (1 + 4) Newton
 // iterations, TORQUE_PASSES + 1 torque passes and 2 + newton_iterations +
-// TORQUE_PASSES friction solves of ≤ ACTIVE_SET_ITERATIONS + 1 iterations; the
+// TORQUE_PASSES friction solves of ≤ 2 × (ACTIVE_SET_ITERATIONS + 1)
+// iterations (coupled layouts only; the host uses a lower cap then); the
 // host bounds the steps per dispatch so that a dispatch stays far below
 // lavapipe's 65 535 loop iterations per invocation.
 
@@ -39,7 +40,6 @@ fn diff_inputs(d: DrivelineModel, jw: f32, dt: f32, dw: vec4<f32>, eval_dw: vec4
     return vec3<f32>(front, front / d.final_front + rear / d.final_rear, rear);
 }
 
-var<private> dbg: array<f32, 24>;
 // Advance one step of m.dt.
 fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>) {
     let half = 0.5;
@@ -175,8 +175,13 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     (*s).clutch_cap[1] = active_capacity(dl, 1u, omega0, (*s).clutch_cap[1], dt);
     (*s).clutch_cap[2] = active_capacity(dl, 2u, omega0, (*s).clutch_cap[2], dt);
     let clutch_cap = vec3<f32>((*s).clutch_cap[0], (*s).clutch_cap[1], (*s).clutch_cap[2]);
-    var bounds = coupling_bounds(dl, omega0, vec3<f32>((*s).diff_input[0], (*s).diff_input[1], (*s).diff_input[2]), clutch_cap);
+    // Input torques predicted by linear extrapolation of the last two steps:
+    // the torque-dependent capacities then usually start converged.
+    let last_input = vec3<f32>((*s).diff_input[0], (*s).diff_input[1], (*s).diff_input[2]);
+    let predicted = last_input + (last_input - vec3<f32>((*s).diff_input_prev[0], (*s).diff_input_prev[1], (*s).diff_input_prev[2]));
+    var bounds = coupling_bounds(dl, omega0, predicted, clutch_cap);
     let zero4 = vec4<f32>(0.0);
+    let guess = vec3<bool>((*s).stick[0] != 0u, (*s).stick[1] != 0u, (*s).stick[2] != 0u);
     // Layouts with coupling elements keep the prepared (factorised) system, so
     // the traction control and the torque passes only redo the cheap part.
     let coupled = dl.has_couplings != 0u;
@@ -184,7 +189,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     var sol: DriveSolve;
     if coupled {
         prep = prepare_driveline(dl, (*m).jw, dt, shaft, omega0, tau, damping, zero4, bounds);
-        sol = finish_driveline(dl, dt, omega0, prep, bounds);
+        sol = finish_driveline(dl, dt, omega0, prep, bounds, guess);
     } else {
         sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau, damping, zero4);
     }
@@ -217,7 +222,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
             tm *= ratio;
             if coupled {
                 prep = shift_shaft(dl, prep, -cut);
-                sol = finish_driveline(dl, dt, omega0, prep, bounds);
+                sol = finish_driveline(dl, dt, omega0, prep, bounds, guess);
             } else {
                 sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau, damping, zero4);
             }
@@ -244,7 +249,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         }
         if coupled {
             prep = prepare_driveline(dl, (*m).jw, dt, shaft, omega0, tau, damping, last_eval_dw, bounds);
-            sol = finish_driveline(dl, dt, omega0, prep, bounds);
+            sol = finish_driveline(dl, dt, omega0, prep, bounds, sol.stick);
         } else {
             sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau, damping, last_eval_dw);
         }
@@ -255,7 +260,8 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     // most TORQUE_PASSES).
     if coupled && dl.torque_dependent != 0u {
         let tire_fx = vec4<f32>((*o).tire[0].fx, (*o).tire[1].fx, (*o).tire[2].fx, (*o).tire[3].fx);
-        var inputs = vec3<f32>((*s).diff_input[0], (*s).diff_input[1], (*s).diff_input[2]);
+        var inputs = predicted;
+        let torque_dep = vec3<bool>(torque_dependent(dl, 0u), torque_dependent(dl, 1u), torque_dependent(dl, 2u));
         for (var np = 0u; np < TORQUE_PASSES; np++) {
             let next = diff_inputs(dl, (*m).jw, dt, sol.dw, last_eval_dw, tire_fx, damping, radius);
             let d3 = abs(next - inputs);
@@ -266,20 +272,21 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
                 break;
             }
             inputs = next;
-            bounds = coupling_bounds(dl, omega0, inputs, clutch_cap);
-            sol = finish_driveline(dl, dt, omega0, prep, bounds);
+            let next_bounds = coupling_bounds(dl, omega0, inputs, clutch_cap);
+            // Only a torque-dependent element at a bound, or one the new bounds
+            // no longer contain, changes the solution.
+            let tq = sol.torque;
+            let moved = !sol.stick | (tq > next_bounds.hi) | (tq < next_bounds.lo);
+            let needed = any(torque_dep & moved);
+            bounds = next_bounds;
+            if !needed {
+                break;
+            }
+            sol = finish_driveline(dl, dt, omega0, prep, bounds, sol.stick);
         }
     }
+    (*s).stick = array<u32, 3>(select(0u, 1u, sol.stick[0]), select(0u, 1u, sol.stick[1]), select(0u, 1u, sol.stick[2]));
     let dw = sol.dw;
-    if (*s).k == 0u {
-        dbg[0] = sol.torque[0]; dbg[1] = sol.torque[1]; dbg[2] = sol.torque[2];
-        dbg[3] = sol.slip_end[0]; dbg[4] = sol.slip_end[1]; dbg[5] = sol.slip_end[2];
-        dbg[6] = bounds.lo[0]; dbg[7] = bounds.lo[1]; dbg[8] = bounds.lo[2];
-        dbg[9] = bounds.hi[0]; dbg[10] = bounds.hi[1]; dbg[11] = bounds.hi[2];
-        dbg[12] = shaft; dbg[13] = sol.dw[0]; dbg[14] = sol.dw[1]; dbg[15] = sol.dw[2]; dbg[16] = sol.dw[3];
-        dbg[17] = f32(iterations); dbg[18] = select(0.0, 1.0, tc_active && over);
-        dbg[19] = bounds.visc[0]; dbg[20] = bounds.visc[1];
-    }
     (*o).coupling_torque = array<f32, 3>(sol.torque[0], sol.torque[1], sol.torque[2]);
     (*o).coupling_slip = array<f32, 3>(sol.slip_end[0], sol.slip_end[1], sol.slip_end[2]);
     var fx_body = 0.0;
@@ -311,6 +318,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     let td = (*o).drive_torque;
     let front_in = td[0] + td[1];
     let rear_in = td[2] + td[3];
+    (*s).diff_input_prev = (*s).diff_input;
     (*s).diff_input[0] = front_in;
     (*s).diff_input[2] = rear_in;
     (*s).diff_input[1] = front_in / dl.final_front + rear_in / dl.final_rear;

@@ -197,13 +197,25 @@ fn gpu_backend_without_an_adapter_fails_clearly_and_auto_falls_back() {
     let sweep = d.file("s.toml", &small(2, 0.05));
     let out = d.0.join("r.parquet");
     // Hide every Vulkan driver from the loader: no adapter at all.
-    let no_driver = [("VK_ICD_FILENAMES", "/nonexistent.json"), ("VK_DRIVER_FILES", "/nonexistent.json")];
-    let o = run_env(&["run", s(&sweep), "--out", s(&out), "--backend", "gpu"], &no_driver);
+    let no_driver = [
+        ("VK_ICD_FILENAMES", "/nonexistent.json"),
+        ("VK_DRIVER_FILES", "/nonexistent.json"),
+    ];
+    let o = run_env(
+        &["run", s(&sweep), "--out", s(&out), "--backend", "gpu"],
+        &no_driver,
+    );
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("no usable GPU adapter") && err.contains("--backend cpu"), "{err}");
+    assert!(
+        err.contains("no usable GPU adapter") && err.contains("--backend cpu"),
+        "{err}"
+    );
     assert!(!out.exists());
-    let o = run_env(&["run", s(&sweep), "--out", s(&out), "--backend", "auto"], &no_driver);
+    let o = run_env(
+        &["run", s(&sweep), "--out", s(&out), "--backend", "auto"],
+        &no_driver,
+    );
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert!(err.contains("backend auto: using cpu"), "{err}");
@@ -216,11 +228,17 @@ fn gpu_backend_runs_on_the_software_adapter_and_devices_lists_it() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success());
     if text.contains("no Vulkan adapter") {
-        assert!(std::env::var_os("CI").is_none(), "CI must have a Vulkan adapter (lavapipe): {text}");
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must have a Vulkan adapter (lavapipe): {text}"
+        );
         eprintln!("SKIPPED: no Vulkan adapter on this machine");
         return;
     }
-    assert!(text.contains("backend Vulkan") && text.contains("variants per chunk"), "{text}");
+    assert!(
+        text.contains("backend Vulkan") && text.contains("variants per chunk"),
+        "{text}"
+    );
     let d = Dir::new("gpu_run");
     let sweep = d.file("s.toml", &small(3, 0.2));
     let out = d.0.join("r.parquet");

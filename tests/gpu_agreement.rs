@@ -5,13 +5,10 @@
 //! `agreement_on_random_variants`: 2400 seeded random variants covering every
 //! maneuver × road kind (patches included) × drive layout (all five) × tire
 //! law × vertical model (each of the 640 combinations at least 3 times), with
-//! every differential kind at every place (a third of the variants all open,
-//! the others a kind drawn at each place, with random coupling parameters:
-//! viscous C and n, torque bias ratio, clutch preload and ramp, active gain,
-//! lag and limit), random vehicle, tire, driveline, road and maneuver
-//! parameters, 1–3 s maneuvers at
-//! dt 0.5–2 ms, Newton iterations 0–8, traction control on and off, plus long
-//! runs (up to 20 000 steps, about 75 dispatches) and a few invalid variants.
+//! open differentials, random vehicle, tire, driveline, road and maneuver
+//! parameters, 1–3 s maneuvers at dt 0.5–2 ms, Newton iterations 0–8, traction
+//! control on and off, plus long runs (up to 20 000 steps, about 75
+//! dispatches) and a few invalid variants.
 //! Every metric is compared with the tolerance of [`tolerance`]:
 //!
 //!   |gpu − ref| ≤ atol + rtol·|ref|.
@@ -40,6 +37,15 @@
 //! of tolerance — the difference is what f32 rounding does to this variant,
 //! not a shader bug. On failure the worst variants (parameters and both metric
 //! sets) are written to `<target>/tmp/gpu_agreement/worst_variants.txt`.
+//!
+//! `coupling_agreement_on_random_variants` (ignored until it passes; see
+//! docs/gpu.md, "Coupling elements on the device") runs the same variants with
+//! a differential kind drawn at every place (a third all open; every kind at
+//! every place at least 50 times; random viscous C and n, torque bias ratio,
+//! clutch preload and ramp, active gain, lag and limit, drawn from a generator
+//! of their own so the rest of each variant is unchanged) on the device with
+//! `GpuOptions::couplings_on_gpu`, under the same criteria. By default those
+//! layouts run on the CPU reference (`coupling_kinds_run_on_the_cpu_unless_opted_in`).
 //!
 //! In CI (`CI` set) a missing adapter fails the test; locally it is skipped
 //! with a loud message.
@@ -110,8 +116,59 @@ impl Rng {
 
 const SEED: u64 = 0x6469_6666_7377_6565; // "diffswee"
 
-/// Variant `i` of the agreement set: the combination of discrete choices is
-/// cycled through by `i` (full coverage), the numbers drawn at random.
+/// [`random_variant`] with differential kinds and coupling parameters drawn
+/// too (from a generator of their own, so that the rest of the variant is
+/// the one `random_variant` gives).
+fn random_variant_any(rng: &mut Rng, i: usize) -> Variant {
+    let mut v = random_variant(rng, i);
+    let mut own = Rng(SEED ^ 0x636f_7570_6c69_6e67 ^ i as u64); // "coupling"
+    random_differentials(&mut own, &mut v);
+    v
+}
+
+fn random_differentials(rng: &mut Rng, v: &mut Variant) {
+    let p = &mut v.params;
+    // Differentials: a third of the variants all open, the others a kind drawn
+    // at each place (open included), with random coupling parameters.
+    let kinds = DiffKind::ALL;
+    let kind = |rng: &mut Rng| kinds[rng.below(kinds.len())].0;
+    let all_open = rng.chance(1.0 / 3.0);
+    let (front, center, rear) = if all_open {
+        (DiffKind::Open, DiffKind::Open, DiffKind::Open)
+    } else {
+        (kind(rng), kind(rng), kind(rng))
+    };
+    let d = &mut p.diff;
+    d.front_viscous_c *= rng.range(0.3, 3.0);
+    d.center_viscous_c *= rng.range(0.3, 3.0);
+    d.rear_viscous_c *= rng.range(0.3, 3.0);
+    d.front_viscous_n = rng.range(0.3, 1.5);
+    d.center_viscous_n = rng.range(0.3, 1.5);
+    d.rear_viscous_n = rng.range(0.3, 1.5);
+    d.front_tbr = rng.range(1.5, 5.0);
+    d.center_tbr = rng.range(1.5, 5.0);
+    d.rear_tbr = rng.range(1.5, 5.0);
+    d.front_clutch_preload_nm = rng.range(0.0, 150.0);
+    d.center_clutch_preload_nm = rng.range(0.0, 250.0);
+    d.rear_clutch_preload_nm = rng.range(0.0, 150.0);
+    d.front_clutch_ramp = rng.range(0.0, 1.0);
+    d.center_clutch_ramp = rng.range(0.0, 1.0);
+    d.rear_clutch_ramp = rng.range(0.0, 1.0);
+    d.front_active_gain_nms *= rng.range(0.3, 3.0);
+    d.center_active_gain_nms *= rng.range(0.3, 3.0);
+    d.rear_active_gain_nms *= rng.range(0.3, 3.0);
+    d.front_active_lag_s = rng.range(0.02, 0.3);
+    d.center_active_lag_s = rng.range(0.02, 0.3);
+    d.rear_active_lag_s = rng.range(0.02, 0.3);
+    d.front_active_max_nm *= rng.range(0.5, 1.5);
+    d.center_active_max_nm *= rng.range(0.5, 1.5);
+    d.rear_active_max_nm *= rng.range(0.5, 1.5);
+    let l = &mut v.config.layout;
+    (l.front, l.center, l.rear) = (front, center, rear);
+}
+
+/// Variant `i` of the agreement set with open differentials: the combination
+/// of discrete choices is cycled through by `i`, the numbers drawn at random.
 fn random_variant(rng: &mut Rng, i: usize) -> Variant {
     let maneuvers = ManeuverKind::ALL;
     let maneuver = maneuvers[i % maneuvers.len()].0;
@@ -217,7 +274,7 @@ fn random_variant(rng: &mut Rng, i: usize) -> Variant {
         _ => {
             // Every 4th patch road has the maximum number of patches (the
             // worst case of the loop budget).
-            let n = if (i / 32) % 4 == 0 {
+            let n = if (i / 32).is_multiple_of(4) {
                 diffsweep::reference::MAX_PATCHES
             } else {
                 1 + rng.below(diffsweep::reference::MAX_PATCHES)
@@ -239,42 +296,6 @@ fn random_variant(rng: &mut Rng, i: usize) -> Variant {
             }
         }
     };
-    // Differentials: a third of the variants all open, the others a kind drawn
-    // at each place (open included), with random coupling parameters.
-    let kinds = DiffKind::ALL;
-    let kind = |rng: &mut Rng| kinds[rng.below(kinds.len())].0;
-    let all_open = rng.chance(1.0 / 3.0);
-    let (front, center, rear) = if all_open {
-        (DiffKind::Open, DiffKind::Open, DiffKind::Open)
-    } else {
-        (kind(rng), kind(rng), kind(rng))
-    };
-    let d = &mut p.diff;
-    d.front_viscous_c *= rng.range(0.3, 3.0);
-    d.center_viscous_c *= rng.range(0.3, 3.0);
-    d.rear_viscous_c *= rng.range(0.3, 3.0);
-    d.front_viscous_n = rng.range(0.3, 1.5);
-    d.center_viscous_n = rng.range(0.3, 1.5);
-    d.rear_viscous_n = rng.range(0.3, 1.5);
-    d.front_tbr = rng.range(1.5, 5.0);
-    d.center_tbr = rng.range(1.5, 5.0);
-    d.rear_tbr = rng.range(1.5, 5.0);
-    d.front_clutch_preload_nm = rng.range(0.0, 150.0);
-    d.center_clutch_preload_nm = rng.range(0.0, 250.0);
-    d.rear_clutch_preload_nm = rng.range(0.0, 150.0);
-    d.front_clutch_ramp = rng.range(0.0, 1.0);
-    d.center_clutch_ramp = rng.range(0.0, 1.0);
-    d.rear_clutch_ramp = rng.range(0.0, 1.0);
-    d.front_active_gain_nms *= rng.range(0.3, 3.0);
-    d.center_active_gain_nms *= rng.range(0.3, 3.0);
-    d.rear_active_gain_nms *= rng.range(0.3, 3.0);
-    d.front_active_lag_s = rng.range(0.02, 0.3);
-    d.center_active_lag_s = rng.range(0.02, 0.3);
-    d.rear_active_lag_s = rng.range(0.02, 0.3);
-    d.front_active_max_nm *= rng.range(0.5, 1.5);
-    d.center_active_max_nm *= rng.range(0.5, 1.5);
-    d.rear_active_max_nm *= rng.range(0.5, 1.5);
-
     let speed_control = if maneuver != ManeuverKind::Launch
         && maneuver != ManeuverKind::CoastDown
         && rng.chance(0.2)
@@ -287,10 +308,8 @@ fn random_variant(rng: &mut Rng, i: usize) -> Variant {
         params: p,
         config: Config {
             layout: Layout {
-                front,
-                center,
-                rear,
                 drive,
+                ..Layout::default()
             },
             maneuver,
             speed_control,
@@ -302,9 +321,14 @@ fn random_variant(rng: &mut Rng, i: usize) -> Variant {
     }
 }
 
-fn agreement_set() -> Vec<Variant> {
+fn agreement_set(couplings: bool) -> Vec<Variant> {
     let mut rng = Rng(SEED);
-    let mut vs: Vec<Variant> = (0..2400).map(|i| random_variant(&mut rng, i)).collect();
+    let draw = if couplings {
+        random_variant_any
+    } else {
+        random_variant
+    };
+    let mut vs: Vec<Variant> = (0..2400).map(|i| draw(&mut rng, i)).collect();
     // A few invalid ones: rejected on both sides without touching the device.
     for k in [17usize, 801, 1999] {
         vs[k].params.vehicle.mass_kg = -1.0;
@@ -450,12 +474,50 @@ fn describe(
 
 // ---------------------------------------------------------------- the tests
 
+/// Every differential kind at every place, where the place exists (the
+/// center element only with a center: awd, front_primary, rear_primary),
+/// each at least 50 times.
+fn coverage_of_places(variants: &[Variant]) {
+    let mut per_place = std::collections::BTreeMap::new();
+    for v in variants {
+        let l = &v.config.layout;
+        let has_center = !matches!(l.drive, Drive::Fwd | Drive::Rwd);
+        *per_place.entry(("front", l.front.name())).or_insert(0usize) += 1;
+        *per_place.entry(("rear", l.rear.name())).or_insert(0usize) += 1;
+        if has_center {
+            *per_place
+                .entry(("center", l.center.name()))
+                .or_insert(0usize) += 1;
+        }
+    }
+    assert_eq!(per_place.len(), 3 * DiffKind::ALL.len(), "{per_place:?}");
+    assert!(per_place.values().all(|&n| n >= 50), "{per_place:?}");
+}
+
 #[test]
 fn agreement_on_random_variants() {
-    let Some(mut gpu) = backend(GpuOptions::default()) else {
+    check_agreement(false);
+}
+
+/// The same with every differential kind at every place on the device
+/// (`GpuOptions::couplings_on_gpu`). Ignored: 99.6 % of the variants agree,
+/// but 4 outliers are not shown chaotic by the test's probes (docs/gpu.md,
+/// "Coupling elements on the device"), so the coupled layouts run on the CPU
+/// reference by default. Run with `--ignored` to measure.
+#[test]
+#[ignore]
+fn coupling_agreement_on_random_variants() {
+    check_agreement(true);
+}
+
+fn check_agreement(couplings: bool) {
+    let Some(mut gpu) = backend(GpuOptions {
+        couplings_on_gpu: couplings,
+        ..GpuOptions::default()
+    }) else {
         return;
     };
-    let variants = agreement_set();
+    let variants = agreement_set(couplings);
     let n = variants.len();
     let t0 = std::time::Instant::now();
     let on_gpu = gpu.simulate(&variants);
@@ -492,21 +554,9 @@ fn agreement_on_random_variants() {
         ManeuverKind::ALL.len() * 4 * Drive::ALL.len() * 2 * 2,
         "every combination is covered"
     );
-    // Every differential kind at every place, where the place exists (the
-    // center element only with a center: awd, front_primary, rear_primary),
-    // each at least 50 times.
-    let mut per_place = std::collections::BTreeMap::new();
-    for v in &variants {
-        let l = &v.config.layout;
-        let has_center = !matches!(l.drive, Drive::Fwd | Drive::Rwd);
-        *per_place.entry(("front", l.front.name())).or_insert(0usize) += 1;
-        *per_place.entry(("rear", l.rear.name())).or_insert(0usize) += 1;
-        if has_center {
-            *per_place.entry(("center", l.center.name())).or_insert(0usize) += 1;
-        }
+    if couplings {
+        coverage_of_places(&variants);
     }
-    assert_eq!(per_place.len(), 3 * DiffKind::ALL.len(), "{per_place:?}");
-    assert!(per_place.values().all(|&n| n >= 50), "{per_place:?}");
 
     let mut within = 0usize;
     let mut statuses = [0usize; 3];
@@ -829,23 +879,17 @@ fn device_loss_without_a_fresh_device_falls_back_to_the_cpu() {
     }
 }
 
-/// Differentials with a coupling element run on the device (their agreement
-/// is part of `agreement_on_random_variants`): no variant goes to the CPU.
+/// Differentials with a coupling element run on the CPU reference by default
+/// (bit for bit the reference's result, with a warning); with
+/// `couplings_on_gpu` every kind at every place runs on the device.
 #[test]
-fn coupling_kinds_run_on_the_gpu() {
-    let Some(mut gpu) = backend(GpuOptions {
-        print_warnings: false,
-        ..GpuOptions::default()
-    }) else {
-        return;
-    };
+fn coupling_kinds_run_on_the_cpu_unless_opted_in() {
     let mut rng = Rng(SEED ^ 6);
     let mut variants: Vec<Variant> = (0..18).map(|i| random_variant(&mut rng, i)).collect();
     let kinds: Vec<DiffKind> = DiffKind::ALL.iter().map(|k| k.0).collect();
     for (k, v) in variants.iter_mut().enumerate() {
         let kind = kinds[k % kinds.len()];
         let l = &mut v.config.layout;
-        (l.front, l.center, l.rear) = (DiffKind::Open, DiffKind::Open, DiffKind::Open);
         match k / kinds.len() {
             0 => l.front = kind,
             1 => l.center = kind,
@@ -853,12 +897,47 @@ fn coupling_kinds_run_on_the_gpu() {
         }
         l.drive = Drive::Awd;
     }
+    let with_coupling = variants
+        .iter()
+        .filter(|v| {
+            let l = &v.config.layout;
+            l.front != DiffKind::Open || l.center != DiffKind::Open || l.rear != DiffKind::Open
+        })
+        .count();
+    assert_eq!(with_coupling, 15);
+
+    let Some(mut gpu) = backend(GpuOptions {
+        print_warnings: false,
+        ..GpuOptions::default()
+    }) else {
+        return;
+    };
     let got = gpu.simulate(&variants);
     let report = gpu.last_report().clone();
+    assert_eq!(report.on_cpu, with_coupling, "{report:?}");
+    assert_eq!(report.on_gpu, variants.len() - with_coupling, "{report:?}");
+    for (i, v) in variants.iter().enumerate() {
+        let l = &v.config.layout;
+        if l.front != DiffKind::Open || l.center != DiffKind::Open || l.rear != DiffKind::Open {
+            let want = simulate::<f64>(&v.params, &v.config, &v.options);
+            assert_identical(&got[i..=i], &[want], "coupling variant on the CPU");
+        }
+    }
+    assert!(gpu.take_warnings().iter().any(|w| w.contains("coupling")));
+
+    let Some(mut opted) = backend(GpuOptions {
+        print_warnings: false,
+        couplings_on_gpu: true,
+        ..GpuOptions::default()
+    }) else {
+        return;
+    };
+    let got = opted.simulate(&variants);
+    let report = opted.last_report().clone();
     assert_eq!(report.on_cpu, 0, "{report:?}");
     assert_eq!(report.on_gpu, variants.len(), "{report:?}");
     assert!(got.iter().all(|r| r.status == Status::Ok));
-    assert!(!gpu.take_warnings().iter().any(|w| w.contains("coupling")));
+    assert!(report.max_steps_per_dispatch <= diffsweep::gpu::MAX_STEPS_PER_DISPATCH_COUPLED);
 }
 
 /// Invalid parameters never reach the device; a variant asking for a trace
@@ -907,24 +986,4 @@ fn invalid_and_traced_variants() {
             && a.data.len() == b.data.len()
     );
     assert!(gpu.take_warnings().iter().any(|w| w.contains("trace")));
-}
-
-#[test]
-#[ignore]
-fn zz_debug_variant() {
-    use diffsweep::reference::{Model, State, StepOut};
-    let idx: usize = std::env::var("DBG_I").unwrap().parse().unwrap();
-    let Some(mut gpu) = backend(GpuOptions::default()) else {
-        return;
-    };
-    let mut v = agreement_set()[idx].clone();
-    v.params.maneuver.duration_s = v.params.sim.dt_s;
-    let g = gpu.simulate(std::slice::from_ref(&v));
-    println!("gpu: {:?}", &g[0].metrics[..21]);
-    let m = Model::<f32>::new(&v.params, &v.config).unwrap();
-    let mut s = State::initial(&m);
-    let mut o = StepOut::default();
-    diffsweep::reference::step(&m, &mut s, &mut o);
-    println!("ref: torque {:?} slip {:?} lo {:?} hi {:?} shaft {} fx {:?} drive {:?}", o.coupling_torque, o.coupling_slip, o.coupling_lo, o.coupling_hi, o.shaft_torque, o.fx, o.drive_torque);
-    println!("{:?}", v.config);
 }

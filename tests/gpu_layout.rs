@@ -232,8 +232,8 @@ fn loops_in_the_shaders_are_the_ones_the_budget_counts() {
         // loads, tires, slip check, cut, Newton outer + inner, torque passes,
         // body, quarter car
         ("step", 9),
-        // the active-set iteration of the friction solve
-        ("finish_driveline", 1),
+        // the active-set iteration of the friction solve (one attempt)
+        ("active_set", 1),
         // the wheel loop of the peaks
         ("metrics_update", 1),
         // the patch scan
@@ -248,26 +248,39 @@ fn loops_in_the_shaders_are_the_ones_the_budget_counts() {
         loops, expected,
         "the shaders' loops changed: update gpu::loop_iterations_per_step and this table"
     );
-    // 7 wheel loops + Newton (outer and inner) + patches + the step loop +
-    // torque passes (6 + 1) + friction solves (first, traction control, one
-    // per torque pass: 8, each of 8 + 1 active-set iterations).
+    // All open: 7 wheel loops + Newton (outer and inner) + patches + the step loop.
     assert_eq!(
-        gpu::loop_iterations_per_step(0, 0),
-        1 + 7 * 5 + 4 + 1 + 7 + 8 * 9
+        gpu::loop_iterations_per_step(0, 0, false),
+        1 + 7 * 5 + 4 + 1
     );
-    // The worst case: 8 patches, 8 Newton iterations (16 friction solves).
     assert_eq!(
-        gpu::loop_iterations_per_step(8, 8),
-        1 + 7 * 5 + 4 * 9 + 9 + 8 * 5 + 7 + 16 * 9
+        gpu::loop_iterations_per_step(8, 8, false),
+        1 + 7 * 5 + 4 * 9 + 9 + 8 * 5
     );
-    assert_eq!(gpu::loop_iterations_per_step(8, 8), 272);
-    let worst = gpu::loop_iterations_per_step(gpu::MAX_NEWTON, layout_max_patches());
-    let used = gpu::MAX_STEPS_PER_DISPATCH * worst + gpu::LOOP_ITERATIONS_PER_DISPATCH;
-    assert!(
-        used <= gpu::LOOP_BUDGET / 2,
-        "{used} loop iterations per dispatch"
+    // With couplings: + torque passes (6 + 1) + friction solves (first,
+    // traction control, one per Newton iteration, one per torque pass), each
+    // of two active-set attempts of 8 + 1 iterations.
+    assert_eq!(
+        gpu::loop_iterations_per_step(0, 0, true),
+        1 + 7 * 5 + 4 + 1 + 7 + 8 * 2 * 9
     );
+    assert_eq!(
+        gpu::loop_iterations_per_step(8, 8, true),
+        121 + 7 + 16 * 2 * 9
+    );
+    for (coupled, cap) in [
+        (false, gpu::MAX_STEPS_PER_DISPATCH),
+        (true, gpu::MAX_STEPS_PER_DISPATCH_COUPLED),
+    ] {
+        let worst = gpu::loop_iterations_per_step(gpu::MAX_NEWTON, layout_max_patches(), coupled);
+        let used = cap * worst + gpu::LOOP_ITERATIONS_PER_DISPATCH;
+        assert!(
+            used <= gpu::LOOP_BUDGET / 2,
+            "{used} loop iterations per dispatch"
+        );
+    }
     const { assert!(gpu::MAX_STEPS_PER_DISPATCH >= 100) };
+    const { assert!(gpu::MAX_STEPS_PER_DISPATCH_COUPLED >= 64) };
 }
 
 fn layout_max_patches() -> u32 {

@@ -105,11 +105,11 @@ struct DrivelineModel {
     coupling_kind: array<u32, 3>,
     // Δω = gᵀ ω of each place's outputs (reference `CouplingModel::g`).
     coupling_g: array<array<f32, 4>, 3>,
-    // The rest of `CouplingModel`, per place: internal torque ratio u_d, viscous law C and n, torque bias ratio, clutch preload and ramp, active-clutch gain, lag and limit.
-    coupling_u: array<f32, 3>,
+    // The rest of `CouplingModel`, per place: viscous law C and n, torque-sensing bound factors k_a and k_b, clutch preload and ramp, active-clutch gain, lag and limit.
     visc_c: array<f32, 3>,
     visc_n: array<f32, 3>,
-    tbr: array<f32, 3>,
+    bias_ka: array<f32, 3>,
+    bias_kb: array<f32, 3>,
     preload: array<f32, 3>,
     ramp: array<f32, 3>,
     active_gain: array<f32, 3>,
@@ -246,10 +246,14 @@ struct State {
     vzu: array<f32, 4>,
     drv: DriverState,
     tc_torque: f32,
+    // 1 where the friction coupling at that place was stuck at the end of the previous step (the warm start of the active-set solve).
+    stick: array<u32, 3>,
     // Active-clutch capacity at each place (the hydraulic lag's state), N·m.
     clutch_cap: array<f32, 3>,
     // Input torque of each differential in the previous step (N·m).
     diff_input: array<f32, 3>,
+    // The same one step earlier (for the extrapolated prediction).
+    diff_input_prev: array<f32, 3>,
 }
 
 // Running metric reductions (reference `sim::Accumulator`), kept on the device across dispatches. Differences from the reference, for f32: the two integrals carry a Kahan compensation term, and the time metrics are exact step counts converted at the end.

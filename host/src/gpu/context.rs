@@ -26,23 +26,22 @@ pub const LOOP_BUDGET: u32 = 65_535;
 ///   cut, body, quarter car) and metrics (peaks): 7 × (4 + 1);
 /// - the patch scan, per wheel: 4 × (`n_patches` + 1);
 /// - Newton: (`newton` + 1) outer, each with a wheel loop of 4 + 1;
-/// - the torque passes of torque-dependent capacities: `TORQUE_PASSES` + 1;
-/// - the active-set iteration of `finish_driveline`
-///   (`ACTIVE_SET_ITERATIONS` + 1) in each of its calls: the first solve, the
-///   traction control's re-solve, one per Newton iteration and one per torque
-///   pass, 2 + `newton` + `TORQUE_PASSES`.
+/// - only where the layout has a coupling element (`coupled`):
+///   - the torque passes of torque-dependent capacities: `TORQUE_PASSES` + 1;
+///   - the active-set iteration of `active_set`, `ACTIVE_SET_ITERATIONS` + 1,
+///     run at most twice (two attempts) in each call of `finish_driveline`:
+///     the first solve, the traction control's re-solve, one per Newton
+///     iteration and one per torque pass, 2 + `newton` + `TORQUE_PASSES` calls.
 ///
-/// The coupling terms are reached only by layouts with a coupling element
-/// (they are counted for every variant: one cap for all). The 4×4 and 3×3
-/// solves and the loops over the three places are written out.
-pub const fn loop_iterations_per_step(newton: u32, n_patches: u32) -> u32 {
-    let solves = 2 + newton + layout::TORQUE_PASSES;
-    1 + 7 * 5
-        + 4 * (n_patches + 1)
-        + (newton + 1)
-        + newton * 5
-        + (layout::TORQUE_PASSES + 1)
-        + solves * (layout::ACTIVE_SET_ITERATIONS + 1)
+/// The 4×4 and 3×3 solves and the loops over the three places are written out.
+pub const fn loop_iterations_per_step(newton: u32, n_patches: u32, coupled: bool) -> u32 {
+    let open = 1 + 7 * 5 + 4 * (n_patches + 1) + (newton + 1) + newton * 5;
+    if coupled {
+        let solves = 2 + newton + layout::TORQUE_PASSES;
+        open + (layout::TORQUE_PASSES + 1) + solves * 2 * (layout::ACTIVE_SET_ITERATIONS + 1)
+    } else {
+        open
+    }
 }
 
 /// Newton iterations allowed by the parameter table (`sim.newton_iterations` ≤ 8).
@@ -52,11 +51,17 @@ pub const MAX_NEWTON: u32 = 8;
 /// dispatch: the NaN fill of a diverged variant's metrics.
 pub const LOOP_ITERATIONS_PER_DISPATCH: u32 = diffsweep_reference::N_METRICS as u32 + 1;
 
-/// Steps per dispatch such that even the worst step (8 patches, 8 Newton
-/// iterations, every friction solve at its iteration limit) uses at most half of the loop budget: the other half is margin
-/// for loops a compiler might add or count differently.
+/// Steps per dispatch such that even the worst step of an all-open layout (8
+/// patches, 8 Newton iterations) uses at most half of the loop budget: the
+/// other half is margin for loops a compiler might add or count differently.
 pub const MAX_STEPS_PER_DISPATCH: u32 = (LOOP_BUDGET / 2 - LOOP_ITERATIONS_PER_DISPATCH)
-    / loop_iterations_per_step(MAX_NEWTON, diffsweep_reference::MAX_PATCHES as u32);
+    / loop_iterations_per_step(MAX_NEWTON, diffsweep_reference::MAX_PATCHES as u32, false);
+
+/// The same for a chunk holding a layout with a coupling element (every
+/// friction solve at its iteration limit, both attempts): `run_chunk` caps
+/// such a chunk's steps per dispatch at this.
+pub const MAX_STEPS_PER_DISPATCH_COUPLED: u32 = (LOOP_BUDGET / 2 - LOOP_ITERATIONS_PER_DISPATCH)
+    / loop_iterations_per_step(MAX_NEWTON, diffsweep_reference::MAX_PATCHES as u32, true);
 
 /// The steps-per-dispatch controller: keeps each dispatch near a fraction of
 /// the time budget, never above the loop-budget cap.
@@ -291,7 +296,7 @@ impl Context {
     }
 
     fn buffers(&mut self, n: usize) {
-        let need = self.buffers.as_ref().map_or(true, |b| b.capacity < n);
+        let need = self.buffers.as_ref().is_none_or(|b| b.capacity < n);
         if need {
             // Grow to the chunk capacity at once: chunks after the first reuse it.
             let capacity = n.max(self.capacity.min(n.next_power_of_two()));
@@ -399,6 +404,12 @@ impl Context {
         }
         self.health.check()?;
         let max_steps = models.iter().map(|m| m.n_steps).max().unwrap_or(0);
+        // The loop budget of the chunk's worst layout.
+        let loop_cap = if models.iter().any(|m| m.driveline.has_couplings != 0) {
+            MAX_STEPS_PER_DISPATCH_COUPLED
+        } else {
+            MAX_STEPS_PER_DISPATCH
+        };
         let groups = (n as u32).div_ceil(WORKGROUP_SIZE);
         let out_bytes = (size_of::<Outcome>() * n) as u64;
         self.buffers(n);
@@ -415,7 +426,7 @@ impl Context {
         let mut first = true;
         while first || done < max_steps {
             let b = self.buffers.as_ref().expect("buffers exist");
-            let steps = self.pacer.steps.min(max_steps - done);
+            let steps = self.pacer.steps.min(loop_cap).min(max_steps - done);
             self.queue.write_buffer(
                 &b.dispatch,
                 0,

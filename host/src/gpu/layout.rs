@@ -153,13 +153,13 @@ gpu_structs! {
         coupling_kind: [u32; 3],
         /// Δω = gᵀ ω of each place's outputs (reference `CouplingModel::g`).
         coupling_g: [[f32; 4]; 3],
-        /// The rest of `CouplingModel`, per place: internal torque ratio u_d,
-        /// viscous law C and n, torque bias ratio, clutch preload and ramp,
+        /// The rest of `CouplingModel`, per place: viscous law C and n,
+        /// torque-sensing bound factors k_a and k_b, clutch preload and ramp,
         /// active-clutch gain, lag and limit.
-        coupling_u: [f32; 3],
         visc_c: [f32; 3],
         visc_n: [f32; 3],
-        tbr: [f32; 3],
+        bias_ka: [f32; 3],
+        bias_kb: [f32; 3],
         preload: [f32; 3],
         ramp: [f32; 3],
         active_gain: [f32; 3],
@@ -297,10 +297,15 @@ gpu_structs! {
         vzu: [f32; 4],
         drv: DriverState,
         tc_torque: f32,
+        /// 1 where the friction coupling at that place was stuck at the end of
+        /// the previous step (the warm start of the active-set solve).
+        stick: [u32; 3],
         /// Active-clutch capacity at each place (the hydraulic lag's state), N·m.
         clutch_cap: [f32; 3],
         /// Input torque of each differential in the previous step (N·m).
         diff_input: [f32; 3],
+        /// The same one step earlier (for the extrapolated prediction).
+        diff_input_prev: [f32; 3],
     }
 
     /// Running metric reductions (reference `sim::Accumulator`), kept on the
@@ -626,10 +631,10 @@ pub fn pack_model(m: &RefModel<f32>) -> Result<Model, PackError> {
             torque_dependent: b2u(d.torque_dependent),
             coupling_kind: d.coupling.map(|c| c.kind),
             coupling_g: d.coupling.map(|c| c.g),
-            coupling_u: d.coupling.map(|c| c.u),
             visc_c: d.coupling.map(|c| c.visc_c),
             visc_n: d.coupling.map(|c| c.visc_n),
-            tbr: d.coupling.map(|c| c.tbr),
+            bias_ka: d.coupling.map(|c| c.bias_ka),
+            bias_kb: d.coupling.map(|c| c.bias_kb),
             preload: d.coupling.map(|c| c.preload),
             ramp: d.coupling.map(|c| c.ramp),
             active_gain: d.coupling.map(|c| c.active_gain),
@@ -714,8 +719,10 @@ pub fn pack_state(m: &RefModel<f32>) -> State {
             yaw_int: s.drv.yaw_int,
         },
         tc_torque: s.tc_torque,
+        stick: s.stick.map(b2u),
         clutch_cap: s.clutch_cap,
         diff_input: s.diff_input,
+        diff_input_prev: s.diff_input_prev,
     }
 }
 

@@ -19,7 +19,9 @@
 //!
 //! Traces are CPU-only: a variant that asks for one (`RunOptions::trace_decimation`)
 //! is simulated by the f64 reference, as are variants with more steps than the
-//! device's u32 step counter holds. See docs/gpu.md.
+//! device's u32 step counter holds and, unless
+//! [`GpuOptions::couplings_on_gpu`] is set, layouts with a coupling element.
+//! See docs/gpu.md.
 
 mod context;
 pub mod layout;
@@ -34,6 +36,7 @@ use rayon::prelude::*;
 pub use context::{
     capacity_from_limits, loop_iterations_per_step, Pacer, LOOP_BUDGET,
     LOOP_ITERATIONS_PER_DISPATCH, MAX_NEWTON, MAX_STEPS_PER_DISPATCH,
+    MAX_STEPS_PER_DISPATCH_COUPLED,
 };
 
 /// Why the GPU backend could not start or run.
@@ -207,6 +210,13 @@ pub struct GpuOptions {
     pub device_retries: u32,
     /// Print warnings to stderr as they happen (they are kept in any case).
     pub print_warnings: bool,
+    /// Run layouts with a coupling element (locked, viscous, torque-sensing,
+    /// clutch LSD, active) on the device. Off by default: the port agrees with
+    /// the reference on 99.58 % of the agreement test's coupled variants, but
+    /// a few stick/slip and traction-control decisions amplify the device's
+    /// f32 rounding beyond what the test can show to be chaos (docs/gpu.md);
+    /// such variants run on the CPU reference (f64) unless this is set.
+    pub couplings_on_gpu: bool,
     #[doc(hidden)]
     pub fault: FaultInjection,
 }
@@ -222,6 +232,7 @@ impl Default for GpuOptions {
             dispatch_timeout: Duration::from_secs(60),
             device_retries: 1,
             print_warnings: true,
+            couplings_on_gpu: false,
             fault: FaultInjection::default(),
         }
     }
@@ -287,9 +298,10 @@ fn pick_adapter(
         .collect();
     let chosen = all.into_iter().find(|a| {
         let s = AdapterSummary::new(a);
-        let name_ok = opts.adapter.as_ref().map_or(true, |want| {
-            s.name.to_lowercase().contains(&want.to_lowercase())
-        });
+        let name_ok = opts
+            .adapter
+            .as_ref()
+            .is_none_or(|want| s.name.to_lowercase().contains(&want.to_lowercase()));
         name_ok && (opts.allow_software || !s.software)
     });
     match chosen {
@@ -388,7 +400,7 @@ impl GpuBackend {
         let mut packed = Vec::new();
         let mut cpu_reasons: std::collections::BTreeMap<&'static str, usize> = Default::default();
         for (i, v) in variants.iter().enumerate() {
-            match plan(v) {
+            match plan(v, self.opts.couplings_on_gpu) {
                 Plan::Done(r) => {
                     self.report.invalid += 1;
                     results[i] = Some(*r);
@@ -510,7 +522,7 @@ impl GpuBackend {
     }
 }
 
-fn plan(v: &Variant) -> Plan {
+fn plan(v: &Variant, couplings_on_gpu: bool) -> Plan {
     let m = match RefModel::<f32>::new(&v.params, &v.config) {
         Ok(m) => m,
         Err(e) => {
@@ -526,13 +538,20 @@ fn plan(v: &Variant) -> Plan {
     if v.options.trace_decimation.is_some() {
         return Plan::Cpu("a trace (traces are CPU-only)");
     }
+    if m.driveline.has_couplings && !couplings_on_gpu {
+        return Plan::Cpu(
+            "a differential with a coupling element (its GPU port is opt-in: GpuOptions::couplings_on_gpu)",
+        );
+    }
     match layout::pack_model(&m) {
         Ok(pm) => Plan::Gpu(Box::new((
             pm,
             layout::pack_state(&m),
             layout::pack_accumulator(&m),
         ))),
-        Err(layout::PackError::TooManySteps(_)) => Plan::Cpu("more steps than the device's u32 step counter"),
+        Err(layout::PackError::TooManySteps(_)) => {
+            Plan::Cpu("more steps than the device's u32 step counter")
+        }
     }
 }
 
