@@ -58,7 +58,7 @@ use std::path::PathBuf;
 
 use diffsweep::gpu::{FaultInjection, GpuBackend, GpuOptions};
 use diffsweep::reference::{
-    simulate, simulate_batch, Config, DiffKind, Drive, Layout, ManeuverKind, Metric, Patch,
+    simulate, simulate_batch, Config, DiffKind, Drive, Layout, ManeuverKind, Metric, Params, Patch,
     RoadSpec, RunOptions, SpeedControl, Status, Surface, TireModel, Variant, VariantResult,
     Vertical, METRICS, N_METRICS,
 };
@@ -500,15 +500,27 @@ fn agreement_on_random_variants() {
 }
 
 /// The same with every differential kind at every place on the device
-/// (`GpuOptions::couplings_on_gpu`). Ignored: 99.6 % of the variants agree,
-/// but 4 outliers are not shown chaotic by the test's probes (docs/gpu.md,
-/// "Coupling elements on the device"), so the coupled layouts run on the CPU
-/// reference by default. Run with `--ignored` to measure.
+/// (`GpuOptions::couplings_on_gpu`). Ignored: 2392/2402 variants (99.58 %)
+/// agree and 9 outliers are shown chaotic, but one is not: variant 1896 (Torsen
+/// front, locked center, clutch-LSD rear, rear-primary, split-μ launch with the
+/// exponential tire law and quarter cars) has a steady ~1 % offset in peak
+/// traction and acceleration, which no 1e-6 perturbation reproduces — a likely
+/// discrepancy in a rarely exercised branch combination (docs/gpu.md, "Coupling
+/// elements on the device"). So coupled layouts run on the CPU reference by
+/// default. Run with `--ignored` to measure.
 #[test]
 #[ignore]
 fn coupling_agreement_on_random_variants() {
     check_agreement(true);
 }
+
+/// The 1e-6 perturbations of the chaos probe.
+const PERTURBATIONS: [fn(&mut Params); 4] = [
+    |p| p.vehicle.mass_kg *= 1.0 + 1e-6,
+    |p| p.vehicle.mass_kg *= 1.0 - 1e-6,
+    |p| p.tire.cornering_stiffness_n_per_rad *= 1.0 + 1e-6,
+    |p| p.road.mu_scale_right *= 1.0 + 1e-6,
+];
 
 fn check_agreement(couplings: bool) {
     let Some(mut gpu) = backend(GpuOptions {
@@ -615,15 +627,21 @@ fn check_agreement(couplings: bool) {
         let r = &reference[*i];
         let dt = v.params.sim.dt_s;
         let r32 = simulate::<f32>(&v.params, &v.config, &v.options);
-        let mut pert = v.params;
-        pert.vehicle.mass_kg *= 1.0 + 1e-6;
-        let rp = simulate::<f64>(&pert, &v.config, &v.options);
-        let sensitive: Vec<usize> = out_of_tolerance(&r32, r, dt)
+        let mut sensitive: Vec<usize> = out_of_tolerance(&r32, r, dt)
             .into_iter()
-            .chain(out_of_tolerance(&rp, r, dt))
             .map(|b| b.0)
             .collect();
-        let status_equal = r32.status == r.status && rp.status == r.status;
+        let mut status_equal = r32.status == r.status;
+        // Perturbations of 1e-6 (the scale of f32 rounding) of parameters that
+        // every variant uses: a metric they move out of tolerance is
+        // ill-conditioned at this variant.
+        for perturb in PERTURBATIONS {
+            let mut pert = v.params;
+            perturb(&mut pert);
+            let rp = simulate::<f64>(&pert, &v.config, &v.options);
+            status_equal = status_equal && rp.status == r.status;
+            sensitive.extend(out_of_tolerance(&rp, r, dt).into_iter().map(|b| b.0));
+        }
         if !(status_equal && bad.iter().all(|b| sensitive.contains(&b.0))) {
             unexplained.push(*i);
         }
