@@ -688,31 +688,32 @@ pub fn open_sensitivity<T: Real>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &
     solve4_multi(a, rhs)[0]
 }
 
-/// Solve the 4×4 SPD system A X = B for several right-hand sides.
+/// Solve the N×N symmetric positive-definite system A X = B for R right-hand
+/// sides by Gaussian elimination (no pivoting is needed for SPD matrices).
 #[inline(always)]
-pub fn solve4_multi<T: Real, const N: usize>(
-    mut a: [[T; 4]; 4],
-    mut b: [[T; 4]; N],
-) -> [[T; 4]; N] {
-    for k in 0..4 {
+pub fn solve_spd<T: Real, const N: usize, const R: usize>(
+    mut a: [[T; N]; N],
+    mut b: [[T; N]; R],
+) -> [[T; N]; R] {
+    for k in 0..N {
         let inv = T::one() / a[k][k];
-        for i in (k + 1)..4 {
+        for i in (k + 1)..N {
             let f = a[i][k] * inv;
-            for j in k..4 {
+            for j in k..N {
                 let akj = a[k][j];
                 a[i][j] -= f * akj;
             }
-            for r in 0..N {
+            for r in 0..R {
                 let bk = b[r][k];
                 b[r][i] -= f * bk;
             }
         }
     }
-    let mut x = [[T::zero(); 4]; N];
-    for r in 0..N {
-        for k in (0..4).rev() {
+    let mut x = [[T::zero(); N]; R];
+    for r in 0..R {
+        for k in (0..N).rev() {
             let mut s = b[r][k];
-            for j in (k + 1)..4 {
+            for j in (k + 1)..N {
                 s -= a[k][j] * x[r][j];
             }
             x[r][k] = s / a[k][k];
@@ -721,57 +722,16 @@ pub fn solve4_multi<T: Real, const N: usize>(
     x
 }
 
-/// Solve a 3×3 SPD system (Gaussian elimination).
+/// The 4×4 wheel-spin system for several right-hand sides.
 #[inline(always)]
-pub fn solve3<T: Real>(mut a: [[T; 3]; 3], mut b: [T; 3]) -> [T; 3] {
-    for k in 0..3 {
-        let inv = T::one() / a[k][k];
-        for i in (k + 1)..3 {
-            let f = a[i][k] * inv;
-            for j in k..3 {
-                let akj = a[k][j];
-                a[i][j] -= f * akj;
-            }
-            let bk = b[k];
-            b[i] -= f * bk;
-        }
-    }
-    let mut x = [T::zero(); 3];
-    for k in (0..3).rev() {
-        let mut s = b[k];
-        for j in (k + 1)..3 {
-            s -= a[k][j] * x[j];
-        }
-        x[k] = s / a[k][k];
-    }
-    x
+pub fn solve4_multi<T: Real, const R: usize>(a: [[T; 4]; 4], b: [[T; 4]; R]) -> [[T; 4]; R] {
+    solve_spd(a, b)
 }
 
-/// Solve a symmetric positive-definite 4×4 system by Gaussian elimination
-/// (no pivoting needed for SPD matrices).
+/// The 3×3 coupling (Schur complement) system.
 #[inline(always)]
-pub fn solve4<T: Real>(mut a: [[T; 4]; 4], mut b: [T; 4]) -> [T; 4] {
-    for k in 0..4 {
-        let inv = T::one() / a[k][k];
-        for i in (k + 1)..4 {
-            let f = a[i][k] * inv;
-            for j in k..4 {
-                let akj = a[k][j];
-                a[i][j] -= f * akj;
-            }
-            let bk = b[k];
-            b[i] -= f * bk;
-        }
-    }
-    let mut x = [T::zero(); 4];
-    for k in (0..4).rev() {
-        let mut s = b[k];
-        for j in (k + 1)..4 {
-            s -= a[k][j] * x[j];
-        }
-        x[k] = s / a[k][k];
-    }
-    x
+pub fn solve3<T: Real>(a: [[T; 3]; 3], b: [T; 3]) -> [T; 3] {
+    solve_spd(a, [b])[0]
 }
 
 #[cfg(test)]
@@ -793,7 +753,7 @@ mod tests {
                 b[i] += a[i][j] * x_true[j];
             }
         }
-        let x = solve4(a, b);
+        let x = solve4_multi(a, [b])[0];
         for i in 0..4 {
             assert!((x[i] - x_true[i]).abs() < 1e-12);
         }
