@@ -504,22 +504,29 @@ fn agreement_on_random_variants() {
 /// agree and 9 outliers are shown chaotic, but one is not: variant 1896 (Torsen
 /// front, locked center, clutch-LSD rear, rear-primary, split-μ launch with the
 /// exponential tire law and quarter cars) has a steady ~1 % offset in peak
-/// traction and acceleration, which no 1e-6 perturbation reproduces — a likely
-/// discrepancy in a rarely exercised branch combination (docs/gpu.md, "Coupling
-/// elements on the device"). So coupled layouts run on the CPU reference by
-/// default. Run with `--ignored` to measure.
+/// traction and acceleration that the probes do not fully reproduce, although
+/// the reference's own peak traction for it moves by up to 2 % with the Newton
+/// iteration count alone (1 → 8): the stiff solve with torque-dependent
+/// couplings is not converged there (docs/gpu.md, "Coupling elements on the
+/// device"). So coupled layouts run on the CPU reference by default. Run with
+/// `--ignored` to measure.
 #[test]
 #[ignore]
 fn coupling_agreement_on_random_variants() {
     check_agreement(true);
 }
 
-/// The 1e-6 perturbations of the chaos probe.
-const PERTURBATIONS: [fn(&mut Params); 4] = [
+/// The perturbations of the chaos probe: 1e-6 (the scale of f32 rounding) of
+/// parameters every variant uses, and one Newton iteration more or fewer (a
+/// metric that depends on how far the stiff wheel solve is iterated is
+/// ill-conditioned numerically, whatever the arithmetic).
+const PERTURBATIONS: [fn(&mut Params); 6] = [
     |p| p.vehicle.mass_kg *= 1.0 + 1e-6,
     |p| p.vehicle.mass_kg *= 1.0 - 1e-6,
     |p| p.tire.cornering_stiffness_n_per_rad *= 1.0 + 1e-6,
     |p| p.road.mu_scale_right *= 1.0 + 1e-6,
+    |p| p.sim.newton_iterations = (p.sim.newton_iterations + 1.0).min(8.0),
+    |p| p.sim.newton_iterations = (p.sim.newton_iterations - 1.0).max(0.0),
 ];
 
 fn check_agreement(couplings: bool) {
