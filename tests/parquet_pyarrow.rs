@@ -3,10 +3,11 @@
 //! and metadata). With `CI` set, a missing Python or pyarrow fails the test;
 //! locally it skips with a loud message.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_diffsweep");
+mod common;
+use common::{Dir, BIN};
 
 const SWEEP: &str = r#"name = "pyarrow check"
 seed = 5
@@ -56,13 +57,9 @@ fn pyarrow_reads_the_results() {
         eprintln!("\n*** SKIPPED parquet_pyarrow: python3 with pyarrow not found (pip install pyarrow) ***\n");
         return;
     };
-    let dir: PathBuf =
-        std::env::temp_dir().join(format!("diffsweep-pyarrow-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let sweep = dir.join("s.toml");
-    std::fs::write(&sweep, SWEEP).unwrap();
-    let out = dir.join("r.parquet");
+    let d = Dir::new("pyarrow");
+    let sweep = d.file("s.toml", SWEEP);
+    let out = d.0.join("r.parquet");
     let o = Command::new(BIN)
         .args([
             "run",
@@ -92,7 +89,6 @@ fn pyarrow_reads_the_results() {
         .arg(&expected)
         .output()
         .unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
     assert!(
         o.status.success(),
         "pyarrow check failed:\n{}\n{}",
