@@ -440,6 +440,8 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     }
 
     // 7. motor and implicit wheel-spin update
+    // Slip of wheel i at the end of the step for a wheel speed ω_i + Δω_i.
+    let end_slip = move |i: usize, w: T| (w * radius[i] - v_long[i]) / den[i];
     let omega_m = m.driveline.motor_speed(&s.omega);
     let (mut tm, mut shaft) = motor_torque(&m.driveline, d.command, omega_m);
     // The traction control starts from the torque it allowed last step, raised
@@ -503,8 +505,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     // Traction control (ideal slip limiter): cut a positive shaft torque to what
     // keeps every wheel's end-of-step slip at or below the limit, using the
     // sensitivity ∂Δω/∂T_shaft of the same solve; then solve again.
-    let over =
-        (0..4).any(|i| ((s.omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i] > m.slip_limit);
+    let over = (0..4).any(|i| end_slip(i, s.omega[i] + sol.dw[i]) > m.slip_limit);
     if tc_active && over {
         let sens = match &prep {
             Some(p) => shaft_sensitivity(&m.driveline, dt, p, &sol.stick),
@@ -512,7 +513,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         };
         let mut cut = zero;
         for i in 0..4 {
-            let k_end = ((s.omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i];
+            let k_end = end_slip(i, s.omega[i] + sol.dw[i]);
             let dk_dt = radius[i] / den[i] * sens[i];
             if dk_dt > T::from_f64(1e-12) && k_end > m.slip_limit {
                 cut = cut.max((k_end - m.slip_limit) / dk_dt);
@@ -555,7 +556,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         last_eval_dw = sol.dw;
         for i in 0..4 {
             let mut tin = tins[i];
-            tin.kappa = ((s.omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i];
+            tin.kappa = end_slip(i, s.omega[i] + sol.dw[i]);
             let (fx0, dfx0) = long_force(&tin, m.tire_exponential);
             let tf = combine(
                 fx0,
@@ -650,7 +651,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         // Delivered driveline torque recovered from the wheel's own equation:
         // J_w Δω/dt = T_drive − r F_x(end of step).
         o.drive_torque[i] = m.jw * dw[i] / dt + radius[i] * fx;
-        o.kappa[i] = ((s.omega[i] + dw[i]) * radius[i] - v_long[i]) / den[i];
+        o.kappa[i] = end_slip(i, s.omega[i] + dw[i]);
         s.omega[i] += dw[i];
         o.fx[i] = fx;
         let fxw = fx - rolling[i];
