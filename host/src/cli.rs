@@ -499,6 +499,8 @@ pub fn params_text() -> String {
             Reduction::TimeAbove => "time above",
             Reduction::FirstTime => "first time",
             Reduction::Flag => "flag 0/1",
+            Reduction::Min => "minimum",
+            Reduction::Count => "count",
         };
         let _ = writeln!(o, "  {:<30} {:<8} {:<10} {}", m.name, m.unit, red, m.doc);
     }

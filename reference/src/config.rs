@@ -372,7 +372,7 @@ pub fn layout_preset(name: &str) -> Result<&'static LayoutPreset, String> {
 }
 
 vocabulary! {
-    /// Maneuvers (MODEL.md item 8). `drive_cycle` arrives with the powertrain issue.
+    /// Maneuvers (MODEL.md item 8).
     ManeuverKind {
         /// Straight launch from `maneuver.initial_speed_mps` with constant throttle.
         Launch = "launch",
@@ -390,6 +390,30 @@ vocabulary! {
         RampSteer = "ramp_steer",
         /// Sine with dwell (FMVSS 126 shape): 3/4 of a sine, dwell at the second peak, last quarter.
         SineDwell = "sine_dwell",
+        /// Follow a drive-cycle speed schedule (UDDS, HWFET, US06 or a CSV) with a PI(D) driver
+        /// (seed 003), straight ahead; accelerator and blended brakes.
+        DriveCycle = "drive_cycle",
+    }
+}
+
+vocabulary! {
+    /// Where the traction energy comes from (MODEL.md item 7).
+    Powertrain {
+        /// Traction motor fed by an ideal source: no battery, no pack mass, no energy metrics.
+        Ideal = "ideal",
+        /// Battery-electric: motor with its efficiency map and the battery (pack mass added).
+        Electric = "electric",
+        /// UAB series hybrid: battery-electric plus an engine-generator set under thermostat SOC control.
+        SeriesHybrid = "series_hybrid",
+        /// Seed 002: generic combustion engine, launch clutch and a gearbox with a shift schedule (no motor).
+        Combustion = "combustion",
+    }
+}
+
+impl Powertrain {
+    /// Whether the powertrain has a traction battery.
+    pub fn has_battery(self) -> bool {
+        matches!(self, Powertrain::Electric | Powertrain::SeriesHybrid)
     }
 }
 
@@ -445,6 +469,9 @@ pub struct Config {
     pub road: RoadSpec,
     pub tire_model: TireModel,
     pub vertical: Vertical,
+    pub powertrain: Powertrain,
+    /// The speed schedule of the `drive_cycle` maneuver (None for the others).
+    pub cycle: Option<&'static crate::cycle::DriveCycle>,
 }
 
 impl Default for Config {
@@ -456,6 +483,8 @@ impl Default for Config {
             road: RoadSpec::default(),
             tire_model: TireModel::MagicFormula,
             vertical: Vertical::Static,
+            powertrain: Powertrain::Ideal,
+            cycle: None,
         }
     }
 }
@@ -466,6 +495,11 @@ impl Config {
         Config {
             maneuver,
             speed_control: maneuver.default_speed_control(),
+            cycle: if maneuver == ManeuverKind::DriveCycle {
+                crate::cycle::builtin_cycle("udds")
+            } else {
+                None
+            },
             ..Config::default()
         }
     }

@@ -3,6 +3,7 @@
 //! Kernel name: `driver` (shaders/driver.wgsl mirrors this file).
 
 use crate::config::{ManeuverKind, SpeedControl};
+use crate::cycle::DriveCycle;
 use crate::real::Real;
 
 /// Maneuver inputs in the model's number type.
@@ -25,6 +26,20 @@ pub struct DriverModel<T> {
     pub yaw_ki: T,
     /// Wheelbase (for the steady-turn feed-forward L/R).
     pub wheelbase: T,
+    /// Drive cycle (maneuver `drive_cycle`) and the driver's gains.
+    pub cycle: Option<&'static DriveCycle>,
+    pub cycle_kp: T,
+    pub cycle_ki: T,
+    pub cycle_kd: T,
+    pub cycle_ff: T,
+    /// What the driver knows of the vehicle for the feed-forward: total mass
+    /// (kg), ½ρc_xA (kg/m), rolling force f·m·g·cos α (N), grade force m·g·sin α
+    /// (N), and the rolling-sign speed floor (m/s).
+    pub mass: T,
+    pub drag_k: T,
+    pub roll_force: T,
+    pub grade_force: T,
+    pub v_roll_floor: T,
 }
 
 /// Controller states carried between steps.
@@ -34,6 +49,12 @@ pub struct DriverState<T> {
     pub speed_int: T,
     /// Integral of the yaw-rate error (rad).
     pub yaw_int: T,
+    /// Drive cycle: segment index of the last sample, previous speed error
+    /// (m/s), and whether the last demand saturated (set by the step; the
+    /// integral then holds: anti-windup).
+    pub cycle_cursor: usize,
+    pub cycle_err_prev: T,
+    pub saturated: bool,
 }
 
 /// What the driver commands this step.
@@ -43,6 +64,10 @@ pub struct DriverOut<T> {
     pub steer: T,
     /// Motor command in [−1, 1]: fraction of the torque envelope (negative = regenerative).
     pub command: T,
+    /// Drive cycle: demanded tractive force at the wheels (N, negative = braking),
+    /// and the cycle's target speed (m/s). Zero for the other maneuvers.
+    pub force_demand: T,
+    pub v_ref: T,
 }
 
 /// Open-loop steer profile δ(t) of the steer maneuvers (rad).
@@ -132,6 +157,38 @@ pub fn driver<T: Real>(
     } else {
         steer_profile(d, t)
     };
+    if d.kind == ManeuverKind::DriveCycle {
+        let (v_ref, a_ref) = match d.cycle {
+            Some(c) => {
+                let (v, a) = c.sample(t.to_f64(), &mut s.cycle_cursor);
+                (T::from_f64(v), T::from_f64(a))
+            }
+            None => (T::zero(), T::zero()),
+        };
+        let err = v_ref - vx;
+        let derr = T::select(t > T::zero(), (err - s.cycle_err_prev) / dt, T::zero());
+        s.cycle_err_prev = err;
+        if !s.saturated {
+            s.speed_int += err * dt;
+        }
+        let a_dem =
+            d.cycle_ff * a_ref + d.cycle_kp * err + d.cycle_ki * s.speed_int + d.cycle_kd * derr;
+        let load = d.drag_k * vx * vx.abs()
+            + d.roll_force * (vx / vx.abs().max(d.v_roll_floor))
+            + d.grade_force;
+        let mut force = d.mass * a_dem + load;
+        // At a stop of the schedule the driver holds the brake.
+        let hold = T::from_f64(0.5);
+        if v_ref <= T::zero() && vx < hold {
+            force = force.min(-d.mass * hold - d.grade_force.abs());
+        }
+        return DriverOut {
+            steer: T::zero(),
+            command: T::zero(),
+            force_demand: force,
+            v_ref,
+        };
+    }
     let command = match d.speed_control {
         SpeedControl::Throttle => d.throttle * (t / d.pedal_rise.max(T::from_f64(1e-9))).min(one),
         SpeedControl::Release => T::zero(),
@@ -147,5 +204,10 @@ pub fn driver<T: Real>(
             u.clamp(-one, one)
         }
     };
-    DriverOut { steer, command }
+    DriverOut {
+        steer,
+        command,
+        force_demand: T::zero(),
+        v_ref: T::zero(),
+    }
 }

@@ -23,12 +23,14 @@
 
 pub mod batch;
 pub mod config;
+pub mod cycle;
 pub mod doc_tables;
 pub mod driveline;
 pub mod driver;
 pub mod files;
 pub mod metrics;
 pub mod params;
+pub mod powertrain;
 pub mod presets;
 pub mod real;
 pub mod road;
@@ -43,9 +45,10 @@ pub const G_MPS2: f64 = 9.81;
 pub use batch::{simulate_batch, simulate_batch_with_threads, Variant};
 pub use config::{
     layout_preset, Config, DiffKind, Drive, Layout, LayoutPreset, MagicFormula, ManeuverKind,
-    Patch, RoadKind, RoadSpec, SpeedControl, Surface, TireModel, Vertical, LAYOUT_PRESETS,
-    MAX_PATCHES,
+    Patch, Powertrain, RoadKind, RoadSpec, SpeedControl, Surface, TireModel, Vertical,
+    LAYOUT_PRESETS, MAX_PATCHES,
 };
+pub use cycle::{builtin_cycle, DriveCycle, BUILTIN_CYCLES};
 pub use files::{FileError, Source};
 pub use metrics::{Metric, MetricDef, Reduction, METRICS, N_METRICS};
 pub use params::{param_def, ParamDef, ParamError, Params, PARAMS};

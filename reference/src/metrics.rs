@@ -20,6 +20,10 @@ pub enum Reduction {
     FirstTime,
     /// Whether a condition ever held (0 or 1).
     Flag,
+    /// Minimum over time.
+    Min,
+    /// Number of events.
+    Count,
 }
 
 /// One row of the metric table.
@@ -103,6 +107,44 @@ metrics! {
     PeakMotorPower = "peak_motor_power_w", "W", Peak;
     /// Energy dissipated in the differential couplings, ∫ Σ T_k Δω_k dt (never negative).
     CouplingDissipation = "coupling_dissipation_j", "J", Integral;
+    /// Net energy delivered at the battery terminals, ∫ P_b dt (negative if it gained charge; NaN without a battery).
+    BatteryEnergy = "battery_energy_kwh", "kWh", Integral;
+    /// Energy lost in the battery's internal resistance, ∫ I² R dt (NaN without a battery).
+    BatteryLoss = "battery_loss_kwh", "kWh", Integral;
+    /// State of charge at the end (NaN without a battery).
+    FinalSoc = "final_soc", "-", Final;
+    /// Lowest state of charge over the run (NaN without a battery).
+    MinSoc = "min_soc", "-", Min;
+    /// Electrical energy the motor returned while regenerating (NaN without a battery).
+    RegenEnergy = "regen_energy_kwh", "kWh", Integral;
+    /// Energy lost in the motor and inverter, ∫ (P_elec − T_m ω_m) dt, from the map (NaN without a battery).
+    MotorLoss = "motor_loss_kwh", "kWh", Integral;
+    /// Electrical energy the engine-generator delivered (NaN unless series hybrid).
+    GeneratorEnergy = "generator_energy_kwh", "kWh", Integral;
+    /// Battery terminal energy per 100 km driven (NaN without a battery).
+    ElectricConsumption = "electric_kwh_per_100km", "kWh/100 km", Final;
+    /// Energy dissipated in the friction brakes.
+    BrakeEnergy = "brake_energy_kwh", "kWh", Integral;
+    /// Energy lost in the gearing between the prime mover and the driveline (efficiencies η).
+    GearLoss = "gear_loss_kwh", "kWh", Integral;
+    /// Energy dissipated by tire slip, longitudinal F_x(ωr − v) and lateral −F_y v_y.
+    TireSlipEnergy = "tire_slip_energy_kwh", "kWh", Integral;
+    /// Work against rolling resistance.
+    RollingEnergy = "rolling_energy_kwh", "kWh", Integral;
+    /// Work against aerodynamic drag.
+    DragEnergy = "drag_energy_kwh", "kWh", Integral;
+    /// Work against the grade (potential energy gained).
+    GradeEnergy = "grade_energy_kwh", "kWh", Integral;
+    /// Fuel burnt (NaN without an engine).
+    FuelUsed = "fuel_used_kg", "kg", Integral;
+    /// Fuel per 100 km driven (NaN without an engine).
+    FuelConsumption = "fuel_l_per_100km", "L/100 km", Final;
+    /// Time the engine was fuelled (NaN without an engine).
+    EngineOnTime = "engine_on_time_s", "s", TimeAbove;
+    /// Number of engine starts by the thermostat (NaN unless series hybrid).
+    EngineStarts = "engine_starts", "-", Count;
+    /// RMS of the drive-cycle speed-tracking error (NaN unless drive_cycle).
+    RmsSpeedError = "rms_speed_error_kmh", "km/h", Final;
 }
 
 impl Metric {

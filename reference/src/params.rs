@@ -165,6 +165,107 @@ params! {
         max_speed_radps: "rad/s" = 1600.0, [1.0, 1.0e5];
         /// Rotor inertia, plus reduction-gear inertia referred to the motor shaft (J_m).
         rotor_inertia_kgm2: "kg·m²" = 0.06, [0.0, 100.0];
+        /// Peak efficiency of the motor with its inverter; the built-in map (docs/model.md §7) is scaled to it.
+        peak_efficiency: "-" = 0.95, [0.5, 1.0];
+    }
+    /// Friction brakes and their blending with regeneration (powertrains with a battery regenerate first).
+    brake: Brake {
+        /// Largest friction-brake torque of all four wheels together.
+        max_torque_nm: "N·m" = 12000.0, [0.0, 1.0e6];
+        /// Share of the friction-brake torque on the front axle (split equally left/right).
+        front_share: "-" = 0.6, [0.0, 1.0];
+        /// Regeneration fades out linearly below this vehicle speed (friction brakes take over).
+        regen_fade_speed_mps: "m/s" = 2.0, [0.0, 50.0];
+    }
+    /// Traction battery (UAB (51)); used by the `electric` and `series_hybrid` powertrains.
+    battery: Battery {
+        /// Capacity C_Ah. Pack mass C_Ah·V_nom / specific energy is added to `vehicle.mass_kg`.
+        capacity_ah: "A·h" = 200.0, [1.0, 5000.0];
+        /// Nominal pack voltage V_nom: the built-in open-circuit-voltage curve V_oc(SOC) is scaled to it.
+        nominal_voltage_v: "V" = 380.0, [12.0, 2000.0];
+        /// Internal resistance of the pack.
+        internal_resistance_ohm: "Ω" = 0.06, [0.0, 10.0];
+        /// Largest discharge power at the terminals.
+        max_discharge_power_w: "W" = 300000.0, [0.0, 1.0e7];
+        /// Largest charge power at the terminals.
+        max_charge_power_w: "W" = 120000.0, [0.0, 1.0e7];
+        /// Coulombic efficiency η_b, applied to the charging current (UAB (51)).
+        coulombic_efficiency: "-" = 0.98, [0.5, 1.0];
+        /// State of charge at t = 0.
+        initial_soc: "-" = 0.8, [0.0, 1.0];
+        /// Pack-level specific energy, for the pack mass.
+        specific_energy_whpkg: "W·h/kg" = 160.0, [10.0, 1000.0];
+        /// Accessory (auxiliary) electrical load drawn from the battery.
+        aux_power_w: "W" = 600.0, [0.0, 1.0e5];
+        /// Thermostat: the engine-generator starts when SOC falls below this (Challenge X band 60–80 %).
+        soc_min: "-" = 0.6, [0.0, 1.0];
+        /// Thermostat: the engine-generator stops when SOC rises above this.
+        soc_max: "-" = 0.8, [0.0, 1.0];
+    }
+    /// Combustion engine: the generic engine of seed 002 (P = θ P_max g(Ω/Ω_p), g(x) = x + x² − x³),
+    /// used by the `combustion` powertrain and as the series hybrid's generator drive.
+    engine: Engine {
+        /// Maximum power P_max (seed 002 Table 3: 160 kW).
+        max_power_w: "W" = 160000.0, [1000.0, 1.0e7];
+        /// Speed at maximum power Ω_p (seed 002: 4600 rpm).
+        speed_at_max_power_radps: "rad/s" = 481.7, [10.0, 5000.0];
+        /// Largest engine speed; no torque above it.
+        max_speed_radps: "rad/s" = 680.0, [10.0, 5000.0];
+        /// Stall speed (seed 002: 550 rpm); no torque below it.
+        stall_speed_radps: "rad/s" = 57.6, [1.0, 5000.0];
+        /// Idle speed: the launch clutch slips while the gearbox input turns slower.
+        idle_speed_radps: "rad/s" = 83.8, [1.0, 5000.0];
+        /// Rotational inertia of the engine (with flywheel and, in a genset, the generator referred to it), J_e.
+        inertia_kgm2: "kg·m²" = 0.2, [0.001, 100.0];
+        /// Friction (closed-throttle) torque of the engine, opposing its rotation.
+        friction_torque_nm: "N·m" = 15.0, [0.0, 1.0e4];
+        /// Lowest brake-specific fuel consumption; the built-in BSFC map is scaled to it.
+        min_bsfc_gpkwh: "g/(kW·h)" = 240.0, [100.0, 1000.0];
+        /// Fuel flow at idle with no load.
+        idle_fuel_gps: "g/s" = 0.17, [0.0, 100.0];
+        /// Fuel density, for consumption in L/100 km (gasoline 0.745 kg/L).
+        fuel_density_kgpl: "kg/L" = 0.745, [0.1, 2.0];
+    }
+    /// Series-hybrid engine-generator set (UAB (47)–(50)) under thermostat control.
+    genset: Genset {
+        /// Electrical power the generator delivers while the engine runs at its set speed.
+        power_w: "W" = 60000.0, [0.0, 1.0e7];
+        /// Engine speed held while running (throttle by a PI on the speed error).
+        speed_radps: "rad/s" = 314.0, [1.0, 5000.0];
+        /// Generator efficiency η_g (mechanical → electrical, and back when cranking).
+        efficiency: "-" = 0.93, [0.1, 1.0];
+        /// Generator torque (at the engine shaft) that cranks the engine up to idle at a start.
+        crank_torque_nm: "N·m" = 60.0, [0.0, 1.0e4];
+        /// Proportional gain of the engine-speed controller (throttle per rad/s).
+        speed_kp: "s/rad" = 0.05, [0.0, 100.0];
+        /// Integral gain of the engine-speed controller (throttle per rad).
+        speed_ki: "1/rad" = 0.2, [0.0, 1000.0];
+    }
+    /// Gearbox of the `combustion` powertrain (between engine and the driveline's reduction), with a
+    /// shift schedule on engine speed. Ratios of unused gears are 0; used ratios must decrease.
+    gearbox: Gearbox {
+        /// First-gear ratio.
+        gear_1: "-" = 3.6, [0.0, 20.0];
+        /// Second-gear ratio.
+        gear_2: "-" = 2.1, [0.0, 20.0];
+        /// Third-gear ratio.
+        gear_3: "-" = 1.4, [0.0, 20.0];
+        /// Fourth-gear ratio.
+        gear_4: "-" = 1.0, [0.0, 20.0];
+        /// Fifth-gear ratio.
+        gear_5: "-" = 0.8, [0.0, 20.0];
+        /// Sixth-gear ratio.
+        gear_6: "-" = 0.0, [0.0, 20.0];
+        /// Engine speed above which it shifts up at full throttle (near Ω_p, for performance).
+        upshift_speed_radps: "rad/s" = 500.0, [1.0, 5000.0];
+        /// Engine speed above which it shifts up at closed throttle; linear in throttle between the two.
+        light_upshift_speed_radps: "rad/s" = 230.0, [1.0, 5000.0];
+        /// Engine speed below which it shifts down.
+        downshift_speed_radps: "rad/s" = 110.0, [1.0, 5000.0];
+        /// Shortest time between two shifts (hysteresis).
+        min_gear_time_s: "s" = 0.8, [0.0, 100.0];
+        /// Gearbox efficiency.
+        efficiency: "-" = 0.97, [0.1, 1.0];
     }
     /// Road: friction scaling, grade, geometry of split/transition surfaces, height profile.
     road: Road {
@@ -220,6 +321,16 @@ params! {
         yaw_kp: "s" = 0.05, [0.0, 100.0];
         /// Integral gain of the steady-turn yaw-rate controller (rad of steer per rad of accumulated error).
         yaw_ki: "-" = 0.4, [0.0, 1000.0];
+        /// Drive-cycle driver: proportional gain on the speed error (demanded acceleration per m/s of error).
+        cycle_kp: "1/s" = 1.2, [0.0, 1000.0];
+        /// Drive-cycle driver: integral gain (demanded acceleration per m of accumulated error).
+        cycle_ki: "1/s²" = 0.3, [0.0, 1000.0];
+        /// Drive-cycle driver: derivative gain (demanded acceleration per m/s² of error rate).
+        cycle_kd: "-" = 0.0, [0.0, 100.0];
+        /// Drive-cycle driver: weight of the cycle's own acceleration in the demand (feed-forward, 1 = full).
+        cycle_feedforward: "-" = 1.0, [0.0, 2.0];
+        /// Number of back-to-back passes of the drive cycle (integer); the run lasts that many cycle lengths.
+        cycle_repeats: "-" = 1.0, [1.0, 100.0];
     }
     /// Differential parameters at each place (used by the kind the layout selects there).
     diff: Diff {

@@ -29,6 +29,12 @@ pub static PRESETS: &[Preset] = &[
             "the 4WD vehicle of seed 002 Table 3: 1450 kg, a 1.5 m, b 1.7 m, h 0.45 m, 160 kW",
         text: include_str!("../presets/seed002.toml"),
     },
+    Preset {
+        name: "seed002_engine",
+        description:
+            "the seed 002 vehicle with its 160 kW generic engine, launch clutch and five-speed gearbox (powertrain = combustion)",
+        text: include_str!("../presets/seed002_engine.toml"),
+    },
 ];
 
 /// The names of the built-in vehicles.

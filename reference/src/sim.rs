@@ -15,15 +15,19 @@
 //!    path (UAB (37)–(39)); quarter-car update;
 //! 9. metrics.
 
-use crate::config::{Config, Vertical};
+use crate::config::{Config, ManeuverKind, Powertrain, Vertical};
 use crate::driveline::{
-    coupling_bounds, finish_driveline, motor_torque, open_sensitivity, prepare_driveline,
-    shaft_sensitivity, shift_shaft, solve_open, DrivelineModel, CENTER, COUPLING_ACTIVE, FRONT,
-    REAR,
+    coupling_bounds, finish_driveline, motor_envelope, motor_torque, open_sensitivity,
+    prepare_driveline, shaft_sensitivity, shift_shaft, solve_open, DrivelineModel, CENTER,
+    COUPLING_ACTIVE, FRONT, REAR,
 };
 use crate::driver::{driver, DriverModel, DriverState};
 use crate::metrics::{Metric, N_METRICS};
 use crate::params::{ParamError, Params};
+use crate::powertrain::{
+    battery_step, charge_limit, discharge_limit, engine_max_torque, fuel_rate, gear_ratio,
+    genset_step, motor_electric_power, shift, PowertrainModel, PowertrainOut, PowertrainState,
+};
 use crate::real::Real;
 use crate::road::RoadModel;
 use crate::tire::{combine, long_force, tire_forces, TireIn, TireOut};
@@ -87,20 +91,31 @@ pub struct Model<T> {
     pub duration: T,
     pub spin_out_sideslip: T,
     pub grip_threshold: T,
+    /// Battery, motor map, brakes, engine and gearbox.
+    pub pt: PowertrainModel<T>,
+    /// Σ c_i: total wheel torque per unit shaft torque.
+    pub sum_c: T,
+    /// Speed below which a friction brake's torque is regularised (rad/s).
+    pub brake_floor: T,
+    /// Whether the maneuver follows a drive cycle.
+    pub drive_cycle: bool,
 }
 
 impl<T: Real> Model<T> {
     /// Validate the parameters and derive the model.
     pub fn new(p: &Params, cfg: &Config) -> Result<Self, ParamError> {
         p.validate()?;
+        let pt = PowertrainModel::<T>::new(p, cfg.powertrain)?;
         let v = &p.vehicle;
+        // Total mass: the vehicle plus the traction battery pack.
+        let mass = v.mass_kg + pt.pack_mass.to_f64();
         let l = v.cg_to_front_m + v.cg_to_rear_m;
         let hf = 0.5 * v.track_front_m;
         let hr = 0.5 * v.track_rear_m;
         let g = G_MPS2;
         let fz_axle = [
-            v.mass_kg * g * v.cg_to_rear_m / l,
-            v.mass_kg * g * v.cg_to_front_m / l,
+            mass * g * v.cg_to_rear_m / l,
+            mass * g * v.cg_to_front_m / l,
         ];
         let fz_static = [
             fz_axle[0] / 2.0,
@@ -112,9 +127,22 @@ impl<T: Real> Model<T> {
         let m_sprung = fz_static.map(|f| (f / g - s.unsprung_mass_kg).max(0.1 * f / g));
         let m = &p.maneuver;
         let t = |x: f64| T::from_f64(x);
-        let n_steps = (m.duration_s / p.sim.dt_s).round() as u64;
+        let drive_cycle = cfg.maneuver == ManeuverKind::DriveCycle;
+        let duration_s = if drive_cycle {
+            let c = cfg.cycle.ok_or_else(|| ParamError {
+                path: "maneuver.cycle".into(),
+                value: f64::NAN,
+                expected: "a drive cycle (`udds`, `hwfet`, `us06` or a CSV file) for maneuver `drive_cycle`".into(),
+            })?;
+            c.duration_s() * m.cycle_repeats.round()
+        } else {
+            m.duration_s
+        };
+        let n_steps = (duration_s / p.sim.dt_s).round() as u64;
+        let dline = DrivelineModel::<T>::new(p, &cfg.layout);
+        let sum_c = dline.c.iter().fold(0.0, |a, c| a + c.to_f64());
         Ok(Model {
-            mass: t(v.mass_kg),
+            mass: t(mass),
             yaw_inertia: t(v.yaw_inertia_kgm2),
             a: t(v.cg_to_front_m),
             b: t(v.cg_to_rear_m),
@@ -150,7 +178,7 @@ impl<T: Real> Model<T> {
             c_s: t(s.damper_nspm),
             k_t: t(s.tire_stiffness_npm),
             c_t: t(s.tire_damping_nspm),
-            driveline: DrivelineModel::new(p, &cfg.layout),
+            driveline: dline,
             road: RoadModel::new(&cfg.road, p),
             driver: DriverModel {
                 kind: cfg.maneuver,
@@ -169,6 +197,16 @@ impl<T: Real> Model<T> {
                 yaw_kp: t(m.yaw_kp),
                 yaw_ki: t(m.yaw_ki),
                 wheelbase: t(l),
+                cycle: if drive_cycle { cfg.cycle } else { None },
+                cycle_kp: t(m.cycle_kp),
+                cycle_ki: t(m.cycle_ki),
+                cycle_kd: t(m.cycle_kd),
+                cycle_ff: t(m.cycle_feedforward),
+                mass: t(mass),
+                drag_k: t(0.5 * v.air_density_kgpm3 * v.drag_coefficient * v.frontal_area_m2),
+                roll_force: t(v.rolling_resistance * mass * g * p.road.grade_rad.cos()),
+                grade_force: t(mass * g * p.road.grade_rad.sin()),
+                v_roll_floor: t(p.sim.rolling_speed_floor_mps),
             },
             dt: t(p.sim.dt_s),
             n_steps,
@@ -182,6 +220,10 @@ impl<T: Real> Model<T> {
             duration: t(n_steps as f64 * p.sim.dt_s),
             spin_out_sideslip: t(p.metrics.spin_out_sideslip_rad),
             grip_threshold: t(p.metrics.grip_threshold),
+            pt,
+            sum_c: t(sum_c),
+            brake_floor: t(p.sim.rolling_speed_floor_mps / p.tire.unloaded_radius_m),
+            drive_cycle,
         })
     }
 }
@@ -234,6 +276,8 @@ pub struct State<T> {
     pub diff_input: [T; 3],
     /// The same one step earlier (for the extrapolated prediction).
     pub diff_input_prev: [T; 3],
+    /// SOC, engine, gear.
+    pub pt: PowertrainState<T>,
 }
 
 impl<T: Real> State<T> {
@@ -274,7 +318,11 @@ impl<T: Real> State<T> {
             drv: DriverState {
                 speed_int: zero,
                 yaw_int: zero,
+                cycle_cursor: 0,
+                cycle_err_prev: zero,
+                saturated: false,
             },
+            pt: m.pt.initial_state(),
         }
     }
 }
@@ -309,6 +357,19 @@ pub struct StepOut<T> {
     pub ay: T,
     pub yaw_accel: T,
     pub lifted: bool,
+    /// Drive cycle: the schedule's speed (m/s).
+    pub v_ref: T,
+    /// Friction-brake torque demanded of all wheels together (N·m).
+    pub brake_torque: T,
+    /// Energy flows of the step (W): gear loss between prime mover and
+    /// driveline, tire slip (longitudinal and lateral), rolling resistance,
+    /// drag, grade.
+    pub p_gear_loss: T,
+    pub p_tire_slip: T,
+    pub p_rolling: T,
+    pub p_drag: T,
+    pub p_grade: T,
+    pub pt: PowertrainOut<T>,
 }
 
 /// Advance one step of `m.dt`.
@@ -443,7 +504,108 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     // Slip of wheel i at the end of the step for a wheel speed ω_i + Δω_i.
     let end_slip = move |i: usize, w: T| (w * radius[i] - v_long[i]) / den[i];
     let omega_m = m.driveline.motor_speed(&s.omega);
-    let (mut tm, mut shaft) = motor_torque(&m.driveline, d.command, omega_m);
+    let pt = &m.pt;
+    let combustion = pt.kind == Powertrain::Combustion;
+    // Combustion path: engine → launch clutch → gear i_g → the driveline's
+    // input shaft (ω_m). The clutch slips while i_g ω_m is below idle; the
+    // engine's inertia joins the driveline (J_e i_g²) once it is locked.
+    let ig = if combustion {
+        gear_ratio(pt, s.pt.gear)
+    } else {
+        one
+    };
+    let w_kin = ig * omega_m;
+    let clutch_locked = w_kin >= pt.e_idle;
+    let w_engine = w_kin.max(pt.e_idle);
+    // Drive cycle: the driver's force demand becomes an accelerator command
+    // (fraction of what the prime mover can give now) or a brake demand.
+    let mut command = d.command;
+    let mut brake_demand = zero;
+    if m.drive_cycle {
+        let wheel_torque = d.force_demand * m.r0;
+        let capacity = if combustion {
+            engine_max_torque(pt, w_engine) * ig * pt.gb_eff * m.driveline.eta * m.sum_c
+        } else {
+            motor_envelope(&m.driveline, omega_m) * m.driveline.eta * m.sum_c
+        };
+        if wheel_torque >= zero {
+            let raw = wheel_torque / capacity.max(T::from_f64(1e-6));
+            command = raw.min(one);
+            s.drv.saturated = raw > one && d.force_demand > zero;
+        } else {
+            brake_demand = (-wheel_torque).min(pt.brake_max);
+            s.drv.saturated = -wheel_torque > pt.brake_max;
+        }
+    }
+    let (mut tm, mut shaft) = if combustion {
+        let throttle = command.clamp(zero, one);
+        // Closed throttle: engine braking through a locked clutch, nothing through a slipping one.
+        let te = T::select(
+            throttle > zero,
+            throttle * engine_max_torque(pt, w_engine),
+            T::select(clutch_locked, -pt.e_friction, zero),
+        );
+        let eff = pt.gb_eff * m.driveline.eta;
+        (te, T::select(te >= zero, te * ig * eff, te * ig / eff))
+    } else {
+        let (mut tm, _) = motor_torque(&m.driveline, command, omega_m);
+        // Regeneration first, up to the motor envelope and what the battery
+        // accepts, its share fading out linearly below the fade speed; the
+        // friction brakes take the rest.
+        if brake_demand > zero {
+            let fade = T::select(
+                pt.regen_fade > zero,
+                (s.vx.abs() / pt.regen_fade).min(one),
+                one,
+            );
+            let want = brake_demand * m.driveline.eta / m.sum_c;
+            tm = -(want * fade).min(motor_envelope(&m.driveline, omega_m)) * omega_m.sign();
+        }
+        if pt.has_battery {
+            tm = limit_by_battery(pt, &s.pt, tm, omega_m);
+        }
+        let motoring = tm * omega_m >= zero;
+        (
+            tm,
+            T::select(motoring, tm * m.driveline.eta, tm / m.driveline.eta),
+        )
+    };
+    // Friction brakes: what regeneration did not cover, shared by the wheels,
+    // with a regularised sign of the wheel speed (implicit below the floor).
+    let regen_wheel = T::select(shaft < zero, -shaft * m.sum_c, zero);
+    let brake_fric = (brake_demand - regen_wheel).max(zero);
+    o.brake_torque = brake_fric;
+    let brake_at = move |i: usize, w: T| -> (T, T) {
+        let b = brake_fric * pt.brake_share[i];
+        let x = w / m.brake_floor;
+        let k = T::select(x.abs() < one, b / m.brake_floor, zero);
+        (-b * x.clamp(-one, one), k)
+    };
+    let mut tau_b = [zero; 4];
+    let mut k_b = [zero; 4];
+    if brake_fric > zero {
+        for i in 0..4 {
+            (tau_b[i], k_b[i]) = brake_at(i, s.omega[i]);
+        }
+    }
+    // The driveline with the engine's inertia where the clutch is locked.
+    let dl_engine;
+    let dl: &DrivelineModel<T> = if combustion {
+        dl_engine = DrivelineModel {
+            jm: m.driveline.jm + T::select(clutch_locked, pt.e_inertia * ig * ig, zero),
+            ..m.driveline
+        };
+        &dl_engine
+    } else {
+        &m.driveline
+    };
+    let total = |tau: &[T; 4], k: &[T; 4], tb: &[T; 4], kb: &[T; 4]| -> ([T; 4], [T; 4]) {
+        (
+            core::array::from_fn(|i| tau[i] + tb[i]),
+            core::array::from_fn(|i| k[i] + kb[i]),
+        )
+    };
+    let (mut tau_s, mut damp_s) = total(&tau, &damping, &tau_b, &k_b);
     // The traction control starts from the torque it allowed last step, raised
     // at most at its recovery rate, so that each step's cut is a small correction.
     let tc_active = m.slip_limit > zero && shaft > zero;
@@ -456,7 +618,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     }
     // Active clutches: capacity follows K·|Δω| through the hydraulic lag.
     for k in 0..3 {
-        let c = &m.driveline.coupling[k];
+        let c = &dl.coupling[k];
         if c.kind == COUPLING_ACTIVE {
             let cmd = (c.active_gain * c.slip_speed(&s.omega).abs()).min(c.active_max);
             s.clutch_cap[k] += dt / (c.active_lag + dt) * (cmd - s.clutch_cap[k]);
@@ -468,7 +630,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     for k in 0..3 {
         predicted[k] += s.diff_input[k] - s.diff_input_prev[k];
     }
-    let mut bounds = coupling_bounds(&m.driveline, &s.omega, &predicted, &s.clutch_cap);
+    let mut bounds = coupling_bounds(dl, &s.omega, &predicted, &s.clutch_cap);
     let zero4 = [zero; 4];
     let guess = s.stick;
     // Layouts with coupling elements keep the prepared (factorised) system, so
@@ -476,31 +638,14 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     let coupled = m.driveline.has_couplings;
     let mut prep = if coupled {
         Some(prepare_driveline(
-            &m.driveline,
-            m.jw,
-            dt,
-            shaft,
-            &s.omega,
-            &tau,
-            &damping,
-            &zero4,
-            &bounds,
+            dl, m.jw, dt, shaft, &s.omega, &tau_s, &damp_s, &zero4, &bounds,
         ))
     } else {
         None
     };
     let mut sol = match &prep {
-        Some(p) => finish_driveline(&m.driveline, dt, &s.omega, p, &bounds, &guess),
-        None => solve_open(
-            &m.driveline,
-            m.jw,
-            dt,
-            shaft,
-            &s.omega,
-            &tau,
-            &damping,
-            &zero4,
-        ),
+        Some(p) => finish_driveline(dl, dt, &s.omega, p, &bounds, &guess),
+        None => solve_open(dl, m.jw, dt, shaft, &s.omega, &tau_s, &damp_s, &zero4),
     };
     // Traction control (ideal slip limiter): cut a positive shaft torque to what
     // keeps every wheel's end-of-step slip at or below the limit, using the
@@ -508,8 +653,8 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     let over = (0..4).any(|i| end_slip(i, s.omega[i] + sol.dw[i]) > m.slip_limit);
     if tc_active && over {
         let sens = match &prep {
-            Some(p) => shaft_sensitivity(&m.driveline, dt, p, &sol.stick),
-            None => open_sensitivity(&m.driveline, m.jw, dt, &damping),
+            Some(p) => shaft_sensitivity(dl, dt, p, &sol.stick),
+            None => open_sensitivity(dl, m.jw, dt, &damp_s),
         };
         let mut cut = zero;
         for i in 0..4 {
@@ -526,19 +671,10 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
             tm *= ratio;
             sol = match &mut prep {
                 Some(p) => {
-                    shift_shaft(&m.driveline, p, -cut);
-                    finish_driveline(&m.driveline, dt, &s.omega, p, &bounds, &guess)
+                    shift_shaft(dl, p, -cut);
+                    finish_driveline(dl, dt, &s.omega, p, &bounds, &guess)
                 }
-                None => solve_open(
-                    &m.driveline,
-                    m.jw,
-                    dt,
-                    shaft,
-                    &s.omega,
-                    &tau,
-                    &damping,
-                    &zero4,
-                ),
+                None => solve_open(dl, m.jw, dt, shaft, &s.omega, &tau_s, &damp_s, &zero4),
             };
         }
     }
@@ -569,30 +705,34 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
             tau[i] = -radius[i] * tf.fx;
             damping[i] = (radius[i] * radius[i] * tf.dfx_dkappa / den[i]).max(zero);
             o.tire[i] = tf;
+            if brake_fric > zero {
+                (tau_b[i], k_b[i]) = brake_at(i, s.omega[i] + sol.dw[i]);
+            }
         }
+        (tau_s, damp_s) = total(&tau, &damping, &tau_b, &k_b);
         if coupled {
             let p = prepare_driveline(
-                &m.driveline,
+                dl,
                 m.jw,
                 dt,
                 shaft,
                 &s.omega,
-                &tau,
-                &damping,
+                &tau_s,
+                &damp_s,
                 &last_eval_dw,
                 &bounds,
             );
-            sol = finish_driveline(&m.driveline, dt, &s.omega, &p, &bounds, &sol.stick);
+            sol = finish_driveline(dl, dt, &s.omega, &p, &bounds, &sol.stick);
             prep = Some(p);
         } else {
             sol = solve_open(
-                &m.driveline,
+                dl,
                 m.jw,
                 dt,
                 shaft,
                 &s.omega,
-                &tau,
-                &damping,
+                &tau_s,
+                &damp_s,
                 &last_eval_dw,
             );
         }
@@ -604,7 +744,17 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     if let (true, Some(p)) = (m.driveline.torque_dependent, &prep) {
         let mut inputs = predicted;
         for _ in 0..TORQUE_PASSES {
-            let next = diff_inputs(m, &sol.dw, &last_eval_dw, &o.tire, &damping, &radius, dt);
+            let next = diff_inputs(
+                m,
+                &sol.dw,
+                &last_eval_dw,
+                &o.tire,
+                &damping,
+                &radius,
+                &tau_b,
+                &k_b,
+                dt,
+            );
             let mut change = zero;
             let mut size = one;
             for k in 0..3 {
@@ -615,7 +765,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
                 break;
             }
             inputs = next;
-            let next_bounds = coupling_bounds(&m.driveline, &s.omega, &inputs, &s.clutch_cap);
+            let next_bounds = coupling_bounds(dl, &s.omega, &inputs, &s.clutch_cap);
             // Only a torque-dependent element at a bound, or one the new bounds
             // no longer contain, changes the solution.
             let mut needed = false;
@@ -630,7 +780,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
             if !needed {
                 break;
             }
-            sol = finish_driveline(&m.driveline, dt, &s.omega, p, &bounds, &sol.stick);
+            sol = finish_driveline(dl, dt, &s.omega, p, &bounds, &sol.stick);
         }
     }
     s.stick = sol.stick;
@@ -642,18 +792,29 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     let mut fx_body = zero;
     let mut fy_body = zero;
     let mut mz = zero;
+    let mut p_slip = zero;
+    let mut p_roll = zero;
+    let mut p_brake = zero;
     for i in 0..4 {
         // Tire force at the end of the step, linearised about the last
         // evaluation (at ω + Δω_prev): the wheel and the body feel the same
         // force, so momentum passes between them without loss.
         let step_from_eval = dw[i] - last_eval_dw[i];
         let fx = o.tire[i].fx + damping[i] * step_from_eval / radius[i];
+        let brake_end = tau_b[i] - k_b[i] * step_from_eval;
         // Delivered driveline torque recovered from the wheel's own equation:
-        // J_w Δω/dt = T_drive − r F_x(end of step).
-        o.drive_torque[i] = m.jw * dw[i] / dt + radius[i] * fx;
+        // J_w Δω/dt = T_drive − r F_x(end of step) + T_brake.
+        o.drive_torque[i] = m.jw * dw[i] / dt + radius[i] * fx - brake_end;
         o.kappa[i] = end_slip(i, s.omega[i] + dw[i]);
         s.omega[i] += dw[i];
         o.fx[i] = fx;
+        // Energy flows at the end-of-step wheel speed: slip power F_x(ωr − v)
+        // plus lateral sliding −F_y v_lat, rolling resistance, brakes.
+        let v_lat =
+            -(s.vx - s.yaw_rate * m.wy[i]) * sin_d[i] + (s.vy + s.yaw_rate * m.wx[i]) * cos_d[i];
+        p_slip += fx * (s.omega[i] * radius[i] - v_long[i]) - o.tire[i].fy * v_lat;
+        p_roll += rolling[i] * v_long[i];
+        p_brake -= brake_end * s.omega[i];
         let fxw = fx - rolling[i];
         let (sd, cd) = (sin_d[i], cos_d[i]);
         let fxb = fxw * cd - o.tire[i].fy * sd;
@@ -664,7 +825,50 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     }
     o.motor_torque = tm;
     o.shaft_torque = shaft;
-    o.motor_speed = omega_m;
+    o.motor_speed = T::select(combustion, w_engine, omega_m);
+    o.v_ref = d.v_ref;
+    o.p_gear_loss = (tm * ig - shaft) * omega_m;
+    o.p_tire_slip = p_slip;
+    o.p_rolling = p_roll;
+    o.p_drag = drag * s.vx;
+    o.p_grade = mg * m.sin_grade * s.vx;
+    // Powertrain energy (explicit, after the wheels fixed the torque).
+    let mut po = PowertrainOut {
+        p_brake,
+        engine_speed: w_engine,
+        gear: s.pt.gear,
+        ..PowertrainOut::default()
+    };
+    match pt.kind {
+        Powertrain::Ideal => {}
+        Powertrain::Electric | Powertrain::SeriesHybrid => {
+            let p_gen = if pt.kind == Powertrain::SeriesHybrid {
+                genset_step(pt, &mut s.pt, dt, &mut po)
+            } else {
+                zero
+            };
+            let p_motor = motor_electric_power(pt, tm, omega_m);
+            let p_term = p_motor + pt.aux - p_gen;
+            let (i_b, loss) = battery_step(pt, &mut s.pt, p_term, dt);
+            po.p_motor_elec = p_motor;
+            po.p_gen = p_gen;
+            po.p_battery = p_term;
+            po.i_battery = i_b;
+            po.p_battery_loss = loss;
+        }
+        Powertrain::Combustion => {
+            // The engine runs all the time: fuelled while it delivers torque or
+            // idles behind a slipping clutch; fuel cut while engine braking.
+            let fuelled = tm > zero || !clutch_locked;
+            po.engine_on = fuelled;
+            po.fuel_rate = T::select(fuelled, fuel_rate(pt, tm.max(zero), w_engine), zero);
+            po.p_clutch_loss = T::select(clutch_locked, zero, tm.max(zero) * (w_engine - w_kin));
+            po.engine_speed = w_engine;
+            let w_next = ig * m.driveline.motor_speed(&s.omega);
+            shift(pt, &mut s.pt, w_next, command, dt);
+        }
+    }
+    o.pt = po;
     // Input torques of the differentials, for next step's capacities.
     let td = &o.drive_torque;
     let front_in = td[0] + td[1];
@@ -719,6 +923,32 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     s.k += 1;
 }
 
+/// Motor torque within the battery's power limits at this SOC: the motor's
+/// electrical power plus the accessories, less the generator, must stay within
+/// the discharge and charge limits (the efficiency is taken at the requested
+/// torque). N·m.
+#[inline(always)]
+fn limit_by_battery<T: Real>(
+    pt: &PowertrainModel<T>,
+    s: &PowertrainState<T>,
+    tm: T,
+    omega_m: T,
+) -> T {
+    let zero = T::zero();
+    let p_motor = motor_electric_power(pt, tm, omega_m);
+    let w = omega_m.abs().max(T::from_f64(1e-3));
+    let eta = crate::powertrain::motor_efficiency(pt, tm, omega_m);
+    let max_in = (discharge_limit(pt, s.soc) - pt.aux + s.p_gen).max(zero);
+    let max_out = (charge_limit(pt, s.soc) + pt.aux - s.p_gen).max(zero);
+    if p_motor > max_in {
+        tm.sign() * max_in * eta / w
+    } else if -p_motor > max_out {
+        tm.sign() * max_out / (eta * w)
+    } else {
+        tm
+    }
+}
+
 /// Fixed-point passes of the torque-dependent coupling capacities per step.
 const TORQUE_PASSES: usize = 6;
 
@@ -732,12 +962,15 @@ fn diff_inputs<T: Real>(
     tire: &[TireOut<T>; 4],
     damping: &[T; 4],
     radius: &[T; 4],
+    tau_b: &[T; 4],
+    k_b: &[T; 4],
     dt: T,
 ) -> [T; 3] {
     let mut td = [T::zero(); 4];
     for i in 0..4 {
         let fx = tire[i].fx + damping[i] * (dw[i] - eval_dw[i]) / radius[i];
-        td[i] = m.jw * dw[i] / dt + radius[i] * fx;
+        let brake = tau_b[i] - k_b[i] * (dw[i] - eval_dw[i]);
+        td[i] = m.jw * dw[i] / dt + radius[i] * fx - brake;
     }
     let front = td[0] + td[1];
     let rear = td[2] + td[3];
@@ -922,12 +1155,18 @@ struct Accumulator {
     /// tan of the spin-out threshold (∞ when the threshold is at or past 90°).
     tan_spin: f64,
     peak_dev2: f64,
+    /// ∫ (v_ref − v_x)² dt (m²/s).
+    speed_err2: f64,
 }
+
+/// J → kWh.
+const KWH: f64 = 1.0 / 3.6e6;
 
 impl Accumulator {
     fn new<T: Real>(m: &Model<T>) -> Self {
         let mut a = [0.0; N_METRICS];
         a[Metric::TimeToSpeed as usize] = f64::NAN;
+        a[Metric::MinSoc as usize] = m.pt.soc0.to_f64();
         let thr = m.spin_out_sideslip.to_f64();
         Accumulator {
             m: a,
@@ -939,6 +1178,7 @@ impl Accumulator {
                 f64::INFINITY
             },
             peak_dev2: 0.0,
+            speed_err2: 0.0,
         }
     }
 
@@ -1008,6 +1248,35 @@ impl Accumulator {
         }
         self.m[Metric::CouplingDissipation as usize] += diss * dt;
         self.peak(Metric::PeakMotorPower, p_motor);
+        // Energy (kWh).
+        let e = dt * KWH;
+        let f = |x: T| x.to_f64();
+        let po = &o.pt;
+        let mut add = |k: Metric, p: f64| self.m[k as usize] += p * e;
+        add(Metric::BrakeEnergy, f(po.p_brake));
+        add(Metric::GearLoss, f(o.p_gear_loss));
+        add(Metric::TireSlipEnergy, f(o.p_tire_slip));
+        add(Metric::RollingEnergy, f(o.p_rolling));
+        add(Metric::DragEnergy, f(o.p_drag));
+        add(Metric::GradeEnergy, f(o.p_grade));
+        add(Metric::BatteryEnergy, f(po.p_battery));
+        add(Metric::BatteryLoss, f(po.p_battery_loss));
+        add(Metric::RegenEnergy, (-f(po.p_motor_elec)).max(0.0));
+        add(Metric::MotorLoss, f(po.p_motor_elec) - p_motor);
+        add(Metric::GeneratorEnergy, f(po.p_gen));
+        self.m[Metric::FuelUsed as usize] += f(po.fuel_rate) * dt;
+        if po.engine_on {
+            self.m[Metric::EngineOnTime as usize] += dt;
+        }
+        if po.engine_start {
+            self.m[Metric::EngineStarts as usize] += 1.0;
+        }
+        let soc = s.pt.soc.to_f64();
+        if soc < self.m[Metric::MinSoc as usize] {
+            self.m[Metric::MinSoc as usize] = soc;
+        }
+        let ev = f(o.v_ref) - vx;
+        self.speed_err2 += ev * ev * dt;
     }
 
     fn finish<T: Real>(mut self, m: &Model<T>, s: &State<T>, o: &StepOut<T>) -> [f64; N_METRICS] {
@@ -1030,6 +1299,54 @@ impl Accumulator {
         set(Metric::FinalYawRate, s.yaw_rate.to_f64());
         set(Metric::FinalSteer, o.steer.to_f64());
         set(Metric::FinalLatAccel, o.ay.to_f64());
+        let km = self.m[Metric::Distance as usize] / 1000.0;
+        let per_100km = |x: f64| if km > 0.0 { 100.0 * x / km } else { f64::NAN };
+        let battery = m.pt.has_battery;
+        let engine = matches!(m.pt.kind, Powertrain::SeriesHybrid | Powertrain::Combustion);
+        let soc = s.pt.soc.to_f64();
+        let e_batt = self.m[Metric::BatteryEnergy as usize];
+        let fuel_l = self.m[Metric::FuelUsed as usize] / m.pt.fuel_density.to_f64();
+        let rms = (self.speed_err2 / m.duration.to_f64()).sqrt() * 3.6;
+        let mut set = |k: Metric, v: f64| self.m[k as usize] = v;
+        set(Metric::FinalSoc, soc);
+        set(Metric::ElectricConsumption, per_100km(e_batt));
+        set(Metric::FuelConsumption, per_100km(fuel_l));
+        set(Metric::RmsSpeedError, rms);
+        let nan = |acc: &mut Self, ks: &[Metric]| {
+            for k in ks {
+                acc.m[*k as usize] = f64::NAN;
+            }
+        };
+        if !battery {
+            nan(
+                &mut self,
+                &[
+                    Metric::BatteryEnergy,
+                    Metric::BatteryLoss,
+                    Metric::FinalSoc,
+                    Metric::MinSoc,
+                    Metric::RegenEnergy,
+                    Metric::MotorLoss,
+                    Metric::ElectricConsumption,
+                ],
+            );
+        }
+        if m.pt.kind != Powertrain::SeriesHybrid {
+            nan(&mut self, &[Metric::GeneratorEnergy, Metric::EngineStarts]);
+        }
+        if !engine {
+            nan(
+                &mut self,
+                &[
+                    Metric::FuelUsed,
+                    Metric::FuelConsumption,
+                    Metric::EngineOnTime,
+                ],
+            );
+        }
+        if !m.drive_cycle {
+            nan(&mut self, &[Metric::RmsSpeedError]);
+        }
         self.m
     }
 }

@@ -1,0 +1,607 @@
+//! Powertrain and energy (MODEL.md item 7): motor efficiency map, battery,
+//! friction brakes with regeneration, series-hybrid engine-generator under
+//! thermostat control, and seed 002's combustion engine with a gearbox.
+//!
+//! Kernel name: `powertrain`. Everything here is explicit, per step, after the
+//! wheel-spin update has fixed the motor torque: the energy states (SOC,
+//! engine speed) are slow next to the wheel dynamics that set the step.
+//! Equations, units and sources: docs/model.md §7.
+
+use crate::config::Powertrain;
+use crate::params::{ParamError, Params};
+use crate::real::Real;
+
+/// Torque fractions |T|/T_peak of the motor map's rows.
+pub const MOTOR_MAP_TORQUE: [f64; 6] = [0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
+/// Speed fractions |ω|/ω_max of the motor map's columns.
+pub const MOTOR_MAP_SPEED: [f64; 7] = [0.02, 0.1, 0.25, 0.4, 0.6, 0.8, 1.0];
+/// Motor (with inverter) efficiency relative to `motor.peak_efficiency`, a
+/// generic permanent-magnet machine shape: copper losses dominate at high
+/// torque and low speed, iron and friction losses at low torque and high speed.
+pub const MOTOR_MAP: [[f64; 7]; 6] = [
+    [0.60, 0.82, 0.90, 0.92, 0.92, 0.91, 0.89],
+    [0.65, 0.88, 0.95, 0.96, 0.96, 0.95, 0.94],
+    [0.68, 0.91, 0.98, 0.99, 0.99, 0.98, 0.97],
+    [0.64, 0.90, 0.98, 1.00, 1.00, 0.99, 0.98],
+    [0.58, 0.87, 0.96, 0.98, 0.98, 0.97, 0.96],
+    [0.52, 0.84, 0.94, 0.96, 0.96, 0.95, 0.94],
+];
+
+/// SOC points of the open-circuit-voltage curve.
+pub const OCV_SOC: [f64; 11] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+/// Open-circuit voltage relative to the nominal voltage: a Li-ion NMC cell
+/// (3.00, 3.45, 3.55, 3.62, 3.67, 3.72, 3.78, 3.85, 3.93, 4.03, 4.18 V over 3.7 V).
+pub const OCV_CURVE: [f64; 11] = [
+    0.811, 0.932, 0.959, 0.978, 0.992, 1.005, 1.022, 1.041, 1.062, 1.089, 1.130,
+];
+
+/// Torque fractions T/T_max(Ω) of the BSFC map's rows.
+pub const BSFC_TORQUE: [f64; 6] = [0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
+/// Speed fractions Ω/Ω_p of the BSFC map's columns.
+pub const BSFC_SPEED: [f64; 7] = [0.15, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3];
+/// Brake-specific fuel consumption relative to `engine.min_bsfc_gpkwh`: a
+/// generic spark-ignition shape (best island at half to full load, 50 % of Ω_p).
+pub const BSFC_MAP: [[f64; 7]; 6] = [
+    [2.90, 2.60, 2.45, 2.50, 2.65, 2.85, 3.10],
+    [2.10, 1.85, 1.75, 1.80, 1.90, 2.05, 2.25],
+    [1.45, 1.30, 1.25, 1.28, 1.33, 1.42, 1.55],
+    [1.25, 1.10, 1.04, 1.06, 1.12, 1.20, 1.30],
+    [1.20, 1.05, 1.00, 1.02, 1.08, 1.15, 1.25],
+    [1.25, 1.10, 1.03, 1.05, 1.10, 1.18, 1.30],
+];
+
+/// Below this SOC the discharge limit tapers to zero (and above 1 − this the charge limit).
+pub const SOC_TAPER: f64 = 0.05;
+
+/// Powertrain data in the model's number type.
+#[derive(Clone, Copy, Debug)]
+pub struct PowertrainModel<T> {
+    pub kind: Powertrain,
+    pub has_battery: bool,
+    pub motor_eff: [[T; 7]; 6],
+    pub motor_peak_torque: T,
+    pub motor_max_speed: T,
+    /// Battery capacity in A·s.
+    pub capacity_as: T,
+    pub v_nom: T,
+    pub r_int: T,
+    pub p_discharge: T,
+    pub p_charge: T,
+    pub eta_coulomb: T,
+    pub soc0: T,
+    pub aux: T,
+    pub soc_min: T,
+    pub soc_max: T,
+    /// Pack mass added to the vehicle (kg).
+    pub pack_mass: T,
+    pub brake_max: T,
+    /// Friction-brake share of each wheel (sums to 1).
+    pub brake_share: [T; 4],
+    pub regen_fade: T,
+    pub e_pmax: T,
+    pub e_wp: T,
+    pub e_wmax: T,
+    pub e_stall: T,
+    pub e_idle: T,
+    pub e_inertia: T,
+    pub e_friction: T,
+    /// Lowest BSFC in kg/J, and the relative BSFC map.
+    pub bsfc_min: T,
+    pub bsfc: [[T; 7]; 6],
+    /// Idle fuel flow (kg/s).
+    pub idle_fuel: T,
+    pub fuel_density: T,
+    pub g_power: T,
+    pub g_speed: T,
+    pub g_eff: T,
+    pub g_crank: T,
+    pub g_kp: T,
+    pub g_ki: T,
+    pub gears: [T; 6],
+    pub n_gears: u32,
+    pub upshift: T,
+    pub light_upshift: T,
+    pub downshift: T,
+    pub min_gear_time: T,
+    pub gb_eff: T,
+}
+
+/// Energy states carried between steps.
+#[derive(Clone, Copy, Debug)]
+pub struct PowertrainState<T> {
+    pub soc: T,
+    /// Engine speed (rad/s): the genset's, or the combustion engine's.
+    pub engine_speed: T,
+    /// Thermostat state E (series hybrid) / engine fuelled.
+    pub engine_on: bool,
+    /// Integral of the genset's engine-speed error (rad).
+    pub speed_int: T,
+    /// Generator electrical power of the last step (W, + charging).
+    pub p_gen: T,
+    /// Engaged gear, 1-based (combustion).
+    pub gear: u32,
+    /// Time since the last shift (s).
+    pub gear_time: T,
+}
+
+/// What the powertrain did in one step (for metrics and traces).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PowertrainOut<T> {
+    /// Motor electrical input power (W; negative when regenerating).
+    pub p_motor_elec: T,
+    /// Battery terminal power (W, + discharge).
+    pub p_battery: T,
+    /// Battery current (A, + discharge) and its I²R loss (W).
+    pub i_battery: T,
+    pub p_battery_loss: T,
+    /// Generator electrical output (W, + charging; negative while cranking).
+    pub p_gen: T,
+    /// Friction-brake dissipation (W).
+    pub p_brake: T,
+    /// Fuel mass flow (kg/s).
+    pub fuel_rate: T,
+    /// Engine speed (rad/s) and engaged gear (combustion).
+    pub engine_speed: T,
+    pub gear: u32,
+    /// Whether the engine is fuelled this step, and whether it was started this step.
+    pub engine_on: bool,
+    pub engine_start: bool,
+    /// Gear and clutch losses of the combustion path (W).
+    pub p_clutch_loss: T,
+}
+
+fn err(path: &str, value: f64, expected: String) -> ParamError {
+    ParamError {
+        path: path.into(),
+        value,
+        expected,
+    }
+}
+
+impl<T: Real> PowertrainModel<T> {
+    /// Derive the powertrain; checks the relations between parameters that the
+    /// chosen powertrain uses.
+    pub fn new(p: &Params, kind: Powertrain) -> Result<Self, ParamError> {
+        let t = |x: f64| T::from_f64(x);
+        let b = &p.battery;
+        let e = &p.engine;
+        let gb = &p.gearbox;
+        let gs = &p.genset;
+        if kind == Powertrain::SeriesHybrid && b.soc_min >= b.soc_max {
+            return Err(err(
+                "battery.soc_min",
+                b.soc_min,
+                format!("below battery.soc_max = {}", b.soc_max),
+            ));
+        }
+        if matches!(kind, Powertrain::SeriesHybrid | Powertrain::Combustion) {
+            if !(e.stall_speed_radps < e.idle_speed_radps && e.idle_speed_radps < e.max_speed_radps)
+            {
+                return Err(err(
+                    "engine.idle_speed_radps",
+                    e.idle_speed_radps,
+                    format!(
+                        "between engine.stall_speed_radps = {} and engine.max_speed_radps = {}",
+                        e.stall_speed_radps, e.max_speed_radps
+                    ),
+                ));
+            }
+            if e.speed_at_max_power_radps > e.max_speed_radps {
+                return Err(err(
+                    "engine.speed_at_max_power_radps",
+                    e.speed_at_max_power_radps,
+                    format!("at most engine.max_speed_radps = {}", e.max_speed_radps),
+                ));
+            }
+        }
+        if kind == Powertrain::SeriesHybrid
+            && !(gs.speed_radps > e.idle_speed_radps && gs.speed_radps <= e.max_speed_radps)
+        {
+            return Err(err(
+                "genset.speed_radps",
+                gs.speed_radps,
+                format!(
+                    "above engine.idle_speed_radps = {} and at most engine.max_speed_radps = {}",
+                    e.idle_speed_radps, e.max_speed_radps
+                ),
+            ));
+        }
+        let ratios = [
+            gb.gear_1, gb.gear_2, gb.gear_3, gb.gear_4, gb.gear_5, gb.gear_6,
+        ];
+        let n_gears = ratios.iter().take_while(|r| **r > 0.0).count();
+        if kind == Powertrain::Combustion {
+            if n_gears == 0 {
+                return Err(err("gearbox.gear_1", gb.gear_1, "a ratio above 0".into()));
+            }
+            for g in 1..6 {
+                let path = [
+                    "",
+                    "gearbox.gear_2",
+                    "gearbox.gear_3",
+                    "gearbox.gear_4",
+                    "gearbox.gear_5",
+                    "gearbox.gear_6",
+                ][g];
+                if g < n_gears && ratios[g] >= ratios[g - 1] {
+                    return Err(err(
+                        path,
+                        ratios[g],
+                        format!("below the previous gear's ratio {}", ratios[g - 1]),
+                    ));
+                }
+                if g >= n_gears && ratios[g] != 0.0 {
+                    return Err(err(
+                        path,
+                        ratios[g],
+                        "0, since a lower gear is unused (0)".into(),
+                    ));
+                }
+                let lowest_up = gb.upshift_speed_radps.min(gb.light_upshift_speed_radps);
+                if g < n_gears && lowest_up * ratios[g] / ratios[g - 1] <= gb.downshift_speed_radps
+                {
+                    return Err(err(
+                        "gearbox.downshift_speed_radps",
+                        gb.downshift_speed_radps,
+                        format!(
+                            "below the engine speed after a light-throttle upshift into gear {} ({:.1} rad/s), else the box hunts",
+                            g + 1,
+                            lowest_up * ratios[g] / ratios[g - 1]
+                        ),
+                    ));
+                }
+            }
+        }
+        let has_battery = kind.has_battery();
+        let pack_mass = if has_battery {
+            b.capacity_ah * b.nominal_voltage_v / b.specific_energy_whpkg
+        } else {
+            0.0
+        };
+        let fs = p.brake.front_share;
+        Ok(PowertrainModel {
+            kind,
+            has_battery,
+            motor_eff: MOTOR_MAP.map(|r| r.map(|x| t(x * p.motor.peak_efficiency))),
+            motor_peak_torque: t(p.motor.peak_torque_nm),
+            motor_max_speed: t(p.motor.max_speed_radps),
+            capacity_as: t(b.capacity_ah * 3600.0),
+            v_nom: t(b.nominal_voltage_v),
+            r_int: t(b.internal_resistance_ohm),
+            p_discharge: t(b.max_discharge_power_w),
+            p_charge: t(b.max_charge_power_w),
+            eta_coulomb: t(b.coulombic_efficiency),
+            soc0: t(b.initial_soc),
+            aux: t(if has_battery { b.aux_power_w } else { 0.0 }),
+            soc_min: t(b.soc_min),
+            soc_max: t(b.soc_max),
+            pack_mass: t(pack_mass),
+            brake_max: t(p.brake.max_torque_nm),
+            brake_share: [fs / 2.0, fs / 2.0, (1.0 - fs) / 2.0, (1.0 - fs) / 2.0].map(t),
+            regen_fade: t(p.brake.regen_fade_speed_mps),
+            e_pmax: t(e.max_power_w),
+            e_wp: t(e.speed_at_max_power_radps),
+            e_wmax: t(e.max_speed_radps),
+            e_stall: t(e.stall_speed_radps),
+            e_idle: t(e.idle_speed_radps),
+            e_inertia: t(e.inertia_kgm2),
+            e_friction: t(e.friction_torque_nm),
+            bsfc_min: t(e.min_bsfc_gpkwh / 3.6e9),
+            bsfc: BSFC_MAP.map(|r| r.map(t)),
+            idle_fuel: t(e.idle_fuel_gps / 1000.0),
+            fuel_density: t(e.fuel_density_kgpl),
+            g_power: t(gs.power_w),
+            g_speed: t(gs.speed_radps),
+            g_eff: t(gs.efficiency),
+            g_crank: t(gs.crank_torque_nm),
+            g_kp: t(gs.speed_kp),
+            g_ki: t(gs.speed_ki),
+            gears: ratios.map(t),
+            n_gears: n_gears as u32,
+            upshift: t(gb.upshift_speed_radps),
+            light_upshift: t(gb.light_upshift_speed_radps),
+            downshift: t(gb.downshift_speed_radps),
+            min_gear_time: t(gb.min_gear_time_s),
+            gb_eff: t(gb.efficiency),
+        })
+    }
+
+    /// Initial energy states.
+    pub fn initial_state(&self) -> PowertrainState<T> {
+        PowertrainState {
+            soc: self.soc0,
+            engine_speed: T::zero(),
+            engine_on: false,
+            speed_int: T::zero(),
+            p_gen: T::zero(),
+            gear: 1,
+            gear_time: T::zero(),
+        }
+    }
+}
+
+/// Index i and weight w of x on a grid (clamped at both ends).
+#[inline(always)]
+fn locate<T: Real, const N: usize>(grid: &[f64; N], x: T) -> (usize, T) {
+    let mut i = 0;
+    while i + 2 < N && x > T::from_f64(grid[i + 1]) {
+        i += 1;
+    }
+    let (g0, g1) = (T::from_f64(grid[i]), T::from_f64(grid[i + 1]));
+    (i, ((x - g0) / (g1 - g0)).clamp(T::zero(), T::one()))
+}
+
+/// Bilinear interpolation in a table over (row grid, column grid), clamped.
+#[inline(always)]
+fn bilinear<T: Real, const R: usize, const C: usize>(
+    rows: &[f64; R],
+    cols: &[f64; C],
+    table: &[[T; C]; R],
+    x: T,
+    y: T,
+) -> T {
+    let (i, wx) = locate(rows, x);
+    let (j, wy) = locate(cols, y);
+    let one = T::one();
+    let a = table[i][j] * (one - wy) + table[i][j + 1] * wy;
+    let b = table[i + 1][j] * (one - wy) + table[i + 1][j + 1] * wy;
+    a * (one - wx) + b * wx
+}
+
+/// Motor efficiency η_m(T, ω) from the map (bilinear, clamped at its edges).
+#[inline(always)]
+pub fn motor_efficiency<T: Real>(pm: &PowertrainModel<T>, torque: T, speed: T) -> T {
+    bilinear(
+        &MOTOR_MAP_TORQUE,
+        &MOTOR_MAP_SPEED,
+        &pm.motor_eff,
+        torque.abs() / pm.motor_peak_torque.max(T::from_f64(1e-9)),
+        speed.abs() / pm.motor_max_speed,
+    )
+}
+
+/// Motor electrical input power (UAB (46)): P_out/η motoring, P_out·η generating (W).
+#[inline(always)]
+pub fn motor_electric_power<T: Real>(pm: &PowertrainModel<T>, torque: T, speed: T) -> T {
+    let p_out = torque * speed;
+    let eta = motor_efficiency(pm, torque, speed);
+    T::select(p_out >= T::zero(), p_out / eta, p_out * eta)
+}
+
+/// Open-circuit voltage V_oc(SOC) (V), linear between the table's points.
+#[inline(always)]
+pub fn open_circuit_voltage<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
+    let (i, w) = locate(&OCV_SOC, soc);
+    let v = T::from_f64(OCV_CURVE[i]) * (T::one() - w) + T::from_f64(OCV_CURVE[i + 1]) * w;
+    v * pm.v_nom
+}
+
+/// Largest terminal power the battery may deliver at this SOC (W): the rated
+/// limit, the matched-load limit V_oc²/4R, tapering to zero over the last 5 % of SOC.
+#[inline(always)]
+pub fn discharge_limit<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
+    let voc = open_circuit_voltage(pm, soc);
+    let matched = voc * voc / (T::from_f64(4.0) * pm.r_int.max(T::from_f64(1e-9)));
+    let taper = (soc / T::from_f64(SOC_TAPER)).clamp(T::zero(), T::one());
+    pm.p_discharge.min(T::from_f64(0.95) * matched) * taper
+}
+
+/// Largest terminal power the battery may accept at this SOC (W), tapering to
+/// zero over the last 5 % below full.
+#[inline(always)]
+pub fn charge_limit<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
+    let taper = ((T::one() - soc) / T::from_f64(SOC_TAPER)).clamp(T::zero(), T::one());
+    pm.p_charge * taper
+}
+
+/// Battery current for a terminal power P (+ discharge): P = V_oc I − R I², the
+/// root that tends to P/V_oc as R → 0 (A). Beyond V_oc²/4R (never reached
+/// inside [`discharge_limit`]) it returns the matched-load current.
+#[inline(always)]
+pub fn battery_current<T: Real>(pm: &PowertrainModel<T>, voc: T, p: T) -> T {
+    let four = T::from_f64(4.0);
+    let disc = (voc * voc - four * pm.r_int * p).max(T::zero());
+    // 2P / (V + √disc) is the same root as (V − √disc)/2R without cancellation.
+    (p + p) / (voc + disc.sqrt())
+}
+
+/// Advance the SOC by one step of terminal power P (UAB (51), η_b on charging).
+/// Returns (current A, I²R loss W).
+#[inline(always)]
+pub fn battery_step<T: Real>(
+    pm: &PowertrainModel<T>,
+    s: &mut PowertrainState<T>,
+    p: T,
+    dt: T,
+) -> (T, T) {
+    let voc = open_circuit_voltage(pm, s.soc);
+    let i = battery_current(pm, voc, p);
+    let eta = T::select(i < T::zero(), pm.eta_coulomb, T::one());
+    s.soc -= eta * i * dt / pm.capacity_as;
+    (i, i * i * pm.r_int)
+}
+
+/// The generic engine's power curve g(x) = x + x² − x³ at x = Ω/Ω_p (seed 002),
+/// as the largest torque at speed Ω (N·m); zero below stall and above the
+/// largest speed.
+#[inline(always)]
+pub fn engine_max_torque<T: Real>(pm: &PowertrainModel<T>, w: T) -> T {
+    let x = w / pm.e_wp;
+    let torque = pm.e_pmax / pm.e_wp * (T::one() + x - x * x);
+    T::select(
+        w >= pm.e_stall && w <= pm.e_wmax,
+        torque.max(T::zero()),
+        T::zero(),
+    )
+}
+
+/// Fuel flow (kg/s) of a fuelled engine delivering torque T ≥ 0 at speed Ω:
+/// BSFC(T/T_max, Ω/Ω_p)·T·Ω plus the idle flow scaled with speed.
+#[inline(always)]
+pub fn fuel_rate<T: Real>(pm: &PowertrainModel<T>, torque: T, w: T) -> T {
+    let tmax = engine_max_torque(pm, w).max(T::from_f64(1e-6));
+    let tf = (torque / tmax).max(T::zero());
+    let rel = bilinear(&BSFC_TORQUE, &BSFC_SPEED, &pm.bsfc, tf, w / pm.e_wp);
+    rel * pm.bsfc_min * (torque * w).max(T::zero()) + pm.idle_fuel * w / pm.e_idle
+}
+
+/// Series hybrid: thermostat (UAB; on below SOC_min, off above SOC_max, hold
+/// between), engine rotational dynamics (UAB (47)) with a PI speed governor,
+/// generator load (UAB (48)–(50)). Explicit Euler over dt. Fills the genset
+/// part of `out` and returns the generator electrical power (W, + charging).
+#[inline(always)]
+pub fn genset_step<T: Real>(
+    pm: &PowertrainModel<T>,
+    s: &mut PowertrainState<T>,
+    dt: T,
+    out: &mut PowertrainOut<T>,
+) -> T {
+    let zero = T::zero();
+    let one = T::one();
+    let was_on = s.engine_on;
+    if s.soc < pm.soc_min {
+        s.engine_on = true;
+    } else if s.soc > pm.soc_max {
+        s.engine_on = false;
+    }
+    out.engine_start = s.engine_on && !was_on;
+    let w = s.engine_speed;
+    let mut t_engine = zero;
+    // Generator torque at the engine shaft (+ loads the engine).
+    let mut t_gen = zero;
+    let mut fuelled = false;
+    if s.engine_on {
+        if w < pm.e_idle {
+            // Cranking: the generator motors the engine up to idle, fuel off.
+            t_gen = -pm.g_crank;
+            s.speed_int = zero;
+        } else {
+            let err = pm.g_speed - w;
+            let tmax = engine_max_torque(pm, w);
+            let u = pm.g_kp * err + pm.g_ki * s.speed_int;
+            let saturated = (u >= one && err > zero) || (u <= zero && err < zero);
+            if !saturated {
+                s.speed_int += err * dt;
+            }
+            let throttle = u.clamp(zero, one);
+            t_engine = throttle * tmax;
+            fuelled = true;
+            // Load ramps in with speed above idle so the engine is not stalled.
+            let ramp = ((w - pm.e_idle) / (pm.g_speed - pm.e_idle)).clamp(zero, one);
+            t_gen = pm.g_power / (pm.g_eff * pm.g_speed) * ramp;
+        }
+    }
+    let friction = pm.e_friction * (w / T::from_f64(10.0)).clamp(zero, one);
+    let p_gen = T::select(t_gen >= zero, t_gen * w * pm.g_eff, t_gen * w / pm.g_eff);
+    s.engine_speed = (w + (t_engine - t_gen - friction) / pm.e_inertia * dt).max(zero);
+    out.fuel_rate = T::select(fuelled, fuel_rate(pm, t_engine, w), zero);
+    out.engine_on = fuelled;
+    out.engine_speed = w;
+    s.p_gen = p_gen;
+    p_gen
+}
+
+/// Combustion path: gearbox shift schedule on engine speed (the upshift speed
+/// rising linearly with throttle from the light-load to the full-load value),
+/// with a shortest time in gear. `w_engine` is the engine speed the engaged
+/// gear implies.
+#[inline(always)]
+pub fn shift<T: Real>(
+    pm: &PowertrainModel<T>,
+    s: &mut PowertrainState<T>,
+    w_engine: T,
+    throttle: T,
+    dt: T,
+) {
+    s.gear_time += dt;
+    if s.gear_time < pm.min_gear_time {
+        return;
+    }
+    let up =
+        pm.light_upshift + throttle.clamp(T::zero(), T::one()) * (pm.upshift - pm.light_upshift);
+    if w_engine > up && s.gear < pm.n_gears {
+        s.gear += 1;
+        s.gear_time = T::zero();
+    } else if w_engine < pm.downshift && s.gear > 1 {
+        s.gear -= 1;
+        s.gear_time = T::zero();
+    }
+}
+
+/// Ratio of the engaged gear.
+#[inline(always)]
+pub fn gear_ratio<T: Real>(pm: &PowertrainModel<T>, gear: u32) -> T {
+    let g = (gear.clamp(1, 6) - 1) as usize;
+    pm.gears[g]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets::preset;
+
+    fn model(kind: Powertrain) -> PowertrainModel<f64> {
+        PowertrainModel::new(&preset("suv").unwrap(), kind).unwrap()
+    }
+
+    #[test]
+    fn bilinear_hits_grid_points_and_interpolates() {
+        let pm = model(Powertrain::Electric);
+        let peak = preset("suv").unwrap().motor.peak_efficiency;
+        let t = pm.motor_peak_torque;
+        let w = pm.motor_max_speed;
+        assert!((motor_efficiency(&pm, 0.5 * t, 0.4 * w) - peak).abs() < 1e-12);
+        let mid = motor_efficiency(&pm, 0.625 * t, 0.5 * w);
+        let expect = peak * 0.25 * (1.00 + 1.00 + 0.98 + 0.98);
+        assert!((mid - expect).abs() < 1e-12, "{mid} {expect}");
+        // Clamped outside the grid.
+        assert_eq!(
+            motor_efficiency(&pm, 2.0 * t, 2.0 * w),
+            MOTOR_MAP[5][6] * peak
+        );
+    }
+
+    #[test]
+    fn battery_current_solves_the_power_equation() {
+        let pm = model(Powertrain::Electric);
+        for p in [-80e3, -1e3, 0.0, 5e3, 150e3] {
+            let voc = open_circuit_voltage(&pm, 0.5);
+            let i = battery_current(&pm, voc, p);
+            let back = voc * i - pm.r_int * i * i;
+            assert!((back - p).abs() < 1e-6 * p.abs().max(1.0), "{p}: {back}");
+        }
+    }
+
+    #[test]
+    fn soc_integral_counts_ampere_hours() {
+        let pm = model(Powertrain::Electric);
+        let mut s = pm.initial_state();
+        let voc = open_circuit_voltage(&pm, s.soc);
+        // Draw 10 A for one hour in 1 s steps (power re-derived from V_oc each step).
+        for _ in 0..3600 {
+            let v = open_circuit_voltage(&pm, s.soc);
+            let p = v * 10.0 - pm.r_int * 100.0;
+            battery_step(&pm, &mut s, p, 1.0);
+        }
+        let used_ah = (pm.soc0 - s.soc) * pm.capacity_as / 3600.0;
+        assert!((used_ah - 10.0).abs() < 1e-6, "{used_ah} (V_oc {voc})");
+    }
+
+    #[test]
+    fn engine_curve_peaks_at_rated_power() {
+        let pm = model(Powertrain::Combustion);
+        let p = |w: f64| engine_max_torque(&pm, w) * w;
+        assert!((p(pm.e_wp) - pm.e_pmax).abs() < 1e-6);
+        assert!(p(0.9 * pm.e_wp) < pm.e_pmax && p(1.1 * pm.e_wp) < pm.e_pmax);
+        assert_eq!(engine_max_torque(&pm, 0.5 * pm.e_stall), 0.0);
+    }
+
+    #[test]
+    fn gear_checks_name_the_key() {
+        let mut p = preset("suv").unwrap();
+        p.gearbox.gear_3 = 2.5;
+        let e = PowertrainModel::<f64>::new(&p, Powertrain::Combustion).unwrap_err();
+        assert_eq!(e.path, "gearbox.gear_3");
+        assert!(PowertrainModel::<f64>::new(&p, Powertrain::Electric).is_ok());
+    }
+}
