@@ -6,8 +6,15 @@
 // squared distance, converted at the end.
 //
 // Two changes for f32, both documented in docs/gpu.md: the integrals
-// (distance, motor work, coupling dissipation) carry a Kahan compensation term, and the time metrics
-// count steps (exact) and are multiplied by dt at the end.
+// (distance, motor work, coupling dissipation and the energies) carry a Kahan
+// compensation term, and the time metrics count steps (exact) and are
+// multiplied by dt at the end.
+//
+// Only the ideal powertrain and the maneuvers other than `drive_cycle` run on
+// the device (the host routes the others to the CPU reference). For them the
+// reference's brake energy is 0 (no brake demand) and the battery, generator,
+// engine, fuel and speed-tracking metrics are NaN; `metrics_finish` writes
+// those values instead of accumulating terms that are 0.
 
 // A compensated sum.
 struct Kahan {
@@ -96,6 +103,23 @@ fn metrics_update(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
     (*a).m[M_COUPLING_DISSIPATION_J] = kc.sum;
     (*a).dissipation_comp = kc.comp;
     peak(a, M_PEAK_MOTOR_POWER_W, p_motor);
+    // Energy (kWh): the step's energy flows times dt, as the reference's `add`.
+    let e = dt * KWH_PER_J;
+    let kg = kahan_add((*a).m[M_GEAR_LOSS_KWH], (*a).gear_loss_comp, (*o).p_gear_loss * e);
+    (*a).m[M_GEAR_LOSS_KWH] = kg.sum;
+    (*a).gear_loss_comp = kg.comp;
+    let ks = kahan_add((*a).m[M_TIRE_SLIP_ENERGY_KWH], (*a).tire_slip_comp, (*o).p_tire_slip * e);
+    (*a).m[M_TIRE_SLIP_ENERGY_KWH] = ks.sum;
+    (*a).tire_slip_comp = ks.comp;
+    let kr = kahan_add((*a).m[M_ROLLING_ENERGY_KWH], (*a).rolling_comp, (*o).p_rolling * e);
+    (*a).m[M_ROLLING_ENERGY_KWH] = kr.sum;
+    (*a).rolling_comp = kr.comp;
+    let ka = kahan_add((*a).m[M_DRAG_ENERGY_KWH], (*a).drag_comp, (*o).p_drag * e);
+    (*a).m[M_DRAG_ENERGY_KWH] = ka.sum;
+    (*a).drag_comp = ka.comp;
+    let kh = kahan_add((*a).m[M_GRADE_ENERGY_KWH], (*a).grade_comp, (*o).p_grade * e);
+    (*a).m[M_GRADE_ENERGY_KWH] = kh.sum;
+    (*a).grade_comp = kh.comp;
     (*a).last_steer = (*o).steer;
     (*a).last_ay = (*o).ay;
 }
@@ -124,5 +148,24 @@ fn metrics_finish(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
     r[M_FINAL_YAW_RATE_RADPS] = (*s).yaw_rate;
     r[M_FINAL_STEER_RAD] = (*a).last_steer;
     r[M_FINAL_LAT_ACCEL_MPS2] = (*a).last_ay;
+    // No brake demand without a drive cycle: the reference's ∫ P_brake dt is 0.
+    r[M_BRAKE_ENERGY_KWH] = 0.0;
+    // No battery (ideal powertrain).
+    r[M_BATTERY_ENERGY_KWH] = nan_f32();
+    r[M_BATTERY_LOSS_KWH] = nan_f32();
+    r[M_FINAL_SOC] = nan_f32();
+    r[M_MIN_SOC] = nan_f32();
+    r[M_REGEN_ENERGY_KWH] = nan_f32();
+    r[M_MOTOR_LOSS_KWH] = nan_f32();
+    r[M_ELECTRIC_KWH_PER_100KM] = nan_f32();
+    // Not a series hybrid.
+    r[M_GENERATOR_ENERGY_KWH] = nan_f32();
+    r[M_ENGINE_STARTS] = nan_f32();
+    // No engine.
+    r[M_FUEL_USED_KG] = nan_f32();
+    r[M_FUEL_L_PER_100KM] = nan_f32();
+    r[M_ENGINE_ON_TIME_S] = nan_f32();
+    // Not a drive cycle.
+    r[M_RMS_SPEED_ERROR_KMH] = nan_f32();
     return Outcome(STATUS_OK, (*s).k, r);
 }

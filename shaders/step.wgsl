@@ -31,7 +31,7 @@
 
 // Input torques of the three differentials (front, center, rear) implied by a
 // wheel update: each wheel's delivered torque J_w Δω/dt + r F_x(end of step)
-// (reference sim.rs `diff_inputs`).
+// (reference sim.rs `diff_inputs`; its brake term is 0 on the device).
 fn diff_inputs(d: DrivelineModel, jw: f32, dt: f32, dw: vec4<f32>, eval_dw: vec4<f32>, tire_fx: vec4<f32>, damping: vec4<f32>, radius: vec4<f32>) -> vec3<f32> {
     let fx = tire_fx + damping * (dw - eval_dw) / radius;
     let td = jw * dw / dt + radius * fx;
@@ -111,6 +111,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     var rolling = vec4<f32>(0.0);
     var tins: array<TireIn, 4>;
     var v_long = vec4<f32>(0.0);
+    var v_lat4 = vec4<f32>(0.0);
     var den = vec4<f32>(0.0);
     let exponential = (*m).tire_exponential != 0u;
     // Largest slip stiffness each wheel can meet (at zero slip): decides whether
@@ -133,6 +134,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         let kappa = ((*s).omega[i] * r - vl) / dn;
         let alpha = -atan(v_lat / dn);
         v_long[i] = vl;
+        v_lat4[i] = v_lat;
         den[i] = dn;
         let sa = surface_at(m, gx[i], gy[i], i % 2u == 0u);
         let mu = sa.s.d * sa.scale;
@@ -154,6 +156,10 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     }
 
     // 7. motor and implicit wheel-spin update
+    // Only the ideal powertrain without a drive cycle runs here (the host
+    // routes the others to the CPU reference): i_g = 1, no battery limit, no
+    // brake demand, so the reference's brake torques τ_b, k_b are 0 and its
+    // τ + τ_b, K + k_b are τ and K.
     let dl = (*m).driveline;
     let omega_m = motor_speed(dl, (*s).omega);
     let mt = motor_torque(dl, d.command, omega_m);
@@ -292,6 +298,8 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     var fx_body = 0.0;
     var fy_body = 0.0;
     var mz = 0.0;
+    var p_slip = 0.0;
+    var p_roll = 0.0;
     for (var i = 0u; i < 4u; i++) {
         // Tire force at the end of the step, linearised about the last
         // evaluation: the wheel and the body feel the same force.
@@ -302,6 +310,11 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         (*o).kappa[i] = (((*s).omega[i] + dw[i]) * radius[i] - v_long[i]) / den[i];
         (*s).omega[i] += dw[i];
         (*o).fx[i] = fx;
+        // Energy flows at the end-of-step wheel speed: slip power F_x(ωr − v)
+        // plus lateral sliding −F_y v_lat, rolling resistance. (The body has
+        // not moved yet: v_lat is the one of the slips above.)
+        p_slip += fx * ((*s).omega[i] * radius[i] - v_long[i]) - (*o).tire[i].fy * v_lat4[i];
+        p_roll += rolling[i] * v_long[i];
         let fxw = fx - rolling[i];
         let sd = sin_d[i];
         let cd = cos_d[i];
@@ -314,6 +327,11 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     (*o).motor_torque = tm;
     (*o).shaft_torque = shaft;
     (*o).motor_speed = omega_m;
+    (*o).p_gear_loss = (tm - shaft) * omega_m;
+    (*o).p_tire_slip = p_slip;
+    (*o).p_rolling = p_roll;
+    (*o).p_drag = drag * (*s).vx;
+    (*o).p_grade = mg * (*m).sin_grade * (*s).vx;
     // Input torques of the differentials, for next step's capacities.
     let td = (*o).drive_torque;
     let front_in = td[0] + td[1];

@@ -59,8 +59,8 @@ use std::path::PathBuf;
 use diffsweep::gpu::{FaultInjection, GpuBackend, GpuOptions};
 use diffsweep::reference::{
     simulate, simulate_batch, Config, DiffKind, Drive, Layout, ManeuverKind, Metric, Params, Patch,
-    RoadSpec, RunOptions, SpeedControl, Status, Surface, TireModel, Variant, VariantResult,
-    Vertical, METRICS, N_METRICS,
+    Powertrain, RoadSpec, RunOptions, SpeedControl, Status, Surface, TireModel, Variant,
+    VariantResult, Vertical, METRICS, N_METRICS,
 };
 
 // ---------------------------------------------------------------- helpers
@@ -167,11 +167,23 @@ fn random_differentials(rng: &mut Rng, v: &mut Variant) {
     (l.front, l.center, l.rear) = (front, center, rear);
 }
 
-/// Variant `i` of the agreement set with open differentials: the combination
-/// of discrete choices is cycled through by `i`, the numbers drawn at random.
+/// The maneuvers the device runs: all but `drive_cycle` (CPU-only, like the
+/// powertrains other than `ideal`; see
+/// `powertrains_and_drive_cycles_run_on_the_cpu`).
+fn gpu_maneuvers() -> Vec<ManeuverKind> {
+    ManeuverKind::ALL
+        .iter()
+        .map(|m| m.0)
+        .filter(|m| *m != ManeuverKind::DriveCycle)
+        .collect()
+}
+
+/// Variant `i` of the agreement set with open differentials, the ideal
+/// powertrain and no drive cycle: the combination of discrete choices is
+/// cycled through by `i`, the numbers drawn at random.
 fn random_variant(rng: &mut Rng, i: usize) -> Variant {
-    let maneuvers = ManeuverKind::ALL;
-    let maneuver = maneuvers[i % maneuvers.len()].0;
+    let maneuvers = gpu_maneuvers();
+    let maneuver = maneuvers[i % maneuvers.len()];
     let road_kind = (i / 8) % 4;
     let drive = Drive::ALL[(i / 32) % Drive::ALL.len()].0;
     let tire_model = [TireModel::MagicFormula, TireModel::Exponential][(i / 160) % 2];
@@ -316,6 +328,8 @@ fn random_variant(rng: &mut Rng, i: usize) -> Variant {
             road,
             tire_model,
             vertical,
+            powertrain: Powertrain::Ideal,
+            cycle: None,
         },
         options: RunOptions::default(),
     }
@@ -358,6 +372,9 @@ fn agreement_set(couplings: bool) -> Vec<Variant> {
     vs
 }
 
+/// 10 J in kWh: the absolute tolerance of the energy metrics.
+const ENERGY_ATOL_KWH: f64 = 10.0 / 3.6e6;
+
 /// (atol, rtol) of each metric, in the metric's unit; see the module doc.
 fn tolerance(m: usize, dt: f64, reference: &[f64; N_METRICS]) -> (f64, f64) {
     let distance = reference[Metric::Distance as usize].abs();
@@ -392,6 +409,30 @@ fn tolerance(m: usize, dt: f64, reference: &[f64; N_METRICS]) -> (f64, f64) {
         x if x == Metric::MotorWork as usize => 10.0,
         x if x == Metric::PeakMotorPower as usize => 50.0,
         x if x == Metric::CouplingDissipation as usize => 1.0,
+        // Energies in kWh: 10 J (as motor_work_j) plus 2e-3 relative, except
+        // the tire slip energy, see the module doc.
+        x if x == Metric::BrakeEnergy as usize => ENERGY_ATOL_KWH,
+        x if x == Metric::GearLoss as usize => ENERGY_ATOL_KWH,
+        x if x == Metric::TireSlipEnergy as usize => return (ENERGY_ATOL_KWH, 5e-3),
+        x if x == Metric::RollingEnergy as usize => ENERGY_ATOL_KWH,
+        x if x == Metric::DragEnergy as usize => ENERGY_ATOL_KWH,
+        x if x == Metric::GradeEnergy as usize => ENERGY_ATOL_KWH,
+        // NaN on both sides for every variant the device runs (ideal
+        // powertrain, no drive cycle): NaN must equal NaN. The tolerances are
+        // those these metrics will need once the powertrain is ported.
+        x if x == Metric::BatteryEnergy as usize => ENERGY_ATOL_KWH,
+        x if x == Metric::BatteryLoss as usize => ENERGY_ATOL_KWH,
+        x if x == Metric::RegenEnergy as usize => ENERGY_ATOL_KWH,
+        x if x == Metric::MotorLoss as usize => ENERGY_ATOL_KWH,
+        x if x == Metric::GeneratorEnergy as usize => ENERGY_ATOL_KWH,
+        x if x == Metric::FinalSoc as usize => 1e-6,
+        x if x == Metric::MinSoc as usize => 1e-6,
+        x if x == Metric::ElectricConsumption as usize => 1e-3,
+        x if x == Metric::FuelUsed as usize => 1e-6,
+        x if x == Metric::FuelConsumption as usize => 1e-3,
+        x if x == Metric::EngineOnTime as usize => return (time_tol, 2e-2),
+        x if x == Metric::EngineStarts as usize => return (0.0, 0.0),
+        x if x == Metric::RmsSpeedError as usize => 1e-3,
         _ => panic!("metric {} has no tolerance: add one", METRICS[m].name),
     };
     (atol, rtol)
@@ -570,7 +611,7 @@ fn check_agreement(couplings: bool) {
     }
     assert_eq!(
         seen.len(),
-        ManeuverKind::ALL.len() * 4 * Drive::ALL.len() * 2 * 2,
+        gpu_maneuvers().len() * 4 * Drive::ALL.len() * 2 * 2,
         "every combination is covered"
     );
     if couplings {
@@ -963,6 +1004,96 @@ fn coupling_kinds_run_on_the_cpu_unless_opted_in() {
     assert_eq!(report.on_gpu, variants.len(), "{report:?}");
     assert!(got.iter().all(|r| r.status == Status::Ok));
     assert!(report.max_steps_per_dispatch <= diffsweep::gpu::MAX_STEPS_PER_DISPATCH_COUPLED);
+}
+
+/// A short drive cycle (3 s: pull away, cruise, brake to a stop) for the
+/// routing test, so its CPU runs stay quick.
+fn short_cycle() -> &'static diffsweep::reference::DriveCycle {
+    let csv = "time_s,speed_mps\n0,0\n1,3\n2,4\n2.6,1\n3,0\n";
+    diffsweep::reference::cycle::intern(
+        diffsweep::reference::DriveCycle::parse_csv("short", csv).expect("short cycle"),
+    )
+}
+
+/// Powertrains other than `ideal` and the `drive_cycle` maneuver are not
+/// ported to the device: such variants run on the CPU reference (bit for bit
+/// its f64 result, counted in the report, with a warning), whether or not
+/// couplings are opted in; ideal, non-cycle variants of the same sweep stay on
+/// the device, with the reference's NaN metrics NaN and no brake energy.
+#[test]
+fn powertrains_and_drive_cycles_run_on_the_cpu() {
+    let mut rng = Rng(SEED ^ 7);
+    let powertrains: Vec<Powertrain> = Powertrain::ALL.iter().map(|p| p.0).collect();
+    assert_eq!(powertrains.len(), 4);
+    let cycle = short_cycle();
+    let mut variants: Vec<Variant> = Vec::new();
+    for k in 0..16 {
+        let mut v = random_variant(&mut rng, k);
+        v.config.powertrain = powertrains[k % 4];
+        if (k / 4) % 2 == 1 {
+            v.config.maneuver = ManeuverKind::DriveCycle;
+            v.config.speed_control = ManeuverKind::DriveCycle.default_speed_control();
+            v.config.cycle = Some(cycle);
+            v.config.road = RoadSpec::Uniform {
+                surface: Surface::Dry,
+            };
+        }
+        variants.push(v);
+    }
+    let cpu_only = |v: &Variant| {
+        v.config.powertrain != Powertrain::Ideal || v.config.maneuver == ManeuverKind::DriveCycle
+    };
+    let n_cpu = variants.iter().filter(|v| cpu_only(v)).count();
+    assert_eq!(n_cpu, 12);
+    let want = simulate_batch(&variants);
+    assert!(
+        want.iter().all(|r| r.status == Status::Ok),
+        "every variant of this test must be valid and run: {:?}",
+        want.iter().map(|r| &r.message).collect::<Vec<_>>()
+    );
+
+    for couplings_on_gpu in [false, true] {
+        let Some(mut gpu) = backend(GpuOptions {
+            print_warnings: false,
+            couplings_on_gpu,
+            ..GpuOptions::default()
+        }) else {
+            return;
+        };
+        let got = gpu.simulate(&variants);
+        let report = gpu.last_report().clone();
+        assert_eq!(report.on_cpu, n_cpu, "{report:?}");
+        assert_eq!(report.powertrain_on_cpu, n_cpu, "{report:?}");
+        assert_eq!(report.on_gpu, variants.len() - n_cpu, "{report:?}");
+        assert_eq!((report.fallback, report.invalid), (0, 0), "{report:?}");
+        let warnings = gpu.take_warnings();
+        assert!(
+            warnings.iter().any(|w| w.contains("powertrain")),
+            "{warnings:?}"
+        );
+        assert!(
+            warnings.iter().any(|w| w.contains("drive_cycle")),
+            "{warnings:?}"
+        );
+        for (i, v) in variants.iter().enumerate() {
+            if cpu_only(v) {
+                assert_identical(&got[i..=i], &want[i..=i], "powertrain/drive-cycle variant");
+                assert_eq!(got[i].message, want[i].message, "variant {i}");
+            } else {
+                assert_eq!(got[i].status, Status::Ok, "variant {i}");
+                for m in 0..N_METRICS {
+                    assert_eq!(
+                        got[i].metrics[m].is_nan(),
+                        want[i].metrics[m].is_nan(),
+                        "variant {i} metric {}: NaN on one side only",
+                        METRICS[m].name
+                    );
+                }
+                assert_eq!(got[i].get(Metric::BrakeEnergy), 0.0, "variant {i}");
+                assert_eq!(want[i].get(Metric::BrakeEnergy), 0.0, "variant {i}");
+            }
+        }
+    }
 }
 
 /// Invalid parameters never reach the device; a variant asking for a trace

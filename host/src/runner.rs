@@ -118,6 +118,14 @@ pub fn metadata(plan: &Plan, backend: &dyn Backend, ids: &Range<u64>) -> Metadat
         ("diffsweep.vehicle".into(), s.vehicle.clone()),
         ("diffsweep.maneuver".into(), s.config.maneuver.name().into()),
         (
+            "diffsweep.powertrain".into(),
+            s.config.powertrain.name().into(),
+        ),
+        (
+            "diffsweep.cycle".into(),
+            s.config.cycle.map(|c| c.name.clone()).unwrap_or_default(),
+        ),
+        (
             "diffsweep.layouts".into(),
             format!("[{}]", layouts.join(",")),
         ),

@@ -54,6 +54,8 @@ pub use metrics::{Metric, MetricDef, Reduction, METRICS, N_METRICS};
 pub use params::{param_def, ParamDef, ParamError, Params, PARAMS};
 pub use presets::{load_vehicle, preset, preset_names, PRESETS};
 pub use real::Real;
-pub use sim::{run, simulate, step, Model, RunOptions, State, Status, StepOut, VariantResult};
+pub use sim::{
+    run, run_duration_s, simulate, step, Model, RunOptions, State, Status, StepOut, VariantResult,
+};
 pub use trace::{Channel, ChannelDef, Trace, CHANNELS, N_CHANNELS};
 pub use util::{closest, edit_distance};

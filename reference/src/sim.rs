@@ -128,16 +128,14 @@ impl<T: Real> Model<T> {
         let m = &p.maneuver;
         let t = |x: f64| T::from_f64(x);
         let drive_cycle = cfg.maneuver == ManeuverKind::DriveCycle;
-        let duration_s = if drive_cycle {
-            let c = cfg.cycle.ok_or_else(|| ParamError {
+        if drive_cycle && cfg.cycle.is_none() {
+            return Err(ParamError {
                 path: "maneuver.cycle".into(),
                 value: f64::NAN,
                 expected: "a drive cycle (`udds`, `hwfet`, `us06` or a CSV file) for maneuver `drive_cycle`".into(),
-            })?;
-            c.duration_s() * m.cycle_repeats.round()
-        } else {
-            m.duration_s
-        };
+            });
+        }
+        let duration_s = run_duration_s(p, cfg);
         let n_steps = (duration_s / p.sim.dt_s).round() as u64;
         let dline = DrivelineModel::<T>::new(p, &cfg.layout);
         let sum_c = dline.c.iter().fold(0.0, |a, c| a + c.to_f64());
@@ -225,6 +223,15 @@ impl<T: Real> Model<T> {
             brake_floor: t(p.sim.rolling_speed_floor_mps / p.tire.unloaded_radius_m),
             drive_cycle,
         })
+    }
+}
+
+/// Simulated time of a variant (s): `maneuver.duration_s`, or for a drive
+/// cycle its length times `maneuver.cycle_repeats`.
+pub fn run_duration_s(p: &Params, cfg: &Config) -> f64 {
+    match (cfg.maneuver, cfg.cycle) {
+        (ManeuverKind::DriveCycle, Some(c)) => c.duration_s() * p.maneuver.cycle_repeats.round(),
+        _ => p.maneuver.duration_s,
     }
 }
 
@@ -1081,7 +1088,7 @@ pub fn run<T: Real>(m: &Model<T>, opts: &RunOptions) -> VariantResult {
         acc.update(m, &s, &o);
         if let Some(tr) = trace.as_mut() {
             if k % tr.decimation as u64 == 0 || k + 1 == m.n_steps {
-                record(&mut tr.data, &s, &o);
+                record(&mut tr.data, m, &s, &o);
             }
         }
     }
@@ -1094,7 +1101,7 @@ pub fn run<T: Real>(m: &Model<T>, opts: &RunOptions) -> VariantResult {
     }
 }
 
-fn record<T: Real>(data: &mut Vec<f64>, s: &State<T>, o: &StepOut<T>) {
+fn record<T: Real>(data: &mut Vec<f64>, m: &Model<T>, s: &State<T>, o: &StepOut<T>) {
     let mut row = [0.0; N_CHANNELS];
     let f = |x: T| x.to_f64();
     row[Channel::Time as usize] = f(o.t); // time at the start of the step
@@ -1124,6 +1131,19 @@ fn record<T: Real>(data: &mut Vec<f64>, s: &State<T>, o: &StepOut<T>) {
         row[Channel::GripFl as usize + i] = f(o.tire[i].grip);
         row[Channel::DriveFl as usize + i] = f(o.drive_torque[i]);
     }
+    row[Channel::VRef as usize] = f(o.v_ref);
+    row[Channel::BrakeTorque as usize] = f(o.brake_torque);
+    row[Channel::Soc as usize] = if m.pt.has_battery {
+        f(s.pt.soc)
+    } else {
+        f64::NAN
+    };
+    row[Channel::BatteryPower as usize] = f(o.pt.p_battery);
+    row[Channel::GeneratorPower as usize] = f(o.pt.p_gen);
+    row[Channel::EngineSpeed as usize] = f(o.pt.engine_speed);
+    row[Channel::EngineOn as usize] = if o.pt.engine_on { 1.0 } else { 0.0 };
+    row[Channel::Gear as usize] = o.pt.gear as f64;
+    row[Channel::FuelRate as usize] = f(o.pt.fuel_rate) * 1000.0;
     for k in 0..3 {
         row[Channel::CouplingFront as usize + k] = f(o.coupling_torque[k]);
         row[Channel::SlipSpeedFront as usize + k] = f(o.coupling_slip[k]);

@@ -85,6 +85,15 @@ channels! {
     CapHiFront = "capacity_hi_front_nm", "upper torque bound of the front friction coupling this step";
     CapHiCenter = "capacity_hi_center_nm", "upper torque bound of the center friction coupling this step";
     CapHiRear = "capacity_hi_rear_nm", "upper torque bound of the rear friction coupling this step";
+    VRef = "cycle_speed_mps", "drive-cycle target speed (0 for other maneuvers)";
+    BrakeTorque = "brake_torque_nm", "friction-brake torque of all four wheels together";
+    Soc = "soc", "battery state of charge after the step (NaN without a battery)";
+    BatteryPower = "battery_power_w", "battery terminal power, + discharge";
+    GeneratorPower = "generator_power_w", "engine-generator electrical output, + charging";
+    EngineSpeed = "engine_speed_radps", "engine speed (genset or combustion engine)";
+    EngineOn = "engine_on", "1 while the engine is fuelled";
+    Gear = "gear", "engaged gear (combustion powertrain)";
+    FuelRate = "fuel_rate_gps", "fuel mass flow";
 }
 
 /// A decimated time trace: `rows` rows of [`N_CHANNELS`] values, row-major.

@@ -26,4 +26,14 @@ struct StepOut {
     ay: f32,
     yaw_accel: f32,
     lifted: bool,
+    // Energy flows of the step (W): gear loss between motor and driveline
+    // (tm − shaft)·ω_m, tire slip (longitudinal and lateral), rolling
+    // resistance, drag, grade. The reference's brake power and powertrain
+    // flows are not carried: the device runs only the ideal powertrain
+    // without brake demand, where they are 0.
+    p_gear_loss: f32,
+    p_tire_slip: f32,
+    p_rolling: f32,
+    p_drag: f32,
+    p_grade: f32,
 }

@@ -25,8 +25,8 @@ use core::mem::{align_of, offset_of, size_of};
 use diffsweep_reference::driveline as dl;
 use diffsweep_reference::road::SurfaceCoef;
 use diffsweep_reference::{
-    ManeuverKind, Metric, Model as RefModel, SpeedControl, State as RefState, MAX_PATCHES, METRICS,
-    N_METRICS,
+    ManeuverKind, Metric, Model as RefModel, Powertrain, SpeedControl, State as RefState,
+    MAX_PATCHES, METRICS, N_METRICS,
 };
 
 /// A type that has a WGSL spelling with the same size and alignment.
@@ -310,8 +310,11 @@ gpu_structs! {
 
     /// Running metric reductions (reference `sim::Accumulator`), kept on the
     /// device across dispatches. Differences from the reference, for f32: the
-    /// two integrals carry a Kahan compensation term, and the time metrics are
-    /// exact step counts converted at the end.
+    /// integrals carry a Kahan compensation term, and the time metrics are
+    /// exact step counts converted at the end. Only the ideal powertrain and
+    /// the maneuvers other than `drive_cycle` run on the device, so the
+    /// battery, engine and speed-tracking metrics are NaN (written at the end)
+    /// and the brake energy is 0 (no brake demand).
     struct Accumulator {
         /// Indexed by the M_* constants, as the reference's `m`.
         m: [f32; N_METRICS],
@@ -319,6 +322,14 @@ gpu_structs! {
         distance_comp: f32,
         work_comp: f32,
         dissipation_comp: f32,
+        /// Kahan compensation of the energy integrals M_GEAR_LOSS_KWH,
+        /// M_TIRE_SLIP_ENERGY_KWH, M_ROLLING_ENERGY_KWH, M_DRAG_ENERGY_KWH and
+        /// M_GRADE_ENERGY_KWH.
+        gear_loss_comp: f32,
+        tire_slip_comp: f32,
+        rolling_comp: f32,
+        drag_comp: f32,
+        grade_comp: f32,
         /// Step at whose end the speed first reached the target (NO_STEP: never).
         time_to_speed_step: u32,
         /// Steps with grip above the threshold, and with a lifted wheel.
@@ -377,6 +388,8 @@ pub const ACTIVE_SET_ITERATIONS: u32 = 8;
 /// Fixed-point passes of the torque-dependent capacities per step (reference
 /// sim.rs `TORQUE_PASSES`, private there).
 pub const TORQUE_PASSES: u32 = 6;
+/// J → kWh (reference sim.rs `KWH`, private there).
+pub const KWH_PER_J: f64 = 1.0 / 3.6e6;
 
 /// Every constant the shaders use: (name, WGSL type, value text).
 pub fn constants() -> Vec<(String, &'static str, String)> {
@@ -455,6 +468,12 @@ pub fn constants() -> Vec<(String, &'static str, String)> {
             format!("{ACTIVE_SET_ITERATIONS}u"),
         ),
         ("TORQUE_PASSES".into(), "u32", format!("{TORQUE_PASSES}u")),
+        (
+            "KWH_PER_J".into(),
+            "f32",
+            // reference/src/sim.rs KWH (private there), rounded once.
+            f32_text(KWH_PER_J as f32),
+        ),
         (
             "ROAD_UNIFORM".into(),
             "u32",
@@ -577,10 +596,28 @@ pub fn speed_control_code(k: SpeedControl) -> u32 {
 pub enum PackError {
     /// More steps than the device's u32 step counter holds.
     TooManySteps(u64),
+    /// A powertrain other than `ideal` (battery, engine, gearbox and brakes
+    /// are not ported to the shaders yet).
+    Powertrain(Powertrain),
+    /// The `drive_cycle` maneuver (its driver and brakes are not ported yet).
+    DriveCycle,
 }
 
 /// Pack a derived model (the reference's `Model::<f32>::new`) for the device.
+///
+/// Only models the shaders simulate are packed: the ideal powertrain (no
+/// battery, no pack mass, so `mass` is the vehicle's; no gearbox, i_g = 1)
+/// and a maneuver other than `drive_cycle` (no brake demand, so the brake
+/// terms of the reference's step vanish). The reference's `pt`, `sum_c`,
+/// `brake_floor` and the driver's drive-cycle members are not read on the
+/// device, so they are not packed.
 pub fn pack_model(m: &RefModel<f32>) -> Result<Model, PackError> {
+    if m.pt.kind != Powertrain::Ideal {
+        return Err(PackError::Powertrain(m.pt.kind));
+    }
+    if m.drive_cycle || m.driver.kind == ManeuverKind::DriveCycle {
+        return Err(PackError::DriveCycle);
+    }
     let n_steps = u32::try_from(m.n_steps).map_err(|_| PackError::TooManySteps(m.n_steps))?;
     if n_steps == u32::MAX {
         return Err(PackError::TooManySteps(m.n_steps));
@@ -742,6 +779,11 @@ pub fn pack_accumulator(m: &RefModel<f32>) -> Accumulator {
         distance_comp: 0.0,
         work_comp: 0.0,
         dissipation_comp: 0.0,
+        gear_loss_comp: 0.0,
+        tire_slip_comp: 0.0,
+        rolling_comp: 0.0,
+        drag_comp: 0.0,
+        grade_comp: 0.0,
         time_to_speed_step: NO_STEP,
         grip_steps: 0,
         lift_steps: 0,

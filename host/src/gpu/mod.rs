@@ -18,8 +18,9 @@
 //! ```
 //!
 //! Traces are CPU-only: a variant that asks for one (`RunOptions::trace_decimation`)
-//! is simulated by the f64 reference, as are variants with more steps than the
-//! device's u32 step counter holds and, unless
+//! is simulated by the f64 reference, as are variants with a powertrain other
+//! than `ideal` or the `drive_cycle` maneuver (not ported yet), variants with
+//! more steps than the device's u32 step counter holds and, unless
 //! [`GpuOptions::couplings_on_gpu`] is set, layouts with a coupling element.
 //! See docs/gpu.md.
 
@@ -30,7 +31,10 @@ pub mod shaders;
 use std::fmt;
 use std::time::Duration;
 
-use diffsweep_reference::{simulate, Model as RefModel, Status, Variant, VariantResult, N_METRICS};
+use diffsweep_reference::{
+    simulate, ManeuverKind, Model as RefModel, Powertrain, Status, Variant, VariantResult,
+    N_METRICS,
+};
 use rayon::prelude::*;
 
 pub use context::{
@@ -243,10 +247,14 @@ impl Default for GpuOptions {
 pub struct RunReport {
     /// Variants whose results came from the device.
     pub on_gpu: usize,
-    /// Variants run by the CPU reference (traces, too many steps, fallback after a failure).
+    /// Variants run by the CPU reference (traces, powertrains and maneuvers not
+    /// ported, couplings unless opted in, too many steps, fallback after a failure).
     pub on_cpu: usize,
     /// Of those, variants that fell back because the device failed.
     pub fallback: usize,
+    /// Of `on_cpu`, variants with a powertrain other than `ideal` or the
+    /// `drive_cycle` maneuver (CPU-only until the powertrain is ported).
+    pub powertrain_on_cpu: usize,
     /// Variants rejected before simulating.
     pub invalid: usize,
     pub chunks: usize,
@@ -406,6 +414,9 @@ impl GpuBackend {
                     results[i] = Some(*r);
                 }
                 Plan::Cpu(why) => {
+                    if why == CPU_POWERTRAIN || why == CPU_DRIVE_CYCLE {
+                        self.report.powertrain_on_cpu += 1;
+                    }
                     *cpu_reasons.entry(why).or_default() += 1;
                     cpu_idx.push(i);
                 }
@@ -522,6 +533,13 @@ impl GpuBackend {
     }
 }
 
+/// Why a variant with a powertrain other than `ideal` runs on the CPU.
+const CPU_POWERTRAIN: &str =
+    "a powertrain other than `ideal` (electric, series_hybrid and combustion are not ported to the GPU yet)";
+/// Why a `drive_cycle` variant runs on the CPU.
+const CPU_DRIVE_CYCLE: &str =
+    "the `drive_cycle` maneuver (its driver and brakes are not ported to the GPU yet)";
+
 fn plan(v: &Variant, couplings_on_gpu: bool) -> Plan {
     let m = match RefModel::<f32>::new(&v.params, &v.config) {
         Ok(m) => m,
@@ -538,6 +556,12 @@ fn plan(v: &Variant, couplings_on_gpu: bool) -> Plan {
     if v.options.trace_decimation.is_some() {
         return Plan::Cpu("a trace (traces are CPU-only)");
     }
+    if v.config.powertrain != Powertrain::Ideal {
+        return Plan::Cpu(CPU_POWERTRAIN);
+    }
+    if v.config.maneuver == ManeuverKind::DriveCycle {
+        return Plan::Cpu(CPU_DRIVE_CYCLE);
+    }
     if m.driveline.has_couplings && !couplings_on_gpu {
         return Plan::Cpu(
             "a differential with a coupling element (its GPU port is opt-in: GpuOptions::couplings_on_gpu)",
@@ -552,6 +576,9 @@ fn plan(v: &Variant, couplings_on_gpu: bool) -> Plan {
         Err(layout::PackError::TooManySteps(_)) => {
             Plan::Cpu("more steps than the device's u32 step counter")
         }
+        // Routed above already; kept so that a new rejection cannot reach the device.
+        Err(layout::PackError::Powertrain(_)) => Plan::Cpu(CPU_POWERTRAIN),
+        Err(layout::PackError::DriveCycle) => Plan::Cpu(CPU_DRIVE_CYCLE),
     }
 }
 

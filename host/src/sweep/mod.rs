@@ -48,8 +48,5 @@ pub use parse::{load, parse, LayoutSpec, Sweep, VarySpec};
 pub use plan::{Plan, VariantSpec};
 pub use sampler::{Design, SamplerKind};
 
-/// Maneuver names that another issue is adding, with the reason.
-pub const PLANNED_MANEUVERS: &[(&str, &str)] = &[(
-    "drive_cycle",
-    "it arrives with the powertrain and drive-cycle issue, in progress",
-)];
+/// Maneuver names that another issue is adding, with the reason (none at present).
+pub const PLANNED_MANEUVERS: &[(&str, &str)] = &[];

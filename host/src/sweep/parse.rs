@@ -5,12 +5,13 @@
 use std::ops::Range;
 use std::path::Path;
 
+use diffsweep_reference::cycle::{builtin_names, intern};
 use diffsweep_reference::files::{number_of, parse_layout};
 use diffsweep_reference::params::closest_param;
 use diffsweep_reference::{
-    closest, load_vehicle, param_def, preset, Config, FileError, Layout, ManeuverKind, ParamDef,
-    Params, Patch, RoadKind, RoadSpec, Source, SpeedControl, Surface, TireModel, Vertical,
-    MAX_PATCHES, PARAMS, PRESETS,
+    builtin_cycle, closest, load_vehicle, param_def, preset, Config, DriveCycle, FileError, Layout,
+    ManeuverKind, ParamDef, Params, Patch, Powertrain, RoadKind, RoadSpec, Source, SpeedControl,
+    Surface, TireModel, Vertical, MAX_PATCHES, PARAMS, PRESETS,
 };
 use toml::de::{DeString, DeTable, DeValue};
 use toml::Spanned;
@@ -171,6 +172,7 @@ const TOP_KEYS: &[&str] = &[
     "vehicle",
     "tire_model",
     "vertical",
+    "powertrain",
     "maneuver",
     "road",
     "sim",
@@ -347,6 +349,10 @@ pub fn parse(file: &str, text: &str, dir: &Path) -> Result<Sweep, FileError> {
         let s = rd.src.string("vertical", v)?;
         config.vertical = Vertical::parse(s).map_err(|e| rd.err(v.span(), e))?;
     }
+    if let Some(v) = get("powertrain") {
+        let s = rd.src.string("powertrain", v)?;
+        config.powertrain = Powertrain::parse(s).map_err(|e| rd.err(v.span(), e))?;
+    }
 
     // [maneuver]
     let (mkey, mval) = top
@@ -382,15 +388,44 @@ pub fn parse(file: &str, text: &str, dir: &Path) -> Result<Sweep, FileError> {
         }
     };
     config.speed_control = config.maneuver.default_speed_control();
+    let is_cycle = config.maneuver == ManeuverKind::DriveCycle;
     for (k, v) in entries(mtable) {
         match k.get_ref().as_ref() {
             "kind" => {}
+            "speed_control" if is_cycle => {
+                return Err(rd.err(
+                    k.span(),
+                    "`speed_control` does not apply to maneuver `drive_cycle`: its driver follows the cycle (gains `cycle_kp`, `cycle_ki`, `cycle_kd`, `cycle_feedforward`)",
+                ))
+            }
             "speed_control" => {
                 let s = rd.src.string("speed_control", v)?;
                 config.speed_control = SpeedControl::parse(s).map_err(|e| rd.err(v.span(), e))?;
             }
-            _ => rd.set_param("maneuver", k, v, &["kind", "speed_control"])?,
+            "cycle" if !is_cycle => {
+                return Err(rd.err(
+                    k.span(),
+                    format!(
+                        "`cycle` applies only to maneuver `drive_cycle`, not `{}`",
+                        config.maneuver
+                    ),
+                ))
+            }
+            "cycle" => {
+                let s = rd.src.string("cycle", v)?;
+                config.cycle = Some(load_cycle(&rd, s, v.span(), dir)?);
+            }
+            _ => rd.set_param("maneuver", k, v, &["kind", "speed_control", "cycle"])?,
         }
+    }
+    if is_cycle && config.cycle.is_none() {
+        return Err(rd.err(
+            kind_v.span(),
+            format!(
+                "maneuver `drive_cycle` needs `cycle` in [maneuver]: a shipped cycle ({}) or the path of a CSV file with columns time_s,speed_mps",
+                builtin_names().join(", ")
+            ),
+        ));
     }
 
     // [road]
@@ -586,6 +621,48 @@ fn as_table<'t, 'a>(
             ),
         )
     })
+}
+
+/// A drive cycle by shipped name or CSV path (relative to the sweep file).
+fn load_cycle(
+    rd: &Reader<'_>,
+    s: &str,
+    span: Range<usize>,
+    dir: &Path,
+) -> Result<&'static DriveCycle, FileError> {
+    if let Some(c) = builtin_cycle(s) {
+        return Ok(c);
+    }
+    let looks_like_path = s.ends_with(".csv") || s.contains('/') || s.contains('\\');
+    if !looks_like_path {
+        let names = builtin_names();
+        return Err(rd.err(
+            span,
+            format!(
+                "unknown drive cycle `{s}`{}; expected a shipped cycle ({}) or the path of a CSV file ending in .csv",
+                hint(s, &names),
+                names.join(", ")
+            ),
+        ));
+    }
+    let path = dir.join(s);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        rd.err(
+            span.clone(),
+            format!("cannot read drive-cycle file `{}`: {e}", path.display()),
+        )
+    })?;
+    let name = path
+        .file_stem()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| s.to_string());
+    let cycle = DriveCycle::parse_csv(&name, &text).map_err(|(line, msg)| {
+        rd.err(
+            span,
+            format!("drive-cycle file `{}`, line {line}: {msg}", path.display()),
+        )
+    })?;
+    Ok(intern(cycle))
 }
 
 fn load_base_vehicle(

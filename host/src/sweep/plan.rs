@@ -7,7 +7,7 @@
 
 use std::ops::Range;
 
-use diffsweep_reference::{RunOptions, Variant};
+use diffsweep_reference::{run_duration_s, RunOptions, Variant};
 
 use super::parse::Sweep;
 use super::sampler::{grid_digits, Design, SamplerKind};
@@ -177,12 +177,13 @@ impl Plan {
     /// exact unless the duration or the step is varied, then extrapolated
     /// from the first 4096 samples.
     pub fn estimated_steps(&self) -> f64 {
-        let steps = |v: &Variant| (v.params.maneuver.duration_s / v.params.sim.dt_s).round();
-        let varies_time = self
-            .sweep
-            .vary
-            .iter()
-            .any(|v| v.path == "maneuver.duration_s" || v.path == "sim.dt_s");
+        let steps =
+            |v: &Variant| (run_duration_s(&v.params, &v.config) / v.params.sim.dt_s).round();
+        let varies_time = self.sweep.vary.iter().any(|v| {
+            v.path == "maneuver.duration_s"
+                || v.path == "sim.dt_s"
+                || v.path == "maneuver.cycle_repeats"
+        });
         let probe = if varies_time {
             self.sweep.samples.min(4096)
         } else {
