@@ -530,3 +530,123 @@ fn bad_command_line_values_exit_2() {
         assert!(!Path::new(&d.0.join("t.parquet")).exists());
     }
 }
+
+/// Drive cycles: a missing or unknown cycle, a cycle on another maneuver, a
+/// speed control on a drive cycle, an unknown powertrain, and a user CSV with a
+/// bad line (the error names the CSV file and its line).
+#[test]
+fn drive_cycle_mistakes_are_named() {
+    let cycle = GOOD.replace(
+        "kind = \"launch\"\nduration_s = 0.05",
+        "kind = \"drive_cycle\"\ncycle = \"udds\"",
+    );
+    let text = cycle.replace("cycle = \"udds\"", "");
+    let err = run_bad("cyc-missing", &text);
+    assert_has(
+        &err,
+        &[
+            &at(&text, "\"drive_cycle\""),
+            "needs `cycle`",
+            "udds, hwfet, us06",
+        ],
+    );
+    let text = cycle.replace("cycle = \"udds\"", "cycle = \"uds\"");
+    let err = run_bad("cyc-unknown", &text);
+    assert_has(
+        &err,
+        &[
+            &at(&text, "\"uds\""),
+            "unknown drive cycle `uds`",
+            "did you mean `udds`",
+        ],
+    );
+    let text = GOOD.replace("duration_s = 0.05", "duration_s = 0.05\ncycle = \"udds\"");
+    let err = run_bad("cyc-wrong-maneuver", &text);
+    assert_has(
+        &err,
+        &[
+            &at(&text, "cycle ="),
+            "applies only to maneuver `drive_cycle`",
+        ],
+    );
+    let text = cycle.replace(
+        "cycle = \"udds\"",
+        "cycle = \"udds\"\nspeed_control = \"hold\"",
+    );
+    let err = run_bad("cyc-speed-control", &text);
+    assert_has(
+        &err,
+        &[
+            &at(&text, "speed_control"),
+            "does not apply to maneuver `drive_cycle`",
+        ],
+    );
+    let text = cycle.replace(
+        "vehicle = \"suv\"",
+        "vehicle = \"suv\"\npowertrain = \"hybrid\"",
+    );
+    let err = run_bad("cyc-powertrain", &text);
+    assert_has(
+        &err,
+        &[
+            &at(&text, "\"hybrid\""),
+            "unknown powertrain `hybrid`",
+            "series_hybrid",
+        ],
+    );
+
+    let d = Dir::new("cyc-csv");
+    std::fs::write(d.0.join("mine.csv"), "time_s,speed_mps\n0,0\n1,2\n1,3\n").unwrap();
+    let text = cycle.replace("cycle = \"udds\"", "cycle = \"mine.csv\"");
+    std::fs::write(d.0.join("sweep.toml"), &text).unwrap();
+    let o = Command::new(BIN)
+        .args(["check", d.0.join("sweep.toml").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_has(
+        &err,
+        &[
+            &at(&text, "\"mine.csv\""),
+            "mine.csv`, line 4",
+            "does not increase",
+        ],
+    );
+}
+
+/// A user cycle CSV runs, relative to the sweep file, and lasts its length.
+#[test]
+fn user_drive_cycle_runs() {
+    let d = Dir::new("cyc-user");
+    std::fs::write(
+        d.0.join("short.csv"),
+        "time_s,speed_mps\n0,0\n4,4\n6,4\n8,0\n",
+    )
+    .unwrap();
+    let text = GOOD
+        .replace(
+            "kind = \"launch\"\nduration_s = 0.05",
+            "kind = \"drive_cycle\"\ncycle = \"short.csv\"",
+        )
+        .replace(
+            "vehicle = \"suv\"",
+            "vehicle = \"suv\"\npowertrain = \"electric\"",
+        );
+    std::fs::write(d.0.join("sweep.toml"), &text).unwrap();
+    let out = d.0.join("out.parquet");
+    let o = Command::new(BIN)
+        .args([
+            "run",
+            d.0.join("sweep.toml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--backend",
+            "cpu",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.exists());
+}
