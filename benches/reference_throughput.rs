@@ -137,4 +137,51 @@ fn main() {
             }
         }
     }
+    drive_cycles(quick);
+}
+
+/// Full UDDS (1 369 000 steps per variant at dt = 1 ms) for each powertrain,
+/// 1000 variants (50 with `--quick`, or `DIFFSWEEP_BENCH_UDDS_VARIANTS`), on
+/// all threads, with a 10 s launch of the same powertrain in the same run as
+/// the yardstick.
+fn drive_cycles(quick: bool) {
+    let n: usize = std::env::var("DIFFSWEEP_BENCH_UDDS_VARIANTS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(if quick { 50 } else { 1000 });
+    let threads = rayon::current_num_threads();
+    println!();
+    println!("drive cycle UDDS, {n} variants, {threads} threads, dt 1 ms");
+    println!("powertrain      variant-steps/s   launch (10 s) variant-steps/s   ratio");
+    for pt in [
+        Powertrain::Ideal,
+        Powertrain::Electric,
+        Powertrain::SeriesHybrid,
+    ] {
+        let mut vs = variants(ManeuverKind::Launch, n, 10.0);
+        for v in vs.iter_mut() {
+            v.config.powertrain = pt;
+        }
+        let t0 = Instant::now();
+        let r = simulate_batch(&vs);
+        let launch = (n as f64 * 10_000.0) / t0.elapsed().as_secs_f64();
+        assert!(r.iter().all(|x| x.status == Status::Ok));
+        let udds = builtin_cycle("udds").unwrap();
+        for v in vs.iter_mut() {
+            v.config.maneuver = ManeuverKind::DriveCycle;
+            v.config.cycle = Some(udds);
+        }
+        let steps = (udds.duration_s() / 1e-3).round();
+        let t0 = Instant::now();
+        let r = simulate_batch(&vs);
+        let rate = n as f64 * steps / t0.elapsed().as_secs_f64();
+        assert!(r.iter().all(|x| x.status == Status::Ok));
+        println!(
+            "{:<15} {:>15.3e}   {:>29.3e}   {:>5.3}",
+            pt.name(),
+            rate,
+            launch,
+            rate / launch
+        );
+    }
 }

@@ -468,6 +468,18 @@ pub fn presets_text() -> String {
         "speed controls ([maneuver] speed_control)",
         SpeedControl::ALL,
     );
+    let _ = writeln!(
+        o,
+        "drive cycles ([maneuver] cycle = \"NAME\", or the path of a CSV file)"
+    );
+    for (name, description, _) in diffsweep_reference::BUILTIN_CYCLES {
+        let _ = writeln!(o, "  {name:<18} {description}");
+    }
+    vocab(
+        &mut o,
+        "powertrains (powertrain = \"NAME\")",
+        diffsweep_reference::Powertrain::ALL,
+    );
     vocab(&mut o, "tire models (tire_model)", TireModel::ALL);
     vocab(&mut o, "vertical models (vertical)", Vertical::ALL);
     vocab(&mut o, "samplers (sampler)", SamplerKind::ALL);

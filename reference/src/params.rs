@@ -79,7 +79,8 @@ macro_rules! params {
 params! {
     /// Body: mass, geometry, aerodynamics, rolling resistance (UAB (3)–(8), (17)–(19)).
     vehicle: Vehicle {
-        /// Total vehicle mass including wheels.
+        /// Vehicle mass including wheels, without a traction battery pack (the `electric` and `series_hybrid`
+        /// powertrains add the pack mass C_Ah·V_nom / specific energy).
         mass_kg: "kg" = 2050.0, [50.0, 100000.0];
         /// Horizontal distance from the centre of gravity to the front axle (a).
         cg_to_front_m: "m" = 1.30, [0.05, 10.0];
