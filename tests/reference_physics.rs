@@ -245,8 +245,12 @@ fn launch_is_well_behaved_and_converges_in_dt() {
             let r = run(&p, &cfg, Some(1));
             let tr = r.trace.as_ref().unwrap();
             for row in 0..tr.rows() {
+                // The SOC channel is NaN by design without a battery.
                 assert!(
-                    tr.row(row).iter().all(|x| x.is_finite()),
+                    tr.row(row)
+                        .iter()
+                        .enumerate()
+                        .all(|(c, x)| x.is_finite() || c == Channel::Soc as usize),
                     "{name} dt={dt}: non-finite trace row {row}"
                 );
             }
@@ -379,7 +383,12 @@ fn fishhook_on_dry_exceeds_half_grip_and_is_deterministic() {
     assert!(k > 0.5);
     // Bit-identical run to run, metrics and trace.
     assert_eq!(a.metrics.map(f64::to_bits), b.metrics.map(f64::to_bits));
-    assert_eq!(a.trace, b.trace);
+    let bits = |r: &VariantResult| {
+        r.trace
+            .as_ref()
+            .map(|t| t.data.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+    };
+    assert_eq!(bits(&a), bits(&b));
 }
 
 #[test]

@@ -44,7 +44,24 @@ pub fn goal_of(metric: &str) -> Option<Goal> {
         | "lift_off_time_s"
         | "spin_out"
         | "max_path_deviation_m"
-        | "final_path_deviation_m" => Lower,
+        | "final_path_deviation_m"
+        | "battery_energy_kwh"
+        | "battery_loss_kwh"
+        | "motor_loss_kwh"
+        | "electric_kwh_per_100km"
+        | "brake_energy_kwh"
+        | "gear_loss_kwh"
+        | "tire_slip_energy_kwh"
+        | "rolling_energy_kwh"
+        | "drag_energy_kwh"
+        | "fuel_used_kg"
+        | "fuel_l_per_100km"
+        | "engine_on_time_s"
+        | "engine_starts"
+        | "rms_speed_error_kmh" => Lower,
+        "final_soc" | "min_soc" | "regen_energy_kwh" => Higher,
+        // Set by the thermostat and the route, not better or worse in themselves.
+        "generator_energy_kwh" | "grade_energy_kwh" => None,
         "peak_yaw_rate_radps"
         | "peak_lat_accel_mps2"
         | "final_x_m"
