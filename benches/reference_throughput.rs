@@ -140,10 +140,11 @@ fn main() {
     drive_cycles(quick);
 }
 
-/// Full UDDS (1 369 000 steps per variant at dt = 1 ms) for each powertrain,
-/// 1000 variants (50 with `--quick`, or `DIFFSWEEP_BENCH_UDDS_VARIANTS`), on
-/// all threads, with a 10 s launch of the same powertrain in the same run as
-/// the yardstick.
+/// Full UDDS (1 369 000 steps per variant at dt = 1 ms): 1000 electric
+/// variants (50 with `--quick`, or `DIFFSWEEP_BENCH_UDDS_VARIANTS`), and a
+/// tenth of that for the ideal and series-hybrid powertrains, on all threads,
+/// each with a 10 s launch of the same variants in the same run as the
+/// yardstick.
 fn drive_cycles(quick: bool) {
     let n: usize = std::env::var("DIFFSWEEP_BENCH_UDDS_VARIANTS")
         .ok()
@@ -151,13 +152,18 @@ fn drive_cycles(quick: bool) {
         .unwrap_or(if quick { 50 } else { 1000 });
     let threads = rayon::current_num_threads();
     println!();
-    println!("drive cycle UDDS, {n} variants, {threads} threads, dt 1 ms");
-    println!("powertrain      variant-steps/s   launch (10 s) variant-steps/s   ratio");
+    println!("drive cycle UDDS, {threads} threads, dt 1 ms");
+    println!("powertrain      variants   variant-steps/s   launch (10 s) variant-steps/s   ratio");
     for pt in [
-        Powertrain::Ideal,
         Powertrain::Electric,
+        Powertrain::Ideal,
         Powertrain::SeriesHybrid,
     ] {
+        let n = if pt == Powertrain::Electric {
+            n
+        } else {
+            (n / 10).max(2)
+        };
         let mut vs = variants(ManeuverKind::Launch, n, 10.0);
         for v in vs.iter_mut() {
             v.config.powertrain = pt;
@@ -177,8 +183,9 @@ fn drive_cycles(quick: bool) {
         let rate = n as f64 * steps / t0.elapsed().as_secs_f64();
         assert!(r.iter().all(|x| x.status == Status::Ok));
         println!(
-            "{:<15} {:>15.3e}   {:>29.3e}   {:>5.3}",
+            "{:<15} {:>8} {:>17.3e}   {:>29.3e}   {:>5.3}",
             pt.name(),
+            n,
             rate,
             launch,
             rate / launch
