@@ -3,9 +3,13 @@
 //! reference in f64.
 //!
 //! `agreement_on_random_variants`: 2400 seeded random variants covering every
-//! maneuver × road kind (patches included) × drive layout (all five) × tire
-//! law × vertical model (each of the 640 combinations at least 3 times), with
-//! open differentials, random vehicle, tire, driveline, road and maneuver
+//! maneuver but `drive_cycle` × road kind (patches included) × drive layout
+//! (all five) × tire law × vertical model (each of the 640 combinations at
+//! least 3 times), with open differentials and the ideal powertrain (the
+//! device runs nothing else by default: the other powertrains and
+//! `drive_cycle` are CPU-only, see
+//! `powertrains_and_drive_cycles_run_on_the_cpu`), random vehicle, tire,
+//! driveline, road and maneuver
 //! parameters, 1–3 s maneuvers at dt 0.5–2 ms, Newton iterations 0–8, traction
 //! control on and off, plus long runs (up to 20 000 steps, about 75
 //! dispatches) and a few invalid variants.
@@ -30,6 +34,19 @@
 //! equal. Positions are integrated sums of ~10⁴ f32 increments: their absolute
 //! part grows with the distance travelled (1e-4·distance), as the f32 spacing
 //! of the position itself does.
+//!
+//! Energy metrics (kWh): 10 J (as motor_work_j: 2.8e-6 kWh) plus 2e-3
+//! relative. They integrate the step's energy flows (gear loss, tire slip,
+//! rolling, drag, grade) with Kahan compensation like the other integrals;
+//! measured on lavapipe their worst error is 0.07–0.33 of this tolerance
+//! (docs/gpu.md). The brake energy is exactly 0 on both sides (no brake
+//! demand without a drive cycle). The battery, generator, engine, fuel and
+//! speed-tracking metrics are NaN for every variant the device runs, and NaN
+//! must equal NaN: a finite value against a NaN, either way round, is out of
+//! tolerance. Their tolerances (10 J for energies, 1e-6 for SOC and fuel
+//! mass, 1e-3 for the per-100-km figures and the RMS speed error, the time
+//! rule for the engine-on time, exact for the start count) are for when the
+//! powertrain is ported.
 //!
 //! At least 99.5 % of the variants must agree on every metric; every other one
 //! must have the same status and be shown chaotic: the reference itself, run
@@ -409,11 +426,10 @@ fn tolerance(m: usize, dt: f64, reference: &[f64; N_METRICS]) -> (f64, f64) {
         x if x == Metric::MotorWork as usize => 10.0,
         x if x == Metric::PeakMotorPower as usize => 50.0,
         x if x == Metric::CouplingDissipation as usize => 1.0,
-        // Energies in kWh: 10 J (as motor_work_j) plus 2e-3 relative, except
-        // the tire slip energy, see the module doc.
+        // Energies in kWh: 10 J (as motor_work_j) plus 2e-3 relative.
         x if x == Metric::BrakeEnergy as usize => ENERGY_ATOL_KWH,
         x if x == Metric::GearLoss as usize => ENERGY_ATOL_KWH,
-        x if x == Metric::TireSlipEnergy as usize => return (ENERGY_ATOL_KWH, 5e-3),
+        x if x == Metric::TireSlipEnergy as usize => ENERGY_ATOL_KWH,
         x if x == Metric::RollingEnergy as usize => ENERGY_ATOL_KWH,
         x if x == Metric::DragEnergy as usize => ENERGY_ATOL_KWH,
         x if x == Metric::GradeEnergy as usize => ENERGY_ATOL_KWH,
@@ -1044,7 +1060,7 @@ fn powertrains_and_drive_cycles_run_on_the_cpu() {
         v.config.powertrain != Powertrain::Ideal || v.config.maneuver == ManeuverKind::DriveCycle
     };
     let n_cpu = variants.iter().filter(|v| cpu_only(v)).count();
-    assert_eq!(n_cpu, 12);
+    assert_eq!(n_cpu, 14);
     let want = simulate_batch(&variants);
     assert!(
         want.iter().all(|r| r.status == Status::Ok),

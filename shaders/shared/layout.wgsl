@@ -5,7 +5,7 @@
 
 const WORKGROUP_SIZE: u32 = 64u;
 const MAX_PATCHES: u32 = 8u;
-const N_METRICS: u32 = 28u;
+const N_METRICS: u32 = 47u;
 const STATUS_RUNNING: u32 = 0u;
 const STATUS_OK: u32 = 1u;
 const STATUS_DIVERGED: u32 = 2u;
@@ -24,6 +24,7 @@ const LOCKED_CAPACITY_NM: f32 = 1000000000000.0;
 const VISCOUS_SPEED_FLOOR_RADPS: f32 = 0.05;
 const ACTIVE_SET_ITERATIONS: u32 = 8u;
 const TORQUE_PASSES: u32 = 6u;
+const KWH_PER_J: f32 = 2.777778e-7;
 const ROAD_UNIFORM: u32 = 0u;
 const ROAD_SPLIT: u32 = 1u;
 const ROAD_TRANSITION: u32 = 2u;
@@ -36,6 +37,7 @@ const MANEUVER_STEP_STEER: u32 = 4u;
 const MANEUVER_DOUBLE_STEP_STEER: u32 = 5u;
 const MANEUVER_RAMP_STEER: u32 = 6u;
 const MANEUVER_SINE_DWELL: u32 = 7u;
+const MANEUVER_DRIVE_CYCLE: u32 = 8u;
 const SPEED_CONTROL_HOLD: u32 = 0u;
 const SPEED_CONTROL_THROTTLE: u32 = 1u;
 const SPEED_CONTROL_RELEASE: u32 = 2u;
@@ -67,6 +69,25 @@ const M_PEAK_STEER_RAD: u32 = 24u;
 const M_MOTOR_WORK_J: u32 = 25u;
 const M_PEAK_MOTOR_POWER_W: u32 = 26u;
 const M_COUPLING_DISSIPATION_J: u32 = 27u;
+const M_BATTERY_ENERGY_KWH: u32 = 28u;
+const M_BATTERY_LOSS_KWH: u32 = 29u;
+const M_FINAL_SOC: u32 = 30u;
+const M_MIN_SOC: u32 = 31u;
+const M_REGEN_ENERGY_KWH: u32 = 32u;
+const M_MOTOR_LOSS_KWH: u32 = 33u;
+const M_GENERATOR_ENERGY_KWH: u32 = 34u;
+const M_ELECTRIC_KWH_PER_100KM: u32 = 35u;
+const M_BRAKE_ENERGY_KWH: u32 = 36u;
+const M_GEAR_LOSS_KWH: u32 = 37u;
+const M_TIRE_SLIP_ENERGY_KWH: u32 = 38u;
+const M_ROLLING_ENERGY_KWH: u32 = 39u;
+const M_DRAG_ENERGY_KWH: u32 = 40u;
+const M_GRADE_ENERGY_KWH: u32 = 41u;
+const M_FUEL_USED_KG: u32 = 42u;
+const M_FUEL_L_PER_100KM: u32 = 43u;
+const M_ENGINE_ON_TIME_S: u32 = 44u;
+const M_ENGINE_STARTS: u32 = 45u;
+const M_RMS_SPEED_ERROR_KMH: u32 = 46u;
 
 // Magic-formula coefficients of one surface (reference `road::SurfaceCoef`).
 struct SurfaceCoef32 {
@@ -256,14 +277,20 @@ struct State {
     diff_input_prev: array<f32, 3>,
 }
 
-// Running metric reductions (reference `sim::Accumulator`), kept on the device across dispatches. Differences from the reference, for f32: the two integrals carry a Kahan compensation term, and the time metrics are exact step counts converted at the end.
+// Running metric reductions (reference `sim::Accumulator`), kept on the device across dispatches. Differences from the reference, for f32: the integrals carry a Kahan compensation term, and the time metrics are exact step counts converted at the end. Only the ideal powertrain and the maneuvers other than `drive_cycle` run on the device, so the battery, engine and speed-tracking metrics are NaN (written at the end) and the brake energy is 0 (no brake demand).
 struct Accumulator {
     // Indexed by the M_* constants, as the reference's `m`.
-    m: array<f32, 28>,
+    m: array<f32, 47>,
     // Kahan compensation of M_DISTANCE_M, M_MOTOR_WORK_J and M_COUPLING_DISSIPATION_J.
     distance_comp: f32,
     work_comp: f32,
     dissipation_comp: f32,
+    // Kahan compensation of the energy integrals M_GEAR_LOSS_KWH, M_TIRE_SLIP_ENERGY_KWH, M_ROLLING_ENERGY_KWH, M_DRAG_ENERGY_KWH and M_GRADE_ENERGY_KWH.
+    gear_loss_comp: f32,
+    tire_slip_comp: f32,
+    rolling_comp: f32,
+    drag_comp: f32,
+    grade_comp: f32,
     // Step at whose end the speed first reached the target (NO_STEP: never).
     time_to_speed_step: u32,
     // Steps with grip above the threshold, and with a lifted wheel.
@@ -288,7 +315,7 @@ struct Outcome {
     // Steps integrated.
     steps: u32,
     // METRICS order; NaN where the reference gives NaN.
-    metrics: array<f32, 28>,
+    metrics: array<f32, 47>,
 }
 
 // Per-dispatch parameters (uniform buffer; four u32 keep it 16 bytes).
