@@ -33,9 +33,10 @@ fn total_mass(p: &Params, cfg: &Config) -> f64 {
     Model::<f64>::new(p, cfg).unwrap().mass
 }
 
-/// Battery terminal energy = motor and inverter losses + gear losses + brakes
-/// + tire slip + rolling resistance + drag + grade + accessories + coupling
-/// dissipation + change in kinetic energy, over a whole UDDS (dt = 1 ms).
+/// Battery terminal energy = the sum of motor and inverter losses, gear
+/// losses, brakes, tire slip, rolling resistance, drag, grade, accessories,
+/// coupling dissipation and the change in kinetic energy, over a whole UDDS
+/// (dt = 1 ms).
 /// Each term is integrated from its own physical expression, so the balance
 /// checks the model's bookkeeping, not an identity.
 #[test]

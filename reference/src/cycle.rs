@@ -78,7 +78,7 @@ impl DriveCycle {
             };
             let t = get(it, "time_s")?;
             let v = get(iv, "speed_mps")?;
-            if v < 0.0 || v > 100.0 {
+            if !(0.0..=100.0).contains(&v) {
                 return Err((ln + 1, format!("speed_mps = {v} is outside [0, 100] m/s")));
             }
             match time_s.last() {

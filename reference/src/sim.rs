@@ -961,6 +961,7 @@ const TORQUE_PASSES: usize = 6;
 
 /// Input torques of the three differentials (front, center, rear) implied by a
 /// wheel update: each wheel's delivered torque J_w Δω/dt + r F_x(end of step).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn diff_inputs<T: Real>(
     m: &Model<T>,
