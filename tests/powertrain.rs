@@ -271,3 +271,36 @@ fn seed002_engine_launch_shifts_and_accelerates() {
     let fuel = r.get(Metric::FuelUsed);
     assert!(fuel > 0.0 && fuel < 0.2, "{fuel} kg");
 }
+
+/// Seed 002 case 2 with the engine and gearbox (sweeps/seed002_engine_case2_split.toml):
+/// on split friction without traction control the Torsen axles out-pull the
+/// open ones by a wide margin, as the paper reports (10.7 vs 5 m/s there).
+#[test]
+fn seed002_engine_split_launch_ranks_torsen_over_open() {
+    use diffsweep::reference::{layout_preset, RoadSpec, Surface};
+    let mut speeds = Vec::new();
+    for name in ["s002_open_open", "s002_torsen_torsen"] {
+        let mut p = preset("seed002_engine").unwrap();
+        let lp = layout_preset(name).unwrap();
+        for (k, v) in lp.sets {
+            p.set(k, *v).unwrap();
+        }
+        p.maneuver.slip_limit = 0.0;
+        let mut cfg = Config::for_maneuver(ManeuverKind::Launch);
+        cfg.powertrain = Powertrain::Combustion;
+        cfg.layout = lp.layout;
+        cfg.road = RoadSpec::Split {
+            left: Surface::Ice,
+            right: Surface::Dry,
+        };
+        let r = run(&p, &cfg, None);
+        println!(
+            "{name}: final speed {:.2} m/s, peak traction {:.0} N, fuel {:.3} kg",
+            r.get(Metric::FinalSpeed),
+            r.get(Metric::PeakTraction),
+            r.get(Metric::FuelUsed)
+        );
+        speeds.push(r.get(Metric::FinalSpeed));
+    }
+    assert!(speeds[1] > 1.3 * speeds[0], "{speeds:?}");
+}

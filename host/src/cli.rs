@@ -337,11 +337,27 @@ pub fn plan_text(plan: &Plan) -> String {
         let _ = writeln!(o, "         {d}");
     }
     let _ = writeln!(o, "vehicle  {}", s.vehicle);
-    let _ = writeln!(
-        o,
-        "maneuver {} (speed control {}), {} s at dt {} s",
-        s.config.maneuver, s.config.speed_control, p.maneuver.duration_s, p.sim.dt_s
-    );
+    match s.config.cycle {
+        Some(c) => {
+            let _ = writeln!(
+                o,
+                "maneuver drive_cycle {} ({:.0} s, {:.2} km) × {}, {} s at dt {} s",
+                c.name,
+                c.duration_s(),
+                c.distance_m() / 1000.0,
+                p.maneuver.cycle_repeats.round(),
+                diffsweep_reference::run_duration_s(p, &s.config),
+                p.sim.dt_s
+            );
+        }
+        None => {
+            let _ = writeln!(
+                o,
+                "maneuver {} (speed control {}), {} s at dt {} s",
+                s.config.maneuver, s.config.speed_control, p.maneuver.duration_s, p.sim.dt_s
+            );
+        }
+    }
     let road = match &s.config.road {
         diffsweep_reference::RoadSpec::Uniform { surface } => format!("uniform {surface}"),
         diffsweep_reference::RoadSpec::Split { left, right } => {
@@ -367,8 +383,8 @@ pub fn plan_text(plan: &Plan) -> String {
     );
     let _ = writeln!(
         o,
-        "model    tire {}, vertical {}",
-        s.config.tire_model, s.config.vertical
+        "model    tire {}, vertical {}, powertrain {}",
+        s.config.tire_model, s.config.vertical, s.config.powertrain
     );
     let _ = writeln!(o, "sampler  {} (seed {})", s.sampler, s.seed);
     if s.sampler == SamplerKind::Sobol && !s.samples.is_power_of_two() {
