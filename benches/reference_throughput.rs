@@ -1,6 +1,7 @@
 //! CPU reference throughput in variant-steps per second.
 //!
-//! `cargo bench --bench reference_throughput [-- --quick]`
+//! `cargo bench --bench reference_throughput [-- --quick] [drive_cycle]`
+//! (`drive_cycle`: only the UDDS section)
 //!
 //! For each maneuver (10 s launch, fishhook; dt = 1 ms) and variant count
 //! (10³, 10⁴, 10⁵) it runs the f64 reference on 1 and 2 threads and prints the
@@ -62,6 +63,10 @@ fn layout_rate(kind: ManeuverKind, layout: Layout, n: usize) -> f64 {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    if std::env::args().any(|a| a == "drive_cycle") {
+        drive_cycles(quick);
+        return;
+    }
     println!("differential cost (1 thread, 10 s, dt 1 ms, relative to all-open in the same run)");
     println!("maneuver   layout                          variant-steps/s   vs open");
     let n = if quick { 100 } else { 400 };
