@@ -7,6 +7,11 @@ struct DriverOut {
     steer: f32,
     // Motor command in [−1, 1] (negative = regenerative).
     command: f32,
+    // Drive cycle: demanded tractive force at the wheels (N, negative =
+    // braking), and the cycle's target speed (m/s). Zero for the other
+    // maneuvers.
+    force_demand: f32,
+    v_ref: f32,
     // The controller states after this step (the reference updates them in
     // place; naga 30's SPIR-V writer fails on a pointer to a struct member
     // passed to a function, so they are returned).
@@ -80,8 +85,9 @@ fn steer_profile(d: DriverModel, t: f32) -> f32 {
     }
 }
 
-// The driver's inputs at time t, and the controller-state update.
-fn driver(d: DriverModel, s_in: DriverState, t: f32, vx: f32, yaw_rate: f32, dt: f32) -> DriverOut {
+// The driver's inputs at time t, and the controller-state update. `cyc` is
+// the drive cycle's sample at t (cycle.wgsl; unused by the other maneuvers).
+fn driver(d: DriverModel, s_in: DriverState, t: f32, vx: f32, yaw_rate: f32, dt: f32, cyc: CycleSample) -> DriverOut {
     var s = s_in;
     var steer: f32;
     if d.kind == MANEUVER_STEADY_TURN {
@@ -92,6 +98,26 @@ fn driver(d: DriverModel, s_in: DriverState, t: f32, vx: f32, yaw_rate: f32, dt:
         steer = d.wheelbase / d.radius + d.yaw_kp * err + d.yaw_ki * s.yaw_int;
     } else {
         steer = steer_profile(d, t);
+    }
+    if d.kind == MANEUVER_DRIVE_CYCLE {
+        let v_ref = cyc.v_ref;
+        let err = v_ref - vx;
+        let derr = select(0.0, (err - s.cycle_err_prev) / dt, t > 0.0);
+        s.cycle_err_prev = err;
+        if s.saturated == 0u {
+            s.speed_int += err * dt;
+        }
+        let a_dem = d.cycle_ff * cyc.a_ref + d.cycle_kp * err + d.cycle_ki * s.speed_int + d.cycle_kd * derr;
+        let load = d.drag_k * vx * abs(vx)
+            + d.roll_force * (vx / max(abs(vx), d.v_roll_floor))
+            + d.grade_force;
+        var force = d.mass * a_dem + load;
+        // At a stop of the schedule the driver holds the brake.
+        let hold = 0.5;
+        if v_ref <= 0.0 && vx < hold {
+            force = min(force, -d.mass * hold - abs(d.grade_force));
+        }
+        return DriverOut(0.0, 0.0, force, v_ref, s);
     }
     var command: f32;
     switch d.speed_control {
@@ -114,5 +140,5 @@ fn driver(d: DriverModel, s_in: DriverState, t: f32, vx: f32, yaw_rate: f32, dt:
             command = 0.0;
         }
     }
-    return DriverOut(steer, command, s);
+    return DriverOut(steer, command, 0.0, 0.0, s);
 }

@@ -10,25 +10,11 @@
 // compensation term, and the time metrics count steps (exact) and are
 // multiplied by dt at the end.
 //
-// Only the ideal powertrain and the maneuvers other than `drive_cycle` run on
-// the device (the host routes the others to the CPU reference). For them the
-// reference's brake energy is 0 (no brake demand) and the battery, generator,
-// engine, fuel and speed-tracking metrics are NaN; `metrics_finish` writes
-// those values instead of accumulating terms that are 0.
-
-// A compensated sum.
-struct Kahan {
-    sum: f32,
-    comp: f32,
-}
-
-// sum + x with Kahan compensation (values, not pointers: naga 30's SPIR-V
-// writer fails on pointers to array elements passed to functions).
-fn kahan_add(sum: f32, comp: f32, x: f32) -> Kahan {
-    let y = x - comp;
-    let t = sum + y;
-    return Kahan(t, (t - sum) - y);
-}
+// The battery metrics are NaN without a battery, the generator energy and
+// engine starts NaN but for the series hybrid, the fuel metrics and engine-on
+// time NaN without an engine and the RMS speed error NaN without a drive
+// cycle: `metrics_finish` writes those NaNs, as the reference's `finish`
+// does.
 
 fn peak(a: ptr<function, Accumulator>, k: u32, v: f32) {
     if v > (*a).m[k] {
@@ -120,6 +106,40 @@ fn metrics_update(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
     let kh = kahan_add((*a).m[M_GRADE_ENERGY_KWH], (*a).grade_comp, (*o).p_grade * e);
     (*a).m[M_GRADE_ENERGY_KWH] = kh.sum;
     (*a).grade_comp = kh.comp;
+    let kb = kahan_add((*a).m[M_BRAKE_ENERGY_KWH], (*a).brake_comp, (*o).p_brake * e);
+    (*a).m[M_BRAKE_ENERGY_KWH] = kb.sum;
+    (*a).brake_comp = kb.comp;
+    let kbe = kahan_add((*a).m[M_BATTERY_ENERGY_KWH], (*a).battery_comp, (*o).p_battery * e);
+    (*a).m[M_BATTERY_ENERGY_KWH] = kbe.sum;
+    (*a).battery_comp = kbe.comp;
+    let kbl = kahan_add((*a).m[M_BATTERY_LOSS_KWH], (*a).battery_loss_comp, (*o).p_battery_loss * e);
+    (*a).m[M_BATTERY_LOSS_KWH] = kbl.sum;
+    (*a).battery_loss_comp = kbl.comp;
+    let kre = kahan_add((*a).m[M_REGEN_ENERGY_KWH], (*a).regen_comp, max(-(*o).p_motor_elec, 0.0) * e);
+    (*a).m[M_REGEN_ENERGY_KWH] = kre.sum;
+    (*a).regen_comp = kre.comp;
+    let kml = kahan_add((*a).m[M_MOTOR_LOSS_KWH], (*a).motor_loss_comp, ((*o).p_motor_elec - p_motor) * e);
+    (*a).m[M_MOTOR_LOSS_KWH] = kml.sum;
+    (*a).motor_loss_comp = kml.comp;
+    let kgen = kahan_add((*a).m[M_GENERATOR_ENERGY_KWH], (*a).generator_comp, (*o).p_gen * e);
+    (*a).m[M_GENERATOR_ENERGY_KWH] = kgen.sum;
+    (*a).generator_comp = kgen.comp;
+    let kf = kahan_add((*a).m[M_FUEL_USED_KG], (*a).fuel_comp, (*o).fuel_rate * dt);
+    (*a).m[M_FUEL_USED_KG] = kf.sum;
+    (*a).fuel_comp = kf.comp;
+    if (*o).engine_on {
+        (*a).engine_on_steps += 1u;
+    }
+    if (*o).engine_start {
+        (*a).m[M_ENGINE_STARTS] += 1.0;
+    }
+    if (*s).soc < (*a).m[M_MIN_SOC] {
+        (*a).m[M_MIN_SOC] = (*s).soc;
+    }
+    let ev = (*o).v_ref - vx;
+    let kev = kahan_add((*a).speed_err2, (*a).speed_err2_comp, ev * ev * dt);
+    (*a).speed_err2 = kev.sum;
+    (*a).speed_err2_comp = kev.comp;
     (*a).last_steer = (*o).steer;
     (*a).last_ay = (*o).ay;
 }
@@ -148,24 +168,33 @@ fn metrics_finish(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
     r[M_FINAL_YAW_RATE_RADPS] = (*s).yaw_rate;
     r[M_FINAL_STEER_RAD] = (*a).last_steer;
     r[M_FINAL_LAT_ACCEL_MPS2] = (*a).last_ay;
-    // No brake demand without a drive cycle: the reference's ∫ P_brake dt is 0.
-    r[M_BRAKE_ENERGY_KWH] = 0.0;
-    // No battery (ideal powertrain).
-    r[M_BATTERY_ENERGY_KWH] = nan_f32();
-    r[M_BATTERY_LOSS_KWH] = nan_f32();
-    r[M_FINAL_SOC] = nan_f32();
-    r[M_MIN_SOC] = nan_f32();
-    r[M_REGEN_ENERGY_KWH] = nan_f32();
-    r[M_MOTOR_LOSS_KWH] = nan_f32();
-    r[M_ELECTRIC_KWH_PER_100KM] = nan_f32();
-    // Not a series hybrid.
-    r[M_GENERATOR_ENERGY_KWH] = nan_f32();
-    r[M_ENGINE_STARTS] = nan_f32();
-    // No engine.
-    r[M_FUEL_USED_KG] = nan_f32();
-    r[M_FUEL_L_PER_100KM] = nan_f32();
-    r[M_ENGINE_ON_TIME_S] = nan_f32();
-    // Not a drive cycle.
-    r[M_RMS_SPEED_ERROR_KMH] = nan_f32();
+    let km = r[M_DISTANCE_M] / 1000.0;
+    r[M_FINAL_SOC] = (*s).soc;
+    r[M_ELECTRIC_KWH_PER_100KM] = select(nan_f32(), 100.0 * r[M_BATTERY_ENERGY_KWH] / km, km > 0.0);
+    r[M_FUEL_L_PER_100KM] = select(nan_f32(), 100.0 * (r[M_FUEL_USED_KG] / (*m).pt.fuel_density) / km, km > 0.0);
+    r[M_ENGINE_ON_TIME_S] = f32((*a).engine_on_steps) * dt;
+    r[M_RMS_SPEED_ERROR_KMH] = sqrt((*a).speed_err2 / (*m).duration) * 3.6;
+    if (*m).pt.has_battery == 0u {
+        r[M_BATTERY_ENERGY_KWH] = nan_f32();
+        r[M_BATTERY_LOSS_KWH] = nan_f32();
+        r[M_FINAL_SOC] = nan_f32();
+        r[M_MIN_SOC] = nan_f32();
+        r[M_REGEN_ENERGY_KWH] = nan_f32();
+        r[M_MOTOR_LOSS_KWH] = nan_f32();
+        r[M_ELECTRIC_KWH_PER_100KM] = nan_f32();
+    }
+    let kind = (*m).pt.kind;
+    if kind != POWERTRAIN_SERIES_HYBRID {
+        r[M_GENERATOR_ENERGY_KWH] = nan_f32();
+        r[M_ENGINE_STARTS] = nan_f32();
+    }
+    if kind != POWERTRAIN_SERIES_HYBRID && kind != POWERTRAIN_COMBUSTION {
+        r[M_FUEL_USED_KG] = nan_f32();
+        r[M_FUEL_L_PER_100KM] = nan_f32();
+        r[M_ENGINE_ON_TIME_S] = nan_f32();
+    }
+    if (*m).drive_cycle == 0u {
+        r[M_RMS_SPEED_ERROR_KMH] = nan_f32();
+    }
     return Outcome(STATUS_OK, (*s).k, r);
 }

@@ -21,7 +21,8 @@
 // TORQUE_PASSES friction solves of ≤ 2 × (ACTIVE_SET_ITERATIONS + 1)
 // iterations (coupled layouts only; the host uses a lower cap then); the
 // host bounds the steps per dispatch so that a dispatch stays far below
-// lavapipe's 65 535 loop iterations per invocation.
+// lavapipe's 65 535 loop iterations per invocation. The drive cycle's
+// segment search, the motor-map and OCV lookups and the brakes add no loop.
 
 @group(0) @binding(0) var<storage, read> models: array<Model>;
 @group(0) @binding(1) var<storage, read_write> states: array<State>;
@@ -31,13 +32,29 @@
 
 // Input torques of the three differentials (front, center, rear) implied by a
 // wheel update: each wheel's delivered torque J_w Δω/dt + r F_x(end of step)
-// (reference sim.rs `diff_inputs`; its brake term is 0 on the device).
-fn diff_inputs(d: DrivelineModel, jw: f32, dt: f32, dw: vec4<f32>, eval_dw: vec4<f32>, tire_fx: vec4<f32>, damping: vec4<f32>, radius: vec4<f32>) -> vec3<f32> {
+// less its friction-brake torque (reference sim.rs `diff_inputs`).
+fn diff_inputs(d: DrivelineModel, jw: f32, dt: f32, dw: vec4<f32>, eval_dw: vec4<f32>, tire_fx: vec4<f32>, damping: vec4<f32>, radius: vec4<f32>, tau_b: vec4<f32>, k_b: vec4<f32>) -> vec3<f32> {
     let fx = tire_fx + damping * (dw - eval_dw) / radius;
-    let td = jw * dw / dt + radius * fx;
+    let brake = tau_b - k_b * (dw - eval_dw);
+    let td = jw * dw / dt + radius * fx - brake;
     let front = td[0] + td[1];
     let rear = td[2] + td[3];
     return vec3<f32>(front, front / d.final_front + rear / d.final_rear, rear);
+}
+
+// Friction-brake torques of the four wheels and their regularisation
+// stiffness −∂τ_b/∂ω at wheel speeds w (the reference's `brake_at`).
+struct Brakes {
+    tau: vec4<f32>,
+    k: vec4<f32>,
+}
+
+fn brake_at(m: ptr<function, Model>, brake_fric: f32, w: vec4<f32>) -> Brakes {
+    let share = vec4<f32>((*m).pt.brake_share[0], (*m).pt.brake_share[1], (*m).pt.brake_share[2], (*m).pt.brake_share[3]);
+    let b = brake_fric * share;
+    let x = w / (*m).brake_floor;
+    let k = select(vec4<f32>(0.0), b / (*m).brake_floor, abs(x) < vec4<f32>(1.0));
+    return Brakes(-b * clamp(x, vec4<f32>(-1.0), vec4<f32>(1.0)), k);
 }
 
 // Advance one step of m.dt.
@@ -49,7 +66,11 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     (*o).t = t;
 
     // 1. driver
-    let d = driver((*m).driver, (*s).drv, t, (*s).vx, (*s).yaw_rate, dt);
+    var cyc = CycleSample(0.0, 0.0);
+    if (*m).drive_cycle != 0u {
+        cyc = cycle_sample((*m).cycle_offset, (*m).cycle_len, t);
+    }
+    let d = driver((*m).driver, (*s).drv, t, (*s).vx, (*s).yaw_rate, dt, cyc);
     (*s).drv = d.state;
     (*o).steer = d.steer;
 
@@ -156,15 +177,81 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     }
 
     // 7. motor and implicit wheel-spin update
-    // Only the ideal powertrain without a drive cycle runs here (the host
-    // routes the others to the CPU reference): i_g = 1, no battery limit, no
-    // brake demand, so the reference's brake torques τ_b, k_b are 0 and its
-    // τ + τ_b, K + k_b are τ and K.
-    let dl = (*m).driveline;
+    var dl = (*m).driveline;
     let omega_m = motor_speed(dl, (*s).omega);
-    let mt = motor_torque(dl, d.command, omega_m);
-    var tm = mt.tm;
-    var shaft = mt.shaft;
+    let omega0 = vec4<f32>((*s).omega[0], (*s).omega[1], (*s).omega[2], (*s).omega[3]);
+    // Combustion path: engine → launch clutch → gear i_g → the driveline's
+    // input shaft (ω_m). The clutch slips while i_g ω_m is below idle; the
+    // engine's inertia joins the driveline (J_e i_g²) once it is locked.
+    let combustion = (*m).pt.kind == POWERTRAIN_COMBUSTION;
+    let ig = select(1.0, gear_ratio(m, (*s).gear), combustion);
+    let w_kin = ig * omega_m;
+    let clutch_locked = w_kin >= (*m).pt.e_idle;
+    let w_engine = max(w_kin, (*m).pt.e_idle);
+    // Drive cycle: the driver's force demand becomes a motor command
+    // (fraction of what the motor can give now) or a brake demand.
+    var command = d.command;
+    var brake_demand = 0.0;
+    if (*m).drive_cycle != 0u {
+        let wheel_torque = d.force_demand * (*m).r0;
+        var capacity: f32;
+        if combustion {
+            capacity = engine_max_torque(m, w_engine) * ig * (*m).pt.gb_eff * dl.eta * (*m).sum_c;
+        } else {
+            capacity = motor_envelope(dl, omega_m) * dl.eta * (*m).sum_c;
+        }
+        if wheel_torque >= 0.0 {
+            let raw = wheel_torque / max(capacity, 1e-6);
+            command = min(raw, 1.0);
+            (*s).drv.saturated = select(0u, 1u, raw > 1.0 && d.force_demand > 0.0);
+        } else {
+            brake_demand = min(-wheel_torque, (*m).pt.brake_max);
+            (*s).drv.saturated = select(0u, 1u, -wheel_torque > (*m).pt.brake_max);
+        }
+    }
+    var tm: f32;
+    var shaft: f32;
+    if combustion {
+        let throttle = clamp(command, 0.0, 1.0);
+        // Closed throttle: engine braking through a locked clutch, nothing
+        // through a slipping one.
+        let te = select(select(0.0, -(*m).pt.e_friction, clutch_locked), throttle * engine_max_torque(m, w_engine), throttle > 0.0);
+        let eff = (*m).pt.gb_eff * dl.eta;
+        tm = te;
+        shaft = select(te * ig / eff, te * ig * eff, te >= 0.0);
+    } else {
+        tm = motor_torque(dl, command, omega_m).tm;
+        // Regeneration first, up to the motor envelope and what the battery
+        // accepts, its share fading out linearly below the fade speed; the
+        // friction brakes take the rest.
+        if brake_demand > 0.0 {
+            let fade = select(1.0, min(abs((*s).vx) / (*m).pt.regen_fade, 1.0), (*m).pt.regen_fade > 0.0);
+            let want = brake_demand * dl.eta / (*m).sum_c;
+            tm = -min(want * fade, motor_envelope(dl, omega_m)) * sign(omega_m);
+        }
+        if (*m).pt.has_battery != 0u {
+            tm = limit_by_battery(m, (*s).soc, (*s).p_gen, tm, omega_m);
+        }
+        let motoring = tm * omega_m >= 0.0;
+        shaft = select(tm / dl.eta, tm * dl.eta, motoring);
+    }
+    // Friction brakes: what regeneration did not cover, shared by the wheels,
+    // with a regularised sign of the wheel speed (implicit below the floor).
+    let regen_wheel = select(0.0, -shaft * (*m).sum_c, shaft < 0.0);
+    let brake_fric = max(brake_demand - regen_wheel, 0.0);
+    var tau_b = vec4<f32>(0.0);
+    var k_b = vec4<f32>(0.0);
+    if brake_fric > 0.0 {
+        let br = brake_at(m, brake_fric, omega0);
+        tau_b = br.tau;
+        k_b = br.k;
+    }
+    // The driveline with the engine's inertia where the clutch is locked.
+    if combustion {
+        dl.jm = dl.jm + select(0.0, (*m).pt.e_inertia * ig * ig, clutch_locked);
+    }
+    var tau_s = tau + tau_b;
+    var damp_s = damping + k_b;
     // The traction control starts from the torque it allowed last step, raised
     // at most at its recovery rate, so that each step's cut is a small correction.
     let tc_active = (*m).slip_limit > 0.0 && shaft > 0.0;
@@ -176,7 +263,6 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         }
     }
     // Active clutches: capacity follows K·|Δω| through the hydraulic lag.
-    let omega0 = vec4<f32>((*s).omega[0], (*s).omega[1], (*s).omega[2], (*s).omega[3]);
     (*s).clutch_cap[0] = active_capacity(dl, 0u, omega0, (*s).clutch_cap[0], dt);
     (*s).clutch_cap[1] = active_capacity(dl, 1u, omega0, (*s).clutch_cap[1], dt);
     (*s).clutch_cap[2] = active_capacity(dl, 2u, omega0, (*s).clutch_cap[2], dt);
@@ -194,10 +280,10 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     var prep: DrivePrep;
     var sol: DriveSolve;
     if coupled {
-        prep = prepare_driveline(dl, (*m).jw, dt, shaft, omega0, tau, damping, zero4, bounds);
+        prep = prepare_driveline(dl, (*m).jw, dt, shaft, omega0, tau_s, damp_s, zero4, bounds);
         sol = finish_driveline(dl, dt, omega0, prep, bounds, guess);
     } else {
-        sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau, damping, zero4);
+        sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau_s, damp_s, zero4);
     }
     // Traction control (ideal slip limiter): cut a positive shaft torque to what
     // keeps every wheel's end-of-step slip at or below the limit, using the
@@ -211,7 +297,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         if coupled {
             sens = shaft_sensitivity(dl, dt, prep, sol.stick);
         } else {
-            sens = open_sensitivity(dl, (*m).jw, dt, damping);
+            sens = open_sensitivity(dl, (*m).jw, dt, damp_s);
         }
         var cut = 0.0;
         for (var i = 0u; i < 4u; i++) {
@@ -230,7 +316,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
                 prep = shift_shaft(dl, prep, -cut);
                 sol = finish_driveline(dl, dt, omega0, prep, bounds, guess);
             } else {
-                sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau, damping, zero4);
+                sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau_s, damp_s, zero4);
             }
         }
     }
@@ -253,11 +339,18 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
             damping[i] = max(radius[i] * radius[i] * tf.dfx_dkappa / den[i], 0.0);
             (*o).tire[i] = tf;
         }
+        if brake_fric > 0.0 {
+            let br = brake_at(m, brake_fric, omega0 + sol.dw);
+            tau_b = br.tau;
+            k_b = br.k;
+        }
+        tau_s = tau + tau_b;
+        damp_s = damping + k_b;
         if coupled {
-            prep = prepare_driveline(dl, (*m).jw, dt, shaft, omega0, tau, damping, last_eval_dw, bounds);
+            prep = prepare_driveline(dl, (*m).jw, dt, shaft, omega0, tau_s, damp_s, last_eval_dw, bounds);
             sol = finish_driveline(dl, dt, omega0, prep, bounds, sol.stick);
         } else {
-            sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau, damping, last_eval_dw);
+            sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau_s, damp_s, last_eval_dw);
         }
     }
     // Torque-sensing and ramp capacities depend on the differentials' input
@@ -269,7 +362,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         var inputs = predicted;
         let torque_dep = vec3<bool>(torque_dependent(dl, 0u), torque_dependent(dl, 1u), torque_dependent(dl, 2u));
         for (var np = 0u; np < TORQUE_PASSES; np++) {
-            let next = diff_inputs(dl, (*m).jw, dt, sol.dw, last_eval_dw, tire_fx, damping, radius);
+            let next = diff_inputs(dl, (*m).jw, dt, sol.dw, last_eval_dw, tire_fx, damping, radius, tau_b, k_b);
             let d3 = abs(next - inputs);
             let change = max(max(max(0.0, d3[0]), d3[1]), d3[2]);
             let n3 = abs(next);
@@ -300,13 +393,16 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     var mz = 0.0;
     var p_slip = 0.0;
     var p_roll = 0.0;
+    var p_brake = 0.0;
     for (var i = 0u; i < 4u; i++) {
         // Tire force at the end of the step, linearised about the last
         // evaluation: the wheel and the body feel the same force.
         let step_from_eval = dw[i] - last_eval_dw[i];
         let fx = (*o).tire[i].fx + damping[i] * step_from_eval / radius[i];
-        // Delivered driveline torque: J_w Δω/dt = T_drive − r F_x(end of step).
-        (*o).drive_torque[i] = (*m).jw * dw[i] / dt + radius[i] * fx;
+        let brake_end = tau_b[i] - k_b[i] * step_from_eval;
+        // Delivered driveline torque:
+        // J_w Δω/dt = T_drive − r F_x(end of step) + T_brake.
+        (*o).drive_torque[i] = (*m).jw * dw[i] / dt + radius[i] * fx - brake_end;
         (*o).kappa[i] = (((*s).omega[i] + dw[i]) * radius[i] - v_long[i]) / den[i];
         (*s).omega[i] += dw[i];
         (*o).fx[i] = fx;
@@ -315,6 +411,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         // not moved yet: v_lat is the one of the slips above.)
         p_slip += fx * ((*s).omega[i] * radius[i] - v_long[i]) - (*o).tire[i].fy * v_lat4[i];
         p_roll += rolling[i] * v_long[i];
+        p_brake -= brake_end * (*s).omega[i];
         let fxw = fx - rolling[i];
         let sd = sin_d[i];
         let cd = cos_d[i];
@@ -326,12 +423,50 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     }
     (*o).motor_torque = tm;
     (*o).shaft_torque = shaft;
-    (*o).motor_speed = omega_m;
-    (*o).p_gear_loss = (tm - shaft) * omega_m;
+    (*o).motor_speed = select(omega_m, w_engine, combustion);
+    (*o).p_gear_loss = (tm * ig - shaft) * omega_m;
     (*o).p_tire_slip = p_slip;
     (*o).p_rolling = p_roll;
     (*o).p_drag = drag * (*s).vx;
     (*o).p_grade = mg * (*m).sin_grade * (*s).vx;
+    (*o).v_ref = d.v_ref;
+    (*o).p_brake = p_brake;
+    // Powertrain energy (explicit, after the wheels fixed the torque).
+    (*o).p_motor_elec = 0.0;
+    (*o).p_battery = 0.0;
+    (*o).p_battery_loss = 0.0;
+    (*o).p_gen = 0.0;
+    (*o).fuel_rate = 0.0;
+    (*o).engine_on = false;
+    (*o).engine_start = false;
+    let kind = (*m).pt.kind;
+    if kind == POWERTRAIN_ELECTRIC || kind == POWERTRAIN_SERIES_HYBRID {
+        var p_gen = 0.0;
+        if kind == POWERTRAIN_SERIES_HYBRID {
+            let gs = genset_step(m, s, dt);
+            p_gen = gs.p_gen;
+            (*o).fuel_rate = gs.fuel_rate;
+            (*o).engine_on = gs.engine_on;
+            (*o).engine_start = gs.engine_start;
+        }
+        let p_motor = motor_electric_power(m, tm, omega_m);
+        let p_term = p_motor + (*m).pt.aux - p_gen;
+        let bs = battery_step(m, (*s).soc, (*s).soc_comp, p_term, dt);
+        (*s).soc = bs.soc;
+        (*s).soc_comp = bs.soc_comp;
+        (*o).p_motor_elec = p_motor;
+        (*o).p_gen = p_gen;
+        (*o).p_battery = p_term;
+        (*o).p_battery_loss = bs.loss;
+    } else if combustion {
+        // The engine runs all the time: fuelled while it delivers torque or
+        // idles behind a slipping clutch; fuel cut while engine braking.
+        let fuelled = tm > 0.0 || !clutch_locked;
+        (*o).engine_on = fuelled;
+        (*o).fuel_rate = select(0.0, fuel_rate(m, max(tm, 0.0), w_engine), fuelled);
+        let w_next = ig * motor_speed(dl, (*s).omega);
+        shift(m, s, w_next, command, dt);
+    }
     // Input torques of the differentials, for next step's capacities.
     let td = (*o).drive_torque;
     let front_in = td[0] + td[1];
@@ -407,6 +542,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if idx >= dispatch.count {
         return;
     }
+    opaque_zero = dispatch.zero;
     var s = states[idx];
     if s.status != STATUS_RUNNING {
         return;

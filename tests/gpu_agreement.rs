@@ -5,14 +5,33 @@
 //! `agreement_on_random_variants`: 2400 seeded random variants covering every
 //! maneuver but `drive_cycle` × road kind (patches included) × drive layout
 //! (all five) × tire law × vertical model (each of the 640 combinations at
-//! least 3 times), with open differentials and the ideal powertrain (the
-//! device runs nothing else by default: the other powertrains and
-//! `drive_cycle` are CPU-only, see
-//! `powertrains_and_drive_cycles_run_on_the_cpu`), random vehicle, tire,
-//! driveline, road and maneuver
-//! parameters, 1–3 s maneuvers at dt 0.5–2 ms, Newton iterations 0–8, traction
-//! control on and off, plus long runs (up to 20 000 steps, about 75
-//! dispatches) and a few invalid variants.
+//! least 3 times), with open differentials, random vehicle, tire, driveline,
+//! road and maneuver parameters, 1–3 s maneuvers at dt 0.5–2 ms, Newton
+//! iterations 0–8, traction control on and off, plus long runs (up to 20 000
+//! steps, about 75 dispatches) and a few invalid variants; and 160 drive-cycle
+//! variants (`random_cycle_variant`) on four short user cycles built here
+//! (20, 30, 45 and 60 s with pull-aways, cruising, braking and stops; the
+//! 20 s and 30 s ones run twice in every 8th variant), from rest, at dt 1–2
+//! ms, with random driver gains, brakes (torque, front share, regeneration
+//! fade) and grade. The powertrain is drawn from a generator of its own: ideal
+//! 30 %, electric 30 %, series hybrid 40 % (random battery: capacity,
+//! voltage, resistance, power limits, coulombic efficiency, SOC near empty,
+//! near full or between, accessory load, motor peak efficiency; engine and
+//! genset with a thermostat band around the initial SOC, so that engines
+//! crank, start and stop). The pack's mass is taken out of the drawn vehicle
+//! mass, so that the total mass stays in the range of the ideal variants:
+//! heavier vehicles expose two outliers of the vehicle dynamics that are not
+//! the powertrain's (docs/gpu.md). Drive-cycle variants run on left-right
+//! symmetric roads (uniform or a transition, equal μ scales): the drive-cycle
+//! driver does not steer, so on split μ or patches the vehicle yaws away under
+//! braking and the lateral metrics of a 20–60 s run are ill-conditioned (the
+//! f32 reference alone left the tolerance on 15 of 160 such variants, against
+//! 5 on symmetric roads). Every powertrain but combustion appears at least 25
+//! times with and without a drive cycle. `combustion_agreement_on_random_variants`
+//! (ignored) draws combustion for 20 % of the same set instead of hybrids
+//! (random engine, gearbox shift speeds, time in gear and efficiency) and runs
+//! it with `GpuOptions::combustion_on_gpu`; by default combustion runs on the
+//! CPU reference (`powertrains_and_drive_cycles_on_the_device`).
 //! Every metric is compared with the tolerance of [`tolerance`]:
 //!
 //!   |gpu − ref| ≤ atol + rtol·|ref|.
@@ -36,17 +55,22 @@
 //! of the position itself does.
 //!
 //! Energy metrics (kWh): 10 J (as motor_work_j: 2.8e-6 kWh) plus 2e-3
-//! relative. They integrate the step's energy flows (gear loss, tire slip,
-//! rolling, drag, grade) with Kahan compensation like the other integrals;
-//! measured on lavapipe their worst error is 0.07–0.33 of this tolerance
-//! (docs/gpu.md). The brake energy is exactly 0 on both sides (no brake
-//! demand without a drive cycle). The battery, generator, engine, fuel and
-//! speed-tracking metrics are NaN for every variant the device runs, and NaN
-//! must equal NaN: a finite value against a NaN, either way round, is out of
-//! tolerance. Their tolerances (10 J for energies, 1e-6 for SOC and fuel
-//! mass, 1e-3 for the per-100-km figures and the RMS speed error, the time
-//! rule for the engine-on time, exact for the start count) are for when the
-//! powertrain is ported.
+//! relative: the step's energy flows (gear loss, tire slip, rolling, drag,
+//! grade, brakes) and the powertrain's (battery terminal energy and I²R loss,
+//! regeneration, motor loss, generator), integrated with Kahan compensation
+//! like the other integrals. The brake energy is exactly 0 on both sides
+//! without a drive cycle (no brake demand). SOC (final and minimum): 1e-6
+//! plus 2e-3 relative. Fuel mass: 1 mg plus 2e-3 relative. The per-100-km
+//! figures (electric kWh, fuel L): 1e-3 plus the absolute tolerance of the
+//! integral they are made of per distance travelled (100·10 J/km,
+//! 100·(1 mg / 0.745 kg/L)/km — the test keeps the default fuel density), so a
+//! run of a few metres is held to what its energy or fuel is held to. RMS
+//! speed error: 1e-3 km/h plus 2e-3 relative. Engine-on time: the time rule
+//! (3·dt + 2 %); engine starts: exact. A metric the reference gives as NaN
+//! (battery metrics without a battery, generator and starts but for the
+//! series hybrid, fuel and engine-on time without an engine, the RMS speed
+//! error without a drive cycle) must be NaN on the device: a finite value
+//! against a NaN, either way round, is out of tolerance.
 //!
 //! At least 99.5 % of the variants must agree on every metric; every other one
 //! must have the same status and be shown chaotic: the reference itself, run
@@ -184,9 +208,8 @@ fn random_differentials(rng: &mut Rng, v: &mut Variant) {
     (l.front, l.center, l.rear) = (front, center, rear);
 }
 
-/// The maneuvers the device runs: all but `drive_cycle` (CPU-only, like the
-/// powertrains other than `ideal`; see
-/// `powertrains_and_drive_cycles_run_on_the_cpu`).
+/// The maneuvers `random_variant` cycles through: all but `drive_cycle`
+/// (whose variants need a cycle and come from `random_cycle_variant`).
 fn gpu_maneuvers() -> Vec<ManeuverKind> {
     ManeuverKind::ALL
         .iter()
@@ -195,10 +218,17 @@ fn gpu_maneuvers() -> Vec<ManeuverKind> {
         .collect()
 }
 
-/// Variant `i` of the agreement set with open differentials, the ideal
-/// powertrain and no drive cycle: the combination of discrete choices is
-/// cycled through by `i`, the numbers drawn at random.
+/// Variant `i` of the agreement set with open differentials and no drive
+/// cycle: the combination of discrete choices is cycled through by `i`, the
+/// numbers drawn at random, the powertrain drawn from a generator of its own
+/// (ideal, electric or series hybrid).
 fn random_variant(rng: &mut Rng, i: usize) -> Variant {
+    random_variant_with(rng, i, false)
+}
+
+/// [`random_variant`], with the combustion powertrain among the draws where
+/// `combustion` is set (else its share goes to the series hybrid).
+fn random_variant_with(rng: &mut Rng, i: usize, combustion: bool) -> Variant {
     let maneuvers = gpu_maneuvers();
     let maneuver = maneuvers[i % maneuvers.len()];
     let road_kind = (i / 8) % 4;
@@ -333,6 +363,28 @@ fn random_variant(rng: &mut Rng, i: usize) -> Variant {
     } else {
         maneuver.default_speed_control()
     };
+    // The powertrain (ideal 30 %, electric 30 %, series hybrid and
+    // combustion 20 % each; series hybrid 40 % without combustion), with its parameters drawn from a generator of
+    // its own (so the rest of each variant does not depend on the choice).
+    let mut own = Rng(SEED ^ 0x706f_7765_7274_7261 ^ i as u64); // "powertra"
+    let powertrain = match own.below(10) {
+        0..=2 => Powertrain::Ideal,
+        3..=5 => {
+            random_battery(&mut own, &mut p);
+            Powertrain::Electric
+        }
+        k if k <= 7 || !combustion => {
+            random_battery(&mut own, &mut p);
+            random_engine(&mut own, &mut p);
+            random_genset(&mut own, &mut p);
+            Powertrain::SeriesHybrid
+        }
+        _ => {
+            random_engine(&mut own, &mut p);
+            random_gearbox(&mut own, &mut p);
+            Powertrain::Combustion
+        }
+    };
     Variant {
         params: p,
         config: Config {
@@ -345,21 +397,182 @@ fn random_variant(rng: &mut Rng, i: usize) -> Variant {
             road,
             tire_model,
             vertical,
-            powertrain: Powertrain::Ideal,
+            powertrain,
             cycle: None,
         },
         options: RunOptions::default(),
     }
 }
 
-fn agreement_set(couplings: bool) -> Vec<Variant> {
-    let mut rng = Rng(SEED);
-    let draw = if couplings {
-        random_variant_any
-    } else {
-        random_variant
+/// Battery, motor-map and brake parameters of an electric variant, drawn so
+/// that the battery's power limits, the SOC tapers near empty and full and
+/// the motor map's edges are all reached in some variants.
+fn random_battery(rng: &mut Rng, p: &mut Params) {
+    let b = &mut p.battery;
+    b.capacity_ah = rng.range(20.0, 200.0);
+    b.nominal_voltage_v = rng.range(300.0, 800.0);
+    b.internal_resistance_ohm = rng.range(0.01, 0.3);
+    b.max_discharge_power_w = rng.range(20e3, 300e3);
+    b.max_charge_power_w = rng.range(5e3, 120e3);
+    b.coulombic_efficiency = rng.range(0.9, 1.0);
+    b.initial_soc = match rng.below(4) {
+        0 => rng.range(0.0, 0.08),
+        1 => rng.range(0.93, 1.0),
+        _ => rng.range(0.1, 0.9),
     };
-    let mut vs: Vec<Variant> = (0..2400).map(|i| draw(&mut rng, i)).collect();
+    b.aux_power_w = rng.range(0.0, 3000.0);
+    // The pack's mass is added to the vehicle's: keep the total within the
+    // range of the ideal variants (whose vehicle dynamics the set covers), as
+    // if the drawn mass were that of the whole vehicle. Packs that make the
+    // vehicle heavier than that expose outliers of the vehicle dynamics that
+    // the ideal powertrain with the same total mass shows as well (docs/gpu.md).
+    let pack = b.capacity_ah * b.nominal_voltage_v / b.specific_energy_whpkg;
+    p.vehicle.mass_kg = (p.vehicle.mass_kg - pack).max(0.5 * p.vehicle.mass_kg);
+    p.motor.peak_efficiency = rng.range(0.85, 0.97);
+    let br = &mut p.brake;
+    br.max_torque_nm = rng.range(2000.0, 12000.0);
+    br.front_share = rng.range(0.4, 0.8);
+    br.regen_fade_speed_mps = if rng.chance(0.2) {
+        0.0
+    } else {
+        rng.range(0.5, 5.0)
+    };
+}
+
+/// Engine parameters (series hybrid and combustion).
+fn random_engine(rng: &mut Rng, p: &mut Params) {
+    let e = &mut p.engine;
+    e.max_power_w = rng.range(80e3, 200e3);
+    e.inertia_kgm2 = rng.range(0.1, 0.4);
+    e.friction_torque_nm = rng.range(5.0, 25.0);
+    e.min_bsfc_gpkwh = rng.range(220.0, 280.0);
+    e.idle_fuel_gps = rng.range(0.1, 0.3);
+}
+
+/// Genset and thermostat band around the initial SOC, so that the engine
+/// starts (cranks, then runs under its governor) in some variants and stops
+/// in others.
+fn random_genset(rng: &mut Rng, p: &mut Params) {
+    let g = &mut p.genset;
+    g.power_w = rng.range(20e3, 80e3);
+    g.speed_radps = rng.range(200.0, 400.0);
+    g.crank_torque_nm = rng.range(30.0, 100.0);
+    g.speed_kp = rng.range(0.02, 0.1);
+    g.speed_ki = rng.range(0.1, 0.4);
+    let b = &mut p.battery;
+    b.soc_min = (b.initial_soc + rng.range(-0.05, 0.1)).clamp(0.0, 0.95);
+    b.soc_max = (b.soc_min + rng.range(0.001, 0.2)).min(1.0);
+}
+
+/// Gearbox shift speeds and time in gear, so that short runs shift.
+fn random_gearbox(rng: &mut Rng, p: &mut Params) {
+    let gb = &mut p.gearbox;
+    let f = rng.range(0.85, 1.3);
+    gb.upshift_speed_radps *= f;
+    gb.light_upshift_speed_radps *= f;
+    gb.min_gear_time_s = rng.range(0.1, 0.8);
+    gb.efficiency = rng.range(0.9, 0.99);
+}
+
+/// Short user drive cycles for the agreement set (20–60 s: pull-aways,
+/// cruising, braking, stops; the last one sampled every 0.5 s).
+fn test_cycles() -> Vec<&'static diffsweep::reference::DriveCycle> {
+    // Two sin² humps of 28 s with a 4 s stop between them (a schedule that
+    // only touches 0 for an instant makes the driver's brake hold at v_ref = 0
+    // hinge on the rounding of t: the f32 reference then differs from f64 by
+    // one step of full brake).
+    let mut hump = String::from("time_s,speed_mps\n");
+    for k in 0..=120 {
+        let t = 0.5 * k as f64;
+        let tau = if t <= 28.0 {
+            t
+        } else if t < 32.0 {
+            0.0
+        } else {
+            t - 32.0
+        };
+        let v = 14.0 * (std::f64::consts::PI * tau / 28.0).sin().powi(2);
+        let _ = writeln!(hump, "{t},{v:.4}");
+    }
+    [
+        ("stop_go_20", "time_s,speed_mps\n0,0\n1,0\n5,8\n9,10\n12,10\n15,4\n17,0\n20,0\n".to_string()),
+        ("town_30", "time_s,speed_mps\n0,0\n4,6\n8,6\n10,12\n16,14\n20,14\n24,5\n27,0\n30,0\n".to_string()),
+        ("two_stops_45", "time_s,speed_mps\n0,0\n3,5\n8,11\n12,11\n15,3\n17,0\n20,0\n24,9\n30,15\n36,15\n41,4\n43,0\n45,0\n".to_string()),
+        ("humps_60", hump),
+    ]
+    .into_iter()
+    .map(|(name, csv)| {
+        diffsweep::reference::cycle::intern(
+            diffsweep::reference::DriveCycle::parse_csv(name, &csv).expect("test cycle"),
+        )
+    })
+    .collect()
+}
+
+/// Drive-cycle variant `i`: a random variant (ideal or electric, every road
+/// kind and layout) on one of the test cycles, from rest, with random
+/// driver gains, brakes and dt; every 8th runs its cycle twice.
+fn random_cycle_variant(rng: &mut Rng, i: usize, combustion: bool) -> Variant {
+    let cycles = test_cycles();
+    let mut v = random_variant_with(rng, i, combustion);
+    let p = &mut v.params;
+    let m = &mut p.maneuver;
+    m.initial_speed_mps = 0.0;
+    m.cycle_kp = rng.range(0.5, 2.5);
+    m.cycle_ki = rng.range(0.0, 0.6);
+    m.cycle_kd = if rng.chance(0.3) {
+        rng.range(0.0, 0.1)
+    } else {
+        0.0
+    };
+    m.cycle_feedforward = rng.range(0.8, 1.2);
+    let cycle = cycles[i % cycles.len()];
+    m.cycle_repeats = if i.is_multiple_of(8) && cycle.duration_s() <= 30.0 {
+        2.0
+    } else {
+        1.0
+    };
+    p.sim.dt_s = [0.001, 0.002][rng.below(2)];
+    p.brake.max_torque_nm = rng.range(2000.0, 12000.0);
+    p.brake.front_share = rng.range(0.4, 0.8);
+    p.brake.regen_fade_speed_mps = rng.range(0.0, 5.0);
+    // Ramps, not just level ground.
+    p.road.grade_rad = rng.range(-0.04, 0.04);
+    // Left-right symmetric roads (uniform or a transition, equal μ scales):
+    // the drive-cycle driver does not steer, so on split μ or patches the
+    // vehicle yaws away under braking and a 20–60 s run's lateral metrics
+    // are ill-conditioned (see the module doc).
+    p.road.mu_scale_right = p.road.mu_scale_left;
+    v.config.road = if i.is_multiple_of(2) {
+        RoadSpec::Uniform {
+            surface: rng.surface(),
+        }
+    } else {
+        RoadSpec::Transition {
+            first: rng.surface(),
+            then: rng.surface(),
+        }
+    };
+    v.config.maneuver = ManeuverKind::DriveCycle;
+    v.config.speed_control = ManeuverKind::DriveCycle.default_speed_control();
+    v.config.cycle = Some(cycle);
+    v
+}
+
+/// Drive-cycle variants in the agreement set.
+const N_CYCLE_VARIANTS: usize = 160;
+
+fn agreement_set(couplings: bool, combustion: bool) -> Vec<Variant> {
+    let mut rng = Rng(SEED);
+    let mut vs: Vec<Variant> = (0..2400)
+        .map(|i| {
+            if couplings {
+                random_variant_any(&mut rng, i)
+            } else {
+                random_variant_with(&mut rng, i, combustion)
+            }
+        })
+        .collect();
     // A few invalid ones: rejected on both sides without touching the device.
     for k in [17usize, 801, 1999] {
         vs[k].params.vehicle.mass_kg = -1.0;
@@ -386,6 +599,10 @@ fn agreement_set(couplings: bool) -> Vec<Variant> {
     long_turn.params.maneuver.duration_s = 12.0;
     long_turn.params.sim.dt_s = 0.001;
     vs.push(long_turn);
+    // Drive cycles (from a generator of their own: the variants above are
+    // unchanged by them).
+    let mut crng = Rng(SEED ^ 0x6379_636c_6573); // "cycles"
+    vs.extend((0..N_CYCLE_VARIANTS).map(|i| random_cycle_variant(&mut crng, i, combustion)));
     vs
 }
 
@@ -395,6 +612,7 @@ const ENERGY_ATOL_KWH: f64 = 10.0 / 3.6e6;
 /// (atol, rtol) of each metric, in the metric's unit; see the module doc.
 fn tolerance(m: usize, dt: f64, reference: &[f64; N_METRICS]) -> (f64, f64) {
     let distance = reference[Metric::Distance as usize].abs();
+    let km = (distance / 1000.0).max(1e-9);
     let time_tol = 3.0 * dt;
     let rtol = 2e-3;
     let atol = match m {
@@ -443,9 +661,13 @@ fn tolerance(m: usize, dt: f64, reference: &[f64; N_METRICS]) -> (f64, f64) {
         x if x == Metric::GeneratorEnergy as usize => ENERGY_ATOL_KWH,
         x if x == Metric::FinalSoc as usize => 1e-6,
         x if x == Metric::MinSoc as usize => 1e-6,
-        x if x == Metric::ElectricConsumption as usize => 1e-3,
+        // Per 100 km: the absolute tolerance of the integral they are made
+        // of (10 J, 1 mg of fuel at the default density 0.745 kg/L) per
+        // distance travelled, so that a short run's figure is held to what
+        // its energy or fuel is held to, plus 1e-3.
+        x if x == Metric::ElectricConsumption as usize => 1e-3 + 100.0 * ENERGY_ATOL_KWH / km,
         x if x == Metric::FuelUsed as usize => 1e-6,
-        x if x == Metric::FuelConsumption as usize => 1e-3,
+        x if x == Metric::FuelConsumption as usize => 1e-3 + 100.0 * (1e-6 / 0.745) / km,
         x if x == Metric::EngineOnTime as usize => return (time_tol, 2e-2),
         x if x == Metric::EngineStarts as usize => return (0.0, 0.0),
         x if x == Metric::RmsSpeedError as usize => 1e-3,
@@ -553,7 +775,18 @@ fn coverage_of_places(variants: &[Variant]) {
 
 #[test]
 fn agreement_on_random_variants() {
-    check_agreement(false);
+    check_agreement(false, false);
+}
+
+/// The same set with the combustion powertrain drawn for a fifth of the
+/// variants, on the device (`GpuOptions::combustion_on_gpu`). Ignored: the
+/// criterion is not met (docs/gpu.md, "The combustion powertrain"), so
+/// combustion runs on the CPU reference by default. Run with `--ignored` to
+/// measure.
+#[test]
+#[ignore]
+fn combustion_agreement_on_random_variants() {
+    check_agreement(false, true);
 }
 
 /// The same with every differential kind at every place on the device
@@ -570,7 +803,7 @@ fn agreement_on_random_variants() {
 #[test]
 #[ignore]
 fn coupling_agreement_on_random_variants() {
-    check_agreement(true);
+    check_agreement(true, false);
 }
 
 /// The perturbations of the chaos probe: 1e-6 (the scale of f32 rounding) of
@@ -586,14 +819,15 @@ const PERTURBATIONS: [fn(&mut Params); 6] = [
     |p| p.sim.newton_iterations = (p.sim.newton_iterations - 1.0).max(0.0),
 ];
 
-fn check_agreement(couplings: bool) {
+fn check_agreement(couplings: bool, combustion: bool) {
     let Some(mut gpu) = backend(GpuOptions {
         couplings_on_gpu: couplings,
+        combustion_on_gpu: combustion,
         ..GpuOptions::default()
     }) else {
         return;
     };
-    let variants = agreement_set(couplings);
+    let variants = agreement_set(couplings, combustion);
     let n = variants.len();
     let t0 = std::time::Instant::now();
     let on_gpu = gpu.simulate(&variants);
@@ -616,7 +850,10 @@ fn check_agreement(couplings: bool) {
 
     // Coverage of the discrete choices.
     let mut seen = std::collections::BTreeSet::new();
-    for v in &variants {
+    for v in variants
+        .iter()
+        .filter(|v| v.config.maneuver != ManeuverKind::DriveCycle)
+    {
         seen.insert((
             v.config.maneuver.name(),
             v.config.road.kind().name(),
@@ -632,6 +869,23 @@ fn check_agreement(couplings: bool) {
     );
     if couplings {
         coverage_of_places(&variants);
+    }
+    // Each powertrain, with and without a drive cycle.
+    for pt in Powertrain::ALL
+        .iter()
+        .map(|p| p.0)
+        .filter(|p| combustion || *p != Powertrain::Combustion)
+    {
+        for cycle in [false, true] {
+            let count = variants
+                .iter()
+                .filter(|v| {
+                    v.config.powertrain == pt
+                        && (v.config.maneuver == ManeuverKind::DriveCycle) == cycle
+                })
+                .count();
+            assert!(count >= 25, "{pt} (drive cycle {cycle}): {count} variants");
+        }
     }
 
     let mut within = 0usize;
@@ -747,7 +1001,8 @@ fn check_agreement(couplings: bool) {
             .collect();
         let _ = writeln!(
             summary,
-            "outlier {i} ({}, {}, {}): {}{}",
+            "outlier {i} ({}, {}, {}, {}): {}{}",
+            variants[*i].config.powertrain,
             variants[*i].config.maneuver,
             variants[*i].config.road.kind(),
             variants[*i].config.layout.drive,
@@ -839,7 +1094,25 @@ fn dispatch_and_chunk_sizes_do_not_change_results() {
         return;
     };
     let mut rng = Rng(SEED ^ 2);
-    let variants: Vec<Variant> = (0..300).map(|i| random_variant(&mut rng, i)).collect();
+    let mut variants: Vec<Variant> = (0..300).map(|i| random_variant(&mut rng, i)).collect();
+    // Drive cycles, two different ones, spread over the chunks: each chunk
+    // carries its own cycle table.
+    let other = diffsweep::reference::cycle::intern(
+        diffsweep::reference::DriveCycle::parse_csv(
+            "short_b",
+            "time_s,speed_mps\n0,0\n1.5,4\n2.5,4\n4,0\n",
+        )
+        .expect("cycle"),
+    );
+    let cycles = [short_cycle(), other];
+    for k in (0..300).step_by(23) {
+        let v = &mut variants[k];
+        v.config.maneuver = ManeuverKind::DriveCycle;
+        v.config.speed_control = ManeuverKind::DriveCycle.default_speed_control();
+        v.config.cycle = Some(cycles[(k / 23) % 2]);
+        v.params.maneuver.initial_speed_mps = 0.0;
+        v.params.sim.dt_s = 0.002;
+    }
     let a = gpu.simulate(&variants);
     let Some(mut small) = backend(GpuOptions {
         max_chunk: 64,
@@ -1031,13 +1304,14 @@ fn short_cycle() -> &'static diffsweep::reference::DriveCycle {
     )
 }
 
-/// Powertrains other than `ideal` and the `drive_cycle` maneuver are not
-/// ported to the device: such variants run on the CPU reference (bit for bit
-/// its f64 result, counted in the report, with a warning), whether or not
-/// couplings are opted in; ideal, non-cycle variants of the same sweep stay on
-/// the device, with the reference's NaN metrics NaN and no brake energy.
+/// Every powertrain runs on the device, with and without a drive cycle,
+/// whether or not couplings are opted in — the combustion powertrain only
+/// with `GpuOptions::combustion_on_gpu`; without it, combustion variants run
+/// on the CPU reference (bit for bit its f64 result, counted in the report,
+/// with a warning). On the device the reference's NaN metrics are NaN, and
+/// the brake energy is 0 without a drive cycle.
 #[test]
-fn powertrains_and_drive_cycles_run_on_the_cpu() {
+fn powertrains_and_drive_cycles_on_the_device() {
     let mut rng = Rng(SEED ^ 7);
     let powertrains: Vec<Powertrain> = Powertrain::ALL.iter().map(|p| p.0).collect();
     assert_eq!(powertrains.len(), 4);
@@ -1056,11 +1330,9 @@ fn powertrains_and_drive_cycles_run_on_the_cpu() {
         }
         variants.push(v);
     }
-    let cpu_only = |v: &Variant| {
-        v.config.powertrain != Powertrain::Ideal || v.config.maneuver == ManeuverKind::DriveCycle
-    };
-    let n_cpu = variants.iter().filter(|v| cpu_only(v)).count();
-    assert_eq!(n_cpu, 14);
+    let combustion = |v: &Variant| v.config.powertrain == Powertrain::Combustion;
+    let n_combustion = variants.iter().filter(|v| combustion(v)).count();
+    assert_eq!(n_combustion, 4);
     let want = simulate_batch(&variants);
     assert!(
         want.iter().all(|r| r.status == Status::Ok),
@@ -1068,43 +1340,45 @@ fn powertrains_and_drive_cycles_run_on_the_cpu() {
         want.iter().map(|r| &r.message).collect::<Vec<_>>()
     );
 
-    for couplings_on_gpu in [false, true] {
+    for (couplings_on_gpu, combustion_on_gpu) in [(false, false), (true, false), (false, true)] {
         let Some(mut gpu) = backend(GpuOptions {
             print_warnings: false,
             couplings_on_gpu,
+            combustion_on_gpu,
             ..GpuOptions::default()
         }) else {
             return;
         };
         let got = gpu.simulate(&variants);
         let report = gpu.last_report().clone();
+        let n_cpu = if combustion_on_gpu { 0 } else { n_combustion };
         assert_eq!(report.on_cpu, n_cpu, "{report:?}");
         assert_eq!(report.powertrain_on_cpu, n_cpu, "{report:?}");
         assert_eq!(report.on_gpu, variants.len() - n_cpu, "{report:?}");
         assert_eq!((report.fallback, report.invalid), (0, 0), "{report:?}");
         let warnings = gpu.take_warnings();
-        assert!(
-            warnings.iter().any(|w| w.contains("powertrain")),
-            "{warnings:?}"
-        );
-        assert!(
-            warnings.iter().any(|w| w.contains("drive_cycle")),
+        assert_eq!(
+            warnings.iter().any(|w| w.contains("combustion")),
+            !combustion_on_gpu,
             "{warnings:?}"
         );
         for (i, v) in variants.iter().enumerate() {
-            if cpu_only(v) {
-                assert_identical(&got[i..=i], &want[i..=i], "powertrain/drive-cycle variant");
+            if combustion(v) && !combustion_on_gpu {
+                assert_identical(&got[i..=i], &want[i..=i], "combustion variant on the CPU");
                 assert_eq!(got[i].message, want[i].message, "variant {i}");
-            } else {
-                assert_eq!(got[i].status, Status::Ok, "variant {i}");
-                for m in 0..N_METRICS {
-                    assert_eq!(
-                        got[i].metrics[m].is_nan(),
-                        want[i].metrics[m].is_nan(),
-                        "variant {i} metric {}: NaN on one side only",
-                        METRICS[m].name
-                    );
-                }
+                continue;
+            }
+            assert_eq!(got[i].status, Status::Ok, "variant {i}");
+            for m in 0..N_METRICS {
+                assert_eq!(
+                    got[i].metrics[m].is_nan(),
+                    want[i].metrics[m].is_nan(),
+                    "variant {i} ({}) metric {}: NaN on one side only",
+                    v.config.powertrain,
+                    METRICS[m].name
+                );
+            }
+            if v.config.maneuver != ManeuverKind::DriveCycle {
                 assert_eq!(got[i].get(Metric::BrakeEnergy), 0.0, "variant {i}");
                 assert_eq!(want[i].get(Metric::BrakeEnergy), 0.0, "variant {i}");
             }

@@ -146,13 +146,27 @@ fn constants_in_wgsl_equal_the_rust_values() {
     let mut found = BTreeMap::new();
     for (_, c) in m.constants.iter() {
         if let Some(name) = &c.name {
-            if let naga::Expression::Literal(lit) = m.global_expressions[c.init] {
-                let text = match lit {
-                    naga::Literal::U32(v) => format!("{v}u"),
-                    naga::Literal::F32(v) => format!("{v:?}"),
-                    other => format!("{other:?}"),
-                };
-                found.insert(name.clone(), text);
+            let literal = |lit: naga::Literal| match lit {
+                naga::Literal::U32(v) => format!("{v}u"),
+                naga::Literal::F32(v) => format!("{v:?}"),
+                other => format!("{other:?}"),
+            };
+            match &m.global_expressions[c.init] {
+                naga::Expression::Literal(lit) => {
+                    found.insert(name.clone(), literal(*lit));
+                }
+                // The tables (`array<f32, N>(…)`): their elements, comma-separated.
+                naga::Expression::Compose { components, .. } => {
+                    let items: Vec<String> = components
+                        .iter()
+                        .map(|h| match m.global_expressions[*h] {
+                            naga::Expression::Literal(lit) => literal(lit),
+                            ref other => format!("{other:?}"),
+                        })
+                        .collect();
+                    found.insert(name.clone(), items.join(", "));
+                }
+                _ => {}
             }
         }
     }
@@ -160,8 +174,18 @@ fn constants_in_wgsl_equal_the_rust_values() {
         let got = found
             .get(&name)
             .unwrap_or_else(|| panic!("constant {name} missing from the WGSL"));
+        let floats = |t: &str| -> Vec<Option<f32>> {
+            t.split(',').map(|x| x.trim().parse::<f32>().ok()).collect()
+        };
         let same = match ty {
             "f32" => got.parse::<f32>().ok() == value.parse::<f32>().ok(),
+            t if t.starts_with("array<f32") => {
+                let inner = value
+                    .split_once('(')
+                    .and_then(|(_, rest)| rest.strip_suffix(')'))
+                    .unwrap_or_default();
+                floats(got) == floats(inner) && floats(got).iter().all(Option::is_some)
+            }
             _ => *got == value,
         };
         assert!(same, "{name}: WGSL {got}, Rust {value}");

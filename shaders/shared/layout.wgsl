@@ -29,6 +29,18 @@ const ROAD_UNIFORM: u32 = 0u;
 const ROAD_SPLIT: u32 = 1u;
 const ROAD_TRANSITION: u32 = 2u;
 const ROAD_PATCHES: u32 = 3u;
+const CYCLE_SEARCH_STEPS: u32 = 16u;
+const SOC_TAPER: f32 = 0.05;
+const MOTOR_MAP_TORQUE: array<f32, 6> = array<f32, 6>(0.05, 0.1, 0.25, 0.5, 0.75, 1.0);
+const MOTOR_MAP_SPEED: array<f32, 7> = array<f32, 7>(0.02, 0.1, 0.25, 0.4, 0.6, 0.8, 1.0);
+const OCV_SOC: array<f32, 11> = array<f32, 11>(0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0);
+const BSFC_TORQUE: array<f32, 6> = array<f32, 6>(0.05, 0.1, 0.25, 0.5, 0.75, 1.0);
+const BSFC_SPEED: array<f32, 7> = array<f32, 7>(0.15, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3);
+const OCV_CURVE: array<f32, 11> = array<f32, 11>(0.811, 0.932, 0.959, 0.978, 0.992, 1.005, 1.022, 1.041, 1.062, 1.089, 1.13);
+const POWERTRAIN_IDEAL: u32 = 0u;
+const POWERTRAIN_ELECTRIC: u32 = 1u;
+const POWERTRAIN_SERIES_HYBRID: u32 = 2u;
+const POWERTRAIN_COMBUSTION: u32 = 3u;
 const MANEUVER_LAUNCH: u32 = 0u;
 const MANEUVER_COAST_DOWN: u32 = 1u;
 const MANEUVER_STEADY_TURN: u32 = 2u;
@@ -179,6 +191,75 @@ struct DriverModel {
     yaw_kp: f32,
     yaw_ki: f32,
     wheelbase: f32,
+    // Drive cycle: the driver's PI(D) gains and feed-forward factor.
+    cycle_kp: f32,
+    cycle_ki: f32,
+    cycle_kd: f32,
+    cycle_ff: f32,
+    // What the driver knows of the vehicle for the feed-forward: total mass, ½ρc_xA, rolling force f·m·g·cos α, grade force m·g·sin α, and the rolling-sign speed floor.
+    mass: f32,
+    drag_k: f32,
+    roll_force: f32,
+    grade_force: f32,
+    v_roll_floor: f32,
+}
+
+// Battery, motor map, brakes, engine, genset and gearbox (reference `powertrain::PowertrainModel`).
+struct PowertrainModel {
+    // POWERTRAIN_* code.
+    kind: u32,
+    // 1 for the powertrains with a traction battery.
+    has_battery: u32,
+    // Motor efficiency map (absolute: the relative map times the peak efficiency).
+    motor_eff: array<array<f32, 7>, 6>,
+    motor_peak_torque: f32,
+    motor_max_speed: f32,
+    // Battery capacity (A·s).
+    capacity_as: f32,
+    v_nom: f32,
+    r_int: f32,
+    p_discharge: f32,
+    p_charge: f32,
+    eta_coulomb: f32,
+    soc0: f32,
+    // Accessory load (W; 0 without a battery).
+    aux: f32,
+    soc_min: f32,
+    soc_max: f32,
+    // Largest friction-brake torque of all wheels together (N·m).
+    brake_max: f32,
+    // Friction-brake share of each wheel (sums to 1).
+    brake_share: array<f32, 4>,
+    regen_fade: f32,
+    // Engine: largest power, speed at it, largest and stall speeds, idle speed, inertia, friction torque.
+    e_pmax: f32,
+    e_wp: f32,
+    e_wmax: f32,
+    e_stall: f32,
+    e_idle: f32,
+    e_inertia: f32,
+    e_friction: f32,
+    // Lowest BSFC (kg/J) and the relative BSFC map.
+    bsfc_min: f32,
+    bsfc: array<array<f32, 7>, 6>,
+    // Idle fuel flow (kg/s) and fuel density (kg/L).
+    idle_fuel: f32,
+    fuel_density: f32,
+    // Genset: electrical power, set speed, efficiency, crank torque, PI gains.
+    g_power: f32,
+    g_speed: f32,
+    g_eff: f32,
+    g_crank: f32,
+    g_kp: f32,
+    g_ki: f32,
+    // Gearbox: ratios (0 = unused), gears in use, shift speeds, shortest time in gear, efficiency.
+    gears: array<f32, 6>,
+    n_gears: u32,
+    upshift: f32,
+    light_upshift: f32,
+    downshift: f32,
+    min_gear_time: f32,
+    gb_eff: f32,
 }
 
 // Everything the step reads (reference `sim::Model<f32>`), one per variant.
@@ -230,12 +311,26 @@ struct Model {
     duration: f32,
     spin_out_sideslip: f32,
     grip_threshold: f32,
+    // Battery, motor map and brakes.
+    pt: PowertrainModel,
+    // Σ c_i: total wheel torque per unit shaft torque.
+    sum_c: f32,
+    // Speed below which a friction brake's torque is regularised (rad/s).
+    brake_floor: f32,
+    // 1 where the maneuver follows a drive cycle.
+    drive_cycle: u32,
+    // The cycle's samples in the chunk's cycle buffer: first sample and count (set per chunk by the host; 0, 0 without a cycle).
+    cycle_offset: u32,
+    cycle_len: u32,
 }
 
-// Controller states (reference `driver::DriverState`).
+// Controller states (reference `driver::DriverState`; its `cycle_cursor` is not carried: the device finds the segment by a search of fixed length, see cycle.wgsl).
 struct DriverState {
     speed_int: f32,
     yaw_int: f32,
+    // Drive cycle: the previous speed error (m/s), and 1 where the last demand saturated (the integral then holds).
+    cycle_err_prev: f32,
+    saturated: u32,
 }
 
 // The integrated state of one variant (reference `sim::State<f32>`), kept on the device across dispatches.
@@ -275,9 +370,24 @@ struct State {
     diff_input: array<f32, 3>,
     // The same one step earlier (for the extrapolated prediction).
     diff_input_prev: array<f32, 3>,
+    // Battery state of charge, with its Kahan compensation term.
+    soc: f32,
+    soc_comp: f32,
+    // Generator electrical power of the last step (W, + charging).
+    p_gen: f32,
+    // Engine speed (rad/s): the genset's, or the combustion engine's.
+    engine_speed: f32,
+    // Thermostat state (series hybrid): 1 = on.
+    engine_on: u32,
+    // Integral of the genset's engine-speed error (rad).
+    genset_int: f32,
+    // Engaged gear, 1-based (combustion).
+    gear: u32,
+    // Steps since the last shift (the reference's `gear_time` is this times dt; counted exactly, as the time metrics are).
+    gear_steps: u32,
 }
 
-// Running metric reductions (reference `sim::Accumulator`), kept on the device across dispatches. Differences from the reference, for f32: the integrals carry a Kahan compensation term, and the time metrics are exact step counts converted at the end. Only the ideal powertrain and the maneuvers other than `drive_cycle` run on the device, so the battery, engine and speed-tracking metrics are NaN (written at the end) and the brake energy is 0 (no brake demand).
+// Running metric reductions (reference `sim::Accumulator`), kept on the device across dispatches. Differences from the reference, for f32: the integrals carry a Kahan compensation term, and the time metrics are exact step counts converted at the end.
 struct Accumulator {
     // Indexed by the M_* constants, as the reference's `m`.
     m: array<f32, 47>,
@@ -291,6 +401,20 @@ struct Accumulator {
     rolling_comp: f32,
     drag_comp: f32,
     grade_comp: f32,
+    // Kahan compensation of M_BRAKE_ENERGY_KWH, M_BATTERY_ENERGY_KWH, M_BATTERY_LOSS_KWH, M_REGEN_ENERGY_KWH and M_MOTOR_LOSS_KWH.
+    brake_comp: f32,
+    battery_comp: f32,
+    battery_loss_comp: f32,
+    regen_comp: f32,
+    motor_loss_comp: f32,
+    // ∫ (v_ref − v_x)² dt (m²/s) and its compensation.
+    speed_err2: f32,
+    speed_err2_comp: f32,
+    // Kahan compensation of M_GENERATOR_ENERGY_KWH and M_FUEL_USED_KG.
+    generator_comp: f32,
+    fuel_comp: f32,
+    // Steps with the engine fuelled.
+    engine_on_steps: u32,
     // Step at whose end the speed first reached the target (NO_STEP: never).
     time_to_speed_step: u32,
     // Steps with grip above the threshold, and with a lifted wheel.
@@ -324,6 +448,7 @@ struct Dispatch {
     count: u32,
     // Steps each unfinished variant advances in this dispatch.
     steps: u32,
-    pad0: u32,
+    // Always 0: a zero the shader compiler cannot see, which keeps the Kahan compensations from being folded away (real.wgsl `opaque`).
+    zero: u32,
     pad1: u32,
 }

@@ -18,3 +18,30 @@ fn nan_f32() -> f32 {
 // 2π and 180/π rounded to f32, as the reference's `T::from_f64(..)` does.
 const TWO_PI: f32 = 6.283185307179586;
 const DEG_PER_RAD: f32 = 57.29577951308232;
+
+// A compensated sum (the metric integrals, the SOC).
+struct Kahan {
+    sum: f32,
+    comp: f32,
+}
+
+// A zero the shader compiler cannot know: `main` sets it from the uniform
+// `Dispatch.zero`, which the host always writes as 0.
+var<private> opaque_zero: u32;
+
+// x, through an operation the compiler cannot see through. Mesa's NIR treats
+// SPIR-V float arithmetic as inexact (naga emits no NoContraction) and
+// simplifies (s + y) − s to y, which makes a Kahan compensation exactly 0:
+// measured on lavapipe, the SOC with and without compensation came out bit
+// for bit the same. Passing the sum through `opaque` stops that fold.
+fn opaque(x: f32) -> f32 {
+    return bitcast<f32>(bitcast<u32>(x) | opaque_zero);
+}
+
+// sum + x with Kahan compensation (values, not pointers: naga 30's SPIR-V
+// writer fails on pointers to array elements passed to functions).
+fn kahan_add(sum: f32, comp: f32, x: f32) -> Kahan {
+    let y = x - comp;
+    let t = opaque(sum + y);
+    return Kahan(t, (t - sum) - y);
+}

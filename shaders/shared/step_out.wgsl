@@ -28,12 +28,25 @@ struct StepOut {
     lifted: bool,
     // Energy flows of the step (W): gear loss between motor and driveline
     // (tm − shaft)·ω_m, tire slip (longitudinal and lateral), rolling
-    // resistance, drag, grade. The reference's brake power and powertrain
-    // flows are not carried: the device runs only the ideal powertrain
-    // without brake demand, where they are 0.
+    // resistance, drag, grade.
     p_gear_loss: f32,
     p_tire_slip: f32,
     p_rolling: f32,
     p_drag: f32,
     p_grade: f32,
+    // Drive cycle: the schedule's speed (m/s; 0 otherwise).
+    v_ref: f32,
+    // The reference's `PowertrainOut` as far as the metrics read it:
+    // friction-brake dissipation, motor electrical input (negative when
+    // regenerating), battery terminal power (+ discharge) and its I²R loss,
+    // generator electrical output (W); fuel flow (kg/s); whether the engine
+    // is fuelled this step and whether it was started this step.
+    p_brake: f32,
+    p_motor_elec: f32,
+    p_battery: f32,
+    p_battery_loss: f32,
+    p_gen: f32,
+    fuel_rate: f32,
+    engine_on: bool,
+    engine_start: bool,
 }

@@ -33,7 +33,10 @@ pub const LOOP_BUDGET: u32 = 65_535;
 ///     the first solve, the traction control's re-solve, one per Newton
 ///     iteration and one per torque pass, 2 + `newton` + `TORQUE_PASSES` calls.
 ///
-/// The 4×4 and 3×3 solves and the loops over the three places are written out.
+/// The 4×4 and 3×3 solves and the loops over the three places are written out,
+/// and so are the powertrain's table lookups (motor map, BSFC map, OCV curve:
+/// sums of comparisons) and the drive cycle's segment search (16 halvings), so
+/// the powertrain and drive-cycle port adds no loop.
 pub const fn loop_iterations_per_step(newton: u32, n_patches: u32, coupled: bool) -> u32 {
     let open = 1 + 7 * 5 + 4 * (n_patches + 1) + (newton + 1) + newton * 5;
     if coupled {
@@ -105,6 +108,9 @@ struct Buffers {
     outcomes: wgpu::Buffer,
     readback: wgpu::Buffer,
     dispatch: wgpu::Buffer,
+    /// Drive-cycle samples of the chunk, and how many f32 the buffer holds.
+    cycles: wgpu::Buffer,
+    cycle_capacity: usize,
     bind_group: wgpu::BindGroup,
 }
 
@@ -194,11 +200,11 @@ impl Context {
         let al = adapter.limits();
         if al.max_compute_invocations_per_workgroup < WORKGROUP_SIZE
             || al.max_compute_workgroup_size_x < WORKGROUP_SIZE
-            || al.max_storage_buffers_per_shader_stage < 4
+            || al.max_storage_buffers_per_shader_stage < 5
         {
             return Err(GpuError::Unsupported(format!(
                 "adapter {} allows {} invocations per workgroup (x ≤ {}) and {} storage buffers per stage; \
-                 the step kernel needs {} and 4",
+                 the step kernel needs {} and 5",
                 info.name,
                 al.max_compute_invocations_per_workgroup,
                 al.max_compute_workgroup_size_x,
@@ -248,6 +254,7 @@ impl Context {
                 storage_entry(1, false),
                 storage_entry(2, false),
                 storage_entry(3, false),
+                storage_entry(5, true),
                 wgpu::BindGroupLayoutEntry {
                     binding: 4,
                     visibility: wgpu::ShaderStages::COMPUTE,
@@ -295,11 +302,16 @@ impl Context {
         })
     }
 
-    fn buffers(&mut self, n: usize) {
-        let need = self.buffers.as_ref().is_none_or(|b| b.capacity < n);
+    fn buffers(&mut self, n: usize, cycle_floats: usize) {
+        let need = self
+            .buffers
+            .as_ref()
+            .is_none_or(|b| b.capacity < n || b.cycle_capacity < cycle_floats);
         if need {
             // Grow to the chunk capacity at once: chunks after the first reuse it.
             let capacity = n.max(self.capacity.min(n.next_power_of_two()));
+            // At least one pair: a binding may not be empty.
+            let cycle_capacity = cycle_floats.max(2).next_power_of_two();
             let d = &self.device;
             let storage = |label: &str, size: usize, extra: wgpu::BufferUsages| {
                 d.create_buffer(&wgpu::BufferDescriptor {
@@ -333,6 +345,12 @@ impl Context {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
+            let cycles = d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("drive-cycle samples"),
+                size: (size_of::<f32>() * cycle_capacity) as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
             let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("step bind group"),
                 layout: &self.layout,
@@ -357,6 +375,10 @@ impl Context {
                         binding: 4,
                         resource: dispatch.as_entire_binding(),
                     },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: cycles.as_entire_binding(),
+                    },
                 ],
             });
             self.buffers = Some(Buffers {
@@ -367,6 +389,8 @@ impl Context {
                 outcomes,
                 readback,
                 dispatch,
+                cycles,
+                cycle_capacity,
                 bind_group,
             });
         }
@@ -390,11 +414,14 @@ impl Context {
     }
 
     /// Run one chunk to its end; returns one outcome per model, in order.
+    /// `cycles` holds the drive-cycle samples of the chunk ((time, speed)
+    /// pairs) that the models' `cycle_offset`/`cycle_len` point into.
     pub fn run_chunk(
         &mut self,
         models: &[Model],
         states: &[State],
         accumulators: &[Accumulator],
+        cycles: &[f32],
     ) -> Result<(Vec<Outcome>, ChunkStats), GpuError> {
         let n = models.len();
         assert!(n == states.len() && n == accumulators.len());
@@ -412,9 +439,13 @@ impl Context {
         };
         let groups = (n as u32).div_ceil(WORKGROUP_SIZE);
         let out_bytes = (size_of::<Outcome>() * n) as u64;
-        self.buffers(n);
+        self.buffers(n, cycles.len());
         {
             let b = self.buffers.as_ref().expect("buffers exist");
+            if !cycles.is_empty() {
+                self.queue
+                    .write_buffer(&b.cycles, 0, bytemuck::cast_slice(cycles));
+            }
             self.queue
                 .write_buffer(&b.models, 0, bytemuck::cast_slice(models));
             self.queue
@@ -433,7 +464,7 @@ impl Context {
                 bytemuck::bytes_of(&Dispatch {
                     count: n as u32,
                     steps,
-                    pad0: 0,
+                    zero: 0,
                     pad1: 0,
                 }),
             );

@@ -22,6 +22,7 @@
 
 use core::mem::{align_of, offset_of, size_of};
 
+use diffsweep_reference::cycle::DriveCycle;
 use diffsweep_reference::driveline as dl;
 use diffsweep_reference::road::SurfaceCoef;
 use diffsweep_reference::{
@@ -208,6 +209,80 @@ gpu_structs! {
         yaw_kp: f32,
         yaw_ki: f32,
         wheelbase: f32,
+        /// Drive cycle: the driver's PI(D) gains and feed-forward factor.
+        cycle_kp: f32,
+        cycle_ki: f32,
+        cycle_kd: f32,
+        cycle_ff: f32,
+        /// What the driver knows of the vehicle for the feed-forward: total
+        /// mass, ½ρc_xA, rolling force f·m·g·cos α, grade force m·g·sin α, and
+        /// the rolling-sign speed floor.
+        mass: f32,
+        drag_k: f32,
+        roll_force: f32,
+        grade_force: f32,
+        v_roll_floor: f32,
+    }
+
+    /// Battery, motor map, brakes, engine, genset and gearbox (reference
+    /// `powertrain::PowertrainModel`).
+    struct PowertrainModel {
+        /// POWERTRAIN_* code.
+        kind: u32,
+        /// 1 for the powertrains with a traction battery.
+        has_battery: u32,
+        /// Motor efficiency map (absolute: the relative map times the peak efficiency).
+        motor_eff: [[f32; 7]; 6],
+        motor_peak_torque: f32,
+        motor_max_speed: f32,
+        /// Battery capacity (A·s).
+        capacity_as: f32,
+        v_nom: f32,
+        r_int: f32,
+        p_discharge: f32,
+        p_charge: f32,
+        eta_coulomb: f32,
+        soc0: f32,
+        /// Accessory load (W; 0 without a battery).
+        aux: f32,
+        soc_min: f32,
+        soc_max: f32,
+        /// Largest friction-brake torque of all wheels together (N·m).
+        brake_max: f32,
+        /// Friction-brake share of each wheel (sums to 1).
+        brake_share: [f32; 4],
+        regen_fade: f32,
+        /// Engine: largest power, speed at it, largest and stall speeds, idle
+        /// speed, inertia, friction torque.
+        e_pmax: f32,
+        e_wp: f32,
+        e_wmax: f32,
+        e_stall: f32,
+        e_idle: f32,
+        e_inertia: f32,
+        e_friction: f32,
+        /// Lowest BSFC (kg/J) and the relative BSFC map.
+        bsfc_min: f32,
+        bsfc: [[f32; 7]; 6],
+        /// Idle fuel flow (kg/s) and fuel density (kg/L).
+        idle_fuel: f32,
+        fuel_density: f32,
+        /// Genset: electrical power, set speed, efficiency, crank torque, PI gains.
+        g_power: f32,
+        g_speed: f32,
+        g_eff: f32,
+        g_crank: f32,
+        g_kp: f32,
+        g_ki: f32,
+        /// Gearbox: ratios (0 = unused), gears in use, shift speeds, shortest
+        /// time in gear, efficiency.
+        gears: [f32; 6],
+        n_gears: u32,
+        upshift: f32,
+        light_upshift: f32,
+        downshift: f32,
+        min_gear_time: f32,
+        gb_eff: f32,
     }
 
     /// Everything the step reads (reference `sim::Model<f32>`), one per variant.
@@ -259,12 +334,30 @@ gpu_structs! {
         duration: f32,
         spin_out_sideslip: f32,
         grip_threshold: f32,
+        /// Battery, motor map and brakes.
+        pt: PowertrainModel,
+        /// Σ c_i: total wheel torque per unit shaft torque.
+        sum_c: f32,
+        /// Speed below which a friction brake's torque is regularised (rad/s).
+        brake_floor: f32,
+        /// 1 where the maneuver follows a drive cycle.
+        drive_cycle: u32,
+        /// The cycle's samples in the chunk's cycle buffer: first sample and
+        /// count (set per chunk by the host; 0, 0 without a cycle).
+        cycle_offset: u32,
+        cycle_len: u32,
     }
 
-    /// Controller states (reference `driver::DriverState`).
+    /// Controller states (reference `driver::DriverState`; its
+    /// `cycle_cursor` is not carried: the device finds the segment by a
+    /// search of fixed length, see cycle.wgsl).
     struct DriverState {
         speed_int: f32,
         yaw_int: f32,
+        /// Drive cycle: the previous speed error (m/s), and 1 where the last
+        /// demand saturated (the integral then holds).
+        cycle_err_prev: f32,
+        saturated: u32,
     }
 
     /// The integrated state of one variant (reference `sim::State<f32>`), kept
@@ -306,15 +399,28 @@ gpu_structs! {
         diff_input: [f32; 3],
         /// The same one step earlier (for the extrapolated prediction).
         diff_input_prev: [f32; 3],
+        /// Battery state of charge, with its Kahan compensation term.
+        soc: f32,
+        soc_comp: f32,
+        /// Generator electrical power of the last step (W, + charging).
+        p_gen: f32,
+        /// Engine speed (rad/s): the genset's, or the combustion engine's.
+        engine_speed: f32,
+        /// Thermostat state (series hybrid): 1 = on.
+        engine_on: u32,
+        /// Integral of the genset's engine-speed error (rad).
+        genset_int: f32,
+        /// Engaged gear, 1-based (combustion).
+        gear: u32,
+        /// Steps since the last shift (the reference's `gear_time` is this
+        /// times dt; counted exactly, as the time metrics are).
+        gear_steps: u32,
     }
 
     /// Running metric reductions (reference `sim::Accumulator`), kept on the
     /// device across dispatches. Differences from the reference, for f32: the
     /// integrals carry a Kahan compensation term, and the time metrics are
-    /// exact step counts converted at the end. Only the ideal powertrain and
-    /// the maneuvers other than `drive_cycle` run on the device, so the
-    /// battery, engine and speed-tracking metrics are NaN (written at the end)
-    /// and the brake energy is 0 (no brake demand).
+    /// exact step counts converted at the end.
     struct Accumulator {
         /// Indexed by the M_* constants, as the reference's `m`.
         m: [f32; N_METRICS],
@@ -330,6 +436,21 @@ gpu_structs! {
         rolling_comp: f32,
         drag_comp: f32,
         grade_comp: f32,
+        /// Kahan compensation of M_BRAKE_ENERGY_KWH, M_BATTERY_ENERGY_KWH,
+        /// M_BATTERY_LOSS_KWH, M_REGEN_ENERGY_KWH and M_MOTOR_LOSS_KWH.
+        brake_comp: f32,
+        battery_comp: f32,
+        battery_loss_comp: f32,
+        regen_comp: f32,
+        motor_loss_comp: f32,
+        /// ∫ (v_ref − v_x)² dt (m²/s) and its compensation.
+        speed_err2: f32,
+        speed_err2_comp: f32,
+        /// Kahan compensation of M_GENERATOR_ENERGY_KWH and M_FUEL_USED_KG.
+        generator_comp: f32,
+        fuel_comp: f32,
+        /// Steps with the engine fuelled.
+        engine_on_steps: u32,
         /// Step at whose end the speed first reached the target (NO_STEP: never).
         time_to_speed_step: u32,
         /// Steps with grip above the threshold, and with a lifted wheel.
@@ -363,7 +484,9 @@ gpu_structs! {
         count: u32,
         /// Steps each unfinished variant advances in this dispatch.
         steps: u32,
-        pad0: u32,
+        /// Always 0: a zero the shader compiler cannot see, which keeps the
+        /// Kahan compensations from being folded away (real.wgsl `opaque`).
+        zero: u32,
         pad1: u32,
     }
 }
@@ -390,6 +513,17 @@ pub const ACTIVE_SET_ITERATIONS: u32 = 8;
 pub const TORQUE_PASSES: u32 = 6;
 /// J → kWh (reference sim.rs `KWH`, private there).
 pub const KWH_PER_J: f64 = 1.0 / 3.6e6;
+/// Halvings of the drive-cycle segment search (cycle.wgsl `cycle_sample`):
+/// enough for [`MAX_CYCLE_SAMPLES`] samples.
+pub const CYCLE_SEARCH_STEPS: u32 = 16;
+/// Most samples of a drive cycle the device runs (longer ones run on the CPU).
+pub const MAX_CYCLE_SAMPLES: usize = (1 << CYCLE_SEARCH_STEPS) + 1;
+
+/// A table of the reference as a WGSL `array<f32, N>` constant.
+fn f32_array(x: &[f64]) -> String {
+    let items: Vec<String> = x.iter().map(|v| f32_text(*v as f32)).collect();
+    format!("array<f32, {}>({})", x.len(), items.join(", "))
+}
 
 /// Every constant the shaders use: (name, WGSL type, value text).
 pub fn constants() -> Vec<(String, &'static str, String)> {
@@ -495,6 +629,46 @@ pub fn constants() -> Vec<(String, &'static str, String)> {
             format!("{}u", diffsweep_reference::road::ROAD_PATCHES),
         ),
     ];
+    use diffsweep_reference::powertrain as pt;
+    c.push((
+        "CYCLE_SEARCH_STEPS".into(),
+        "u32",
+        format!("{CYCLE_SEARCH_STEPS}u"),
+    ));
+    c.push(("SOC_TAPER".into(), "f32", f32_text(pt::SOC_TAPER as f32)));
+    c.push((
+        "MOTOR_MAP_TORQUE".into(),
+        "array<f32, 6>",
+        f32_array(&pt::MOTOR_MAP_TORQUE),
+    ));
+    c.push((
+        "MOTOR_MAP_SPEED".into(),
+        "array<f32, 7>",
+        f32_array(&pt::MOTOR_MAP_SPEED),
+    ));
+    c.push(("OCV_SOC".into(), "array<f32, 11>", f32_array(&pt::OCV_SOC)));
+    c.push((
+        "BSFC_TORQUE".into(),
+        "array<f32, 6>",
+        f32_array(&pt::BSFC_TORQUE),
+    ));
+    c.push((
+        "BSFC_SPEED".into(),
+        "array<f32, 7>",
+        f32_array(&pt::BSFC_SPEED),
+    ));
+    c.push((
+        "OCV_CURVE".into(),
+        "array<f32, 11>",
+        f32_array(&pt::OCV_CURVE),
+    ));
+    for (i, (_, name, _)) in Powertrain::ALL.iter().enumerate() {
+        c.push((
+            format!("POWERTRAIN_{}", name.to_uppercase()),
+            "u32",
+            format!("{i}u"),
+        ));
+    }
     for (i, (_, name, _)) in ManeuverKind::ALL.iter().enumerate() {
         c.push((
             format!("MANEUVER_{}", name.to_uppercase()),
@@ -583,6 +757,25 @@ pub fn maneuver_code(k: ManeuverKind) -> u32 {
         .expect("every maneuver is in ManeuverKind::ALL") as u32
 }
 
+/// Code of a powertrain: its position in [`Powertrain::ALL`] (POWERTRAIN_* in WGSL).
+pub fn powertrain_code(k: Powertrain) -> u32 {
+    Powertrain::ALL
+        .iter()
+        .position(|(v, _, _)| *v == k)
+        .expect("every powertrain is in Powertrain::ALL") as u32
+}
+
+/// Whether the device simulates this powertrain (all four are ported).
+pub fn powertrain_on_device(k: Powertrain) -> bool {
+    matches!(
+        k,
+        Powertrain::Ideal
+            | Powertrain::Electric
+            | Powertrain::SeriesHybrid
+            | Powertrain::Combustion
+    )
+}
+
 /// Code of a speed control: its position in [`SpeedControl::ALL`].
 pub fn speed_control_code(k: SpeedControl) -> u32 {
     SpeedControl::ALL
@@ -596,28 +789,31 @@ pub fn speed_control_code(k: SpeedControl) -> u32 {
 pub enum PackError {
     /// More steps than the device's u32 step counter holds.
     TooManySteps(u64),
-    /// A powertrain other than `ideal` (battery, engine, gearbox and brakes
-    /// are not ported to the shaders yet).
+    /// A powertrain the shaders do not simulate (none at present: kept so
+    /// that a new powertrain cannot reach the device unported).
     Powertrain(Powertrain),
-    /// The `drive_cycle` maneuver (its driver and brakes are not ported yet).
-    DriveCycle,
+    /// A drive cycle with more samples than the device's segment search covers.
+    CycleTooLong(usize),
 }
 
 /// Pack a derived model (the reference's `Model::<f32>::new`) for the device.
 ///
-/// Only models the shaders simulate are packed: the ideal powertrain (no
-/// battery, no pack mass, so `mass` is the vehicle's; no gearbox, i_g = 1)
-/// and a maneuver other than `drive_cycle` (no brake demand, so the brake
-/// terms of the reference's step vanish). The reference's `pt`, `sum_c`,
-/// `brake_floor` and the driver's drive-cycle members are not read on the
-/// device, so they are not packed.
+/// Every powertrain, with or without a drive cycle (`mass` includes the
+/// pack). `cycle_offset` is left 0: the host sets it per chunk, where the cycle's
+/// samples lie in the chunk's cycle buffer ([`pack_cycle`]).
 pub fn pack_model(m: &RefModel<f32>) -> Result<Model, PackError> {
-    if m.pt.kind != Powertrain::Ideal {
+    if !powertrain_on_device(m.pt.kind) {
         return Err(PackError::Powertrain(m.pt.kind));
     }
-    if m.drive_cycle || m.driver.kind == ManeuverKind::DriveCycle {
-        return Err(PackError::DriveCycle);
-    }
+    let cycle_len = match (m.drive_cycle, m.driver.cycle) {
+        (true, Some(c)) => {
+            if c.time_s.len() > MAX_CYCLE_SAMPLES {
+                return Err(PackError::CycleTooLong(c.time_s.len()));
+            }
+            c.time_s.len() as u32
+        }
+        _ => 0,
+    };
     let n_steps = u32::try_from(m.n_steps).map_err(|_| PackError::TooManySteps(m.n_steps))?;
     if n_steps == u32::MAX {
         return Err(PackError::TooManySteps(m.n_steps));
@@ -625,6 +821,7 @@ pub fn pack_model(m: &RefModel<f32>) -> Result<Model, PackError> {
     let d = &m.driveline;
     let r = &m.road;
     let dr = &m.driver;
+    let p = &m.pt;
     Ok(Model {
         mass: m.mass,
         yaw_inertia: m.yaw_inertia,
@@ -708,6 +905,15 @@ pub fn pack_model(m: &RefModel<f32>) -> Result<Model, PackError> {
             yaw_kp: dr.yaw_kp,
             yaw_ki: dr.yaw_ki,
             wheelbase: dr.wheelbase,
+            cycle_kp: dr.cycle_kp,
+            cycle_ki: dr.cycle_ki,
+            cycle_kd: dr.cycle_kd,
+            cycle_ff: dr.cycle_ff,
+            mass: dr.mass,
+            drag_k: dr.drag_k,
+            roll_force: dr.roll_force,
+            grade_force: dr.grade_force,
+            v_roll_floor: dr.v_roll_floor,
         },
         dt: m.dt,
         n_steps,
@@ -721,7 +927,66 @@ pub fn pack_model(m: &RefModel<f32>) -> Result<Model, PackError> {
         duration: m.duration,
         spin_out_sideslip: m.spin_out_sideslip,
         grip_threshold: m.grip_threshold,
+        pt: PowertrainModel {
+            kind: powertrain_code(p.kind),
+            has_battery: b2u(p.has_battery),
+            motor_eff: p.motor_eff,
+            motor_peak_torque: p.motor_peak_torque,
+            motor_max_speed: p.motor_max_speed,
+            capacity_as: p.capacity_as,
+            v_nom: p.v_nom,
+            r_int: p.r_int,
+            p_discharge: p.p_discharge,
+            p_charge: p.p_charge,
+            eta_coulomb: p.eta_coulomb,
+            soc0: p.soc0,
+            aux: p.aux,
+            soc_min: p.soc_min,
+            soc_max: p.soc_max,
+            brake_max: p.brake_max,
+            brake_share: p.brake_share,
+            regen_fade: p.regen_fade,
+            e_pmax: p.e_pmax,
+            e_wp: p.e_wp,
+            e_wmax: p.e_wmax,
+            e_stall: p.e_stall,
+            e_idle: p.e_idle,
+            e_inertia: p.e_inertia,
+            e_friction: p.e_friction,
+            bsfc_min: p.bsfc_min,
+            bsfc: p.bsfc,
+            idle_fuel: p.idle_fuel,
+            fuel_density: p.fuel_density,
+            g_power: p.g_power,
+            g_speed: p.g_speed,
+            g_eff: p.g_eff,
+            g_crank: p.g_crank,
+            g_kp: p.g_kp,
+            g_ki: p.g_ki,
+            gears: p.gears,
+            n_gears: p.n_gears,
+            upshift: p.upshift,
+            light_upshift: p.light_upshift,
+            downshift: p.downshift,
+            min_gear_time: p.min_gear_time,
+            gb_eff: p.gb_eff,
+        },
+        sum_c: m.sum_c,
+        brake_floor: m.brake_floor,
+        drive_cycle: b2u(m.drive_cycle),
+        cycle_offset: 0,
+        cycle_len,
     })
+}
+
+/// A drive cycle's samples for the device's cycle buffer: (time, speed)
+/// pairs rounded to f32, as the f32 reference's `T::from_f64` would.
+pub fn pack_cycle(c: &DriveCycle) -> Vec<f32> {
+    c.time_s
+        .iter()
+        .zip(&c.speed_mps)
+        .flat_map(|(t, v)| [*t as f32, *v as f32])
+        .collect()
 }
 
 /// The initial state: the reference's `State::initial`, packed.
@@ -754,12 +1019,22 @@ pub fn pack_state(m: &RefModel<f32>) -> State {
         drv: DriverState {
             speed_int: s.drv.speed_int,
             yaw_int: s.drv.yaw_int,
+            cycle_err_prev: s.drv.cycle_err_prev,
+            saturated: b2u(s.drv.saturated),
         },
         tc_torque: s.tc_torque,
         stick: s.stick.map(b2u),
         clutch_cap: s.clutch_cap,
         diff_input: s.diff_input,
         diff_input_prev: s.diff_input_prev,
+        soc: s.pt.soc,
+        soc_comp: 0.0,
+        p_gen: s.pt.p_gen,
+        engine_speed: s.pt.engine_speed,
+        engine_on: b2u(s.pt.engine_on),
+        genset_int: s.pt.speed_int,
+        gear: s.pt.gear,
+        gear_steps: 0,
     }
 }
 
@@ -774,6 +1049,7 @@ pub fn pack_accumulator(m: &RefModel<f32>) -> Accumulator {
     let mut a = [0.0f32; N_METRICS];
     // The reference starts TimeToSpeed at NaN; here the step index carries it.
     a[Metric::TimeToSpeed as usize] = 0.0;
+    a[Metric::MinSoc as usize] = m.pt.soc0;
     Accumulator {
         m: a,
         distance_comp: 0.0,
@@ -784,6 +1060,16 @@ pub fn pack_accumulator(m: &RefModel<f32>) -> Accumulator {
         rolling_comp: 0.0,
         drag_comp: 0.0,
         grade_comp: 0.0,
+        brake_comp: 0.0,
+        battery_comp: 0.0,
+        battery_loss_comp: 0.0,
+        regen_comp: 0.0,
+        motor_loss_comp: 0.0,
+        speed_err2: 0.0,
+        speed_err2_comp: 0.0,
+        generator_comp: 0.0,
+        fuel_comp: 0.0,
+        engine_on_steps: 0,
         time_to_speed_step: NO_STEP,
         grip_steps: 0,
         lift_steps: 0,

@@ -18,8 +18,10 @@
 //! ```
 //!
 //! Traces are CPU-only: a variant that asks for one (`RunOptions::trace_decimation`)
-//! is simulated by the f64 reference, as are variants with a powertrain other
-//! than `ideal` or the `drive_cycle` maneuver (not ported yet), variants with
+//! is simulated by the f64 reference, as are, unless
+//! [`GpuOptions::combustion_on_gpu`] is set, variants with the combustion
+//! powertrain, variants with a drive cycle of more samples than the
+//! device's segment search covers, variants with
 //! more steps than the device's u32 step counter holds and, unless
 //! [`GpuOptions::couplings_on_gpu`] is set, layouts with a coupling element.
 //! See docs/gpu.md.
@@ -31,9 +33,9 @@ pub mod shaders;
 use std::fmt;
 use std::time::Duration;
 
+use diffsweep_reference::cycle::DriveCycle;
 use diffsweep_reference::{
-    simulate, ManeuverKind, Model as RefModel, Powertrain, Status, Variant, VariantResult,
-    N_METRICS,
+    simulate, Model as RefModel, Powertrain, Status, Variant, VariantResult, N_METRICS,
 };
 use rayon::prelude::*;
 
@@ -221,6 +223,14 @@ pub struct GpuOptions {
     /// f32 rounding beyond what the test can show to be chaos (docs/gpu.md);
     /// such variants run on the CPU reference (f64) unless this is set.
     pub couplings_on_gpu: bool,
+    /// Run the `combustion` powertrain (engine, launch clutch, gearbox and
+    /// shift schedule) on the device. Off by default: the port agrees with
+    /// the reference on fewer than 99.5 % of the agreement test's combustion
+    /// variants — the engine's torque cut at its largest speed, the closed-
+    /// throttle step to engine braking and the clutch lock at idle are
+    /// discontinuities that f32 rounding crosses differently (docs/gpu.md);
+    /// such variants run on the CPU reference (f64) unless this is set.
+    pub combustion_on_gpu: bool,
     #[doc(hidden)]
     pub fault: FaultInjection,
 }
@@ -237,6 +247,7 @@ impl Default for GpuOptions {
             device_retries: 1,
             print_warnings: true,
             couplings_on_gpu: false,
+            combustion_on_gpu: false,
             fault: FaultInjection::default(),
         }
     }
@@ -252,8 +263,9 @@ pub struct RunReport {
     pub on_cpu: usize,
     /// Of those, variants that fell back because the device failed.
     pub fallback: usize,
-    /// Of `on_cpu`, variants with a powertrain other than `ideal` or the
-    /// `drive_cycle` maneuver (CPU-only until the powertrain is ported).
+    /// Of `on_cpu`, variants whose powertrain does not run on the device:
+    /// `combustion` unless [`GpuOptions::combustion_on_gpu`] is set (every
+    /// powertrain is ported; an unported new one would be counted here too).
     pub powertrain_on_cpu: usize,
     /// Variants rejected before simulating.
     pub invalid: usize,
@@ -280,9 +292,45 @@ pub struct GpuBackend {
     chunks_total: usize,
 }
 
+type GpuPlan = (
+    layout::Model,
+    layout::State,
+    layout::Accumulator,
+    Option<&'static DriveCycle>,
+);
+
+/// The models of a chunk with their `cycle_offset` set, and the chunk's
+/// cycle buffer: each distinct cycle (by address: cycles are interned) once.
+fn chunk_cycles(chunk: &[GpuPlan]) -> (Vec<layout::Model>, Vec<f32>) {
+    let mut table: Vec<(*const DriveCycle, u32)> = Vec::new();
+    let mut samples: Vec<f32> = Vec::new();
+    let models = chunk
+        .iter()
+        .map(|p| {
+            let mut m = p.0;
+            if let Some(c) = p.3 {
+                let key: *const DriveCycle = c;
+                let offset = match table.iter().find(|e| e.0 == key) {
+                    Some(e) => e.1,
+                    None => {
+                        let offset = (samples.len() / 2) as u32;
+                        samples.extend(layout::pack_cycle(c));
+                        table.push((key, offset));
+                        offset
+                    }
+                };
+                m.cycle_offset = offset;
+            }
+            m
+        })
+        .collect();
+    (models, samples)
+}
+
 /// What to do with one variant.
 enum Plan {
-    Gpu(Box<(layout::Model, layout::State, layout::Accumulator)>),
+    /// Packed for the device, with its drive cycle (if any).
+    Gpu(Box<GpuPlan>),
     /// Run on the CPU reference, for this reason.
     Cpu(&'static str),
     Done(Box<VariantResult>),
@@ -408,13 +456,13 @@ impl GpuBackend {
         let mut packed = Vec::new();
         let mut cpu_reasons: std::collections::BTreeMap<&'static str, usize> = Default::default();
         for (i, v) in variants.iter().enumerate() {
-            match plan(v, self.opts.couplings_on_gpu) {
+            match plan(v, self.opts.couplings_on_gpu, self.opts.combustion_on_gpu) {
                 Plan::Done(r) => {
                     self.report.invalid += 1;
                     results[i] = Some(*r);
                 }
                 Plan::Cpu(why) => {
-                    if why == CPU_POWERTRAIN || why == CPU_DRIVE_CYCLE {
+                    if why == CPU_POWERTRAIN || why == CPU_COMBUSTION {
                         self.report.powertrain_on_cpu += 1;
                     }
                     *cpu_reasons.entry(why).or_default() += 1;
@@ -453,10 +501,10 @@ impl GpuBackend {
             let ctx = self.ctx.as_mut().expect("context exists");
             let end = (start + ctx.capacity).min(gpu_idx.len());
             let chunk = &packed[start..end];
-            let models: Vec<layout::Model> = chunk.iter().map(|p| p.0).collect();
+            let (models, cycles) = chunk_cycles(chunk);
             let states: Vec<layout::State> = chunk.iter().map(|p| p.1).collect();
             let accs: Vec<layout::Accumulator> = chunk.iter().map(|p| p.2).collect();
-            match ctx.run_chunk(&models, &states, &accs) {
+            match ctx.run_chunk(&models, &states, &accs, &cycles) {
                 Ok((outcomes, stats)) => {
                     for (k, o) in outcomes.iter().enumerate() {
                         let i = gpu_idx[start + k];
@@ -533,14 +581,16 @@ impl GpuBackend {
     }
 }
 
-/// Why a variant with a powertrain other than `ideal` runs on the CPU.
-const CPU_POWERTRAIN: &str =
-    "a powertrain other than `ideal` (electric, series_hybrid and combustion are not ported to the GPU yet)";
-/// Why a `drive_cycle` variant runs on the CPU.
-const CPU_DRIVE_CYCLE: &str =
-    "the `drive_cycle` maneuver (its driver and brakes are not ported to the GPU yet)";
+/// Why a variant with a powertrain the shaders lack runs on the CPU.
+const CPU_POWERTRAIN: &str = "a powertrain not ported to the GPU";
+/// Why a combustion variant runs on the CPU by default.
+const CPU_COMBUSTION: &str =
+    "the combustion powertrain (its GPU port is opt-in: GpuOptions::combustion_on_gpu)";
+/// Why a variant with a very long drive cycle runs on the CPU.
+const CPU_LONG_CYCLE: &str =
+    "a drive cycle of more samples than the GPU's segment search covers (layout::MAX_CYCLE_SAMPLES)";
 
-fn plan(v: &Variant, couplings_on_gpu: bool) -> Plan {
+fn plan(v: &Variant, couplings_on_gpu: bool, combustion_on_gpu: bool) -> Plan {
     let m = match RefModel::<f32>::new(&v.params, &v.config) {
         Ok(m) => m,
         Err(e) => {
@@ -556,11 +606,8 @@ fn plan(v: &Variant, couplings_on_gpu: bool) -> Plan {
     if v.options.trace_decimation.is_some() {
         return Plan::Cpu("a trace (traces are CPU-only)");
     }
-    if v.config.powertrain != Powertrain::Ideal {
-        return Plan::Cpu(CPU_POWERTRAIN);
-    }
-    if v.config.maneuver == ManeuverKind::DriveCycle {
-        return Plan::Cpu(CPU_DRIVE_CYCLE);
+    if v.config.powertrain == Powertrain::Combustion && !combustion_on_gpu {
+        return Plan::Cpu(CPU_COMBUSTION);
     }
     if m.driveline.has_couplings && !couplings_on_gpu {
         return Plan::Cpu(
@@ -572,13 +619,14 @@ fn plan(v: &Variant, couplings_on_gpu: bool) -> Plan {
             pm,
             layout::pack_state(&m),
             layout::pack_accumulator(&m),
+            if m.drive_cycle { m.driver.cycle } else { None },
         ))),
         Err(layout::PackError::TooManySteps(_)) => {
             Plan::Cpu("more steps than the device's u32 step counter")
         }
         // Routed above already; kept so that a new rejection cannot reach the device.
         Err(layout::PackError::Powertrain(_)) => Plan::Cpu(CPU_POWERTRAIN),
-        Err(layout::PackError::DriveCycle) => Plan::Cpu(CPU_DRIVE_CYCLE),
+        Err(layout::PackError::CycleTooLong(_)) => Plan::Cpu(CPU_LONG_CYCLE),
     }
 }
 

@@ -31,10 +31,12 @@ macro_rules! shader_files {
 
 shader_files!(
     "shaders/shared/real.wgsl",
+    "shaders/cycle.wgsl",
     "shaders/driver.wgsl",
     "shaders/road.wgsl",
     "shaders/tire_forces.wgsl",
     "shaders/driveline.wgsl",
+    "shaders/powertrain.wgsl",
     "shaders/shared/step_out.wgsl",
     "shaders/metrics.wgsl",
     "shaders/step.wgsl",

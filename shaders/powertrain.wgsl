@@ -1,0 +1,244 @@
+// Powertrain: motor efficiency map, battery (open-circuit voltage, current,
+// power limits, SOC step), the battery limit of the motor torque, the
+// engine's torque curve and fuel map, the series hybrid's genset under
+// thermostat control and the combustion path's shift schedule. Mirrors
+// reference/src/powertrain.rs (kernel name `powertrain`) and
+// `limit_by_battery` of reference/src/sim.rs.
+//
+// The reference's `locate` is a `while` loop over a grid; the grids here are
+// small and fixed (MOTOR_MAP_TORQUE and BSFC_TORQUE 6, MOTOR_MAP_SPEED and
+// BSFC_SPEED 7, OCV_SOC 11 points),
+// so the index is a sum of comparisons written out without a loop: for an
+// increasing grid, the count of interior points below x is where the
+// reference's loop stops (no loop-budget cost).
+
+// Index i and weight w of x on a grid (clamped at both ends).
+struct Locate {
+    i: u32,
+    w: f32,
+}
+
+fn above(x: f32, g: f32) -> u32 {
+    return select(0u, 1u, x > g);
+}
+
+fn locate_motor_torque(x: f32) -> Locate {
+    var g = MOTOR_MAP_TORQUE;
+    let i = above(x, g[1]) + above(x, g[2]) + above(x, g[3]) + above(x, g[4]);
+    return Locate(i, clamp((x - g[i]) / (g[i + 1u] - g[i]), 0.0, 1.0));
+}
+
+fn locate_motor_speed(x: f32) -> Locate {
+    var g = MOTOR_MAP_SPEED;
+    let i = above(x, g[1]) + above(x, g[2]) + above(x, g[3]) + above(x, g[4]) + above(x, g[5]);
+    return Locate(i, clamp((x - g[i]) / (g[i + 1u] - g[i]), 0.0, 1.0));
+}
+
+fn locate_bsfc_torque(x: f32) -> Locate {
+    var g = BSFC_TORQUE;
+    let i = above(x, g[1]) + above(x, g[2]) + above(x, g[3]) + above(x, g[4]);
+    return Locate(i, clamp((x - g[i]) / (g[i + 1u] - g[i]), 0.0, 1.0));
+}
+
+fn locate_bsfc_speed(x: f32) -> Locate {
+    var g = BSFC_SPEED;
+    let i = above(x, g[1]) + above(x, g[2]) + above(x, g[3]) + above(x, g[4]) + above(x, g[5]);
+    return Locate(i, clamp((x - g[i]) / (g[i + 1u] - g[i]), 0.0, 1.0));
+}
+
+fn locate_ocv(x: f32) -> Locate {
+    var g = OCV_SOC;
+    let i = above(x, g[1]) + above(x, g[2]) + above(x, g[3]) + above(x, g[4]) + above(x, g[5])
+        + above(x, g[6]) + above(x, g[7]) + above(x, g[8]) + above(x, g[9]);
+    return Locate(i, clamp((x - g[i]) / (g[i + 1u] - g[i]), 0.0, 1.0));
+}
+
+// Motor efficiency η_m(T, ω) from the map (bilinear, clamped at its edges).
+fn motor_efficiency(m: ptr<function, Model>, torque: f32, speed: f32) -> f32 {
+    let lx = locate_motor_torque(abs(torque) / max((*m).pt.motor_peak_torque, 1e-9));
+    let ly = locate_motor_speed(abs(speed) / (*m).pt.motor_max_speed);
+    let i = lx.i;
+    let j = ly.i;
+    let wx = lx.w;
+    let wy = ly.w;
+    let a = (*m).pt.motor_eff[i][j] * (1.0 - wy) + (*m).pt.motor_eff[i][j + 1u] * wy;
+    let b = (*m).pt.motor_eff[i + 1u][j] * (1.0 - wy) + (*m).pt.motor_eff[i + 1u][j + 1u] * wy;
+    return a * (1.0 - wx) + b * wx;
+}
+
+// Motor electrical input power (UAB (46)): P_out/η motoring, P_out·η generating (W).
+fn motor_electric_power(m: ptr<function, Model>, torque: f32, speed: f32) -> f32 {
+    let p_out = torque * speed;
+    let eta = motor_efficiency(m, torque, speed);
+    return select(p_out * eta, p_out / eta, p_out >= 0.0);
+}
+
+// Open-circuit voltage V_oc(SOC) (V), linear between the table's points.
+fn open_circuit_voltage(m: ptr<function, Model>, soc: f32) -> f32 {
+    let l = locate_ocv(soc);
+    var c = OCV_CURVE;
+    let v = c[l.i] * (1.0 - l.w) + c[l.i + 1u] * l.w;
+    return v * (*m).pt.v_nom;
+}
+
+// Largest terminal power the battery may deliver at this SOC (W).
+fn discharge_limit(m: ptr<function, Model>, soc: f32) -> f32 {
+    let voc = open_circuit_voltage(m, soc);
+    let matched = voc * voc / (4.0 * max((*m).pt.r_int, 1e-9));
+    let taper = clamp(soc / SOC_TAPER, 0.0, 1.0);
+    return min((*m).pt.p_discharge, 0.95 * matched) * taper;
+}
+
+// Largest terminal power the battery may accept at this SOC (W).
+fn charge_limit(m: ptr<function, Model>, soc: f32) -> f32 {
+    let taper = clamp((1.0 - soc) / SOC_TAPER, 0.0, 1.0);
+    return (*m).pt.p_charge * taper;
+}
+
+// Battery current for a terminal power P (+ discharge): the root of
+// P = V_oc I − R I² that tends to P/V_oc as R → 0 (A).
+fn battery_current(m: ptr<function, Model>, voc: f32, p: f32) -> f32 {
+    let disc = max(voc * voc - 4.0 * (*m).pt.r_int * p, 0.0);
+    return (p + p) / (voc + sqrt(disc));
+}
+
+// Motor torque within the battery's power limits at this SOC (reference
+// sim.rs `limit_by_battery`), N·m.
+fn limit_by_battery(m: ptr<function, Model>, soc: f32, p_gen: f32, tm: f32, omega_m: f32) -> f32 {
+    let p_motor = motor_electric_power(m, tm, omega_m);
+    let w = max(abs(omega_m), 1e-3);
+    let eta = motor_efficiency(m, tm, omega_m);
+    let max_in = max(discharge_limit(m, soc) - (*m).pt.aux + p_gen, 0.0);
+    let max_out = max(charge_limit(m, soc) + (*m).pt.aux - p_gen, 0.0);
+    if p_motor > max_in {
+        return sign(tm) * max_in * eta / w;
+    } else if -p_motor > max_out {
+        return sign(tm) * max_out / (eta * w);
+    }
+    return tm;
+}
+
+// What one battery step did: current (A, + discharge), I²R loss (W), and the
+// SOC after the step with its Kahan compensation.
+struct BatteryStep {
+    current: f32,
+    loss: f32,
+    soc: f32,
+    soc_comp: f32,
+}
+
+// Advance the SOC by one step of terminal power P (UAB (51), η_b on
+// charging). The SOC is a sum of ~1e-7 increments: it carries a Kahan
+// compensation term, like the metric integrals (docs/gpu.md).
+fn battery_step(m: ptr<function, Model>, soc: f32, soc_comp: f32, p: f32, dt: f32) -> BatteryStep {
+    let voc = open_circuit_voltage(m, soc);
+    let i = battery_current(m, voc, p);
+    let eta = select(1.0, (*m).pt.eta_coulomb, i < 0.0);
+    let k = kahan_add(soc, soc_comp, -(eta * i * dt / (*m).pt.capacity_as));
+    return BatteryStep(i, i * i * (*m).pt.r_int, k.sum, k.comp);
+}
+
+// The generic engine's power curve g(x) = x + x² − x³ at x = Ω/Ω_p as the
+// largest torque at speed Ω (N·m); zero below stall and above the largest speed.
+fn engine_max_torque(m: ptr<function, Model>, w: f32) -> f32 {
+    let x = w / (*m).pt.e_wp;
+    let torque = (*m).pt.e_pmax / (*m).pt.e_wp * (1.0 + x - x * x);
+    return select(0.0, max(torque, 0.0), w >= (*m).pt.e_stall && w <= (*m).pt.e_wmax);
+}
+
+// Fuel flow (kg/s) of a fuelled engine delivering torque T ≥ 0 at speed Ω.
+fn fuel_rate(m: ptr<function, Model>, torque: f32, w: f32) -> f32 {
+    let tmax = max(engine_max_torque(m, w), 1e-6);
+    let tf = max(torque / tmax, 0.0);
+    let lx = locate_bsfc_torque(tf);
+    let ly = locate_bsfc_speed(w / (*m).pt.e_wp);
+    let i = lx.i;
+    let j = ly.i;
+    let wx = lx.w;
+    let wy = ly.w;
+    let a = (*m).pt.bsfc[i][j] * (1.0 - wy) + (*m).pt.bsfc[i][j + 1u] * wy;
+    let b = (*m).pt.bsfc[i + 1u][j] * (1.0 - wy) + (*m).pt.bsfc[i + 1u][j + 1u] * wy;
+    let rel = a * (1.0 - wx) + b * wx;
+    return rel * (*m).pt.bsfc_min * max(torque * w, 0.0) + (*m).pt.idle_fuel * w / (*m).pt.e_idle;
+}
+
+// What the genset did in one step.
+struct GensetOut {
+    // Generator electrical power (W, + charging; negative while cranking).
+    p_gen: f32,
+    fuel_rate: f32,
+    // Fuelled this step; started this step.
+    engine_on: bool,
+    engine_start: bool,
+}
+
+// Series hybrid: thermostat (on below SOC_min, off above SOC_max, hold
+// between), engine dynamics with a PI speed governor, generator load;
+// explicit Euler over dt (reference `genset_step`). Updates the thermostat,
+// the governor's integral, the engine speed and p_gen of the state.
+fn genset_step(m: ptr<function, Model>, s: ptr<function, State>, dt: f32) -> GensetOut {
+    let was_on = (*s).engine_on != 0u;
+    var on = was_on;
+    if (*s).soc < (*m).pt.soc_min {
+        on = true;
+    } else if (*s).soc > (*m).pt.soc_max {
+        on = false;
+    }
+    (*s).engine_on = select(0u, 1u, on);
+    let w = (*s).engine_speed;
+    var t_engine = 0.0;
+    // Generator torque at the engine shaft (+ loads the engine).
+    var t_gen = 0.0;
+    var fuelled = false;
+    if on {
+        if w < (*m).pt.e_idle {
+            // Cranking: the generator motors the engine up to idle, fuel off.
+            t_gen = -(*m).pt.g_crank;
+            (*s).genset_int = 0.0;
+        } else {
+            let err = (*m).pt.g_speed - w;
+            let tmax = engine_max_torque(m, w);
+            let u = (*m).pt.g_kp * err + (*m).pt.g_ki * (*s).genset_int;
+            let saturated = (u >= 1.0 && err > 0.0) || (u <= 0.0 && err < 0.0);
+            if !saturated {
+                (*s).genset_int += err * dt;
+            }
+            let throttle = clamp(u, 0.0, 1.0);
+            t_engine = throttle * tmax;
+            fuelled = true;
+            // Load ramps in with speed above idle so the engine is not stalled.
+            let ramp = clamp((w - (*m).pt.e_idle) / ((*m).pt.g_speed - (*m).pt.e_idle), 0.0, 1.0);
+            t_gen = (*m).pt.g_power / ((*m).pt.g_eff * (*m).pt.g_speed) * ramp;
+        }
+    }
+    let friction = (*m).pt.e_friction * clamp(w / 10.0, 0.0, 1.0);
+    let p_gen = select(t_gen * w / (*m).pt.g_eff, t_gen * w * (*m).pt.g_eff, t_gen >= 0.0);
+    (*s).engine_speed = max(w + (t_engine - t_gen - friction) / (*m).pt.e_inertia * dt, 0.0);
+    (*s).p_gen = p_gen;
+    let fuel = select(0.0, fuel_rate(m, t_engine, w), fuelled);
+    return GensetOut(p_gen, fuel, fuelled, on && !was_on);
+}
+
+// Ratio of the engaged gear.
+fn gear_ratio(m: ptr<function, Model>, gear: u32) -> f32 {
+    return (*m).pt.gears[clamp(gear, 1u, 6u) - 1u];
+}
+
+// Combustion path: shift schedule on engine speed (the upshift speed rising
+// linearly with throttle from the light-load to the full-load value), with a
+// shortest time in gear (reference `shift`; its `gear_time` is
+// gear_steps · dt here).
+fn shift(m: ptr<function, Model>, s: ptr<function, State>, w_engine: f32, throttle: f32, dt: f32) {
+    (*s).gear_steps += 1u;
+    if f32((*s).gear_steps) * dt < (*m).pt.min_gear_time {
+        return;
+    }
+    let up = (*m).pt.light_upshift + clamp(throttle, 0.0, 1.0) * ((*m).pt.upshift - (*m).pt.light_upshift);
+    if w_engine > up && (*s).gear < (*m).pt.n_gears {
+        (*s).gear += 1u;
+        (*s).gear_steps = 0u;
+    } else if w_engine < (*m).pt.downshift && (*s).gear > 1u {
+        (*s).gear -= 1u;
+        (*s).gear_steps = 0u;
+    }
+}
