@@ -278,7 +278,7 @@ params! {
         dt_s: "s" = 0.001, [1.0e-5, 0.01];
         /// Speed floor in the slip denominators, so slip stays defined from standstill.
         slip_speed_floor_mps: "m/s" = 0.5, [0.01, 10.0];
-        /// Newton iterations of the implicit wheel-spin update after the first, linearised one (integer).
+        /// Most Newton iterations of the implicit wheel-spin update after the first, linearised one (integer); fewer once converged.
         newton_iterations: "-" = 2.0, [0.0, 8.0];
         /// Speed floor of the brake/rolling-resistance sign regularisation.
         rolling_speed_floor_mps: "m/s" = 0.2, [0.001, 10.0];

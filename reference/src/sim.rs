@@ -549,14 +549,30 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     // wheel speeds and solve again, so the stiff, concave slip law is solved, not
     // just linearised. They matter where the spin–slip coupling can be stiff
     // (dt·r²·∂F/∂κ|₀/v > J_w: low speed, launch); elsewhere the linearised update
-    // suffices.
+    // suffices. `newton_iterations` is a cap: the iteration stops once no
+    // wheel's end-of-step slip moved by more than NEWTON_TOLERANCE, so a step
+    // that converges does not depend on the cap.
     let iterations = if stiff { m.newton_iterations } else { 0 };
     let mut last_eval_dw = zero4;
+    // Slip of each wheel at its last evaluation (the start of the step first).
+    let mut eval_slip = o.kappa;
     for _ in 0..iterations {
-        last_eval_dw = sol.dw;
         for i in 0..4 {
             let mut tin = tins[i];
-            tin.kappa = end_slip(i, s.omega[i] + sol.dw[i]);
+            let k = end_slip(i, s.omega[i] + sol.dw[i]);
+            // A slip that changed sign since the last evaluation is evaluated
+            // at zero slip instead, the inflection point of both slip laws:
+            // tangents taken on the flat parts on either side can send the
+            // iteration back and forth across it without converging; from the
+            // steepest point it lands short of the root and then converges.
+            if k * eval_slip[i] < zero {
+                last_eval_dw[i] = v_long[i] / radius[i] - s.omega[i];
+                tin.kappa = zero;
+            } else {
+                last_eval_dw[i] = sol.dw[i];
+                tin.kappa = k;
+            }
+            eval_slip[i] = tin.kappa;
             let (fx0, dfx0) = long_force(&tin, m.tire_exponential);
             let tf = combine(
                 fx0,
@@ -595,6 +611,13 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
                 &damping,
                 &last_eval_dw,
             );
+        }
+        let mut change = zero;
+        for i in 0..4 {
+            change = change.max(radius[i] * (sol.dw[i] - last_eval_dw[i]).abs() / den[i]);
+        }
+        if change <= T::from_f64(NEWTON_TOLERANCE) {
+            break;
         }
     }
     // Torque-sensing and ramp capacities depend on the differentials' input
@@ -721,6 +744,10 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
 
 /// Fixed-point passes of the torque-dependent coupling capacities per step.
 const TORQUE_PASSES: usize = 6;
+
+/// The Newton iteration of a wheel-spin update has converged when no wheel's
+/// end-of-step slip moved by more than this in its last iteration (−).
+pub const NEWTON_TOLERANCE: f64 = 1e-6;
 
 /// Input torques of the three differentials (front, center, rear) implied by a
 /// wheel update: each wheel's delivered torque J_w Δω/dt + r F_x(end of step).
