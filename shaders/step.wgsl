@@ -233,14 +233,28 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     }
     // Newton iterations: re-evaluate the longitudinal tire force at the new
     // wheel speeds and solve again, where the spin–slip coupling can be stiff
-    // (dt·r²·∂F/∂κ|₀/v > J_w: low speed, launch).
+    // (dt·r²·∂F/∂κ|₀/v > J_w: low speed, launch). newton_iterations is a cap:
+    // the iteration stops once no wheel's end-of-step slip moved by more than
+    // NEWTON_TOLERANCE.
     let iterations = select(0u, (*m).newton_iterations, stiff);
     var last_eval_dw = zero4;
+    // Slip of each wheel at its last evaluation (the start of the step first).
+    var eval_slip = (*o).kappa;
     for (var it = 0u; it < iterations; it++) {
-        last_eval_dw = sol.dw;
         for (var i = 0u; i < 4u; i++) {
             var tin = tins[i];
-            tin.kappa = (((*s).omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i];
+            let k = (((*s).omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i];
+            // A slip that changed sign since the last evaluation is evaluated
+            // at zero slip instead, the inflection point of both slip laws
+            // (reference sim.rs: Newton steps across it can cycle).
+            if k * eval_slip[i] < 0.0 {
+                last_eval_dw[i] = v_long[i] / radius[i] - (*s).omega[i];
+                tin.kappa = 0.0;
+            } else {
+                last_eval_dw[i] = sol.dw[i];
+                tin.kappa = k;
+            }
+            eval_slip[i] = tin.kappa;
             let lf = long_force(tin, exponential);
             let tf = combine(lf.f, (*o).tire[i].fy0, lf.df, tin.mu * tin.fz, tin.kappa, tin.alpha);
             tau[i] = -radius[i] * tf.fx;
@@ -252,6 +266,10 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
             sol = finish_driveline(dl, dt, omega0, prep, bounds, sol.stick);
         } else {
             sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau, damping, last_eval_dw);
+        }
+        let moved = radius * abs(sol.dw - last_eval_dw) / den;
+        if max(max(moved[0], moved[1]), max(moved[2], moved[3])) <= NEWTON_TOLERANCE {
+            break;
         }
     }
     // Torque-sensing and ramp capacities depend on the differentials' input

@@ -456,6 +456,11 @@ pub fn constants() -> Vec<(String, &'static str, String)> {
         ),
         ("TORQUE_PASSES".into(), "u32", format!("{TORQUE_PASSES}u")),
         (
+            "NEWTON_TOLERANCE".into(),
+            "f32",
+            f32_text(diffsweep_reference::sim::NEWTON_TOLERANCE as f32),
+        ),
+        (
             "ROAD_UNIFORM".into(),
             "u32",
             format!("{}u", diffsweep_reference::road::ROAD_UNIFORM),
