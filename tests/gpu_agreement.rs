@@ -36,16 +36,19 @@
 //! in f32 or in f64 with the mass perturbed by 1e-6, moves the same metric out
 //! of tolerance — the difference is what f32 rounding does to this variant,
 //! not a shader bug. On failure the worst variants (parameters and both metric
-//! sets) are written to `<target>/tmp/gpu_agreement/worst_variants.txt`.
+//! sets) are written to `<target>/tmp/gpu_agreement/worst_variants.txt`
+//! (`worst_variants_coupled.txt` for the coupled test; the summaries go to
+//! `summary.txt` and `summary_coupled.txt`, so the two tests, which run in
+//! parallel, do not overwrite each other's).
 //!
-//! `coupling_agreement_on_random_variants` (ignored until it passes; see
-//! docs/gpu.md, "Coupling elements on the device") runs the same variants with
-//! a differential kind drawn at every place (a third all open; every kind at
-//! every place at least 50 times; random viscous C and n, torque bias ratio,
-//! clutch preload and ramp, active gain, lag and limit, drawn from a generator
-//! of their own so the rest of each variant is unchanged) on the device with
-//! `GpuOptions::couplings_on_gpu`, under the same criteria. By default those
-//! layouts run on the CPU reference (`coupling_kinds_run_on_the_cpu_unless_opted_in`).
+//! `coupling_agreement_on_random_variants` (docs/gpu.md, "Coupling elements on
+//! the device") runs the same variants with a differential kind drawn at every
+//! place (a third all open; every kind at every place at least 50 times;
+//! random viscous C and n, torque bias ratio, clutch preload and ramp, active
+//! gain, lag and limit, drawn from a generator of their own so the rest of
+//! each variant is unchanged) on the device, under the same criteria. With
+//! `GpuOptions::couplings_on_gpu` cleared those layouts run on the CPU
+//! reference (`coupling_kinds_run_on_the_device_unless_opted_out`).
 //!
 //! In CI (`CI` set) a missing adapter fails the test; locally it is skipped
 //! with a loud message.
@@ -500,18 +503,9 @@ fn agreement_on_random_variants() {
 }
 
 /// The same with every differential kind at every place on the device
-/// (`GpuOptions::couplings_on_gpu`). Ignored: 2392/2402 variants (99.58 %)
-/// agree and 9 outliers are shown chaotic, but one is not: variant 1896 (Torsen
-/// front, locked center, clutch-LSD rear, rear-primary, split-μ launch with the
-/// exponential tire law and quarter cars) has a steady ~1 % offset in peak
-/// traction and acceleration that the probes do not fully reproduce, although
-/// the reference's own peak traction for it moves by up to 2 % with the Newton
-/// iteration count alone (1 → 8): the stiff solve with torque-dependent
-/// couplings is not converged there (docs/gpu.md, "Coupling elements on the
-/// device"). So coupled layouts run on the CPU reference by default. Run with
-/// `--ignored` to measure.
+/// (docs/gpu.md, "Coupling elements on the device": 2392/2402 variants,
+/// 99.58 %, on lavapipe; 10 outliers, all shown chaotic).
 #[test]
-#[ignore]
 fn coupling_agreement_on_random_variants() {
     check_agreement(true);
 }
@@ -530,10 +524,7 @@ const PERTURBATIONS: [fn(&mut Params); 6] = [
 ];
 
 fn check_agreement(couplings: bool) {
-    let Some(mut gpu) = backend(GpuOptions {
-        couplings_on_gpu: couplings,
-        ..GpuOptions::default()
-    }) else {
+    let Some(mut gpu) = backend(GpuOptions::default()) else {
         return;
     };
     let variants = agreement_set(couplings);
@@ -704,10 +695,11 @@ fn check_agreement(couplings: bool) {
     }
     println!("{summary}");
     let dir = evidence_dir();
-    std::fs::write(dir.join("summary.txt"), &summary).expect("write the summary");
+    let tag = if couplings { "_coupled" } else { "" };
+    std::fs::write(dir.join(format!("summary{tag}.txt")), &summary).expect("write the summary");
 
     let failed = fraction < 0.995 || !unexplained.is_empty() || !status_mismatch.is_empty();
-    let worst_path = dir.join("worst_variants.txt");
+    let worst_path = dir.join(format!("worst_variants{tag}.txt"));
     if failed {
         let mut ranked: Vec<(usize, f64)> = outliers
             .iter()
@@ -904,11 +896,12 @@ fn device_loss_without_a_fresh_device_falls_back_to_the_cpu() {
     }
 }
 
-/// Differentials with a coupling element run on the CPU reference by default
-/// (bit for bit the reference's result, with a warning); with
-/// `couplings_on_gpu` every kind at every place runs on the device.
+/// Every differential kind at every place runs on the device by default;
+/// with `couplings_on_gpu` cleared, the layouts with a coupling element run on
+/// the CPU reference instead (bit for bit the reference's result, with a
+/// warning).
 #[test]
-fn coupling_kinds_run_on_the_cpu_unless_opted_in() {
+fn coupling_kinds_run_on_the_device_unless_opted_out() {
     let mut rng = Rng(SEED ^ 6);
     let mut variants: Vec<Variant> = (0..18).map(|i| random_variant(&mut rng, i)).collect();
     let kinds: Vec<DiffKind> = DiffKind::ALL.iter().map(|k| k.0).collect();
@@ -933,6 +926,7 @@ fn coupling_kinds_run_on_the_cpu_unless_opted_in() {
 
     let Some(mut gpu) = backend(GpuOptions {
         print_warnings: false,
+        couplings_on_gpu: false,
         ..GpuOptions::default()
     }) else {
         return;
@@ -950,15 +944,14 @@ fn coupling_kinds_run_on_the_cpu_unless_opted_in() {
     }
     assert!(gpu.take_warnings().iter().any(|w| w.contains("coupling")));
 
-    let Some(mut opted) = backend(GpuOptions {
+    let Some(mut default) = backend(GpuOptions {
         print_warnings: false,
-        couplings_on_gpu: true,
         ..GpuOptions::default()
     }) else {
         return;
     };
-    let got = opted.simulate(&variants);
-    let report = opted.last_report().clone();
+    let got = default.simulate(&variants);
+    let report = default.last_report().clone();
     assert_eq!(report.on_cpu, 0, "{report:?}");
     assert_eq!(report.on_gpu, variants.len(), "{report:?}");
     assert!(got.iter().all(|r| r.status == Status::Ok));

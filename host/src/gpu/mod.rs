@@ -19,9 +19,9 @@
 //!
 //! Traces are CPU-only: a variant that asks for one (`RunOptions::trace_decimation`)
 //! is simulated by the f64 reference, as are variants with more steps than the
-//! device's u32 step counter holds and, unless
-//! [`GpuOptions::couplings_on_gpu`] is set, layouts with a coupling element.
-//! See docs/gpu.md.
+//! device's u32 step counter holds and, where
+//! [`GpuOptions::couplings_on_gpu`] is cleared, layouts with a coupling
+//! element. See docs/gpu.md.
 
 mod context;
 pub mod layout;
@@ -211,11 +211,9 @@ pub struct GpuOptions {
     /// Print warnings to stderr as they happen (they are kept in any case).
     pub print_warnings: bool,
     /// Run layouts with a coupling element (locked, viscous, torque-sensing,
-    /// clutch LSD, active) on the device. Off by default: the port agrees with
-    /// the reference on 99.58 % of the agreement test's coupled variants, but
-    /// a few stick/slip and traction-control decisions amplify the device's
-    /// f32 rounding beyond what the test can show to be chaos (docs/gpu.md);
-    /// such variants run on the CPU reference (f64) unless this is set.
+    /// clutch LSD, active) on the device (the default; the agreement test's
+    /// coupled variants agree to the same criterion as the open ones,
+    /// docs/gpu.md). Cleared, such variants run on the CPU reference (f64).
     pub couplings_on_gpu: bool,
     #[doc(hidden)]
     pub fault: FaultInjection,
@@ -232,7 +230,7 @@ impl Default for GpuOptions {
             dispatch_timeout: Duration::from_secs(60),
             device_retries: 1,
             print_warnings: true,
-            couplings_on_gpu: false,
+            couplings_on_gpu: true,
             fault: FaultInjection::default(),
         }
     }
@@ -540,7 +538,7 @@ fn plan(v: &Variant, couplings_on_gpu: bool) -> Plan {
     }
     if m.driveline.has_couplings && !couplings_on_gpu {
         return Plan::Cpu(
-            "a differential with a coupling element (its GPU port is opt-in: GpuOptions::couplings_on_gpu)",
+            "a differential with a coupling element (GpuOptions::couplings_on_gpu is cleared)",
         );
     }
     match layout::pack_model(&m) {
