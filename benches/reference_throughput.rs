@@ -1,6 +1,7 @@
 //! CPU reference throughput in variant-steps per second.
 //!
-//! `cargo bench --bench reference_throughput [-- --quick]`
+//! `cargo bench --bench reference_throughput [-- --quick] [drive_cycle]`
+//! (`drive_cycle`: only the UDDS section)
 //!
 //! For each maneuver (10 s launch, fishhook; dt = 1 ms) and variant count
 //! (10³, 10⁴, 10⁵) it runs the f64 reference on 1 and 2 threads and prints the
@@ -62,6 +63,10 @@ fn layout_rate(kind: ManeuverKind, layout: Layout, n: usize) -> f64 {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    if std::env::args().any(|a| a == "drive_cycle") {
+        drive_cycles(quick);
+        return;
+    }
     println!("differential cost (1 thread, 10 s, dt 1 ms, relative to all-open in the same run)");
     println!("maneuver   layout                          variant-steps/s   vs open");
     let n = if quick { 100 } else { 400 };
@@ -136,5 +141,59 @@ fn main() {
                 );
             }
         }
+    }
+    drive_cycles(quick);
+}
+
+/// Full UDDS (1 369 000 steps per variant at dt = 1 ms): 1000 electric
+/// variants (50 with `--quick`, or `DIFFSWEEP_BENCH_UDDS_VARIANTS`), and a
+/// tenth of that for the ideal and series-hybrid powertrains, on all threads,
+/// each with a 10 s launch of the same variants in the same run as the
+/// yardstick.
+fn drive_cycles(quick: bool) {
+    let n: usize = std::env::var("DIFFSWEEP_BENCH_UDDS_VARIANTS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(if quick { 50 } else { 1000 });
+    let threads = rayon::current_num_threads();
+    println!();
+    println!("drive cycle UDDS, {threads} threads, dt 1 ms");
+    println!("powertrain      variants   variant-steps/s   launch (10 s) variant-steps/s   ratio");
+    for pt in [
+        Powertrain::Electric,
+        Powertrain::Ideal,
+        Powertrain::SeriesHybrid,
+    ] {
+        let n = if pt == Powertrain::Electric {
+            n
+        } else {
+            (n / 10).max(2)
+        };
+        let mut vs = variants(ManeuverKind::Launch, n, 10.0);
+        for v in vs.iter_mut() {
+            v.config.powertrain = pt;
+        }
+        let t0 = Instant::now();
+        let r = simulate_batch(&vs);
+        let launch = (n as f64 * 10_000.0) / t0.elapsed().as_secs_f64();
+        assert!(r.iter().all(|x| x.status == Status::Ok));
+        let udds = builtin_cycle("udds").unwrap();
+        for v in vs.iter_mut() {
+            v.config.maneuver = ManeuverKind::DriveCycle;
+            v.config.cycle = Some(udds);
+        }
+        let steps = (udds.duration_s() / 1e-3).round();
+        let t0 = Instant::now();
+        let r = simulate_batch(&vs);
+        let rate = n as f64 * steps / t0.elapsed().as_secs_f64();
+        assert!(r.iter().all(|x| x.status == Status::Ok));
+        println!(
+            "{:<15} {:>8} {:>17.3e}   {:>29.3e}   {:>5.3}",
+            pt.name(),
+            n,
+            rate,
+            launch,
+            rate / launch
+        );
     }
 }
