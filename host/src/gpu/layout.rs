@@ -603,6 +603,11 @@ pub fn constants() -> Vec<(String, &'static str, String)> {
         ),
         ("TORQUE_PASSES".into(), "u32", format!("{TORQUE_PASSES}u")),
         (
+            "NEWTON_TOLERANCE".into(),
+            "f32",
+            f32_text(diffsweep_reference::sim::NEWTON_TOLERANCE as f32),
+        ),
+        (
             "KWH_PER_J".into(),
             "f32",
             // reference/src/sim.rs KWH (private there), rounded once.
