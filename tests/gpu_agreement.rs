@@ -87,7 +87,12 @@
 //! place (a third all open; every kind at every place at least 50 times;
 //! random viscous C and n, torque bias ratio, clutch preload and ramp, active
 //! gain, lag and limit, drawn from a generator of their own so the rest of
-//! each variant is unchanged) on the device, under the same criteria. With
+//! each variant is unchanged) on the device, under the same criteria; its
+//! variants with a coupling element have the ideal powertrain and its
+//! drive-cycle variants (all open) are left out, since by default a coupled
+//! layout with a battery or engine or a drive cycle runs on the CPU reference
+//! (`coupled_powertrain_agreement_on_random_variants`, ignored, measures that
+//! combination with `coupled_powertrains_on_gpu`). With
 //! `GpuOptions::couplings_on_gpu` cleared those layouts run on the CPU
 //! reference (`coupling_kinds_run_on_the_device_unless_opted_out`).
 //!
@@ -792,9 +797,44 @@ fn combustion_agreement_on_random_variants() {
     check_agreement(false, true);
 }
 
-/// The same with every differential kind at every place on the device
-/// (docs/gpu.md, "Coupling elements on the device": 2392/2402 variants,
-/// 99.58 %, on lavapipe; 10 outliers, all shown chaotic).
+/// Variants with a coupling element get the ideal powertrain (the vehicle
+/// mass restored to what was drawn before the pack was taken out of it):
+/// with the default options a coupled layout with a battery or engine runs
+/// on the CPU reference, so it would agree trivially and must not count.
+fn coupled_to_ideal(vs: &mut [Variant]) {
+    for v in vs.iter_mut() {
+        let l = &v.config.layout;
+        let coupled = [l.front, l.center, l.rear]
+            .iter()
+            .any(|k| *k != DiffKind::Open);
+        if coupled && v.config.powertrain != Powertrain::Ideal {
+            let b = &v.params.battery;
+            let pack = if v.config.powertrain.has_battery() {
+                b.capacity_ah * b.nominal_voltage_v / b.specific_energy_whpkg
+            } else {
+                0.0
+            };
+            let m = v.params.vehicle.mass_kg;
+            v.params.vehicle.mass_kg = (m + pack).min(2.0 * m);
+            v.config.powertrain = Powertrain::Ideal;
+        }
+    }
+}
+
+/// A coupling element together with a battery or engine powertrain on the
+/// device (`GpuOptions::coupled_powertrains_on_gpu`). Ignored: 2544/2562
+/// (99.30 %) agree, 16 outliers chaotic but two (series hybrids 2047 and
+/// 2316) not shown chaotic, so that combination runs on the CPU reference by
+/// default (docs/gpu.md). Run with `--ignored` to measure.
+#[test]
+#[ignore]
+fn coupled_powertrain_agreement_on_random_variants() {
+    check_agreement_with(true, false, true);
+}
+
+/// The same with every differential kind at every place on the device, the
+/// coupled layouts with the ideal powertrain (docs/gpu.md, "Coupling elements
+/// on the device").
 #[test]
 fn coupling_agreement_on_random_variants() {
     check_agreement(true, false);
@@ -814,14 +854,25 @@ const PERTURBATIONS: [fn(&mut Params); 6] = [
 ];
 
 fn check_agreement(couplings: bool, combustion: bool) {
+    check_agreement_with(couplings, combustion, false)
+}
+
+fn check_agreement_with(couplings: bool, combustion: bool, coupled_powertrains: bool) {
     let Some(mut gpu) = backend(GpuOptions {
         couplings_on_gpu: couplings,
         combustion_on_gpu: combustion,
+        coupled_powertrains_on_gpu: coupled_powertrains,
         ..GpuOptions::default()
     }) else {
         return;
     };
-    let variants = agreement_set(couplings, combustion);
+    let mut variants = agreement_set(couplings, combustion);
+    if couplings && !coupled_powertrains {
+        // The coupling elements' test: the drive-cycle variants (open
+        // layouts, the subject of the open test) are left out.
+        variants.truncate(variants.len() - N_CYCLE_VARIANTS);
+        coupled_to_ideal(&mut variants);
+    }
     let n = variants.len();
     let t0 = std::time::Instant::now();
     let on_gpu = gpu.simulate(&variants);
@@ -864,9 +915,11 @@ fn check_agreement(couplings: bool, combustion: bool) {
     if couplings {
         coverage_of_places(&variants);
     }
-    // Each powertrain, with and without a drive cycle.
+    // Each powertrain, with and without a drive cycle (the coupled test has
+    // neither: its variants with a coupling element have the ideal powertrain).
     for pt in Powertrain::ALL
         .iter()
+        .filter(|_| !couplings || coupled_powertrains)
         .map(|p| p.0)
         .filter(|p| combustion || *p != Powertrain::Combustion)
     {
@@ -1010,7 +1063,12 @@ fn check_agreement(couplings: bool, combustion: bool) {
     }
     println!("{summary}");
     let dir = evidence_dir();
-    let tag = if couplings { "_coupled" } else { "" };
+    let tag = match (couplings, coupled_powertrains, combustion) {
+        (true, true, _) => "_coupled_powertrains",
+        (true, false, _) => "_coupled",
+        (false, _, true) => "_combustion",
+        _ => "",
+    };
     std::fs::write(dir.join(format!("summary{tag}.txt")), &summary).expect("write the summary");
 
     let failed = fraction < 0.995 || !unexplained.is_empty() || !status_mismatch.is_empty();
@@ -1248,6 +1306,8 @@ fn coupling_kinds_run_on_the_device_unless_opted_out() {
         }
         l.drive = Drive::Awd;
     }
+    // The default puts coupled layouts with a battery or engine on the CPU.
+    coupled_to_ideal(&mut variants);
     let with_coupling = variants
         .iter()
         .filter(|v| {

@@ -22,9 +22,10 @@
 //! [`GpuOptions::combustion_on_gpu`] is set, variants with the combustion
 //! powertrain, variants with a drive cycle of more samples than the
 //! device's segment search covers, variants with
-//! more steps than the device's u32 step counter holds and, where
-//! [`GpuOptions::couplings_on_gpu`] is cleared, layouts with a coupling element.
-//! See docs/gpu.md.
+//! more steps than the device's u32 step counter holds, layouts with a
+//! coupling element where [`GpuOptions::couplings_on_gpu`] is cleared, and,
+//! unless [`GpuOptions::coupled_powertrains_on_gpu`] is set, such layouts
+//! with a battery or engine powertrain or a drive cycle. See docs/gpu.md.
 
 mod context;
 pub mod layout;
@@ -229,6 +230,12 @@ pub struct GpuOptions {
     /// discontinuities that f32 rounding crosses differently (docs/gpu.md);
     /// such variants run on the CPU reference (f64) unless this is set.
     pub combustion_on_gpu: bool,
+    /// Run layouts with a coupling element on the device also with a
+    /// powertrain other than `ideal` or a drive cycle. Off by default: that
+    /// combination agrees on 99.30 % of its agreement test's variants with
+    /// two outliers not shown chaotic (docs/gpu.md); such variants run on the
+    /// CPU reference (f64) unless this is set.
+    pub coupled_powertrains_on_gpu: bool,
     #[doc(hidden)]
     pub fault: FaultInjection,
 }
@@ -246,6 +253,7 @@ impl Default for GpuOptions {
             print_warnings: true,
             couplings_on_gpu: true,
             combustion_on_gpu: false,
+            coupled_powertrains_on_gpu: false,
             fault: FaultInjection::default(),
         }
     }
@@ -454,7 +462,7 @@ impl GpuBackend {
         let mut packed = Vec::new();
         let mut cpu_reasons: std::collections::BTreeMap<&'static str, usize> = Default::default();
         for (i, v) in variants.iter().enumerate() {
-            match plan(v, self.opts.couplings_on_gpu, self.opts.combustion_on_gpu) {
+            match plan(v, &self.opts) {
                 Plan::Done(r) => {
                     self.report.invalid += 1;
                     results[i] = Some(*r);
@@ -588,7 +596,9 @@ const CPU_COMBUSTION: &str =
 const CPU_LONG_CYCLE: &str =
     "a drive cycle of more samples than the GPU's segment search covers (layout::MAX_CYCLE_SAMPLES)";
 
-fn plan(v: &Variant, couplings_on_gpu: bool, combustion_on_gpu: bool) -> Plan {
+const CPU_COUPLED_POWERTRAIN: &str = "a coupling element with a battery or engine powertrain or a drive cycle (its GPU port is opt-in: GpuOptions::coupled_powertrains_on_gpu)";
+
+fn plan(v: &Variant, opts: &GpuOptions) -> Plan {
     let m = match RefModel::<f32>::new(&v.params, &v.config) {
         Ok(m) => m,
         Err(e) => {
@@ -604,13 +614,19 @@ fn plan(v: &Variant, couplings_on_gpu: bool, combustion_on_gpu: bool) -> Plan {
     if v.options.trace_decimation.is_some() {
         return Plan::Cpu("a trace (traces are CPU-only)");
     }
-    if v.config.powertrain == Powertrain::Combustion && !combustion_on_gpu {
+    if v.config.powertrain == Powertrain::Combustion && !opts.combustion_on_gpu {
         return Plan::Cpu(CPU_COMBUSTION);
     }
-    if m.driveline.has_couplings && !couplings_on_gpu {
+    if m.driveline.has_couplings && !opts.couplings_on_gpu {
         return Plan::Cpu(
             "a differential with a coupling element (GpuOptions::couplings_on_gpu is cleared)",
         );
+    }
+    if m.driveline.has_couplings
+        && (v.config.powertrain != Powertrain::Ideal || m.drive_cycle)
+        && !opts.coupled_powertrains_on_gpu
+    {
+        return Plan::Cpu(CPU_COUPLED_POWERTRAIN);
     }
     match layout::pack_model(&m) {
         Ok(pm) => Plan::Gpu(Box::new((
