@@ -1,5 +1,6 @@
 //! The run loop: plan → chunks of variants → backend → Parquet, with a
-//! progress bar. Memory is bounded by one chunk plus one row group, whatever
+//! progress bar; the Parquet writing of one chunk overlaps the computation of
+//! the next. Memory is bounded by a few chunks plus one row group, whatever
 //! the number of variants.
 
 use std::collections::BTreeSet;
@@ -9,14 +10,14 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use diffsweep_reference::{RunOptions, Status, METRICS};
+use diffsweep_reference::{RunOptions, Status, VariantResult, METRICS};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::backend::Backend;
 use crate::output::{
     self, json_object, json_string, Metadata, ResultRow, ResultsWriter, TracesWriter,
 };
-use crate::sweep::Plan;
+use crate::sweep::{Plan, VariantSpec};
 
 /// What to run and where to write it.
 #[derive(Clone, Debug)]
@@ -172,8 +173,8 @@ pub fn run(plan: &Plan, backend: &mut dyn Backend, cfg: &RunConfig) -> Result<Ru
         .iter()
         .map(|v| (v.path.clone(), v.def.unit.to_string()))
         .collect();
-    let mut results = ResultsWriter::create(&cfg.out, cfg.force, &params, &md)?;
-    let mut traces = match &cfg.trace_out {
+    let results = ResultsWriter::create(&cfg.out, cfg.force, &params, &md)?;
+    let traces = match &cfg.trace_out {
         Some(t) => {
             md.push((
                 "diffsweep.trace_every_steps".into(),
@@ -214,57 +215,84 @@ pub fn run(plan: &Plan, backend: &mut dyn Backend, cfg: &RunConfig) -> Result<Ru
     let trace_opts = |id: u64| RunOptions {
         trace_decimation: cfg.trace_ids.contains(&id).then_some(cfg.trace_every),
     };
-    let mut sum = RunSummary::default();
-    let mut at = cfg.ids.start;
-    while at < cfg.ids.end {
-        let end = cfg.ids.end.min(at + chunk);
-        let specs = plan.variants(at..end, &trace_opts);
-        let variants: Vec<_> = specs.iter().map(|v| v.variant.clone()).collect();
-        let out = backend.run(&variants).with_context(|| {
-            format!("backend {} failed on variants {at}..{end}", backend.name())
-        })?;
-        anyhow::ensure!(
-            out.len() == specs.len(),
-            "backend {} returned {} results for {} variants",
-            backend.name(),
-            out.len(),
-            specs.len()
-        );
-        let rows: Vec<ResultRow<'_>> = specs
-            .iter()
-            .zip(&out)
-            .map(|(v, r)| ResultRow {
-                id: v.id,
-                layout: &s.layouts[v.layout].name,
-                sample: v.sample,
-                values: &v.values,
-                result: r,
-            })
-            .collect();
-        results.write(&rows)?;
-        for (v, r) in specs.iter().zip(&out) {
-            sum.variants += 1;
-            sum.steps += r.steps;
-            let msg = || r.message.clone().unwrap_or_default();
-            match r.status {
-                Status::Ok => sum.ok += 1,
-                Status::Diverged => {
-                    sum.diverged += 1;
-                    sum.first_diverged.get_or_insert_with(|| (v.id, msg()));
+    // The backend computes chunk k + 1 while a writer thread encodes and
+    // writes chunk k (Parquet encoding and zstd are a real share of a run
+    // with short maneuvers on a GPU); the channel holds one chunk, so memory
+    // stays bounded by about three chunks.
+    let layouts = &s.layouts;
+    let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<VariantSpec>, Vec<VariantResult>)>(1);
+    let writer_bar = bar.clone();
+    let (computed, written) = std::thread::scope(|scope| {
+        let writer = scope.spawn(move || -> Result<_> {
+            let (mut results, mut traces) = (results, traces);
+            let mut sum = RunSummary::default();
+            for (specs, out) in rx {
+                let rows: Vec<ResultRow<'_>> = specs
+                    .iter()
+                    .zip(&out)
+                    .map(|(v, r)| ResultRow {
+                        id: v.id,
+                        layout: &layouts[v.layout].name,
+                        sample: v.sample,
+                        values: &v.values,
+                        result: r,
+                    })
+                    .collect();
+                results.write(&rows)?;
+                for (v, r) in specs.iter().zip(&out) {
+                    sum.variants += 1;
+                    sum.steps += r.steps;
+                    let msg = || r.message.clone().unwrap_or_default();
+                    match r.status {
+                        Status::Ok => sum.ok += 1,
+                        Status::Diverged => {
+                            sum.diverged += 1;
+                            sum.first_diverged.get_or_insert_with(|| (v.id, msg()));
+                        }
+                        Status::Invalid => {
+                            sum.invalid += 1;
+                            sum.first_invalid.get_or_insert_with(|| (v.id, msg()));
+                        }
+                    }
+                    if let (Some(tw), Some(tr)) = (traces.as_mut(), r.trace.as_ref()) {
+                        tw.write(v.id, &tr.data)?;
+                        sum.trace_rows += tr.rows() as u64;
+                    }
                 }
-                Status::Invalid => {
-                    sum.invalid += 1;
-                    sum.first_invalid.get_or_insert_with(|| (v.id, msg()));
+                writer_bar.inc(specs.len() as u64);
+            }
+            Ok((sum, results, traces))
+        });
+        let computed = (|| -> Result<()> {
+            let mut at = cfg.ids.start;
+            while at < cfg.ids.end {
+                let end = cfg.ids.end.min(at + chunk);
+                let specs = plan.variants(at..end, &trace_opts);
+                let variants: Vec<_> = specs.iter().map(|v| v.variant.clone()).collect();
+                let out = backend.run(&variants).with_context(|| {
+                    format!("backend {} failed on variants {at}..{end}", backend.name())
+                })?;
+                anyhow::ensure!(
+                    out.len() == specs.len(),
+                    "backend {} returned {} results for {} variants",
+                    backend.name(),
+                    out.len(),
+                    specs.len()
+                );
+                if tx.send((specs, out)).is_err() {
+                    // The writer stopped on an error; it reports it below.
+                    break;
                 }
+                at = end;
             }
-            if let (Some(tw), Some(tr)) = (traces.as_mut(), r.trace.as_ref()) {
-                tw.write(v.id, &tr.data)?;
-                sum.trace_rows += tr.rows() as u64;
-            }
-        }
-        bar.inc(end - at);
-        at = end;
-    }
+            Ok(())
+        })();
+        drop(tx);
+        let written = writer.join().expect("the Parquet writer thread panicked");
+        (computed, written)
+    });
+    computed?;
+    let (mut sum, results, traces) = written?;
     bar.finish_and_clear();
 
     let results_file = results.close()?;
