@@ -139,11 +139,21 @@ fn battery_step(m: ptr<function, Model>, soc: f32, soc_comp: f32, p: f32, dt: f3
 }
 
 // The generic engine's power curve g(x) = x + x² − x³ at x = Ω/Ω_p as the
-// largest torque at speed Ω (N·m); zero below stall and above the largest speed.
+// largest torque at speed Ω (N·m); zero below stall, tapering linearly to zero
+// over the last 5 % below the largest speed (reference ENGINE_TAPER).
 fn engine_max_torque(m: ptr<function, Model>, w: f32) -> f32 {
     let x = w / (*m).pt.e_wp;
     let torque = (*m).pt.e_pmax / (*m).pt.e_wp * (1.0 + x - x * x);
-    return select(0.0, max(torque, 0.0), w >= (*m).pt.e_stall && w <= (*m).pt.e_wmax);
+    let taper = clamp(((*m).pt.e_wmax - w) / (0.05 * (*m).pt.e_wmax), 0.0, 1.0);
+    return select(0.0, max(torque, 0.0) * taper, w >= (*m).pt.e_stall);
+}
+
+// Engine torque of the combustion path at throttle θ (reference
+// `engine_torque`): θ T_max(Ω) − (1 − θ) T_fric through a locked clutch,
+// θ T_max(Ω) behind a slipping one.
+fn engine_torque(m: ptr<function, Model>, throttle: f32, w: f32, locked: bool) -> f32 {
+    let fric = select(0.0, (*m).pt.e_friction, locked);
+    return throttle * engine_max_torque(m, w) - (1.0 - throttle) * fric;
 }
 
 // Fuel flow (kg/s) of a fuelled engine delivering torque T ≥ 0 at speed Ω.

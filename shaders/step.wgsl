@@ -192,14 +192,27 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     // (fraction of what the motor can give now) or a brake demand.
     var command = d.command;
     var brake_demand = 0.0;
-    if (*m).drive_cycle != 0u {
+    if (*m).drive_cycle != 0u && combustion {
+        // Engine braking first: the throttle that gives the wanted wheel
+        // torque, the friction brakes only for what engine braking lacks.
         let wheel_torque = d.force_demand * (*m).r0;
-        var capacity: f32;
-        if combustion {
-            capacity = engine_max_torque(m, w_engine) * ig * (*m).pt.gb_eff * dl.eta * (*m).sum_c;
+        let eff = (*m).pt.gb_eff * dl.eta;
+        let per_te = ig * (*m).sum_c;
+        let te_req = select(wheel_torque * eff / max(per_te, 1e-6), wheel_torque / max(per_te * eff, 1e-6), wheel_torque >= 0.0);
+        let fric = select(0.0, (*m).pt.e_friction, clutch_locked);
+        if te_req >= -fric {
+            let raw = (te_req + fric) / max(engine_max_torque(m, w_engine) + fric, 1e-6);
+            command = min(raw, 1.0);
+            (*s).drv.saturated = select(0u, 1u, raw > 1.0 && d.force_demand > 0.0);
         } else {
-            capacity = motor_envelope(dl, omega_m) * dl.eta * (*m).sum_c;
+            let rest = -wheel_torque - fric * per_te / eff;
+            command = 0.0;
+            brake_demand = min(rest, (*m).pt.brake_max);
+            (*s).drv.saturated = select(0u, 1u, rest > (*m).pt.brake_max);
         }
+    } else if (*m).drive_cycle != 0u {
+        let wheel_torque = d.force_demand * (*m).r0;
+        let capacity = motor_envelope(dl, omega_m) * dl.eta * (*m).sum_c;
         if wheel_torque >= 0.0 {
             let raw = wheel_torque / max(capacity, 1e-6);
             command = min(raw, 1.0);
@@ -213,9 +226,9 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     var shaft: f32;
     if combustion {
         let throttle = clamp(command, 0.0, 1.0);
-        // Closed throttle: engine braking through a locked clutch, nothing
-        // through a slipping one.
-        let te = select(select(0.0, -(*m).pt.e_friction, clutch_locked), throttle * engine_max_torque(m, w_engine), throttle > 0.0);
+        // Full load to engine braking, continuously, through a locked clutch;
+        // nothing is dragged through a slipping one.
+        let te = engine_torque(m, throttle, w_engine, clutch_locked);
         let eff = (*m).pt.gb_eff * dl.eta;
         tm = te;
         shaft = select(te * ig / eff, te * ig * eff, te >= 0.0);

@@ -421,18 +421,39 @@ pub fn battery_step<T: Real>(
     (i, i * i * pm.r_int)
 }
 
+/// Fraction of the largest engine speed over which the full-load torque tapers
+/// to zero (the rev limiter's soft cut, like the motor envelope's taper).
+pub const ENGINE_TAPER: f64 = 0.05;
+
 /// The generic engine's power curve g(x) = x + x² − x³ at x = Ω/Ω_p (seed 002),
-/// as the largest torque at speed Ω (N·m); zero below stall and above the
-/// largest speed.
+/// as the largest torque at speed Ω (N·m); zero below stall, and tapering
+/// linearly to zero over the last 5 % below the largest speed.
 #[inline(always)]
 pub fn engine_max_torque<T: Real>(pm: &PowertrainModel<T>, w: T) -> T {
     let x = w / pm.e_wp;
     let torque = pm.e_pmax / pm.e_wp * (T::one() + x - x * x);
-    T::select(
-        w >= pm.e_stall && w <= pm.e_wmax,
-        torque.max(T::zero()),
-        T::zero(),
-    )
+    let taper =
+        ((pm.e_wmax - w) / (T::from_f64(ENGINE_TAPER) * pm.e_wmax)).clamp(T::zero(), T::one());
+    T::select(w >= pm.e_stall, torque.max(T::zero()) * taper, T::zero())
+}
+
+/// Engine torque of the combustion path at throttle θ ∈ [0, 1] (N·m): through a
+/// locked clutch the closed-throttle interpolation θ T_max(Ω) − (1 − θ) T_fric,
+/// continuous from full load to engine braking; behind a slipping clutch θ T_max(Ω)
+/// (the engine idles on its own, nothing is dragged).
+#[inline(always)]
+pub fn engine_torque<T: Real>(pm: &PowertrainModel<T>, throttle: T, w: T, locked: bool) -> T {
+    let fric = T::select(locked, pm.e_friction, T::zero());
+    throttle * engine_max_torque(pm, w) - (T::one() - throttle) * fric
+}
+
+/// Initial gear of the combustion path for an input-shaft speed ω_m: the lowest
+/// gear whose engine speed i_g ω_m is below the light-throttle upshift speed
+/// (where the shift schedule settles), else the top gear.
+pub fn initial_gear<T: Real>(pm: &PowertrainModel<T>, omega_m: T) -> u32 {
+    (1..=pm.n_gears)
+        .find(|&g| gear_ratio(pm, g) * omega_m.abs() < pm.light_upshift)
+        .unwrap_or(pm.n_gears.max(1))
 }
 
 /// Fuel flow (kg/s) of a fuelled engine delivering torque T ≥ 0 at speed Ω:

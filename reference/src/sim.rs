@@ -25,8 +25,9 @@ use crate::driver::{driver, DriverModel, DriverState};
 use crate::metrics::{Metric, N_METRICS};
 use crate::params::{ParamError, Params};
 use crate::powertrain::{
-    battery_step, charge_limit, discharge_limit, engine_max_torque, fuel_rate, gear_ratio,
-    genset_step, motor_electric_power, shift, PowertrainModel, PowertrainOut, PowertrainState,
+    battery_step, charge_limit, discharge_limit, engine_max_torque, engine_torque, fuel_rate,
+    gear_ratio, genset_step, initial_gear, motor_electric_power, shift, PowertrainModel,
+    PowertrainOut, PowertrainState,
 };
 use crate::real::Real;
 use crate::road::RoadModel;
@@ -329,7 +330,14 @@ impl<T: Real> State<T> {
                 cycle_err_prev: zero,
                 saturated: false,
             },
-            pt: m.pt.initial_state(),
+            pt: {
+                let mut pt = m.pt.initial_state();
+                // A rolling start engages the gear the shift schedule would settle on.
+                if m.pt.kind == Powertrain::Combustion {
+                    pt.gear = initial_gear(&m.pt, m.driveline.motor_speed(&omega));
+                }
+                pt
+            },
         }
     }
 }
@@ -528,13 +536,33 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     // (fraction of what the prime mover can give now) or a brake demand.
     let mut command = d.command;
     let mut brake_demand = zero;
-    if m.drive_cycle {
+    if m.drive_cycle && combustion {
+        // Engine braking first: the throttle that gives the wanted wheel torque
+        // (T_e = θ (T_max + T_fric) − T_fric through a locked clutch), the
+        // friction brakes only for what closed-throttle engine braking lacks.
         let wheel_torque = d.force_demand * m.r0;
-        let capacity = if combustion {
-            engine_max_torque(pt, w_engine) * ig * pt.gb_eff * m.driveline.eta * m.sum_c
+        let eff = pt.gb_eff * m.driveline.eta;
+        let per_te = ig * m.sum_c;
+        let te_req = T::select(
+            wheel_torque >= zero,
+            wheel_torque / (per_te * eff).max(T::from_f64(1e-6)),
+            wheel_torque * eff / per_te.max(T::from_f64(1e-6)),
+        );
+        let fric = T::select(clutch_locked, pt.e_friction, zero);
+        if te_req >= -fric {
+            let raw =
+                (te_req + fric) / (engine_max_torque(pt, w_engine) + fric).max(T::from_f64(1e-6));
+            command = raw.min(one);
+            s.drv.saturated = raw > one && d.force_demand > zero;
         } else {
-            motor_envelope(&m.driveline, omega_m) * m.driveline.eta * m.sum_c
-        };
+            let rest = -wheel_torque - fric * per_te / eff;
+            command = zero;
+            brake_demand = rest.min(pt.brake_max);
+            s.drv.saturated = rest > pt.brake_max;
+        }
+    } else if m.drive_cycle {
+        let wheel_torque = d.force_demand * m.r0;
+        let capacity = motor_envelope(&m.driveline, omega_m) * m.driveline.eta * m.sum_c;
         if wheel_torque >= zero {
             let raw = wheel_torque / capacity.max(T::from_f64(1e-6));
             command = raw.min(one);
@@ -546,12 +574,9 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     }
     let (mut tm, mut shaft) = if combustion {
         let throttle = command.clamp(zero, one);
-        // Closed throttle: engine braking through a locked clutch, nothing through a slipping one.
-        let te = T::select(
-            throttle > zero,
-            throttle * engine_max_torque(pt, w_engine),
-            T::select(clutch_locked, -pt.e_friction, zero),
-        );
+        // Full load to engine braking, continuously, through a locked clutch;
+        // nothing is dragged through a slipping one.
+        let te = engine_torque(pt, throttle, w_engine, clutch_locked);
         let eff = pt.gb_eff * m.driveline.eta;
         (te, T::select(te >= zero, te * ig * eff, te * ig / eff))
     } else {
@@ -889,7 +914,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         }
         Powertrain::Combustion => {
             // The engine runs all the time: fuelled while it delivers torque or
-            // idles behind a slipping clutch; fuel cut while engine braking.
+            // idles behind a slipping clutch; fuel cut while engine braking (T_e ≤ 0).
             let fuelled = tm > zero || !clutch_locked;
             po.engine_on = fuelled;
             po.fuel_rate = T::select(fuelled, fuel_rate(pt, tm.max(zero), w_engine), zero);
