@@ -28,10 +28,10 @@
 //! f32 reference alone left the tolerance on 15 of 160 such variants, against
 //! 5 on symmetric roads). Every powertrain but combustion appears at least 25
 //! times with and without a drive cycle. `combustion_agreement_on_random_variants`
-//! (ignored) draws combustion for 20 % of the same set instead of hybrids
-//! (random engine, gearbox shift speeds, time in gear and efficiency) and runs
-//! it with `GpuOptions::combustion_on_gpu`; by default combustion runs on the
-//! CPU reference (`powertrains_and_drive_cycles_on_the_device`).
+//! draws combustion for 20 % of the same set instead of hybrids (random
+//! engine, gearbox shift speeds, time in gear and efficiency) and runs it with
+//! `GpuOptions::combustion_on_gpu` (the default; cleared, combustion runs on
+//! the CPU reference, `powertrains_and_drive_cycles_on_the_device`).
 //! Every metric is compared with the tolerance of [`tolerance`]:
 //!
 //!   |gpu − ref| ≤ atol + rtol·|ref|.
@@ -787,12 +787,10 @@ fn agreement_on_random_variants() {
 }
 
 /// The same set with the combustion powertrain drawn for a fifth of the
-/// variants, on the device (`GpuOptions::combustion_on_gpu`). Ignored: the
-/// criterion is not met (docs/gpu.md, "The combustion powertrain"), so
-/// combustion runs on the CPU reference by default. Run with `--ignored` to
-/// measure.
+/// variants, on the device (`GpuOptions::combustion_on_gpu`, the default):
+/// 2555/2562 (99.727 %), 7 outliers, all chaotic (docs/gpu.md, "The
+/// combustion powertrain").
 #[test]
-#[ignore]
 fn combustion_agreement_on_random_variants() {
     check_agreement(false, true);
 }
@@ -1361,16 +1359,17 @@ fn short_cycle() -> &'static diffsweep::reference::DriveCycle {
 }
 
 /// Every powertrain runs on the device, with and without a drive cycle,
-/// whether or not couplings are opted in — the combustion powertrain only
-/// with `GpuOptions::combustion_on_gpu`; without it, combustion variants run
-/// on the CPU reference (bit for bit its f64 result, counted in the report,
-/// with a warning). On the device the reference's NaN metrics are NaN, and
+/// whether or not couplings are opted in — the combustion powertrain with
+/// `GpuOptions::combustion_on_gpu` (the default); with it cleared, combustion
+/// variants run on the CPU reference (bit for bit its f64 result, counted in
+/// the report, with a warning). On the device the reference's NaN metrics are NaN, and
 /// the brake energy is 0 without a drive cycle.
 #[test]
 fn powertrains_and_drive_cycles_on_the_device() {
     let mut rng = Rng(SEED ^ 7);
     let powertrains: Vec<Powertrain> = Powertrain::ALL.iter().map(|p| p.0).collect();
     assert_eq!(powertrains.len(), 4);
+    assert!(GpuOptions::default().combustion_on_gpu);
     let cycle = short_cycle();
     let mut variants: Vec<Variant> = Vec::new();
     for k in 0..16 {

@@ -18,8 +18,8 @@
 //! ```
 //!
 //! Traces are CPU-only: a variant that asks for one (`RunOptions::trace_decimation`)
-//! is simulated by the f64 reference, as are, unless
-//! [`GpuOptions::combustion_on_gpu`] is set, variants with the combustion
+//! is simulated by the f64 reference, as are, where
+//! [`GpuOptions::combustion_on_gpu`] is cleared, variants with the combustion
 //! powertrain, variants with a drive cycle of more samples than the
 //! device's segment search covers, variants with
 //! more steps than the device's u32 step counter holds, layouts with a
@@ -223,12 +223,9 @@ pub struct GpuOptions {
     /// docs/gpu.md). Cleared, such variants run on the CPU reference (f64).
     pub couplings_on_gpu: bool,
     /// Run the `combustion` powertrain (engine, launch clutch, gearbox and
-    /// shift schedule) on the device. Off by default: the port agrees with
-    /// the reference on fewer than 99.5 % of the agreement test's combustion
-    /// variants — the engine's torque cut at its largest speed, the closed-
-    /// throttle step to engine braking and the clutch lock at idle are
-    /// discontinuities that f32 rounding crosses differently (docs/gpu.md);
-    /// such variants run on the CPU reference (f64) unless this is set.
+    /// shift schedule) on the device (the default; its agreement test gives
+    /// 99.727 %, every outlier chaotic, docs/gpu.md). Cleared, such variants
+    /// run on the CPU reference (f64).
     pub combustion_on_gpu: bool,
     /// Run layouts with a coupling element on the device also with a
     /// powertrain other than `ideal` or a drive cycle. Off by default: that
@@ -252,7 +249,7 @@ impl Default for GpuOptions {
             device_retries: 1,
             print_warnings: true,
             couplings_on_gpu: true,
-            combustion_on_gpu: false,
+            combustion_on_gpu: true,
             coupled_powertrains_on_gpu: false,
             fault: FaultInjection::default(),
         }
@@ -270,7 +267,7 @@ pub struct RunReport {
     /// Of those, variants that fell back because the device failed.
     pub fallback: usize,
     /// Of `on_cpu`, variants whose powertrain does not run on the device:
-    /// `combustion` unless [`GpuOptions::combustion_on_gpu`] is set (every
+    /// `combustion` where [`GpuOptions::combustion_on_gpu`] is cleared (every
     /// powertrain is ported; an unported new one would be counted here too).
     pub powertrain_on_cpu: usize,
     /// Variants rejected before simulating.
@@ -589,9 +586,8 @@ impl GpuBackend {
 
 /// Why a variant with a powertrain the shaders lack runs on the CPU.
 const CPU_POWERTRAIN: &str = "a powertrain not ported to the GPU";
-/// Why a combustion variant runs on the CPU by default.
-const CPU_COMBUSTION: &str =
-    "the combustion powertrain (its GPU port is opt-in: GpuOptions::combustion_on_gpu)";
+/// Why a combustion variant runs on the CPU where its port is switched off.
+const CPU_COMBUSTION: &str = "the combustion powertrain (GpuOptions::combustion_on_gpu is cleared)";
 /// Why a variant with a very long drive cycle runs on the CPU.
 const CPU_LONG_CYCLE: &str =
     "a drive cycle of more samples than the GPU's segment search covers (layout::MAX_CYCLE_SAMPLES)";
