@@ -618,6 +618,45 @@ mod tests {
     }
 
     #[test]
+    fn engine_torque_is_continuous_at_the_largest_speed_and_to_engine_braking() {
+        let pm = model(Powertrain::Combustion);
+        let wmax = pm.e_wmax;
+        // Tapers linearly over the last 5 %: full below, half midway, 0 at and above.
+        let w0 = (1.0 - ENGINE_TAPER) * wmax;
+        let full = |w: f64| pm.e_pmax / pm.e_wp * (1.0 + w / pm.e_wp - (w / pm.e_wp).powi(2));
+        assert!((engine_max_torque(&pm, w0) - full(w0)).abs() < 1e-9);
+        let mid = 0.5 * (w0 + wmax);
+        assert!((engine_max_torque(&pm, mid) - 0.5 * full(mid)).abs() < 1e-9);
+        assert_eq!(engine_max_torque(&pm, wmax), 0.0);
+        assert_eq!(engine_max_torque(&pm, 1.1 * wmax), 0.0);
+        // Throttle 0 is engine braking through a locked clutch, 1 full load.
+        let w = 0.5 * pm.e_wp;
+        assert_eq!(engine_torque(&pm, 0.0, w, true), -pm.e_friction);
+        assert_eq!(engine_torque(&pm, 0.0, w, false), 0.0);
+        assert!((engine_torque(&pm, 1.0, w, true) - engine_max_torque(&pm, w)).abs() < 1e-12);
+        assert!((engine_torque(&pm, 1e-9, w, true) + pm.e_friction).abs() < 1e-6);
+    }
+
+    #[test]
+    fn initial_gear_is_where_the_shift_schedule_settles() {
+        let pm = model(Powertrain::Combustion);
+        assert_eq!(initial_gear(&pm, 0.0), 1);
+        for w in [1.0, 20.0, 60.0, 150.0, 400.0] {
+            let g = initial_gear(&pm, w);
+            if g < pm.n_gears {
+                assert!(gear_ratio(&pm, g) * w < pm.light_upshift, "{w}: gear {g}");
+            }
+            if g > 1 {
+                assert!(
+                    gear_ratio(&pm, g - 1) * w >= pm.light_upshift,
+                    "{w}: gear {g}"
+                );
+            }
+        }
+        assert_eq!(initial_gear(&pm, 1e4), pm.n_gears);
+    }
+
+    #[test]
     fn gear_checks_name_the_key() {
         let mut p = preset("suv").unwrap();
         p.gearbox.gear_3 = 2.5;
