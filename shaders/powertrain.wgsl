@@ -2,8 +2,7 @@
 // power limits, SOC step), the battery limit of the motor torque, the
 // engine's torque curve and fuel map, the series hybrid's genset under
 // thermostat control and the combustion path's shift schedule. Mirrors
-// reference/src/powertrain.rs (kernel name `powertrain`) and
-// `limit_by_battery` of reference/src/sim.rs.
+// reference/src/powertrain.rs (kernel name `powertrain`).
 //
 // The reference's `locate` is a `while` loop over a grid; the grids here are
 // small and fixed (MOTOR_MAP_TORQUE and BSFC_TORQUE 6, MOTOR_MAP_SPEED and
@@ -22,26 +21,16 @@ fn above(x: f32, g: f32) -> u32 {
     return select(0u, 1u, x > g);
 }
 
-fn locate_motor_torque(x: f32) -> Locate {
-    var g = MOTOR_MAP_TORQUE;
+// The rows (6 torque points) and columns (7 speed points) of the motor and
+// BSFC maps, unrolled (no loop: lavapipe's loop budget).
+fn locate6(grid: array<f32, 6>, x: f32) -> Locate {
+    var g = grid;
     let i = above(x, g[1]) + above(x, g[2]) + above(x, g[3]) + above(x, g[4]);
     return Locate(i, clamp((x - g[i]) / (g[i + 1u] - g[i]), 0.0, 1.0));
 }
 
-fn locate_motor_speed(x: f32) -> Locate {
-    var g = MOTOR_MAP_SPEED;
-    let i = above(x, g[1]) + above(x, g[2]) + above(x, g[3]) + above(x, g[4]) + above(x, g[5]);
-    return Locate(i, clamp((x - g[i]) / (g[i + 1u] - g[i]), 0.0, 1.0));
-}
-
-fn locate_bsfc_torque(x: f32) -> Locate {
-    var g = BSFC_TORQUE;
-    let i = above(x, g[1]) + above(x, g[2]) + above(x, g[3]) + above(x, g[4]);
-    return Locate(i, clamp((x - g[i]) / (g[i + 1u] - g[i]), 0.0, 1.0));
-}
-
-fn locate_bsfc_speed(x: f32) -> Locate {
-    var g = BSFC_SPEED;
+fn locate7(grid: array<f32, 7>, x: f32) -> Locate {
+    var g = grid;
     let i = above(x, g[1]) + above(x, g[2]) + above(x, g[3]) + above(x, g[4]) + above(x, g[5]);
     return Locate(i, clamp((x - g[i]) / (g[i + 1u] - g[i]), 0.0, 1.0));
 }
@@ -55,8 +44,8 @@ fn locate_ocv(x: f32) -> Locate {
 
 // Motor efficiency η_m(T, ω) from the map (bilinear, clamped at its edges).
 fn motor_efficiency(m: ptr<function, Model>, torque: f32, speed: f32) -> f32 {
-    let lx = locate_motor_torque(abs(torque) / max((*m).pt.motor_peak_torque, 1e-9));
-    let ly = locate_motor_speed(abs(speed) / (*m).pt.motor_max_speed);
+    let lx = locate6(MOTOR_MAP_TORQUE, abs(torque) / max((*m).pt.motor_peak_torque, 1e-9));
+    let ly = locate7(MOTOR_MAP_SPEED, abs(speed) / (*m).pt.motor_max_speed);
     let i = lx.i;
     let j = ly.i;
     let wx = lx.w;
@@ -68,8 +57,11 @@ fn motor_efficiency(m: ptr<function, Model>, torque: f32, speed: f32) -> f32 {
 
 // Motor electrical input power (UAB (46)): P_out/η motoring, P_out·η generating (W).
 fn motor_electric_power(m: ptr<function, Model>, torque: f32, speed: f32) -> f32 {
-    let p_out = torque * speed;
-    let eta = motor_efficiency(m, torque, speed);
+    return electric_power(torque * speed, motor_efficiency(m, torque, speed));
+}
+
+// P_out/η motoring, P_out·η generating (W).
+fn electric_power(p_out: f32, eta: f32) -> f32 {
     return select(p_out * eta, p_out / eta, p_out >= 0.0);
 }
 
@@ -103,11 +95,11 @@ fn battery_current(m: ptr<function, Model>, voc: f32, p: f32) -> f32 {
 }
 
 // Motor torque within the battery's power limits at this SOC (reference
-// sim.rs `limit_by_battery`), N·m.
+// `limit_by_battery`), N·m.
 fn limit_by_battery(m: ptr<function, Model>, soc: f32, p_gen: f32, tm: f32, omega_m: f32) -> f32 {
-    let p_motor = motor_electric_power(m, tm, omega_m);
-    let w = max(abs(omega_m), 1e-3);
     let eta = motor_efficiency(m, tm, omega_m);
+    let p_motor = electric_power(tm * omega_m, eta);
+    let w = max(abs(omega_m), 1e-3);
     let max_in = max(discharge_limit(m, soc) - (*m).pt.aux + p_gen, 0.0);
     let max_out = max(charge_limit(m, soc) + (*m).pt.aux - p_gen, 0.0);
     if p_motor > max_in {
@@ -160,8 +152,8 @@ fn engine_torque(m: ptr<function, Model>, throttle: f32, w: f32, locked: bool) -
 fn fuel_rate(m: ptr<function, Model>, torque: f32, w: f32) -> f32 {
     let tmax = max(engine_max_torque(m, w), 1e-6);
     let tf = max(torque / tmax, 0.0);
-    let lx = locate_bsfc_torque(tf);
-    let ly = locate_bsfc_speed(w / (*m).pt.e_wp);
+    let lx = locate6(BSFC_TORQUE, tf);
+    let ly = locate7(BSFC_SPEED, w / (*m).pt.e_wp);
     let i = lx.i;
     let j = ly.i;
     let wx = lx.w;

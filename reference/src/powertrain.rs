@@ -363,9 +363,40 @@ pub fn motor_efficiency<T: Real>(pm: &PowertrainModel<T>, torque: T, speed: T) -
 /// Motor electrical input power (UAB (46)): P_out/η motoring, P_out·η generating (W).
 #[inline(always)]
 pub fn motor_electric_power<T: Real>(pm: &PowertrainModel<T>, torque: T, speed: T) -> T {
-    let p_out = torque * speed;
-    let eta = motor_efficiency(pm, torque, speed);
+    electric_power(torque * speed, motor_efficiency(pm, torque, speed))
+}
+
+/// Electrical power of a machine delivering mechanical power `p_out` at
+/// efficiency `eta`: P_out/η motoring, P_out·η generating (W).
+#[inline(always)]
+pub fn electric_power<T: Real>(p_out: T, eta: T) -> T {
     T::select(p_out >= T::zero(), p_out / eta, p_out * eta)
+}
+
+/// Motor torque within the battery's power limits at this SOC: the motor's
+/// electrical power plus the accessories, less the generator, must stay within
+/// the discharge and charge limits (the efficiency is taken at the requested
+/// torque). N·m.
+#[inline(always)]
+pub fn limit_by_battery<T: Real>(
+    pt: &PowertrainModel<T>,
+    s: &PowertrainState<T>,
+    tm: T,
+    omega_m: T,
+) -> T {
+    let zero = T::zero();
+    let eta = motor_efficiency(pt, tm, omega_m);
+    let p_motor = electric_power(tm * omega_m, eta);
+    let w = omega_m.abs().max(T::from_f64(1e-3));
+    let max_in = (discharge_limit(pt, s.soc) - pt.aux + s.p_gen).max(zero);
+    let max_out = (charge_limit(pt, s.soc) + pt.aux - s.p_gen).max(zero);
+    if p_motor > max_in {
+        tm.sign() * max_in * eta / w
+    } else if -p_motor > max_out {
+        tm.sign() * max_out / (eta * w)
+    } else {
+        tm
+    }
 }
 
 /// Open-circuit voltage V_oc(SOC) (V), linear between the table's points.

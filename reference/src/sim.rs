@@ -25,9 +25,9 @@ use crate::driver::{driver, DriverModel, DriverState};
 use crate::metrics::{Metric, N_METRICS};
 use crate::params::{ParamError, Params};
 use crate::powertrain::{
-    battery_step, charge_limit, discharge_limit, engine_max_torque, engine_torque, fuel_rate,
-    gear_ratio, genset_step, initial_gear, motor_electric_power, shift, PowertrainModel,
-    PowertrainOut, PowertrainState,
+    battery_step, engine_max_torque, engine_torque, fuel_rate, gear_ratio, genset_step,
+    initial_gear, limit_by_battery, motor_electric_power, shift, PowertrainModel, PowertrainOut,
+    PowertrainState,
 };
 use crate::real::Real;
 use crate::road::RoadModel;
@@ -977,32 +977,6 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         }
     }
     s.k += 1;
-}
-
-/// Motor torque within the battery's power limits at this SOC: the motor's
-/// electrical power plus the accessories, less the generator, must stay within
-/// the discharge and charge limits (the efficiency is taken at the requested
-/// torque). N·m.
-#[inline(always)]
-fn limit_by_battery<T: Real>(
-    pt: &PowertrainModel<T>,
-    s: &PowertrainState<T>,
-    tm: T,
-    omega_m: T,
-) -> T {
-    let zero = T::zero();
-    let p_motor = motor_electric_power(pt, tm, omega_m);
-    let w = omega_m.abs().max(T::from_f64(1e-3));
-    let eta = crate::powertrain::motor_efficiency(pt, tm, omega_m);
-    let max_in = (discharge_limit(pt, s.soc) - pt.aux + s.p_gen).max(zero);
-    let max_out = (charge_limit(pt, s.soc) + pt.aux - s.p_gen).max(zero);
-    if p_motor > max_in {
-        tm.sign() * max_in * eta / w
-    } else if -p_motor > max_out {
-        tm.sign() * max_out / (eta * w)
-    } else {
-        tm
-    }
 }
 
 /// Fixed-point passes of the torque-dependent coupling capacities per step.
