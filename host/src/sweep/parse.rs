@@ -623,6 +623,52 @@ fn as_table<'t, 'a>(
     })
 }
 
+/// A value naming either a built-in (checked by the caller first) or a file
+/// relative to the sweep file: the file's path and text, or the error for an
+/// unknown name (`unknown`, the built-ins `names`, what they are `builtin`)
+/// or an unreadable file (`file`). A value is taken for a path if it ends in
+/// `.ext` or contains a path separator.
+struct Named<'n> {
+    unknown: &'n str,
+    builtin: &'n str,
+    names: &'n [&'n str],
+    file: &'n str,
+    ext: &'n str,
+}
+
+fn read_named_file(
+    rd: &Reader<'_>,
+    s: &str,
+    span: Range<usize>,
+    dir: &Path,
+    n: Named<'_>,
+) -> Result<(std::path::PathBuf, String), FileError> {
+    let looks_like_path =
+        s.ends_with(&format!(".{}", n.ext)) || s.contains('/') || s.contains('\\');
+    if !looks_like_path {
+        return Err(rd.err(
+            span,
+            format!(
+                "unknown {} `{s}`{}; expected {} ({}) or the path of a {} ending in .{}",
+                n.unknown,
+                hint(s, n.names),
+                n.builtin,
+                n.names.join(", "),
+                n.file,
+                n.ext
+            ),
+        ));
+    }
+    let path = dir.join(s);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        rd.err(
+            span,
+            format!("cannot read {} `{}`: {e}", n.file, path.display()),
+        )
+    })?;
+    Ok((path, text))
+}
+
 /// A drive cycle by shipped name or CSV path (relative to the sweep file).
 fn load_cycle(
     rd: &Reader<'_>,
@@ -633,25 +679,20 @@ fn load_cycle(
     if let Some(c) = builtin_cycle(s) {
         return Ok(c);
     }
-    let looks_like_path = s.ends_with(".csv") || s.contains('/') || s.contains('\\');
-    if !looks_like_path {
-        let names = builtin_names();
-        return Err(rd.err(
-            span,
-            format!(
-                "unknown drive cycle `{s}`{}; expected a shipped cycle ({}) or the path of a CSV file ending in .csv",
-                hint(s, &names),
-                names.join(", ")
-            ),
-        ));
-    }
-    let path = dir.join(s);
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        rd.err(
-            span.clone(),
-            format!("cannot read drive-cycle file `{}`: {e}", path.display()),
-        )
-    })?;
+    let names = builtin_names();
+    let (path, text) = read_named_file(
+        rd,
+        s,
+        span.clone(),
+        dir,
+        Named {
+            unknown: "drive cycle",
+            builtin: "a shipped cycle",
+            names: &names,
+            file: "drive-cycle file",
+            ext: "csv",
+        },
+    )?;
     let name = path
         .file_stem()
         .map(|n| n.to_string_lossy().into_owned())
@@ -674,25 +715,20 @@ fn load_base_vehicle(
     if PRESETS.iter().any(|p| p.name == s) {
         return preset(s).map_err(|e| rd.err(span, e));
     }
-    let looks_like_path = s.ends_with(".toml") || s.contains('/') || s.contains('\\');
-    if !looks_like_path {
-        let presets: Vec<&str> = PRESETS.iter().map(|p| p.name).collect();
-        return Err(rd.err(
-            span,
-            format!(
-                "unknown vehicle preset `{s}`{}; expected a preset ({}) or the path of a vehicle file ending in .toml",
-                hint(s, &presets),
-                presets.join(", ")
-            ),
-        ));
-    }
-    let path = dir.join(s);
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        rd.err(
-            span.clone(),
-            format!("cannot read vehicle file `{}`: {e}", path.display()),
-        )
-    })?;
+    let presets: Vec<&str> = PRESETS.iter().map(|p| p.name).collect();
+    let (path, text) = read_named_file(
+        rd,
+        s,
+        span,
+        dir,
+        Named {
+            unknown: "vehicle preset",
+            builtin: "a preset",
+            names: &presets,
+            file: "vehicle file",
+            ext: "toml",
+        },
+    )?;
     load_vehicle(&path.display().to_string(), &text, 0)
 }
 
