@@ -540,60 +540,50 @@ fn drive_cycle_mistakes_are_named() {
         "kind = \"launch\"\nduration_s = 0.05",
         "kind = \"drive_cycle\"\ncycle = \"udds\"",
     );
-    let text = cycle.replace("cycle = \"udds\"", "");
-    let err = run_bad("cyc-missing", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"drive_cycle\""),
-            "needs `cycle`",
-            "udds, hwfet, us06",
-        ],
-    );
-    let text = cycle.replace("cycle = \"udds\"", "cycle = \"uds\"");
-    let err = run_bad("cyc-unknown", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"uds\""),
-            "unknown drive cycle `uds`",
-            "did you mean `udds`",
-        ],
-    );
-    let text = GOOD.replace("duration_s = 0.05", "duration_s = 0.05\ncycle = \"udds\"");
-    let err = run_bad("cyc-wrong-maneuver", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "cycle ="),
-            "applies only to maneuver `drive_cycle`",
-        ],
-    );
-    let text = cycle.replace(
-        "cycle = \"udds\"",
-        "cycle = \"udds\"\nspeed_control = \"hold\"",
-    );
-    let err = run_bad("cyc-speed-control", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "speed_control"),
-            "does not apply to maneuver `drive_cycle`",
-        ],
-    );
-    let text = cycle.replace(
-        "vehicle = \"suv\"",
-        "vehicle = \"suv\"\npowertrain = \"hybrid\"",
-    );
-    let err = run_bad("cyc-powertrain", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"hybrid\""),
-            "unknown powertrain `hybrid`",
-            "series_hybrid",
-        ],
-    );
+    // (tag, sweep text, where the error points, what it says)
+    let cases: [(&str, String, &str, &[&str]); 5] = [
+        (
+            "cyc-missing",
+            cycle.replace("cycle = \"udds\"", ""),
+            "\"drive_cycle\"",
+            &["needs `cycle`", "udds, hwfet, us06"],
+        ),
+        (
+            "cyc-unknown",
+            cycle.replace("cycle = \"udds\"", "cycle = \"uds\""),
+            "\"uds\"",
+            &["unknown drive cycle `uds`", "did you mean `udds`"],
+        ),
+        (
+            "cyc-wrong-maneuver",
+            GOOD.replace("duration_s = 0.05", "duration_s = 0.05\ncycle = \"udds\""),
+            "cycle =",
+            &["applies only to maneuver `drive_cycle`"],
+        ),
+        (
+            "cyc-speed-control",
+            cycle.replace(
+                "cycle = \"udds\"",
+                "cycle = \"udds\"\nspeed_control = \"hold\"",
+            ),
+            "speed_control",
+            &["does not apply to maneuver `drive_cycle`"],
+        ),
+        (
+            "cyc-powertrain",
+            cycle.replace(
+                "vehicle = \"suv\"",
+                "vehicle = \"suv\"\npowertrain = \"hybrid\"",
+            ),
+            "\"hybrid\"",
+            &["unknown powertrain `hybrid`", "series_hybrid"],
+        ),
+    ];
+    for (tag, text, needle, says) in &cases {
+        let err = run_bad(tag, text);
+        assert_has(&err, &[&at(text, needle)]);
+        assert_has(&err, says);
+    }
 
     let d = Dir::new("cyc-csv");
     std::fs::write(d.0.join("mine.csv"), "time_s,speed_mps\n0,0\n1,2\n1,3\n").unwrap();
