@@ -434,7 +434,7 @@ fn random_battery(rng: &mut Rng, p: &mut Params) {
     // if the drawn mass were that of the whole vehicle. Packs that make the
     // vehicle heavier than that expose outliers of the vehicle dynamics that
     // the ideal powertrain with the same total mass shows as well (docs/gpu.md).
-    let pack = b.capacity_ah * b.nominal_voltage_v / b.specific_energy_whpkg;
+    let pack = b.pack_mass_kg();
     p.vehicle.mass_kg = (p.vehicle.mass_kg - pack).max(0.5 * p.vehicle.mass_kg);
     p.motor.peak_efficiency = rng.range(0.85, 0.97);
     let br = &mut p.brake;
@@ -806,9 +806,8 @@ fn coupled_to_ideal(vs: &mut [Variant]) {
             .iter()
             .any(|k| *k != DiffKind::Open);
         if coupled && v.config.powertrain != Powertrain::Ideal {
-            let b = &v.params.battery;
             let pack = if v.config.powertrain.has_battery() {
-                b.capacity_ah * b.nominal_voltage_v / b.specific_energy_whpkg
+                v.params.battery.pack_mass_kg()
             } else {
                 0.0
             };

@@ -150,6 +150,13 @@ pub struct PowertrainOut<T> {
     pub p_clutch_loss: T,
 }
 
+impl crate::params::Battery {
+    /// Mass of the traction pack, C_Ah·V_nom / specific energy (kg).
+    pub fn pack_mass_kg(&self) -> f64 {
+        self.capacity_ah * self.nominal_voltage_v / self.specific_energy_whpkg
+    }
+}
+
 fn err(path: &str, value: f64, expected: String) -> ParamError {
     ParamError {
         path: path.into(),
@@ -253,11 +260,7 @@ impl<T: Real> PowertrainModel<T> {
             }
         }
         let has_battery = kind.has_battery();
-        let pack_mass = if has_battery {
-            b.capacity_ah * b.nominal_voltage_v / b.specific_energy_whpkg
-        } else {
-            0.0
-        };
+        let pack_mass = if has_battery { b.pack_mass_kg() } else { 0.0 };
         let fs = p.brake.front_share;
         Ok(PowertrainModel {
             kind,
