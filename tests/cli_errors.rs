@@ -366,54 +366,6 @@ fn unknown_differentials_are_rejected() {
     );
 }
 
-/// Names that `diffsweep presets` lists as "not available yet" (maneuvers
-/// whose issues are in progress).
-fn not_yet_available() -> Vec<String> {
-    let o = Command::new(BIN).arg("presets").output().unwrap();
-    assert!(o.status.success());
-    String::from_utf8_lossy(&o.stdout)
-        .lines()
-        .filter(|l| l.contains("not available yet"))
-        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
-        .collect()
-}
-
-/// A maneuver that another issue is still adding gets a clear "not available
-/// yet" (exit 2), never silent acceptance. Which names are still pending is
-/// read from `diffsweep presets`, so this keeps testing the ones left as the
-/// other issues land.
-#[test]
-fn planned_maneuvers_are_not_available_yet() {
-    let pending = not_yet_available();
-    for name in &pending {
-        let value = format!("\"{name}\"");
-        let text = GOOD.replace("kind = \"launch\"", &format!("kind = {value}"));
-        let err = run_bad(&format!("man-{name}"), &text);
-        assert_has(
-            &err,
-            &[
-                &at(&text, &value),
-                &format!("maneuver `{name}` is not available yet"),
-            ],
-        );
-    }
-    // Every planned name is either pending (tested above) or parses now.
-    for (name, _) in diffsweep::sweep::PLANNED_MANEUVERS {
-        assert!(
-            pending.iter().any(|p| p == name)
-                || diffsweep::reference::ManeuverKind::parse(name).is_ok(),
-            "{name} is neither available nor reported as pending"
-        );
-    }
-    // Every differential kind is available: none is listed as pending.
-    for (_, name, _) in diffsweep::reference::DiffKind::ALL {
-        assert!(
-            !pending.iter().any(|p| p == name),
-            "differential {name} listed as not available"
-        );
-    }
-}
-
 /// A differential's parameter table only takes that kind's parameters, each
 /// in its allowed range; a layout preset name must exist.
 #[test]

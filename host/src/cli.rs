@@ -18,7 +18,7 @@ use diffsweep_reference::{
 use crate::backend::{self, BackendChoice, BackendUnavailable};
 use crate::output::OutputExists;
 use crate::runner::{self, RunConfig};
-use crate::sweep::{self, dist, Plan, SamplerKind, Sweep, PLANNED_MANEUVERS};
+use crate::sweep::{self, dist, Plan, SamplerKind, Sweep};
 
 /// Bad usage: exit code 2.
 #[derive(Debug)]
@@ -474,11 +474,6 @@ pub fn presets_text() -> String {
         let _ = writeln!(o, "  {:<22} {}", lp.name, lp.description);
     }
     vocab(&mut o, "maneuvers ([maneuver] kind)", ManeuverKind::ALL);
-    for (name, why) in PLANNED_MANEUVERS {
-        if ManeuverKind::parse(name).is_err() {
-            let _ = writeln!(o, "  {name:<18} not available yet: {why}");
-        }
-    }
     vocab(
         &mut o,
         "speed controls ([maneuver] speed_control)",

@@ -47,6 +47,3 @@ pub use dist::Distribution;
 pub use parse::{load, parse, LayoutSpec, Sweep, VarySpec};
 pub use plan::{Plan, VariantSpec};
 pub use sampler::{Design, SamplerKind};
-
-/// Maneuver names that another issue is adding, with the reason (none at present).
-pub const PLANNED_MANEUVERS: &[(&str, &str)] = &[];

@@ -18,7 +18,6 @@ use toml::Spanned;
 
 use super::dist::{self, Distribution};
 use super::sampler::{SamplerKind, LHS_MAX_SAMPLES, SOBOL_MAX_DIMS, SOBOL_MAX_SAMPLES};
-use super::PLANNED_MANEUVERS;
 
 /// A named layout of the sweep.
 #[derive(Clone, Debug, PartialEq)]
@@ -374,19 +373,7 @@ pub fn parse(file: &str, text: &str, dir: &Path) -> Result<Sweep, FileError> {
         )
     })?;
     let kind_s = rd.src.string("kind", kind_v)?;
-    config.maneuver = match ManeuverKind::parse(kind_s) {
-        Ok(k) => k,
-        Err(e) => {
-            let msg = match PLANNED_MANEUVERS.iter().find(|(n, _)| *n == kind_s) {
-                Some((n, why)) => format!(
-                    "maneuver `{n}` is not available yet ({why}); available now: {}",
-                    names(ManeuverKind::ALL)
-                ),
-                None => e,
-            };
-            return Err(rd.err(kind_v.span(), msg));
-        }
-    };
+    config.maneuver = ManeuverKind::parse(kind_s).map_err(|e| rd.err(kind_v.span(), e))?;
     config.speed_control = config.maneuver.default_speed_control();
     let is_cycle = config.maneuver == ManeuverKind::DriveCycle;
     for (k, v) in entries(mtable) {
