@@ -18,6 +18,7 @@ use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
+use parquet::schema::types::ColumnPath;
 use tempfile::NamedTempFile;
 
 /// Rows per Parquet row group (a row group is flushed whenever this many
@@ -131,9 +132,18 @@ impl AtomicFile {
 /// Key-value metadata as written to the file.
 pub type Metadata = Vec<(String, String)>;
 
+/// Writer settings. Dictionary encoding only for the two string columns
+/// (`layout`, `status`: a handful of distinct values): on the float columns
+/// it hashed every value into a dictionary that the writer then abandoned
+/// for plain encoding (distinct draws and metrics), a quarter of a short
+/// sweep's run time on the writer thread (perf, 2-step maneuvers); zstd
+/// compresses the constant and NaN columns as well without it.
 fn properties(metadata: &Metadata) -> Result<WriterProperties> {
     Ok(WriterProperties::builder()
         .set_compression(Compression::ZSTD(ZstdLevel::try_new(ZSTD_LEVEL)?))
+        .set_dictionary_enabled(false)
+        .set_column_dictionary_enabled(ColumnPath::from("layout"), true)
+        .set_column_dictionary_enabled(ColumnPath::from("status"), true)
         .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
         .set_created_by(format!("diffsweep {}", env!("CARGO_PKG_VERSION")))
         .set_key_value_metadata(Some(
