@@ -1,6 +1,6 @@
 //! GPU backend throughput against the CPU reference, in variant-steps per second.
 //!
-//! `cargo bench --bench gpu_throughput [-- --max N]`
+//! `cargo bench --bench gpu_throughput [-- --max N] [--peak-tflops P]`
 //!
 //! Launch maneuver (suv preset, parameters spread a little), dt = 1 ms. For each
 //! variant count 10³…10⁶ (capped by `--max`, default 10⁵ on a software adapter,
@@ -8,10 +8,23 @@
 //! (packing, upload, dispatches, readback), the GPU backend and the f64 CPU
 //! reference on all cores. The CPU side is measured on at most 10⁴ variants and
 //! scaled (its cost is linear in the count); what is skipped is printed.
+//!
+//! Fraction of FP32 peak: the f32 operations of one variant-step are counted
+//! by running the reference's generic model over an operation-counting f32
+//! (`common/flops.rs`) on the same variant; achieved FLOP/s = that count ×
+//! the device's variant-steps/s. The peak is `--peak-tflops`, else the
+//! adapter's from a short table of data-sheet figures (FP32, non-tensor,
+//! boost clock), else, for a software adapter, cores × FLOPs/cycle × clock
+//! from /proc/cpuinfo. The per-variant bytes each dispatch moves (model
+//! read, state and accumulator read and written) divided by the steps per
+//! dispatch give the memory traffic per variant-step.
+
+#[path = "common/flops.rs"]
+mod flops;
 
 use std::time::Instant;
 
-use diffsweep::gpu::{GpuBackend, GpuOptions};
+use diffsweep::gpu::{layout, GpuBackend, GpuOptions};
 use diffsweep::reference::*;
 
 fn variants(n: usize, duration_s: f64) -> Vec<Variant> {
@@ -31,13 +44,80 @@ fn variants(n: usize, duration_s: f64) -> Vec<Variant> {
         .collect()
 }
 
+/// FP32 peak (non-tensor, TFLOP/s, an FMA counted as 2) of cards by name,
+/// from the vendors' data sheets at boost clock.
+fn datasheet_peak_tflops(name: &str) -> Option<f64> {
+    let n = name.to_ascii_lowercase();
+    let table: [(&[&str], f64); 6] = [
+        (&["h100", "pcie"], 51.2),
+        (&["h100", "nvl"], 60.0),
+        (&["h100"], 66.9), // SXM5
+        (&["h200"], 66.9),
+        (&["a100"], 19.5),
+        (&["l40s"], 91.6),
+    ];
+    table
+        .iter()
+        .find(|(keys, _)| keys.iter().all(|k| n.contains(k)))
+        .map(|(_, p)| *p)
+}
+
+/// Peak FP32 of this machine's CPU as lavapipe uses it: cores × FLOPs per
+/// cycle × clock, with two FMA ports of the vector width llvmpipe names in
+/// the adapter ("256 bits": 8 lanes), else the widest the CPU flags allow.
+fn cpu_peak_tflops(adapter_name: &str) -> Option<(f64, String)> {
+    let info = std::fs::read_to_string("/proc/cpuinfo").ok()?;
+    let mhz: f64 = info
+        .lines()
+        .find(|l| l.starts_with("cpu MHz"))?
+        .split(':')
+        .nth(1)?
+        .trim()
+        .parse()
+        .ok()?;
+    let flags = info.lines().find(|l| l.starts_with("flags"))?;
+    let has = |f: &str| flags.split_whitespace().any(|x| x == f);
+    let llvmpipe_bits = adapter_name
+        .split(" bits")
+        .next()
+        .and_then(|h| h.rsplit([' ', ',', '(']).next())
+        .and_then(|b| b.parse::<f64>().ok());
+    let lanes = if let Some(bits) = llvmpipe_bits {
+        bits / 32.0
+    } else if has("avx512f") {
+        16.0
+    } else if has("avx2") && has("fma") {
+        8.0
+    } else {
+        4.0
+    };
+    let per_cycle = lanes * 2.0 * 2.0; // 2 ports × FMA = 2 FLOPs
+    let cores = std::thread::available_parallelism().ok()?.get() as f64;
+    let peak = cores * per_cycle * mhz * 1e6 / 1e12;
+    Some((
+        peak,
+        format!("{cores} cores × {per_cycle} FLOP/cycle × {mhz:.0} MHz, /proc/cpuinfo"),
+    ))
+}
+
+/// f32 operations of one variant-step of the benchmark's first variant.
+fn ops_per_step(v: &Variant) -> flops::OpsPer {
+    flops::reset();
+    let r = simulate::<flops::Counted>(&v.params, &v.config, &v.options);
+    assert_eq!(r.status, Status::Ok);
+    flops::counts().per(r.steps)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let max_arg = args
-        .iter()
-        .position(|a| a == "--max")
-        .and_then(|i| args.get(i + 1))
-        .and_then(|s| s.parse::<usize>().ok());
+    let arg = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    let max_arg = arg("--max").and_then(|s| s.parse::<usize>().ok());
+    let peak_arg = arg("--peak-tflops").and_then(|s| s.parse::<f64>().ok());
     let mut gpu = match GpuBackend::new(GpuOptions::default()) {
         Ok(g) => g,
         Err(e) => {
@@ -50,6 +130,44 @@ fn main() {
     let max = max_arg.unwrap_or(if info.software { 100_000 } else { 1_000_000 });
     let duration = 1.0;
     let steps = (duration / 1e-3_f64).round() as u64;
+    let ops = ops_per_step(&variants(1, duration)[0]);
+    println!(
+        "f32 operations per variant-step (counted on the reference): {:.0} FLOPs \
+         ({:.0} add/sub, {:.0} mul, {:.0} div), {:.1} transcendental ({:.1} sqrt, \
+         {:.1} sin/cos/tan, {:.1} atan, {:.1} exp/pow), {:.0} compare/abs/neg",
+        ops.flops(),
+        ops.add,
+        ops.mul,
+        ops.div,
+        ops.transcendental(),
+        ops.sqrt,
+        ops.trig,
+        ops.atan,
+        ops.exp,
+        ops.cmp
+    );
+    let (peak, peak_src) = match (peak_arg, datasheet_peak_tflops(&info.name)) {
+        (Some(p), _) => (Some(p), "--peak-tflops".to_string()),
+        (None, Some(p)) => (Some(p), format!("data sheet of {}", info.name)),
+        (None, None) if info.software => match cpu_peak_tflops(&info.name) {
+            Some((p, src)) => (Some(p), src),
+            None => (None, String::new()),
+        },
+        _ => (None, String::new()),
+    };
+    match peak {
+        Some(p) => println!("FP32 peak: {p:.3} TFLOP/s ({peak_src})"),
+        None => println!("FP32 peak: unknown for this adapter (give --peak-tflops)"),
+    }
+    let dispatch_bytes = std::mem::size_of::<layout::Model>()
+        + 2 * std::mem::size_of::<layout::State>()
+        + 2 * std::mem::size_of::<layout::Accumulator>();
+    println!(
+        "bytes per variant and dispatch: model {} read, state {} and accumulator {} read and written = {dispatch_bytes}",
+        std::mem::size_of::<layout::Model>(),
+        std::mem::size_of::<layout::State>(),
+        std::mem::size_of::<layout::Accumulator>()
+    );
     println!("variants  steps  gpu variant-steps/s  cpu variant-steps/s  gpu/cpu");
     for n in [1_000usize, 10_000, 100_000, 1_000_000] {
         if n > max {
@@ -67,9 +185,11 @@ fn main() {
         let cpu_s = t0.elapsed().as_secs_f64() * n as f64 / cpu_n as f64;
         assert!(rc.iter().all(|x| x.status == Status::Ok));
         let work = (n as u64 * steps) as f64;
+        let report = gpu.last_report().clone();
+        let rate = work / gpu_s;
         println!(
             "{n:>8}  {steps:>5}  {:>19.3e}  {:>19.3e}  {:>7.2}{}",
-            work / gpu_s,
+            rate,
             work / cpu_s,
             cpu_s / gpu_s,
             if cpu_n < n {
@@ -77,6 +197,27 @@ fn main() {
             } else {
                 ""
             }
+        );
+        // Dispatches per variant: each variant is in one chunk, and every
+        // dispatch of its chunk reads its model and state (a finished
+        // variant returns at once, which this over-counts a little).
+        let dispatches_per_variant = report.dispatches as f64 / report.chunks.max(1) as f64;
+        let bytes_per_step = dispatch_bytes as f64 * dispatches_per_variant / steps as f64;
+        let gflops = rate * ops.flops() / 1e9;
+        println!(
+            "          {:.1} GFLOP/s{}, {:.2} G transcendental/s; {} dispatches ({:.0} per chunk, <= {} steps each, longest {:.1} ms): {:.1} B/variant-step = {:.2} GB/s",
+            gflops,
+            peak.map_or(String::new(), |p| format!(
+                " = {:.2} % of FP32 peak",
+                100.0 * gflops / (p * 1e3)
+            )),
+            rate * ops.transcendental() / 1e9,
+            report.dispatches,
+            dispatches_per_variant,
+            report.max_steps_per_dispatch,
+            report.longest_dispatch_us as f64 / 1e3,
+            bytes_per_step,
+            rate * bytes_per_step / 1e9,
         );
     }
 }

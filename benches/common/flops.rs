@@ -1,0 +1,215 @@
+//! Arithmetic per variant-step, counted on the model itself.
+//!
+//! [`Counted`] is an `f32` that counts every operation the model performs on
+//! it. Running the reference's generic step over it (one source for f64, f32
+//! and this type) gives the f32 operations of one variant-step in the
+//! reference's equations and order, which `shaders/` mirrors line for line:
+//! the basis of the "fraction of FP32 peak" figure of `gpu_throughput`.
+//! Constants (`from_f64`) and conversions are free, as on the device where
+//! they are literals. What is not counted: integer and boolean work (loop
+//! counters, flags, `select` on booleans), loads and stores, and the device's
+//! own additions (Kahan compensation of the metrics, the cycle's binary
+//! search), so the count is a lower bound on the shader's instructions.
+
+// The operator impls bump a counter (`+= 1`) besides doing their operation.
+#![allow(clippy::suspicious_arithmetic_impl)]
+
+use std::cell::Cell;
+use std::cmp::Ordering;
+use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+use diffsweep::reference::Real;
+
+/// Operation counts by kind.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Ops {
+    /// Additions and subtractions.
+    pub add: u64,
+    pub mul: u64,
+    pub div: u64,
+    pub sqrt: u64,
+    /// sin, cos, tan.
+    pub trig: u64,
+    /// atan, atan2.
+    pub atan: u64,
+    /// exp and powf.
+    pub exp: u64,
+    /// Comparisons, min/max/clamp, abs, sign, negation, finiteness tests.
+    pub cmp: u64,
+}
+
+impl Ops {
+    pub fn per(&self, n: u64) -> OpsPer {
+        let d = n.max(1) as f64;
+        OpsPer {
+            add: self.add as f64 / d,
+            mul: self.mul as f64 / d,
+            div: self.div as f64 / d,
+            sqrt: self.sqrt as f64 / d,
+            trig: self.trig as f64 / d,
+            atan: self.atan as f64 / d,
+            exp: self.exp as f64 / d,
+            cmp: self.cmp as f64 / d,
+        }
+    }
+}
+
+/// Operation counts divided by a number of steps.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct OpsPer {
+    pub add: f64,
+    pub mul: f64,
+    pub div: f64,
+    pub sqrt: f64,
+    pub trig: f64,
+    pub atan: f64,
+    pub exp: f64,
+    pub cmp: f64,
+}
+
+impl OpsPer {
+    /// Floating-point operations in the usual sense: add, sub, mul, div, one
+    /// each (a fused multiply-add would count as two, as in a peak figure).
+    pub fn flops(&self) -> f64 {
+        self.add + self.mul + self.div
+    }
+    /// Transcendental calls (sqrt, trig, atan, exp/pow): special-function
+    /// units or polynomial expansions on a GPU.
+    pub fn transcendental(&self) -> f64 {
+        self.sqrt + self.trig + self.atan + self.exp
+    }
+}
+
+thread_local! {
+    static OPS: Cell<Ops> = Cell::new(Ops::default());
+}
+
+#[inline(always)]
+fn bump(f: impl FnOnce(&mut Ops)) {
+    OPS.with(|c| {
+        let mut o = c.get();
+        f(&mut o);
+        c.set(o);
+    });
+}
+
+/// Reset this thread's counters.
+pub fn reset() {
+    OPS.with(|c| c.set(Ops::default()));
+}
+
+/// This thread's counters.
+pub fn counts() -> Ops {
+    OPS.with(|c| c.get())
+}
+
+/// An f32 that counts the operations done on it (this thread's counters).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Counted(pub f32);
+
+impl PartialOrd for Counted {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        bump(|c| c.cmp += 1);
+        self.0.partial_cmp(&o.0)
+    }
+}
+
+macro_rules! binop {
+    ($tr:ident, $f:ident, $atr:ident, $af:ident, $op:tt, $field:ident) => {
+        impl $tr for Counted {
+            type Output = Counted;
+            #[inline(always)]
+            fn $f(self, o: Counted) -> Counted {
+                bump(|c| c.$field += 1);
+                Counted(self.0 $op o.0)
+            }
+        }
+        impl $atr for Counted {
+            #[inline(always)]
+            fn $af(&mut self, o: Counted) {
+                *self = *self $op o;
+            }
+        }
+    };
+}
+
+binop!(Add, add, AddAssign, add_assign, +, add);
+binop!(Sub, sub, SubAssign, sub_assign, -, add);
+binop!(Mul, mul, MulAssign, mul_assign, *, mul);
+
+impl Div for Counted {
+    type Output = Counted;
+    #[inline(always)]
+    fn div(self, o: Counted) -> Counted {
+        bump(|c| c.div += 1);
+        Counted(self.0 / o.0)
+    }
+}
+
+impl Neg for Counted {
+    type Output = Counted;
+    #[inline(always)]
+    fn neg(self) -> Counted {
+        bump(|c| c.cmp += 1);
+        Counted(-self.0)
+    }
+}
+
+impl Real for Counted {
+    fn from_f64(x: f64) -> Self {
+        Counted(x as f32)
+    }
+    fn to_f64(self) -> f64 {
+        self.0 as f64
+    }
+    fn sin(self) -> Self {
+        bump(|c| c.trig += 1);
+        Counted(self.0.sin())
+    }
+    fn cos(self) -> Self {
+        bump(|c| c.trig += 1);
+        Counted(self.0.cos())
+    }
+    fn tan(self) -> Self {
+        bump(|c| c.trig += 1);
+        Counted(self.0.tan())
+    }
+    fn atan(self) -> Self {
+        bump(|c| c.atan += 1);
+        Counted(self.0.atan())
+    }
+    fn atan2(self, x: Self) -> Self {
+        bump(|c| c.atan += 1);
+        Counted(self.0.atan2(x.0))
+    }
+    fn exp(self) -> Self {
+        bump(|c| c.exp += 1);
+        Counted(self.0.exp())
+    }
+    fn sqrt(self) -> Self {
+        bump(|c| c.sqrt += 1);
+        Counted(self.0.sqrt())
+    }
+    fn abs(self) -> Self {
+        bump(|c| c.cmp += 1);
+        Counted(self.0.abs())
+    }
+    fn powf(self, e: Self) -> Self {
+        bump(|c| c.exp += 1);
+        Counted(self.0.powf(e.0))
+    }
+    fn is_finite(self) -> bool {
+        bump(|c| c.cmp += 1);
+        self.0.is_finite()
+    }
+    fn sign(self) -> Self {
+        bump(|c| c.cmp += 1);
+        Counted(if self.0 > 0.0 {
+            1.0
+        } else if self.0 < 0.0 {
+            -1.0
+        } else {
+            0.0
+        })
+    }
+}
