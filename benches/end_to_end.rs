@@ -128,13 +128,18 @@ fn main() {
         );
         let r = gpu.last_report();
         println!(
-            "          gpu: {} on device, {} on cpu, {} chunks, {} dispatches, <= {} steps/dispatch, longest {:.1} ms",
+            "          gpu, last chunk: {} on device, {} on cpu, {} dispatches, <= {} steps/dispatch, longest {:.1} ms; \
+             prepare {:.3} s, upload+compute {:.3} s, readback {:.3} s, finish {:.3} s, cpu {:.3} s",
             r.on_gpu,
             r.on_cpu,
-            r.chunks,
             r.dispatches,
             r.max_steps_per_dispatch,
-            r.longest_dispatch_us as f64 / 1e3
+            r.longest_dispatch_us as f64 / 1e3,
+            r.prepare_us as f64 / 1e6,
+            r.compute_us as f64 / 1e6,
+            r.readback_us as f64 / 1e6,
+            r.finish_us as f64 / 1e6,
+            r.cpu_us as f64 / 1e6,
         );
     }
 }

@@ -219,5 +219,12 @@ fn main() {
             bytes_per_step,
             rate * bytes_per_step / 1e9,
         );
+        println!(
+            "          host prepare {:.3} s, upload+compute {:.3} s, readback {:.3} s, finish {:.3} s",
+            report.prepare_us as f64 / 1e6,
+            report.compute_us as f64 / 1e6,
+            report.readback_us as f64 / 1e6,
+            report.finish_us as f64 / 1e6,
+        );
     }
 }

@@ -147,6 +147,10 @@ pub struct ChunkStats {
     pub dispatches: u32,
     pub longest_dispatch: Duration,
     pub max_steps_per_dispatch: u32,
+    /// Wall time of the uploads and dispatches (submit to idle, summed).
+    pub compute: Duration,
+    /// Wall time of the outcome readback (copy, map, copy out).
+    pub readback: Duration,
 }
 
 pub struct Context {
@@ -423,6 +427,7 @@ impl Context {
         accumulators: &[Accumulator],
         cycles: &[f32],
     ) -> Result<(Vec<Outcome>, ChunkStats), GpuError> {
+        let t_chunk = Instant::now();
         let n = models.len();
         assert!(n == states.len() && n == accumulators.len());
         let mut stats = ChunkStats::default();
@@ -501,6 +506,8 @@ impl Context {
         }
 
         // Read the outcomes back.
+        stats.compute = t_chunk.elapsed();
+        let t_readback = Instant::now();
         let b = self.buffers.as_ref().expect("buffers exist");
         let mut enc = self
             .device
@@ -535,6 +542,7 @@ impl Context {
             bytemuck::cast_slice::<u8, Outcome>(&view).to_vec()
         };
         b.readback.unmap();
+        stats.readback = t_readback.elapsed();
         self.health.check()?;
         let unfinished = out
             .iter()

@@ -32,7 +32,7 @@ pub mod layout;
 pub mod shaders;
 
 use std::fmt;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use diffsweep_reference::cycle::DriveCycle;
 use diffsweep_reference::{
@@ -280,6 +280,17 @@ pub struct RunReport {
     pub longest_dispatch_us: u64,
     /// Fresh devices opened after a failure.
     pub device_resets: u32,
+    /// Host time (microseconds) deriving and packing the models, states and
+    /// accumulators (all cores).
+    pub prepare_us: u64,
+    /// Upload and dispatches, to the device going idle.
+    pub compute_us: u64,
+    /// Outcome readback: copy, map, copy out.
+    pub readback_us: u64,
+    /// Outcomes turned into results (all cores).
+    pub finish_us: u64,
+    /// Variants run by the CPU reference.
+    pub cpu_us: u64,
 }
 
 /// The GPU backend: an adapter, and a device context reused across chunks
@@ -458,8 +469,10 @@ impl GpuBackend {
         let mut cpu_idx = Vec::new();
         let mut packed = Vec::new();
         let mut cpu_reasons: std::collections::BTreeMap<&'static str, usize> = Default::default();
-        for (i, v) in variants.iter().enumerate() {
-            match plan(v, &self.opts) {
+        let t_prepare = Instant::now();
+        let plans: Vec<Plan> = variants.par_iter().map(|v| plan(v, &self.opts)).collect();
+        for (i, p) in plans.into_iter().enumerate() {
+            match p {
                 Plan::Done(r) => {
                     self.report.invalid += 1;
                     results[i] = Some(*r);
@@ -477,6 +490,7 @@ impl GpuBackend {
                 }
             }
         }
+        self.report.prepare_us = t_prepare.elapsed().as_micros() as u64;
         for (why, count) in cpu_reasons {
             self.warn(format!(
                 "{count} variant(s) with {why} run on the CPU reference (f64)"
@@ -509,12 +523,21 @@ impl GpuBackend {
             let accs: Vec<layout::Accumulator> = chunk.iter().map(|p| p.2).collect();
             match ctx.run_chunk(&models, &states, &accs, &cycles) {
                 Ok((outcomes, stats)) => {
-                    for (k, o) in outcomes.iter().enumerate() {
-                        let i = gpu_idx[start + k];
+                    let t_finish = Instant::now();
+                    let idx = &gpu_idx[start..end];
+                    let unpacked: Vec<VariantResult> = outcomes
+                        .par_iter()
+                        .zip(idx)
+                        .map(|(o, &i)| unpack(o, &variants[i]))
+                        .collect();
+                    for (r, &i) in unpacked.into_iter().zip(idx) {
                         let slot = &mut results[i];
                         assert!(slot.is_none(), "variant {i} simulated twice");
-                        *slot = Some(unpack(o, &variants[i]));
+                        *slot = Some(r);
                     }
+                    self.report.finish_us += t_finish.elapsed().as_micros() as u64;
+                    self.report.compute_us += stats.compute.as_micros() as u64;
+                    self.report.readback_us += stats.readback.as_micros() as u64;
                     self.report.on_gpu += end - start;
                     self.report.chunks += 1;
                     self.report.dispatches += stats.dispatches as usize;
@@ -562,6 +585,7 @@ impl GpuBackend {
             cpu_idx.extend_from_slice(rest);
         }
         if !cpu_idx.is_empty() {
+            let t_cpu = Instant::now();
             let cpu: Vec<(usize, VariantResult)> = cpu_idx
                 .par_iter()
                 .map(|&i| {
@@ -570,6 +594,7 @@ impl GpuBackend {
                 })
                 .collect();
             self.report.on_cpu += cpu.len();
+            self.report.cpu_us = t_cpu.elapsed().as_micros() as u64;
             for (i, r) in cpu {
                 let slot = &mut results[i];
                 assert!(slot.is_none(), "variant {i} simulated twice");
