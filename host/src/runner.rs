@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use diffsweep_reference::{RunOptions, Status, VariantResult, METRICS};
+use diffsweep_reference::{RunOptions, Status, Variant, VariantResult, METRICS};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::backend::Backend;
@@ -215,14 +215,34 @@ pub fn run(plan: &Plan, backend: &mut dyn Backend, cfg: &RunConfig) -> Result<Ru
     let trace_opts = |id: u64| RunOptions {
         trace_decimation: cfg.trace_ids.contains(&id).then_some(cfg.trace_every),
     };
-    // The backend computes chunk k + 1 while a writer thread encodes and
-    // writes chunk k (Parquet encoding and zstd are a real share of a run
-    // with short maneuvers on a GPU); the channel holds one chunk, so memory
-    // stays bounded by about three chunks.
+    // Three stages, each on its own thread, one chunk apart: a planner
+    // samples chunk k + 2 while the backend computes chunk k + 1 and a writer
+    // encodes and writes chunk k (Parquet encoding and zstd are a real share
+    // of a run with short maneuvers on a GPU, and so is the sampling when
+    // the device computes the chunk in less time than one core plans it).
+    // Each channel holds one chunk, so memory stays bounded by about five
+    // chunks.
     let layouts = &s.layouts;
+    type Planned = (Vec<VariantSpec>, Vec<Variant>);
+    let (plan_tx, plan_rx) = std::sync::mpsc::sync_channel::<Planned>(1);
     let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<VariantSpec>, Vec<VariantResult>)>(1);
     let writer_bar = bar.clone();
     let (computed, written) = std::thread::scope(|scope| {
+        let ids = cfg.ids.clone();
+        let trace_opts = &trace_opts;
+        scope.spawn(move || {
+            let mut at = ids.start;
+            while at < ids.end {
+                let end = ids.end.min(at + chunk);
+                let specs = plan.variants(at..end, trace_opts);
+                let variants: Vec<Variant> = specs.iter().map(|v| v.variant.clone()).collect();
+                if plan_tx.send((specs, variants)).is_err() {
+                    // The run stopped on an error; it is reported there.
+                    break;
+                }
+                at = end;
+            }
+        });
         let writer = scope.spawn(move || -> Result<_> {
             let (mut results, mut traces) = (results, traces);
             let mut sum = RunSummary::default();
@@ -264,11 +284,8 @@ pub fn run(plan: &Plan, backend: &mut dyn Backend, cfg: &RunConfig) -> Result<Ru
             Ok((sum, results, traces))
         });
         let computed = (|| -> Result<()> {
-            let mut at = cfg.ids.start;
-            while at < cfg.ids.end {
-                let end = cfg.ids.end.min(at + chunk);
-                let specs = plan.variants(at..end, &trace_opts);
-                let variants: Vec<_> = specs.iter().map(|v| v.variant.clone()).collect();
+            for (specs, variants) in plan_rx.iter() {
+                let (at, end) = (specs[0].id, specs[specs.len() - 1].id + 1);
                 let out = backend.run(&variants).with_context(|| {
                     format!("backend {} failed on variants {at}..{end}", backend.name())
                 })?;
@@ -283,10 +300,11 @@ pub fn run(plan: &Plan, backend: &mut dyn Backend, cfg: &RunConfig) -> Result<Ru
                     // The writer stopped on an error; it reports it below.
                     break;
                 }
-                at = end;
             }
             Ok(())
         })();
+        // Stop the planner (if the run stopped early) before waiting for it.
+        drop(plan_rx);
         drop(tx);
         let written = writer.join().expect("the Parquet writer thread panicked");
         (computed, written)
