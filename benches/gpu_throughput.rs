@@ -2,12 +2,15 @@
 //!
 //! `cargo bench --bench gpu_throughput [-- --max N] [--peak-tflops P]`
 //!
-//! Launch maneuver (suv preset, parameters spread a little), dt = 1 ms. For each
-//! variant count 10³…10⁶ (capped by `--max`, default 10⁵ on a software adapter,
-//! 10⁶ otherwise) it times, end to end from `Variant`s to `VariantResult`s
+//! Launch maneuver (suv preset, parameters spread a little), dt = 1 ms, 1 s
+//! (1000 steps). For each variant count 10³…10⁶ (capped by `--max`, default
+//! 10⁶) it times, end to end from `Variant`s to `VariantResult`s
 //! (packing, upload, dispatches, readback), the GPU backend and the f64 CPU
 //! reference on all cores. The CPU side is measured on at most 10⁴ variants and
-//! scaled (its cost is linear in the count); what is skipped is printed.
+//! scaled (its cost is linear in the count); what is skipped is printed. On
+//! a software adapter (lavapipe) the maneuver is cut so that a count runs at
+//! most 10⁸ variant-steps (10⁶ variants: 100 steps), which changes nothing
+//! per step and keeps the row to about a minute on two cores.
 //!
 //! Fraction of FP32 peak: the f32 operations of one variant-step are counted
 //! by running the reference's generic model over an operation-counting f32
@@ -127,10 +130,10 @@ fn main() {
     };
     let info = gpu.adapter().clone();
     println!("adapter: {info}");
-    let max = max_arg.unwrap_or(if info.software { 100_000 } else { 1_000_000 });
-    let duration = 1.0;
-    let steps = (duration / 1e-3_f64).round() as u64;
-    let ops = ops_per_step(&variants(1, duration)[0]);
+    let max = max_arg.unwrap_or(1_000_000);
+    let full_steps = 1000u64;
+    let dt = 1e-3;
+    let ops = ops_per_step(&variants(1, full_steps as f64 * dt)[0]);
     println!(
         "f32 operations per variant-step (counted on the reference): {:.0} FLOPs \
          ({:.0} add/sub, {:.0} mul, {:.0} div), {:.1} transcendental ({:.1} sqrt, \
@@ -171,10 +174,15 @@ fn main() {
     println!("variants  steps  gpu variant-steps/s  cpu variant-steps/s  gpu/cpu");
     for n in [1_000usize, 10_000, 100_000, 1_000_000] {
         if n > max {
-            println!("{n:>8}  skipped (above --max {max}; a software adapter would take minutes)");
+            println!("{n:>8}  skipped (above --max {max})");
             continue;
         }
-        let vs = variants(n, duration);
+        let steps = if info.software {
+            full_steps.min(100_000_000 / n as u64)
+        } else {
+            full_steps
+        };
+        let vs = variants(n, steps as f64 * dt);
         let t0 = Instant::now();
         let r = gpu.simulate(&vs);
         let gpu_s = t0.elapsed().as_secs_f64();
@@ -220,7 +228,8 @@ fn main() {
             rate * bytes_per_step / 1e9,
         );
         println!(
-            "          host prepare {:.3} s, upload+compute {:.3} s, readback {:.3} s, finish {:.3} s",
+            "          device alone (upload+compute) {:.3e} variant-steps/s; host prepare {:.3} s, upload+compute {:.3} s, readback {:.3} s, finish {:.3} s",
+            work / (report.compute_us.max(1) as f64 / 1e6),
             report.prepare_us as f64 / 1e6,
             report.compute_us as f64 / 1e6,
             report.readback_us as f64 / 1e6,
