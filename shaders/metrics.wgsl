@@ -74,8 +74,9 @@ fn metrics_update(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
         (*a).m[M_LIFT_OFF] = 1.0;
         (*a).lift_steps += 1u;
     }
-    let ex = (*s).x - (*s).kx;
-    let ey = (*s).y - (*s).ky;
+    // Both paths are Kahan sums (step.wgsl): the true sums are sum − comp.
+    let ex = ((*s).x - (*s).kx) - ((*s).x_comp - (*s).kx_comp);
+    let ey = ((*s).y - (*s).ky) - ((*s).y_comp - (*s).ky_comp);
     (*a).peak_dev2 = max((*a).peak_dev2, ex * ex + ey * ey);
     peak(a, M_PEAK_STEER_RAD, abs((*o).steer));
     let p_motor = (*o).motor_torque * (*o).motor_speed;
@@ -152,8 +153,9 @@ fn metrics_finish(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
     let vy = (*s).vy;
     let speed = sqrt(vx * vx + vy * vy);
     let beta = max(atan((*a).peak_slip_ratio), (*a).peak_beta_backward);
-    let ex = (*s).x - (*s).kx;
-    let ey = (*s).y - (*s).ky;
+    // Both paths are Kahan sums (step.wgsl): the true sums are sum − comp.
+    let ex = ((*s).x - (*s).kx) - ((*s).x_comp - (*s).kx_comp);
+    let ey = ((*s).y - (*s).ky) - ((*s).y_comp - (*s).ky_comp);
     r[M_TIME_TO_SPEED_S] = select(nan_f32(), f32((*a).time_to_speed_step) * dt, (*a).time_to_speed_step != NO_STEP);
     r[M_TIME_GRIP_ABOVE_THRESHOLD_S] = f32((*a).grip_steps) * dt;
     r[M_LIFT_OFF_TIME_S] = f32((*a).lift_steps) * dt;

@@ -514,9 +514,17 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     let yaw_acc = mz / (*m).yaw_inertia;
     let dvx = ax + (*s).yaw_rate * (*s).vy;
     let dvy = ay - (*s).yaw_rate * (*s).vx;
-    (*s).vx += dvx * dt;
-    (*s).vy += dvy * dt;
-    (*s).yaw_rate += yaw_acc * dt;
+    // Kahan sums (f32 adaptation, docs/gpu.md): near a steady state the same
+    // increment rounds the same way every step.
+    let kvx = kahan_add((*s).vx, (*s).vx_comp, dvx * dt);
+    (*s).vx = kvx.sum;
+    (*s).vx_comp = kvx.comp;
+    let kvy = kahan_add((*s).vy, (*s).vy_comp, dvy * dt);
+    (*s).vy = kvy.sum;
+    (*s).vy_comp = kvy.comp;
+    let kyr = kahan_add((*s).yaw_rate, (*s).yaw_rate_comp, yaw_acc * dt);
+    (*s).yaw_rate = kyr.sum;
+    (*s).yaw_rate_comp = kyr.comp;
     (*s).dvx = dvx;
     (*s).dvy = dvy;
     (*s).dyaw = yaw_acc;
@@ -525,20 +533,32 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     (*o).ax = ax;
     (*o).ay = ay;
     (*o).yaw_accel = yaw_acc;
-    (*s).heading += (*s).yaw_rate * dt;
+    let kh = kahan_add((*s).heading, (*s).heading_comp, (*s).yaw_rate * dt);
+    (*s).heading = kh.sum;
+    (*s).heading_comp = kh.comp;
     let sin_h1 = sin((*s).heading);
     let cos_h1 = cos((*s).heading);
     (*s).sin_heading = sin_h1;
     (*s).cos_heading = cos_h1;
-    (*s).x += ((*s).vx * cos_h1 - (*s).vy * sin_h1) * dt;
-    (*s).y += ((*s).vx * sin_h1 + (*s).vy * cos_h1) * dt;
+    let kx = kahan_add((*s).x, (*s).x_comp, ((*s).vx * cos_h1 - (*s).vy * sin_h1) * dt);
+    (*s).x = kx.sum;
+    (*s).x_comp = kx.comp;
+    let ky = kahan_add((*s).y, (*s).y_comp, ((*s).vx * sin_h1 + (*s).vy * cos_h1) * dt);
+    (*s).y = ky.sum;
+    (*s).y_comp = ky.comp;
     // Kinematic path (37)–(39): tan β = b tan δ / L and speed v_x / cos β.
     let tan_beta = (*m).b * tan_d / (*m).wheelbase;
-    (*s).kheading += (*s).vx * tan_d / (*m).wheelbase * dt;
+    let kkh = kahan_add((*s).kheading, (*s).kheading_comp, (*s).vx * tan_d / (*m).wheelbase * dt);
+    (*s).kheading = kkh.sum;
+    (*s).kheading_comp = kkh.comp;
     let sin_k = sin((*s).kheading);
     let cos_k = cos((*s).kheading);
-    (*s).kx += (*s).vx * (cos_k - tan_beta * sin_k) * dt;
-    (*s).ky += (*s).vx * (sin_k + tan_beta * cos_k) * dt;
+    let kkx = kahan_add((*s).kx, (*s).kx_comp, (*s).vx * (cos_k - tan_beta * sin_k) * dt);
+    (*s).kx = kkx.sum;
+    (*s).kx_comp = kkx.comp;
+    let kky = kahan_add((*s).ky, (*s).ky_comp, (*s).vx * (sin_k + tan_beta * cos_k) * dt);
+    (*s).ky = kky.sum;
+    (*s).ky_comp = kky.comp;
 
     // Quarter cars (UAB (9)–(10)), semi-implicit Euler.
     if (*m).quarter_car != 0u {

@@ -386,6 +386,17 @@ struct State {
     gear: u32,
     // Steps since the last shift (the reference's `gear_time` is this times dt; counted exactly, as the time metrics are).
     gear_steps: u32,
+    // Kahan compensation terms of the body's velocities, heading and position (an f32 adaptation: see docs/gpu.md).
+    vx_comp: f32,
+    vy_comp: f32,
+    yaw_rate_comp: f32,
+    heading_comp: f32,
+    x_comp: f32,
+    y_comp: f32,
+    // The same for the kinematic path.
+    kheading_comp: f32,
+    kx_comp: f32,
+    ky_comp: f32,
 }
 
 // Running metric reductions (reference `sim::Accumulator`), kept on the device across dispatches. Differences from the reference, for f32: the integrals carry a Kahan compensation term, and the time metrics are exact step counts converted at the end.

@@ -415,6 +415,18 @@ gpu_structs! {
         /// Steps since the last shift (the reference's `gear_time` is this
         /// times dt; counted exactly, as the time metrics are).
         gear_steps: u32,
+        /// Kahan compensation terms of the body's velocities, heading and
+        /// position (an f32 adaptation: see docs/gpu.md).
+        vx_comp: f32,
+        vy_comp: f32,
+        yaw_rate_comp: f32,
+        heading_comp: f32,
+        x_comp: f32,
+        y_comp: f32,
+        /// The same for the kinematic path.
+        kheading_comp: f32,
+        kx_comp: f32,
+        ky_comp: f32,
     }
 
     /// Running metric reductions (reference `sim::Accumulator`), kept on the
@@ -1040,6 +1052,15 @@ pub fn pack_state(m: &RefModel<f32>) -> State {
         genset_int: s.pt.speed_int,
         gear: s.pt.gear,
         gear_steps: 0,
+        vx_comp: 0.0,
+        vy_comp: 0.0,
+        yaw_rate_comp: 0.0,
+        heading_comp: 0.0,
+        x_comp: 0.0,
+        y_comp: 0.0,
+        kheading_comp: 0.0,
+        kx_comp: 0.0,
+        ky_comp: 0.0,
     }
 }
 
