@@ -153,7 +153,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         let v_lat = -vxw * sd + vyw * cd;
         let dn = max(abs(vl), (*m).v_floor);
         let kappa = ((*s).omega[i] * r - vl) / dn;
-        let alpha = -atan(v_lat / dn);
+        let alpha = -atan_f32(v_lat / dn);
         v_long[i] = vl;
         v_lat4[i] = v_lat;
         den[i] = dn;

@@ -33,9 +33,9 @@ struct TireOut {
 // Magic-formula shape y = sin(C·atan(Bx − E(Bx − atan Bx))) and dy/dx.
 fn magic_formula(x: f32, b: f32, c: f32, e: f32) -> ForceSlope {
     let bx = b * x;
-    let atan_bx = atan(bx);
+    let atan_bx = atan_f32(bx);
     let phi = bx - e * (bx - atan_bx);
-    let ang = c * atan(phi);
+    let ang = c * atan_f32(phi);
     let y = sin(ang);
     // d phi/dx = B − E(B − B/(1 + (Bx)²))
     let dphi = b - e * (b - b / (1.0 + bx * bx));

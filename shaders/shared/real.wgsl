@@ -45,3 +45,23 @@ fn kahan_add(sum: f32, comp: f32, x: f32) -> Kahan {
     let t = opaque(sum + y);
     return Kahan(t, (t - sum) - y);
 }
+
+// atan(x) to about 2 ulp (Cephes `atanf`: reduction to |x| ≤ tan(π/8), then
+// an odd polynomial), in place of the driver's `atan`: lavapipe's is off by
+// up to ~3e-6 absolute, which moves the slip angles and the tire forces by
+// more than the f32 rounding the agreement tolerances allow for.
+fn atan_f32(x: f32) -> f32 {
+    let a = abs(x);
+    var y0 = 0.0;
+    var t = a;
+    if a > 2.414213562373095 {
+        y0 = 1.5707963267948966;
+        t = -1.0 / a;
+    } else if a > 0.4142135623730950 {
+        y0 = 0.7853981633974483;
+        t = (a - 1.0) / (a + 1.0);
+    }
+    let z = t * t;
+    let p = (((8.05374449538e-2 * z - 1.38776856032e-1) * z + 1.99777106478e-1) * z - 3.33329491539e-1) * z * t + t;
+    return sign(x) * (y0 + p);
+}
