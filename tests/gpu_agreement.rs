@@ -89,12 +89,13 @@
 //! gain, lag and limit, drawn from a generator of their own so the rest of
 //! each variant is unchanged) on the device, under the same criteria; its
 //! variants with a coupling element have the ideal powertrain and its
-//! drive-cycle variants (all open) are left out, since by default a coupled
-//! layout with a battery or engine or a drive cycle runs on the CPU reference
-//! (`coupled_powertrain_agreement_on_random_variants`, ignored, measures that
-//! combination with `coupled_powertrains_on_gpu`). With
+//! drive-cycle variants (all open) are left out, so that it measures the
+//! coupled driveline alone. `coupled_powertrain_agreement_on_random_variants`
+//! keeps the drawn powertrains on the coupled variants and the drive-cycle
+//! variants (`GpuOptions::coupled_powertrains_on_gpu`, the default). With
 //! `GpuOptions::couplings_on_gpu` cleared those layouts run on the CPU
-//! reference (`coupling_kinds_run_on_the_device_unless_opted_out`).
+//! reference, and with `coupled_powertrains_on_gpu` cleared those of them
+//! with a battery or engine (`coupling_kinds_run_on_the_device_unless_opted_out`).
 //!
 //! In CI (`CI` set) a missing adapter fails the test; locally it is skipped
 //! with a loud message.
@@ -788,17 +789,17 @@ fn agreement_on_random_variants() {
 
 /// The same set with the combustion powertrain drawn for a fifth of the
 /// variants, on the device (`GpuOptions::combustion_on_gpu`, the default):
-/// 2555/2562 (99.727 %), 7 outliers, all chaotic (docs/gpu.md, "The
-/// combustion powertrain").
+/// 2562/2562 (docs/gpu.md, "The combustion powertrain").
 #[test]
 fn combustion_agreement_on_random_variants() {
     check_agreement(false, true);
 }
 
 /// Variants with a coupling element get the ideal powertrain (the vehicle
-/// mass restored to what was drawn before the pack was taken out of it):
-/// with the default options a coupled layout with a battery or engine runs
-/// on the CPU reference, so it would agree trivially and must not count.
+/// mass restored to what was drawn before the pack was taken out of it), so
+/// that `coupling_agreement_on_random_variants` measures the coupled
+/// driveline alone; the combination with a battery or engine is measured by
+/// `coupled_powertrain_agreement_on_random_variants`.
 fn coupled_to_ideal(vs: &mut [Variant]) {
     for v in vs.iter_mut() {
         let l = &v.config.layout;
@@ -818,13 +819,11 @@ fn coupled_to_ideal(vs: &mut [Variant]) {
     }
 }
 
-/// A coupling element together with a battery or engine powertrain on the
-/// device (`GpuOptions::coupled_powertrains_on_gpu`). Ignored: 2544/2562
-/// (99.30 %) agree, 16 outliers chaotic but two (series hybrids 2047 and
-/// 2316) not shown chaotic, so that combination runs on the CPU reference by
-/// default (docs/gpu.md). Run with `--ignored` to measure.
+/// A coupling element together with a battery or engine powertrain or a
+/// drive cycle on the device (`GpuOptions::coupled_powertrains_on_gpu`, the
+/// default): 2559/2562 (99.883 %), 3 outliers, all chaotic (docs/gpu.md,
+/// "Coupling elements with a battery or engine powertrain").
 #[test]
-#[ignore]
 fn coupled_powertrain_agreement_on_random_variants() {
     check_agreement_with(true, false, true);
 }
@@ -1284,10 +1283,11 @@ fn device_loss_without_a_fresh_device_falls_back_to_the_cpu() {
     }
 }
 
-/// Every differential kind at every place runs on the device by default;
-/// with `couplings_on_gpu` cleared, the layouts with a coupling element run on
-/// the CPU reference instead (bit for bit the reference's result, with a
-/// warning).
+/// Every differential kind at every place runs on the device by default,
+/// whatever the powertrain; with `couplings_on_gpu` cleared, the layouts with
+/// a coupling element run on the CPU reference instead (bit for bit the
+/// reference's result, with a warning), and with `coupled_powertrains_on_gpu`
+/// cleared those of them with a battery or engine powertrain.
 #[test]
 fn coupling_kinds_run_on_the_device_unless_opted_out() {
     let mut rng = Rng(SEED ^ 6);
@@ -1303,8 +1303,17 @@ fn coupling_kinds_run_on_the_device_unless_opted_out() {
         }
         l.drive = Drive::Awd;
     }
-    // The default puts coupled layouts with a battery or engine on the CPU.
-    coupled_to_ideal(&mut variants);
+    // The drawn powertrains are kept: by default a coupled layout runs on the
+    // device with a battery or engine too (`coupled_powertrains_on_gpu`).
+    let coupled_with_powertrain = variants
+        .iter()
+        .filter(|v| {
+            let l = &v.config.layout;
+            (l.front != DiffKind::Open || l.center != DiffKind::Open || l.rear != DiffKind::Open)
+                && v.config.powertrain != Powertrain::Ideal
+        })
+        .count();
+    assert!(coupled_with_powertrain >= 5, "{coupled_with_powertrain}");
     let with_coupling = variants
         .iter()
         .filter(|v| {
@@ -1346,6 +1355,42 @@ fn coupling_kinds_run_on_the_device_unless_opted_out() {
     assert_eq!(report.on_gpu, variants.len(), "{report:?}");
     assert!(got.iter().all(|r| r.status == Status::Ok));
     assert!(report.max_steps_per_dispatch <= diffsweep::gpu::MAX_STEPS_PER_DISPATCH_COUPLED);
+
+    // Opted out of the combination: the coupled layouts with a battery or
+    // engine run on the CPU reference (bit for bit, with a warning), the rest
+    // on the device.
+    let Some(mut opted_out) = backend(GpuOptions {
+        print_warnings: false,
+        coupled_powertrains_on_gpu: false,
+        ..GpuOptions::default()
+    }) else {
+        return;
+    };
+    let got = opted_out.simulate(&variants);
+    let report = opted_out.last_report().clone();
+    assert_eq!(report.on_cpu, coupled_with_powertrain, "{report:?}");
+    assert_eq!(
+        report.on_gpu,
+        variants.len() - coupled_with_powertrain,
+        "{report:?}"
+    );
+    for (i, v) in variants.iter().enumerate() {
+        let l = &v.config.layout;
+        if (l.front != DiffKind::Open || l.center != DiffKind::Open || l.rear != DiffKind::Open)
+            && v.config.powertrain != Powertrain::Ideal
+        {
+            let want = simulate::<f64>(&v.params, &v.config, &v.options);
+            assert_identical(
+                &got[i..=i],
+                &[want],
+                "coupled powertrain variant on the CPU",
+            );
+        }
+    }
+    assert!(opted_out
+        .take_warnings()
+        .iter()
+        .any(|w| w.contains("coupled_powertrains_on_gpu")));
 }
 
 /// A short drive cycle (3 s: pull away, cruise, brake to a stop) for the

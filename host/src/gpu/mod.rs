@@ -24,7 +24,7 @@
 //! device's segment search covers, variants with
 //! more steps than the device's u32 step counter holds, layouts with a
 //! coupling element where [`GpuOptions::couplings_on_gpu`] is cleared, and,
-//! unless [`GpuOptions::coupled_powertrains_on_gpu`] is set, such layouts
+//! where [`GpuOptions::coupled_powertrains_on_gpu`] is cleared, such layouts
 //! with a battery or engine powertrain or a drive cycle. See docs/gpu.md.
 
 mod context;
@@ -228,10 +228,9 @@ pub struct GpuOptions {
     /// run on the CPU reference (f64).
     pub combustion_on_gpu: bool,
     /// Run layouts with a coupling element on the device also with a
-    /// powertrain other than `ideal` or a drive cycle. Off by default: that
-    /// combination agrees on 99.30 % of its agreement test's variants with
-    /// two outliers not shown chaotic (docs/gpu.md); such variants run on the
-    /// CPU reference (f64) unless this is set.
+    /// powertrain other than `ideal` or a drive cycle (the default; its
+    /// agreement test gives 99.883 %, every outlier chaotic, docs/gpu.md).
+    /// Cleared, such variants run on the CPU reference (f64).
     pub coupled_powertrains_on_gpu: bool,
     #[doc(hidden)]
     pub fault: FaultInjection,
@@ -250,7 +249,7 @@ impl Default for GpuOptions {
             print_warnings: true,
             couplings_on_gpu: true,
             combustion_on_gpu: true,
-            coupled_powertrains_on_gpu: false,
+            coupled_powertrains_on_gpu: true,
             fault: FaultInjection::default(),
         }
     }
@@ -592,7 +591,7 @@ const CPU_COMBUSTION: &str = "the combustion powertrain (GpuOptions::combustion_
 const CPU_LONG_CYCLE: &str =
     "a drive cycle of more samples than the GPU's segment search covers (layout::MAX_CYCLE_SAMPLES)";
 
-const CPU_COUPLED_POWERTRAIN: &str = "a coupling element with a battery or engine powertrain or a drive cycle (its GPU port is opt-in: GpuOptions::coupled_powertrains_on_gpu)";
+const CPU_COUPLED_POWERTRAIN: &str = "a coupling element with a battery or engine powertrain or a drive cycle (GpuOptions::coupled_powertrains_on_gpu is cleared)";
 
 fn plan(v: &Variant, opts: &GpuOptions) -> Plan {
     let m = match RefModel::<f32>::new(&v.params, &v.config) {
