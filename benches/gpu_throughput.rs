@@ -1,6 +1,6 @@
 //! GPU backend throughput against the CPU reference, in variant-steps per second.
 //!
-//! `cargo bench --bench gpu_throughput [-- --max N] [--peak-tflops P]`
+//! `cargo bench --bench gpu_throughput [-- --max N] [--counts 1000,10000] [--peak-tflops P] [--budget-ms MS]`
 //!
 //! Launch maneuver (suv preset, parameters spread a little), dt = 1 ms, 1 s
 //! (1000 steps). For each variant count 10³…10⁶ (capped by `--max`, default
@@ -121,7 +121,15 @@ fn main() {
     };
     let max_arg = arg("--max").and_then(|s| s.parse::<usize>().ok());
     let peak_arg = arg("--peak-tflops").and_then(|s| s.parse::<f64>().ok());
-    let mut gpu = match GpuBackend::new(GpuOptions::default()) {
+    let mut opts = GpuOptions::default();
+    if let Some(ms) = arg("--budget-ms").and_then(|s| s.parse::<u64>().ok()) {
+        opts.dispatch_budget = std::time::Duration::from_millis(ms);
+        opts.software_dispatch_budget = opts.dispatch_budget;
+    }
+    let counts: Vec<usize> = arg("--counts").map_or(vec![1_000, 10_000, 100_000, 1_000_000], |s| {
+        s.split(',').filter_map(|x| x.trim().parse().ok()).collect()
+    });
+    let mut gpu = match GpuBackend::new(opts) {
         Ok(g) => g,
         Err(e) => {
             println!("skipped: no GPU backend ({e})");
@@ -172,7 +180,7 @@ fn main() {
         std::mem::size_of::<layout::Accumulator>()
     );
     println!("variants  steps  gpu variant-steps/s  cpu variant-steps/s  gpu/cpu");
-    for n in [1_000usize, 10_000, 100_000, 1_000_000] {
+    for n in counts {
         if n > max {
             println!("{n:>8}  skipped (above --max {max})");
             continue;

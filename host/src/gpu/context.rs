@@ -73,6 +73,8 @@ pub struct Pacer {
     pub steps: u32,
     pub cap: u32,
     pub budget: Duration,
+    /// Variants of the chunk the step count was measured on.
+    pub variants: usize,
 }
 
 impl Pacer {
@@ -82,7 +84,20 @@ impl Pacer {
             steps: cap.min(8),
             cap,
             budget,
+            variants: 0,
         }
+    }
+
+    /// A chunk of `variants` begins: a step count measured on fewer
+    /// variants is scaled down in proportion (a dispatch's time grows with
+    /// the variants once the device is full), so a large chunk after a small
+    /// one does not start with a dispatch many times the budget.
+    pub fn start_chunk(&mut self, variants: usize) {
+        if self.variants > 0 && variants > self.variants {
+            let scaled = u64::from(self.steps) * self.variants as u64 / variants as u64;
+            self.steps = scaled.clamp(1, u64::from(self.cap)) as u32;
+        }
+        self.variants = variants;
     }
 
     /// Adjust after a dispatch of `variants × steps` that took `elapsed`.
@@ -301,7 +316,14 @@ impl Context {
             buffers: None,
             health,
             capacity,
-            pacer: Pacer::new(cap, opts.dispatch_budget),
+            pacer: Pacer::new(
+                cap,
+                if info.software {
+                    opts.software_dispatch_budget
+                } else {
+                    opts.dispatch_budget
+                },
+            ),
             timeout: opts.dispatch_timeout,
         })
     }
@@ -442,6 +464,7 @@ impl Context {
         } else {
             MAX_STEPS_PER_DISPATCH
         };
+        self.pacer.start_chunk(n);
         let groups = (n as u32).div_ceil(WORKGROUP_SIZE);
         let out_bytes = (size_of::<Outcome>() * n) as u64;
         self.buffers(n, cycles.len());
@@ -557,5 +580,29 @@ impl Context {
     /// Destroy the device (fault injection in tests: a real loss mid-sweep).
     pub fn destroy(&self) {
         self.device.destroy();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Pacer;
+    use std::time::Duration;
+
+    #[test]
+    fn pacer_scales_down_for_a_larger_chunk() {
+        let mut p = Pacer::new(270, Duration::from_millis(200));
+        p.start_chunk(1_000);
+        // 8 steps of 1000 variants in 1 ms: the count grows 4× per dispatch to the cap.
+        for _ in 0..4 {
+            let steps = p.steps;
+            p.update(Duration::from_micros(u64::from(steps) * 125), steps);
+        }
+        assert_eq!(p.steps, 270);
+        // Ten times the variants: a tenth of the steps (270 × 1000 / 10 000).
+        p.start_chunk(10_000);
+        assert_eq!(p.steps, 27);
+        // A smaller chunk keeps the count (the next update grows it).
+        p.start_chunk(5_000);
+        assert_eq!(p.steps, 27);
     }
 }

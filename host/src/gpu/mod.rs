@@ -211,6 +211,12 @@ pub struct GpuOptions {
     /// Time a single dispatch should not exceed (a desktop watchdog resets the
     /// GPU after about 2 s); the steps per dispatch adapt to stay near half of it.
     pub dispatch_budget: Duration,
+    /// The same on a software adapter (lavapipe), which has no watchdog but a
+    /// fixed cost per dispatch of the order of a microsecond per variant
+    /// (loading and storing each variant's model, state and accumulator):
+    /// at 10⁵ variants the 200 ms budget left ~2 steps per dispatch and ran
+    /// 3.8× slower than this one (`gpu_throughput -- --budget-ms`).
+    pub software_dispatch_budget: Duration,
     /// A dispatch (or readback) that takes longer is treated as a lost device.
     pub dispatch_timeout: Duration,
     /// Fresh devices to try after a loss before the rest goes to the CPU.
@@ -244,6 +250,7 @@ impl Default for GpuOptions {
             max_chunk: 1 << 18,
             max_steps_per_dispatch: MAX_STEPS_PER_DISPATCH,
             dispatch_budget: Duration::from_millis(200),
+            software_dispatch_budget: Duration::from_secs(2),
             dispatch_timeout: Duration::from_secs(60),
             device_retries: 1,
             print_warnings: true,
