@@ -8,8 +8,9 @@
 //! Constants (`from_f64`) and conversions are free, as on the device where
 //! they are literals. What is not counted: integer and boolean work (loop
 //! counters, flags, `select` on booleans), loads and stores, and the device's
-//! own additions (Kahan compensation of the metrics, the cycle's binary
-//! search), so the count is a lower bound on the shader's instructions.
+//! own additions (Kahan compensation of the metrics and the body state, the
+//! cycle's binary search, its polynomial `atan`, counted here as one call),
+//! so the count is a lower bound on the shader's instructions.
 
 // The operator impls bump a counter (`+= 1`) besides doing their operation.
 #![allow(clippy::suspicious_arithmetic_impl)]
