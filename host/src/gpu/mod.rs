@@ -287,7 +287,8 @@ pub struct RunReport {
     /// Fresh devices opened after a failure.
     pub device_resets: u32,
     /// Host time (microseconds) deriving and packing the models, states and
-    /// accumulators (all cores).
+    /// accumulators (all cores), summed over the windows; every window but
+    /// the first is packed while the device computes the one before.
     pub prepare_us: u64,
     /// Upload and dispatches, to the device going idle.
     pub compute_us: u64,
@@ -449,76 +450,32 @@ impl GpuBackend {
         self.warnings.push(msg);
     }
 
-    fn fresh_context(&mut self) -> Result<(), GpuError> {
-        if self.opts.fault.no_fresh_device {
-            return Err(GpuError::RequestDevice(
-                "fresh device refused (fault injection)".into(),
-            ));
-        }
-        // A lost device may have taken its adapter with it: ask again.
-        let (adapter, info) = pick_adapter(&self.instance, &self.opts)?;
-        let ctx = context::Context::new(&adapter, &info, &self.opts)?;
-        self.adapter = adapter;
-        self.info = info;
-        self.ctx = Some(ctx);
-        Ok(())
-    }
-
-    /// Simulate every variant; result `i` belongs to variant `i` (same
-    /// `VariantResult` as the reference: status, metrics in METRICS order,
-    /// steps; no trace). Never fails: where the device fails, the rest is run
-    /// on a fresh device, else on the CPU reference, with a warning.
-    pub fn simulate(&mut self, variants: &[Variant]) -> Vec<VariantResult> {
-        self.report = RunReport::default();
-        let mut results: Vec<Option<VariantResult>> = vec![None; variants.len()];
-        let mut gpu_idx = Vec::new();
-        let mut cpu_idx = Vec::new();
-        let mut packed = Vec::new();
-        let mut cpu_reasons: std::collections::BTreeMap<&'static str, usize> = Default::default();
-        let t_prepare = Instant::now();
-        let plans: Vec<Plan> = variants.par_iter().map(|v| plan(v, &self.opts)).collect();
-        for (i, p) in plans.into_iter().enumerate() {
-            match p {
-                Plan::Done(r) => {
-                    self.report.invalid += 1;
-                    results[i] = Some(*r);
-                }
-                Plan::Cpu(why) => {
-                    if why == CPU_POWERTRAIN || why == CPU_COMBUSTION {
-                        self.report.powertrain_on_cpu += 1;
-                    }
-                    *cpu_reasons.entry(why).or_default() += 1;
-                    cpu_idx.push(i);
-                }
-                Plan::Gpu(p) => {
-                    gpu_idx.push(i);
-                    packed.push(*p);
-                }
-            }
-        }
-        self.report.prepare_us = t_prepare.elapsed().as_micros() as u64;
-        for (why, count) in cpu_reasons {
-            self.warn(format!(
-                "{count} variant(s) with {why} run on the CPU reference (f64)"
-            ));
-        }
-
-        let mut resets_left = self.opts.device_retries;
+    /// Run the device-bound variants of one window (`gpu_idx`, packed in
+    /// `packed`), filling their result slots; a chunk that did not finish
+    /// goes to `cpu_idx`. Where the device fails and no fresh one can be
+    /// had, returns the variants it did not run (the rest of the window).
+    fn run_window<'a>(
+        &mut self,
+        variants: &[Variant],
+        gpu_idx: &'a [usize],
+        packed: &[GpuPlan],
+        results: &mut [Option<VariantResult>],
+        cpu_idx: &mut Vec<usize>,
+        resets_left: &mut u32,
+    ) -> &'a [usize] {
         let mut start = 0usize;
-        let mut failed_from: Option<usize> = None;
         while start < gpu_idx.len() {
             if self.ctx.is_none() {
-                let attempt = if resets_left == 0 {
+                let attempt = if *resets_left == 0 {
                     Err(GpuError::DeviceLost("no device retries left".into()))
                 } else {
-                    resets_left -= 1;
+                    *resets_left -= 1;
                     self.report.device_resets += 1;
                     self.fresh_context()
                 };
                 if let Err(e) = attempt {
                     self.warn(format!("no fresh GPU device ({e})"));
-                    failed_from = Some(start);
-                    break;
+                    return &gpu_idx[start..];
                 }
             }
             let ctx = self.ctx.as_mut().expect("context exists");
@@ -572,23 +529,119 @@ impl GpuBackend {
                 }
                 Err(e) => {
                     self.warn(format!(
-                        "GPU failed on a chunk of {} variants ({e}); {} finished variant(s) kept, the remaining {} re-run",
+                        "GPU failed on a chunk of {} variants ({e}); {} finished variant(s) kept, the chunk is re-run",
                         end - start,
-                        start,
-                        gpu_idx.len() - start
+                        self.report.on_gpu,
                     ));
                     self.ctx = None;
                 }
             }
         }
-        if let Some(from) = failed_from {
-            let rest = &gpu_idx[from..];
+        &gpu_idx[gpu_idx.len()..]
+    }
+
+    fn fresh_context(&mut self) -> Result<(), GpuError> {
+        if self.opts.fault.no_fresh_device {
+            return Err(GpuError::RequestDevice(
+                "fresh device refused (fault injection)".into(),
+            ));
+        }
+        // A lost device may have taken its adapter with it: ask again.
+        let (adapter, info) = pick_adapter(&self.instance, &self.opts)?;
+        let ctx = context::Context::new(&adapter, &info, &self.opts)?;
+        self.adapter = adapter;
+        self.info = info;
+        self.ctx = Some(ctx);
+        Ok(())
+    }
+
+    /// Simulate every variant; result `i` belongs to variant `i` (same
+    /// `VariantResult` as the reference: status, metrics in METRICS order,
+    /// steps; no trace). Never fails: where the device fails, the rest is run
+    /// on a fresh device, else on the CPU reference, with a warning.
+    pub fn simulate(&mut self, variants: &[Variant]) -> Vec<VariantResult> {
+        self.report = RunReport::default();
+        let n = variants.len();
+        let mut results: Vec<Option<VariantResult>> = vec![None; n];
+        let mut cpu_idx = Vec::new();
+        let mut cpu_reasons: std::collections::BTreeMap<&'static str, usize> = Default::default();
+        // Variants are derived and packed a window (one device chunk) at a
+        // time, the next window on all cores while the device computes this
+        // one: host memory for packed models stays at one or two chunks, and
+        // the device does not wait for the packing of the whole call.
+        let window = self.chunk_capacity().max(1);
+        let opts = self.opts.clone();
+        let prepare = |lo: usize| -> (Vec<Plan>, Duration) {
+            let t = Instant::now();
+            let hi = (lo + window).min(n);
+            let plans = variants[lo..hi]
+                .par_iter()
+                .map(|v| plan(v, &opts))
+                .collect();
+            (plans, t.elapsed())
+        };
+        let mut resets_left = self.opts.device_retries;
+        // Variants bound for the device that it could not run (no fresh device).
+        let mut failed: Vec<usize> = Vec::new();
+        let mut next = (n > 0).then(|| prepare(0));
+        let mut lo = 0usize;
+        while let Some((plans, took)) = next.take() {
+            self.report.prepare_us += took.as_micros() as u64;
+            let hi = lo + plans.len();
+            let mut gpu_idx = Vec::new();
+            let mut packed = Vec::new();
+            for (k, p) in plans.into_iter().enumerate() {
+                let i = lo + k;
+                match p {
+                    Plan::Done(r) => {
+                        self.report.invalid += 1;
+                        results[i] = Some(*r);
+                    }
+                    Plan::Cpu(why) => {
+                        if why == CPU_POWERTRAIN || why == CPU_COMBUSTION {
+                            self.report.powertrain_on_cpu += 1;
+                        }
+                        *cpu_reasons.entry(why).or_default() += 1;
+                        cpu_idx.push(i);
+                    }
+                    Plan::Gpu(p) => {
+                        gpu_idx.push(i);
+                        packed.push(*p);
+                    }
+                }
+            }
+            let prepare = &prepare;
+            next = std::thread::scope(|scope| {
+                let following = (hi < n).then(|| scope.spawn(move || prepare(hi)));
+                if failed.is_empty() {
+                    let rest = self.run_window(
+                        variants,
+                        &gpu_idx,
+                        &packed,
+                        &mut results,
+                        &mut cpu_idx,
+                        &mut resets_left,
+                    );
+                    failed.extend_from_slice(rest);
+                } else {
+                    failed.extend_from_slice(&gpu_idx);
+                }
+                following.map(|h| h.join().expect("the packing thread panicked"))
+            });
+            lo = hi;
+        }
+        for (why, count) in cpu_reasons {
+            self.warn(format!(
+                "{count} variant(s) with {why} run on the CPU reference (f64)"
+            ));
+        }
+        if !failed.is_empty() {
             self.warn(format!(
                 "{} variant(s) re-run on the CPU reference (f64) after the GPU failed",
-                rest.len()
+                failed.len()
             ));
-            self.report.fallback += rest.len();
-            cpu_idx.extend_from_slice(rest);
+            self.report.fallback += failed.len();
+            cpu_idx.extend_from_slice(&failed);
         }
         if !cpu_idx.is_empty() {
             let t_cpu = Instant::now();
