@@ -127,7 +127,10 @@ fn main() {
         opts.software_dispatch_budget = opts.dispatch_budget;
     }
     let counts: Vec<usize> = arg("--counts").map_or(vec![1_000, 10_000, 100_000, 1_000_000], |s| {
-        s.split(',').filter_map(|x| x.trim().parse().ok()).collect()
+        s.split(',')
+            .filter_map(|x| x.trim().parse().ok())
+            .filter(|&n| n > 0)
+            .collect()
     });
     let mut gpu = match GpuBackend::new(opts) {
         Ok(g) => g,

@@ -156,6 +156,25 @@ impl Neg for Counted {
     }
 }
 
+/// `Real` methods that count into `field` and call f32's method of the same
+/// name (one argument, or two for `counted_fns2`).
+macro_rules! counted_fns {
+    ($($f:ident => $field:ident),* $(,)?) => {
+        $(fn $f(self) -> Self {
+            bump(|c| c.$field += 1);
+            Counted(self.0.$f())
+        })*
+    };
+}
+macro_rules! counted_fns2 {
+    ($($f:ident => $field:ident),* $(,)?) => {
+        $(fn $f(self, x: Self) -> Self {
+            bump(|c| c.$field += 1);
+            Counted(self.0.$f(x.0))
+        })*
+    };
+}
+
 impl Real for Counted {
     fn from_f64(x: f64) -> Self {
         Counted(x as f32)
@@ -163,42 +182,11 @@ impl Real for Counted {
     fn to_f64(self) -> f64 {
         self.0 as f64
     }
-    fn sin(self) -> Self {
-        bump(|c| c.trig += 1);
-        Counted(self.0.sin())
+    counted_fns! {
+        sin => trig, cos => trig, tan => trig, atan => atan, exp => exp, sqrt => sqrt,
+        abs => cmp,
     }
-    fn cos(self) -> Self {
-        bump(|c| c.trig += 1);
-        Counted(self.0.cos())
-    }
-    fn tan(self) -> Self {
-        bump(|c| c.trig += 1);
-        Counted(self.0.tan())
-    }
-    fn atan(self) -> Self {
-        bump(|c| c.atan += 1);
-        Counted(self.0.atan())
-    }
-    fn atan2(self, x: Self) -> Self {
-        bump(|c| c.atan += 1);
-        Counted(self.0.atan2(x.0))
-    }
-    fn exp(self) -> Self {
-        bump(|c| c.exp += 1);
-        Counted(self.0.exp())
-    }
-    fn sqrt(self) -> Self {
-        bump(|c| c.sqrt += 1);
-        Counted(self.0.sqrt())
-    }
-    fn abs(self) -> Self {
-        bump(|c| c.cmp += 1);
-        Counted(self.0.abs())
-    }
-    fn powf(self, e: Self) -> Self {
-        bump(|c| c.exp += 1);
-        Counted(self.0.powf(e.0))
-    }
+    counted_fns2! { atan2 => atan, powf => exp }
     fn is_finite(self) -> bool {
         bump(|c| c.cmp += 1);
         self.0.is_finite()
