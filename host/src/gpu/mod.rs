@@ -6,7 +6,8 @@
 //! - [`shaders`]: the WGSL files, their composition and naga checks;
 //! - `context`: device, pipeline, buffers and the chunk/dispatch loop;
 //! - this file: adapters, options, and [`GpuBackend::simulate`], which packs
-//!   variants, runs chunks, and recovers from a lost device.
+//!   variants a chunk at a time (the next chunk while the device computes
+//!   this one), runs the chunks, and recovers from a lost device.
 //!
 //! ```no_run
 //! use diffsweep::gpu::{GpuBackend, GpuOptions};
