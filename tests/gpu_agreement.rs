@@ -802,11 +802,7 @@ fn combustion_agreement_on_random_variants() {
 /// `coupled_powertrain_agreement_on_random_variants`.
 fn coupled_to_ideal(vs: &mut [Variant]) {
     for v in vs.iter_mut() {
-        let l = &v.config.layout;
-        let coupled = [l.front, l.center, l.rear]
-            .iter()
-            .any(|k| *k != DiffKind::Open);
-        if coupled && v.config.powertrain != Powertrain::Ideal {
+        if has_coupling(&v.config.layout) && v.config.powertrain != Powertrain::Ideal {
             let pack = if v.config.powertrain.has_battery() {
                 v.params.battery.pack_mass_kg()
             } else {
@@ -817,6 +813,13 @@ fn coupled_to_ideal(vs: &mut [Variant]) {
             v.config.powertrain = Powertrain::Ideal;
         }
     }
+}
+
+/// Whether any place of the layout has a coupling element (a kind other than open).
+fn has_coupling(l: &Layout) -> bool {
+    [l.front, l.center, l.rear]
+        .iter()
+        .any(|k| *k != DiffKind::Open)
 }
 
 /// A coupling element together with a battery or engine powertrain or a
@@ -1307,19 +1310,12 @@ fn coupling_kinds_run_on_the_device_unless_opted_out() {
     // device with a battery or engine too (`coupled_powertrains_on_gpu`).
     let coupled_with_powertrain = variants
         .iter()
-        .filter(|v| {
-            let l = &v.config.layout;
-            (l.front != DiffKind::Open || l.center != DiffKind::Open || l.rear != DiffKind::Open)
-                && v.config.powertrain != Powertrain::Ideal
-        })
+        .filter(|v| has_coupling(&v.config.layout) && v.config.powertrain != Powertrain::Ideal)
         .count();
     assert!(coupled_with_powertrain >= 5, "{coupled_with_powertrain}");
     let with_coupling = variants
         .iter()
-        .filter(|v| {
-            let l = &v.config.layout;
-            l.front != DiffKind::Open || l.center != DiffKind::Open || l.rear != DiffKind::Open
-        })
+        .filter(|v| has_coupling(&v.config.layout))
         .count();
     assert_eq!(with_coupling, 15);
 
@@ -1335,8 +1331,7 @@ fn coupling_kinds_run_on_the_device_unless_opted_out() {
     assert_eq!(report.on_cpu, with_coupling, "{report:?}");
     assert_eq!(report.on_gpu, variants.len() - with_coupling, "{report:?}");
     for (i, v) in variants.iter().enumerate() {
-        let l = &v.config.layout;
-        if l.front != DiffKind::Open || l.center != DiffKind::Open || l.rear != DiffKind::Open {
+        if has_coupling(&v.config.layout) {
             let want = simulate::<f64>(&v.params, &v.config, &v.options);
             assert_identical(&got[i..=i], &[want], "coupling variant on the CPU");
         }
@@ -1375,10 +1370,7 @@ fn coupling_kinds_run_on_the_device_unless_opted_out() {
         "{report:?}"
     );
     for (i, v) in variants.iter().enumerate() {
-        let l = &v.config.layout;
-        if (l.front != DiffKind::Open || l.center != DiffKind::Open || l.rear != DiffKind::Open)
-            && v.config.powertrain != Powertrain::Ideal
-        {
+        if has_coupling(&v.config.layout) && v.config.powertrain != Powertrain::Ideal {
             let want = simulate::<f64>(&v.params, &v.config, &v.options);
             assert_identical(
                 &got[i..=i],
