@@ -24,12 +24,9 @@ use diffsweep::gpu::{GpuBackend, GpuOptions};
 use diffsweep::runner::{self, RunConfig, RunSummary};
 use diffsweep::sweep::{self, Plan};
 
-fn arg<T: std::str::FromStr>(args: &[String], name: &str) -> Option<T> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .and_then(|s| s.parse().ok())
-}
+#[path = "common/args.rs"]
+mod args;
+use args::arg;
 
 /// One run of `sweep_file` with `variants` variants on `backend`, from the
 /// file to the committed Parquet file; returns the summary (wall time from the
@@ -65,9 +62,8 @@ fn run_once(
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let sweep_file: PathBuf = arg(&args, "--sweep").unwrap_or(root.join("sweeps/quickstart.toml"));
+    let sweep_file: PathBuf = arg("--sweep").unwrap_or(root.join("sweeps/quickstart.toml"));
     let dir = tempfile::tempdir().expect("temp dir");
     let out = dir.path().join("bench.parquet");
 
@@ -82,15 +78,16 @@ fn main() {
     };
     let open_s = t_open.elapsed().as_secs_f64();
     let info = gpu.adapter().clone();
-    let max: u64 = arg(&args, "--max").unwrap_or(if info.software { 100_000 } else { 1_000_000 });
-    let cpu_max: u64 = arg(&args, "--cpu-max").unwrap_or(10_000);
+    let max: u64 = arg("--max").unwrap_or(if info.software { 100_000 } else { 1_000_000 });
+    let cpu_max: u64 = arg("--cpu-max").unwrap_or(10_000);
     println!("sweep: {}", sweep_file.display());
     println!("adapter: {info} (opened in {open_s:.2} s)");
     println!("cpu: {} threads", cpu.threads());
     println!(
         "variants  steps/variant  gpu s  gpu M variant-steps/s  cpu s  cpu M variant-steps/s  gpu/cpu"
     );
-    let mut cpu_rate_per_variant: Option<f64> = None; // s per variant, largest measured count
+    // CPU seconds per variant at the largest count measured so far.
+    let mut cpu_s_per_variant: Option<f64> = None;
     for n in [1_000u64, 10_000, 100_000, 1_000_000] {
         if n > max {
             println!("{n:>8}  skipped (above --max {max})");
@@ -104,10 +101,10 @@ fn main() {
         let (cpu_s, scaled) = if n <= cpu_max {
             let (cs, cpu_s) = run_once(&sweep_file, n, &mut cpu, &out);
             assert_eq!(cs.steps, gs.steps, "both backends take the same steps");
-            cpu_rate_per_variant = Some(cpu_s / cs.variants as f64);
+            cpu_s_per_variant = Some(cpu_s / cs.variants as f64);
             (cpu_s, false)
         } else {
-            let per = cpu_rate_per_variant.expect("a measured CPU count below --cpu-max");
+            let per = cpu_s_per_variant.expect("a measured CPU count below --cpu-max");
             (per * gs.variants as f64, true)
         };
         let work = gs.steps as f64;

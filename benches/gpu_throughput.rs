@@ -22,8 +22,12 @@
 //! read, state and accumulator read and written) divided by the steps per
 //! dispatch give the memory traffic per variant-step.
 
+#[path = "common/args.rs"]
+mod args;
 #[path = "common/flops.rs"]
 mod flops;
+
+use args::arg;
 
 use std::time::Instant;
 
@@ -112,26 +116,20 @@ fn ops_per_step(v: &Variant) -> flops::OpsPer {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let arg = |name: &str| {
-        args.iter()
-            .position(|a| a == name)
-            .and_then(|i| args.get(i + 1))
-            .cloned()
-    };
-    let max_arg = arg("--max").and_then(|s| s.parse::<usize>().ok());
-    let peak_arg = arg("--peak-tflops").and_then(|s| s.parse::<f64>().ok());
+    let max_arg: Option<usize> = arg("--max");
+    let peak_arg: Option<f64> = arg("--peak-tflops");
     let mut opts = GpuOptions::default();
-    if let Some(ms) = arg("--budget-ms").and_then(|s| s.parse::<u64>().ok()) {
+    if let Some(ms) = arg::<u64>("--budget-ms") {
         opts.dispatch_budget = std::time::Duration::from_millis(ms);
         opts.software_dispatch_budget = opts.dispatch_budget;
     }
-    let counts: Vec<usize> = arg("--counts").map_or(vec![1_000, 10_000, 100_000, 1_000_000], |s| {
-        s.split(',')
-            .filter_map(|x| x.trim().parse().ok())
-            .filter(|&n| n > 0)
-            .collect()
-    });
+    let counts: Vec<usize> =
+        arg::<String>("--counts").map_or(vec![1_000, 10_000, 100_000, 1_000_000], |s| {
+            s.split(',')
+                .filter_map(|x| x.trim().parse().ok())
+                .filter(|&n| n > 0)
+                .collect()
+        });
     let mut gpu = match GpuBackend::new(opts) {
         Ok(g) => g,
         Err(e) => {
