@@ -42,17 +42,30 @@ fn locate_ocv(x: f32) -> Locate {
     return Locate(i, clamp((x - g[i]) / (g[i + 1u] - g[i]), 0.0, 1.0));
 }
 
-// Motor efficiency η_m(T, ω) from the map (bilinear, clamped at its edges).
-fn motor_efficiency(m: ptr<function, Model>, torque: f32, speed: f32) -> f32 {
-    let lx = locate6(MOTOR_MAP_TORQUE, abs(torque) / max((*m).pt.motor_peak_torque, 1e-9));
-    let ly = locate7(MOTOR_MAP_SPEED, abs(speed) / (*m).pt.motor_max_speed);
+// Bilinear interpolation in a 6 × 7 table over (row grid, column grid),
+// clamped (the reference's `bilinear`; both maps are 6 × 7).
+fn bilinear67(rows: array<f32, 6>, cols: array<f32, 7>, table: array<array<f32, 7>, 6>, x: f32, y: f32) -> f32 {
+    let lx = locate6(rows, x);
+    let ly = locate7(cols, y);
     let i = lx.i;
     let j = ly.i;
     let wx = lx.w;
     let wy = ly.w;
-    let a = (*m).pt.motor_eff[i][j] * (1.0 - wy) + (*m).pt.motor_eff[i][j + 1u] * wy;
-    let b = (*m).pt.motor_eff[i + 1u][j] * (1.0 - wy) + (*m).pt.motor_eff[i + 1u][j + 1u] * wy;
+    var t = table;
+    let a = t[i][j] * (1.0 - wy) + t[i][j + 1u] * wy;
+    let b = t[i + 1u][j] * (1.0 - wy) + t[i + 1u][j + 1u] * wy;
     return a * (1.0 - wx) + b * wx;
+}
+
+// Motor efficiency η_m(T, ω) from the map (bilinear, clamped at its edges).
+fn motor_efficiency(m: ptr<function, Model>, torque: f32, speed: f32) -> f32 {
+    return bilinear67(
+        MOTOR_MAP_TORQUE,
+        MOTOR_MAP_SPEED,
+        (*m).pt.motor_eff,
+        abs(torque) / max((*m).pt.motor_peak_torque, 1e-9),
+        abs(speed) / (*m).pt.motor_max_speed,
+    );
 }
 
 // Motor electrical input power (UAB (46)): P_out/η motoring, P_out·η generating (W).
@@ -152,15 +165,7 @@ fn engine_torque(m: ptr<function, Model>, throttle: f32, w: f32, locked: bool) -
 fn fuel_rate(m: ptr<function, Model>, torque: f32, w: f32) -> f32 {
     let tmax = max(engine_max_torque(m, w), 1e-6);
     let tf = max(torque / tmax, 0.0);
-    let lx = locate6(BSFC_TORQUE, tf);
-    let ly = locate7(BSFC_SPEED, w / (*m).pt.e_wp);
-    let i = lx.i;
-    let j = ly.i;
-    let wx = lx.w;
-    let wy = ly.w;
-    let a = (*m).pt.bsfc[i][j] * (1.0 - wy) + (*m).pt.bsfc[i][j + 1u] * wy;
-    let b = (*m).pt.bsfc[i + 1u][j] * (1.0 - wy) + (*m).pt.bsfc[i + 1u][j + 1u] * wy;
-    let rel = a * (1.0 - wx) + b * wx;
+    let rel = bilinear67(BSFC_TORQUE, BSFC_SPEED, (*m).pt.bsfc, tf, w / (*m).pt.e_wp);
     return rel * (*m).pt.bsfc_min * max(torque * w, 0.0) + (*m).pt.idle_fuel * w / (*m).pt.e_idle;
 }
 
