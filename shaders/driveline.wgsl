@@ -12,12 +12,6 @@
 // call, two attempts). Everything is passed by value: naga 30's SPIR-V writer fails on
 // pointers to struct members or array elements passed to functions.
 
-// Motor torque and shaft torque after the gearing efficiency (N·m).
-struct MotorOut {
-    tm: f32,
-    shaft: f32,
-}
-
 // A 4×4 system, one row per vec4.
 struct Rows4 {
     r0: vec4<f32>,
@@ -45,14 +39,6 @@ fn motor_envelope(d: DrivelineModel, omega_m: f32) -> f32 {
     return min(d.peak_torque, by_power) * taper;
 }
 
-// Motor torque for a command in [−1, 1] and the shaft torque after the
-// gearing efficiency (η in traction, 1/η in regeneration, UAB (44)).
-fn motor_torque(d: DrivelineModel, command: f32, omega_m: f32) -> MotorOut {
-    let tm = command * motor_envelope(d, omega_m);
-    let motoring = tm * omega_m >= 0.0;
-    let shaft = select(tm / d.eta, tm * d.eta, motoring);
-    return MotorOut(tm, shaft);
-}
 
 // A = diag(J_w + dt·k_i) + J_m c cᵀ (the reference's double loop, row by row).
 fn spin_matrix(d: DrivelineModel, jw: f32, dt: f32, damping: vec4<f32>) -> Rows4 {

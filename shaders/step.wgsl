@@ -192,6 +192,12 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     // (fraction of what the motor can give now) or a brake demand.
     var command = d.command;
     var brake_demand = 0.0;
+    // The motor's torque envelope at this speed (electric and ideal paths):
+    // the drive cycle's capacity, the command's torque, the regeneration cap.
+    var envelope = 0.0;
+    if !combustion {
+        envelope = motor_envelope(dl, omega_m);
+    }
     if (*m).drive_cycle != 0u && combustion {
         // Engine braking first: the throttle that gives the wanted wheel
         // torque, the friction brakes only for what engine braking lacks.
@@ -212,7 +218,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         }
     } else if (*m).drive_cycle != 0u {
         let wheel_torque = d.force_demand * (*m).r0;
-        let capacity = motor_envelope(dl, omega_m) * dl.eta * (*m).sum_c;
+        let capacity = envelope * dl.eta * (*m).sum_c;
         if wheel_torque >= 0.0 {
             let raw = wheel_torque / max(capacity, 1e-6);
             command = min(raw, 1.0);
@@ -233,18 +239,19 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         tm = te;
         shaft = select(te * ig / eff, te * ig * eff, te >= 0.0);
     } else {
-        tm = motor_torque(dl, command, omega_m).tm;
+        tm = command * envelope;
         // Regeneration first, up to the motor envelope and what the battery
         // accepts, its share fading out linearly below the fade speed; the
         // friction brakes take the rest.
         if brake_demand > 0.0 {
             let fade = select(1.0, min(abs((*s).vx) / (*m).pt.regen_fade, 1.0), (*m).pt.regen_fade > 0.0);
             let want = brake_demand * dl.eta / (*m).sum_c;
-            tm = -min(want * fade, motor_envelope(dl, omega_m)) * sign(omega_m);
+            tm = -min(want * fade, envelope) * sign(omega_m);
         }
         if (*m).pt.has_battery != 0u {
             tm = limit_by_battery(m, (*s).soc, (*s).p_gen, tm, omega_m);
         }
+        // Gearing efficiency: η in traction, 1/η in regeneration (UAB (44)).
         let motoring = tm * omega_m >= 0.0;
         shaft = select(tm / dl.eta, tm * dl.eta, motoring);
     }

@@ -367,17 +367,6 @@ pub fn motor_envelope<T: Real>(d: &DrivelineModel<T>, omega_m: T) -> T {
     d.peak_torque.min(by_power) * taper
 }
 
-/// Motor torque for a command in [−1, 1] and the shaft torque after the gearing
-/// efficiency (η in traction, 1/η in regeneration, UAB (44)). Returns
-/// (motor torque, shaft torque) in N·m.
-#[inline(always)]
-pub fn motor_torque<T: Real>(d: &DrivelineModel<T>, command: T, omega_m: T) -> (T, T) {
-    let tm = command * motor_envelope(d, omega_m);
-    let motoring = tm * omega_m >= T::zero();
-    let shaft = T::select(motoring, tm * d.eta, tm / d.eta);
-    (tm, shaft)
-}
-
 /// The part of a wheel-spin update that does not depend on the friction
 /// bounds: the factorised system's free solution, A⁻¹(dt·c), A⁻¹g_k, the Schur
 /// complement W and the free end-of-step slip speeds. The torque-dependent

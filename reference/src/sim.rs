@@ -17,9 +17,9 @@
 
 use crate::config::{Config, ManeuverKind, Powertrain, Vertical};
 use crate::driveline::{
-    coupling_bounds, finish_driveline, motor_envelope, motor_torque, open_sensitivity,
-    prepare_driveline, shaft_sensitivity, shift_shaft, solve_open, DrivelineModel, CENTER,
-    COUPLING_ACTIVE, FRONT, REAR,
+    coupling_bounds, finish_driveline, motor_envelope, open_sensitivity, prepare_driveline,
+    shaft_sensitivity, shift_shaft, solve_open, DrivelineModel, CENTER, COUPLING_ACTIVE, FRONT,
+    REAR,
 };
 use crate::driver::{driver, DriverModel, DriverState};
 use crate::metrics::{Metric, N_METRICS};
@@ -536,6 +536,13 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     // (fraction of what the prime mover can give now) or a brake demand.
     let mut command = d.command;
     let mut brake_demand = zero;
+    // The motor's torque envelope at this speed (electric and ideal paths):
+    // the drive cycle's capacity, the command's torque, the regeneration cap.
+    let envelope = if combustion {
+        zero
+    } else {
+        motor_envelope(&m.driveline, omega_m)
+    };
     if m.drive_cycle && combustion {
         // Engine braking first: the throttle that gives the wanted wheel torque
         // (T_e = θ (T_max + T_fric) − T_fric through a locked clutch), the
@@ -562,7 +569,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         }
     } else if m.drive_cycle {
         let wheel_torque = d.force_demand * m.r0;
-        let capacity = motor_envelope(&m.driveline, omega_m) * m.driveline.eta * m.sum_c;
+        let capacity = envelope * m.driveline.eta * m.sum_c;
         if wheel_torque >= zero {
             let raw = wheel_torque / capacity.max(T::from_f64(1e-6));
             command = raw.min(one);
@@ -580,7 +587,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         let eff = pt.gb_eff * m.driveline.eta;
         (te, T::select(te >= zero, te * ig * eff, te * ig / eff))
     } else {
-        let (mut tm, _) = motor_torque(&m.driveline, command, omega_m);
+        let mut tm = command * envelope;
         // Regeneration first, up to the motor envelope and what the battery
         // accepts, its share fading out linearly below the fade speed; the
         // friction brakes take the rest.
@@ -591,11 +598,12 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
                 one,
             );
             let want = brake_demand * m.driveline.eta / m.sum_c;
-            tm = -(want * fade).min(motor_envelope(&m.driveline, omega_m)) * omega_m.sign();
+            tm = -(want * fade).min(envelope) * omega_m.sign();
         }
         if pt.has_battery {
             tm = limit_by_battery(pt, &s.pt, tm, omega_m);
         }
+        // Gearing efficiency: η in traction, 1/η in regeneration (UAB (44)).
         let motoring = tm * omega_m >= zero;
         (
             tm,
