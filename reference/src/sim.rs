@@ -462,6 +462,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     // the spin update is stiff enough to need Newton iterations.
     let mut stiff = false;
     let mut v_long = [zero; 4];
+    let mut v_lat4 = [zero; 4];
     let mut den = [zero; 4];
     for i in 0..4 {
         let fz = o.fz[i];
@@ -480,6 +481,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         let kappa = (s.omega[i] * r - vl) / dn;
         let alpha = -(v_lat / dn).atan();
         v_long[i] = vl;
+        v_lat4[i] = v_lat;
         den[i] = dn;
         let (sc, scale) = m.road.surface_at(gx[i], gy[i], i % 2 == 0);
         let mu = sc.d * scale;
@@ -873,10 +875,9 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         s.omega[i] += dw[i];
         o.fx[i] = fx;
         // Energy flows at the end-of-step wheel speed: slip power F_x(ωr − v)
-        // plus lateral sliding −F_y v_lat, rolling resistance, brakes.
-        let v_lat =
-            -(s.vx - s.yaw_rate * m.wy[i]) * sin_d[i] + (s.vy + s.yaw_rate * m.wx[i]) * cos_d[i];
-        p_slip += fx * (s.omega[i] * radius[i] - v_long[i]) - o.tire[i].fy * v_lat;
+        // plus lateral sliding −F_y v_lat, rolling resistance, brakes. (The
+        // body has not moved yet: v_lat is the one of the slips above.)
+        p_slip += fx * (s.omega[i] * radius[i] - v_long[i]) - o.tire[i].fy * v_lat4[i];
         p_roll += rolling[i] * v_long[i];
         p_brake -= brake_end * s.omega[i];
         let fxw = fx - rolling[i];
