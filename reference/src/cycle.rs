@@ -2,7 +2,8 @@
 //!
 //! The EPA schedules UDDS, HWFET and US06 ship with the crate
 //! (`reference/cycles/*.csv`, public domain, see the README there); users may
-//! give their own CSV with the columns `time_s,speed_mps[,grade]`. A cycle is
+//! give their own CSV with the columns `time_s,speed_mps` (other columns are
+//! ignored; the road grade is `road.grade_rad`, not the cycle's). A cycle is
 //! loaded once and interned (`&'static`), so the model that reads it stays a
 //! plain `Copy` value and every variant of a sweep shares one copy.
 
