@@ -108,7 +108,7 @@ fn cpu_peak_tflops(adapter_name: &str) -> Option<(f64, String)> {
 }
 
 /// f32 operations of one variant-step of the benchmark's first variant.
-fn ops_per_step(v: &Variant) -> flops::OpsPer {
+fn ops_per_step(v: &Variant) -> flops::Ops {
     flops::reset();
     let r = simulate::<flops::Counted>(&v.params, &v.config, &v.options);
     assert_eq!(r.status, Status::Ok);

@@ -12,7 +12,7 @@
 //! cycle's binary search, its polynomial `atan`, counted here as one call),
 //! so the count is a lower bound on the shader's instructions.
 
-// The operator impls bump a counter (`+= 1`) besides doing their operation.
+// The operator impls bump a counter (`+= 1.0`) besides doing their operation.
 #![allow(clippy::suspicious_arithmetic_impl)]
 
 use std::cell::Cell;
@@ -21,59 +21,47 @@ use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
 use diffsweep::reference::Real;
 
-/// Operation counts by kind.
+/// Operation counts by kind (f64: exact for any count a run reaches, and
+/// the same type holds the counts per step).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Ops {
     /// Additions and subtractions.
-    pub add: u64,
-    pub mul: u64,
-    pub div: u64,
-    pub sqrt: u64,
-    /// sin, cos, tan.
-    pub trig: u64,
-    /// atan, atan2.
-    pub atan: u64,
-    /// exp and powf.
-    pub exp: u64,
-    /// Comparisons, min/max/clamp, abs, sign, negation, finiteness tests.
-    pub cmp: u64,
-}
-
-impl Ops {
-    pub fn per(&self, n: u64) -> OpsPer {
-        let d = n.max(1) as f64;
-        OpsPer {
-            add: self.add as f64 / d,
-            mul: self.mul as f64 / d,
-            div: self.div as f64 / d,
-            sqrt: self.sqrt as f64 / d,
-            trig: self.trig as f64 / d,
-            atan: self.atan as f64 / d,
-            exp: self.exp as f64 / d,
-            cmp: self.cmp as f64 / d,
-        }
-    }
-}
-
-/// Operation counts divided by a number of steps.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct OpsPer {
     pub add: f64,
     pub mul: f64,
     pub div: f64,
     pub sqrt: f64,
+    /// sin, cos, tan.
     pub trig: f64,
+    /// atan, atan2.
     pub atan: f64,
+    /// exp and powf.
     pub exp: f64,
+    /// Comparisons, min/max/clamp, abs, sign, negation, finiteness tests.
     pub cmp: f64,
 }
 
-impl OpsPer {
+impl Ops {
+    /// The counts divided by `n` (steps).
+    pub fn per(&self, n: u64) -> Ops {
+        let d = n.max(1) as f64;
+        Ops {
+            add: self.add / d,
+            mul: self.mul / d,
+            div: self.div / d,
+            sqrt: self.sqrt / d,
+            trig: self.trig / d,
+            atan: self.atan / d,
+            exp: self.exp / d,
+            cmp: self.cmp / d,
+        }
+    }
+
     /// Floating-point operations in the usual sense: add, sub, mul, div, one
     /// each (a fused multiply-add would count as two, as in a peak figure).
     pub fn flops(&self) -> f64 {
         self.add + self.mul + self.div
     }
+
     /// Transcendental calls (sqrt, trig, atan, exp/pow): special-function
     /// units or polynomial expansions on a GPU.
     pub fn transcendental(&self) -> f64 {
@@ -110,7 +98,7 @@ pub struct Counted(pub f32);
 
 impl PartialOrd for Counted {
     fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        bump(|c| c.cmp += 1);
+        bump(|c| c.cmp += 1.0);
         self.0.partial_cmp(&o.0)
     }
 }
@@ -121,7 +109,7 @@ macro_rules! binop {
             type Output = Counted;
             #[inline(always)]
             fn $f(self, o: Counted) -> Counted {
-                bump(|c| c.$field += 1);
+                bump(|c| c.$field += 1.0);
                 Counted(self.0 $op o.0)
             }
         }
@@ -142,7 +130,7 @@ impl Div for Counted {
     type Output = Counted;
     #[inline(always)]
     fn div(self, o: Counted) -> Counted {
-        bump(|c| c.div += 1);
+        bump(|c| c.div += 1.0);
         Counted(self.0 / o.0)
     }
 }
@@ -151,7 +139,7 @@ impl Neg for Counted {
     type Output = Counted;
     #[inline(always)]
     fn neg(self) -> Counted {
-        bump(|c| c.cmp += 1);
+        bump(|c| c.cmp += 1.0);
         Counted(-self.0)
     }
 }
@@ -161,7 +149,7 @@ impl Neg for Counted {
 macro_rules! counted_fns {
     ($($f:ident => $field:ident),* $(,)?) => {
         $(fn $f(self) -> Self {
-            bump(|c| c.$field += 1);
+            bump(|c| c.$field += 1.0);
             Counted(self.0.$f())
         })*
     };
@@ -169,7 +157,7 @@ macro_rules! counted_fns {
 macro_rules! counted_fns2 {
     ($($f:ident => $field:ident),* $(,)?) => {
         $(fn $f(self, x: Self) -> Self {
-            bump(|c| c.$field += 1);
+            bump(|c| c.$field += 1.0);
             Counted(self.0.$f(x.0))
         })*
     };
@@ -188,11 +176,11 @@ impl Real for Counted {
     }
     counted_fns2! { atan2 => atan, powf => exp }
     fn is_finite(self) -> bool {
-        bump(|c| c.cmp += 1);
+        bump(|c| c.cmp += 1.0);
         self.0.is_finite()
     }
     fn sign(self) -> Self {
-        bump(|c| c.cmp += 1);
+        bump(|c| c.cmp += 1.0);
         Counted(if self.0 > 0.0 {
             1.0
         } else if self.0 < 0.0 {
