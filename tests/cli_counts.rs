@@ -5,20 +5,16 @@
 mod common;
 use common::{diffsweep, run_sweep, stderr, Dir};
 
-const TWO_LAYOUTS: &str = r#"samples = 4
-[maneuver]
-kind = "launch"
-duration_s = 0.02
+const TWO_LAYOUTS: &str = concat!(
+    "samples = 4\n",
+    sweep_part!(launch "0.02"),
+    "\n",
+    sweep_part!(open_locked),
+    "\n",
+    sweep_part!(vary_mass),
+);
 
-[layouts]
-open = "open"
-locked = { front = "open", center = "locked", rear = "open" }
-
-[vary]
-"vehicle.mass_kg" = { uniform = [1900.0, 2100.0] }
-"#;
-
-const ONE_LAYOUT: &str = "samples = 4\n[maneuver]\nkind = \"launch\"\nduration_s = 0.02\n";
+const ONE_LAYOUT: &str = concat!("samples = 4\n", sweep_part!(launch "0.02"));
 
 /// `run` with `extra` options on `text`: asserts exit 2, no output, no panic;
 /// returns stderr.
@@ -39,29 +35,43 @@ fn run_refused(tag: &str, text: &str, extra: &[&str]) -> String {
     err
 }
 
+/// Assert that `err` contains every one of `parts`; a failure names `what`.
+fn assert_says(what: &str, err: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(err.contains(p), "{what}: missing `{p}` in: {err}");
+    }
+}
+
+/// [`run_refused`], and its stderr says every one of `says`.
+fn run_refused_saying(tag: &str, text: &str, extra: &[&str], says: &[&str]) {
+    assert_says(tag, &run_refused(tag, text, extra), says);
+}
+
 #[test]
 fn layouts_times_samples_beyond_the_id_space_is_an_error_not_an_empty_file() {
     // 2 × 2⁶³ wraps to 0 in a u64: this used to plan 0 variants.
-    let err = run_refused("wrap0", TWO_LAYOUTS, &["--samples", "9223372036854775808"]);
-    assert!(
-        err.contains("--samples 9223372036854775808") && err.contains("2 layouts"),
-        "{err}"
+    run_refused_saying(
+        "wrap0",
+        TWO_LAYOUTS,
+        &["--samples", "9223372036854775808"],
+        &["--samples 9223372036854775808", "2 layouts"],
     );
     // 2 × (2⁶⁴ − 1) with an id range: this used to panic in the runner.
-    let err = run_refused(
+    run_refused_saying(
         "wrap-ids",
         TWO_LAYOUTS,
         &["--samples", "18446744073709551615", "--ids", "0..10"],
+        &["--samples"],
     );
-    assert!(err.contains("--samples"), "{err}");
     // Above 2⁵³ with one layout.
     run_refused("above53", ONE_LAYOUT, &["--samples", "9007199254740993"]);
     // And the same in the file, with the place.
     let text = TWO_LAYOUTS.replace("samples = 4", "samples = 4503599627370497");
-    let err = run_refused("in-file", &text, &[]);
-    assert!(
-        err.contains("sweep.toml:1:11: 2 layouts × 4503599627370497 samples"),
-        "{err}"
+    run_refused_saying(
+        "in-file",
+        &text,
+        &[],
+        &["sweep.toml:1:11: 2 layouts × 4503599627370497 samples"],
     );
 }
 
@@ -87,7 +97,7 @@ fn the_last_ids_of_the_largest_sweep_run() {
     assert!(err.contains("4 variants ("), "{err}");
     assert!(out.exists());
     // One past the end is refused.
-    let err = run_refused(
+    run_refused_saying(
         "past-end",
         ONE_LAYOUT,
         &[
@@ -96,8 +106,8 @@ fn the_last_ids_of_the_largest_sweep_run() {
             "--ids",
             "9007199254740988..9007199254740993",
         ],
+        &["--ids"],
     );
-    assert!(err.contains("--ids"), "{err}");
 }
 
 #[test]
@@ -122,7 +132,7 @@ fn trace_ranges_that_overflow_are_refused() {
                 "/nonexistent-dir/t.parquet",
             ],
         );
-        assert!(err.contains("--trace"), "{ids}: {err}");
+        assert_says(ids, &err, &["--trace"]);
     }
 }
 
@@ -135,41 +145,37 @@ fn check(tag: &str, text: &str, vehicle: &str) -> (Option<i32>, String) {
     (o.status.code(), stderr(&o))
 }
 
+/// [`check`] exits 2 and its stderr says every one of `says` (a failure
+/// names `tag` and the sweep text).
+fn check_refused(tag: &str, text: &str, vehicle: &str, says: &[&str]) {
+    let (code, err) = check(tag, text, vehicle);
+    assert_eq!(code, Some(2), "{tag} {text:?}: {err}");
+    assert_says(&format!("{tag} {text:?}"), &err, says);
+}
+
 const CYCLE_SWEEP: &str = "samples = 2\n[maneuver]\nkind = \"drive_cycle\"\ncycle = \"udds\"\n";
 
 #[test]
 fn counting_parameters_take_whole_numbers_only() {
     // In [maneuver] and [sim], with the place.
-    let (code, err) = check(
+    check_refused(
         "int-man",
         &format!("{CYCLE_SWEEP}cycle_repeats = 2.5\n"),
         "",
+        &["sweep.toml:5:17: invalid parameter `maneuver.cycle_repeats` = 2.5: expected a whole number in [1, 100]"],
     );
-    assert_eq!(code, Some(2), "{err}");
-    assert!(
-        err.contains("sweep.toml:5:17: invalid parameter `maneuver.cycle_repeats` = 2.5: expected a whole number in [1, 100]"),
-        "{err}"
-    );
-    let (code, err) = check(
+    check_refused(
         "int-sim",
         &format!("{CYCLE_SWEEP}[sim]\nnewton_iterations = 1.5\n"),
         "",
-    );
-    assert_eq!(code, Some(2), "{err}");
-    assert!(
-        err.contains("sweep.toml:6:21: ") && err.contains("whole number"),
-        "{err}"
+        &["sweep.toml:6:21: ", "whole number"],
     );
     // In a vehicle file, pointing into it.
-    let (code, err) = check(
+    check_refused(
         "int-veh",
         "samples = 2\nvehicle = \"veh.toml\"\n[maneuver]\nkind = \"launch\"\n",
         "[sim]\nnewton_iterations = 0.5\n",
-    );
-    assert_eq!(code, Some(2), "{err}");
-    assert!(
-        err.contains("veh.toml:2:21: ") && err.contains("whole number"),
-        "{err}"
+        &["veh.toml:2:21: ", "whole number"],
     );
     // In [vary]: continuous distributions are refused, fractional levels too.
     for (dist, expect) in [
@@ -182,16 +188,14 @@ fn counting_parameters_take_whole_numbers_only() {
         ("{ linspace = [1, 3, 4] }", "includes 1.666"),
         ("1.5", "found 1.5"),
     ] {
-        let (code, err) = check(
+        check_refused(
             "int-vary",
             &format!("{CYCLE_SWEEP}[vary]\n\"maneuver.cycle_repeats\" = {dist}\n"),
             "",
-        );
-        assert_eq!(code, Some(2), "{dist}: {err}");
-        assert!(
-            err.contains("sweep.toml:6:28: `maneuver.cycle_repeats` takes whole numbers only")
-                && err.contains(expect),
-            "{dist}: {err}"
+            &[
+                "sweep.toml:6:28: `maneuver.cycle_repeats` takes whole numbers only",
+                expect,
+            ],
         );
     }
     // Whole-number draws are accepted.
@@ -212,15 +216,11 @@ fn counting_parameters_take_whole_numbers_only() {
 
 #[test]
 fn huge_linspace_counts_are_refused() {
-    let (code, err) = check(
+    check_refused(
         "linspace",
         "sampler = \"grid\"\n[maneuver]\nkind = \"launch\"\n[vary]\n\"vehicle.mass_kg\" = { linspace = [1900, 2100, 1000000000000] }\n",
         "",
-    );
-    assert_eq!(code, Some(2), "{err}");
-    assert!(
-        err.contains("linspace takes at most 1000000 levels"),
-        "{err}"
+        &["linspace takes at most 1000000 levels"],
     );
 }
 
@@ -262,13 +262,10 @@ fn a_trace_too_long_to_hold_is_refused_with_the_decimation_that_fits() {
     // 20000 s at 10 µs: 2·10⁹ steps, 2·10⁸ trace rows at the default --trace-every 10.
     let long =
         "samples = 1\n[maneuver]\nkind = \"launch\"\nduration_s = 20000.0\n[sim]\ndt_s = 1e-5\n";
-    let err = run_refused(
+    run_refused_saying(
         "trace-too-long",
         long,
         &["--trace", "0", "--trace-out", "/nonexistent-dir/t.parquet"],
-    );
-    assert!(
-        err.contains("--trace: variant 0 would record") && err.contains("use --trace-every"),
-        "{err}"
+        &["--trace: variant 0 would record", "use --trace-every"],
     );
 }

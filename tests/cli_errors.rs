@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::{Dir, BIN};
+use common::{diffsweep, diffsweep_in, names, run_sweep, run_sweep_ok, stderr, Dir, BIN};
 
 const GOOD: &str = r#"name = "errors"
 seed = 1
@@ -33,37 +33,29 @@ open = { front = "open", center = "open", rear = "open" }
 /// asserting exit code 2 and no output file.
 fn run_bad(tag: &str, text: &str) -> String {
     let d = Dir::new(tag);
-    let sweep = d.0.join("sweep.toml");
-    std::fs::write(&sweep, text).unwrap();
+    let sweep = d.file("sweep.toml", text);
     let out = d.0.join("out.parquet");
-    let o = Command::new(BIN)
-        .args([
-            "run",
-            sweep.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    let o = run_sweep(&sweep, &out, &["--quiet"]);
+    let err = stderr(&o);
     assert_eq!(
         o.status.code(),
         Some(2),
         "{tag}: expected exit 2, stderr: {err}"
     );
     assert!(!out.exists(), "{tag}: an output file was written");
-    let leftovers: Vec<_> = std::fs::read_dir(&d.0)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let leftovers = names(&d.0);
     assert_eq!(leftovers.len(), 1, "{tag}: stray files {leftovers:?}");
     // `check` agrees.
-    let c = Command::new(BIN)
-        .args(["check", sweep.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let c = diffsweep(&["check", sweep.to_str().unwrap()]);
     assert_eq!(c.status.code(), Some(2), "{tag}: check must fail too");
+    err
+}
+
+/// `diffsweep check SWEEP`, asserting exit code 2; returns stderr.
+fn check_fails(sweep: &Path) -> String {
+    let o = diffsweep(&["check", sweep.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{}: {err}", sweep.display());
     err
 }
 
@@ -77,209 +69,200 @@ fn at(text: &str, needle: &str) -> String {
     format!("sweep.toml:{line}:{col}: ")
 }
 
-fn assert_has(err: &str, parts: &[&str]) {
+/// Assert that `err` contains every one of `parts`; a failure names `tag`.
+fn assert_has(tag: &str, err: &str, parts: &[&str]) {
     for p in parts {
-        assert!(err.contains(p), "missing `{p}` in: {err}");
+        assert!(err.contains(p), "{tag}: missing `{p}` in: {err}");
+    }
+}
+
+/// One bad sweep: `GOOD` with each `(from, to)` of `edits` replaced in turn
+/// (every occurrence), the text the error must point at, and what it says.
+struct Bad {
+    tag: &'static str,
+    edits: &'static [(&'static str, &'static str)],
+    at: &'static str,
+    says: &'static [&'static str],
+}
+
+/// Each case through [`run_bad`]: its error starts at the case's `at` and
+/// contains its `says` (a failure names the case's tag).
+fn assert_bad_cases(cases: &[Bad]) {
+    for c in cases {
+        let text = c
+            .edits
+            .iter()
+            .fold(GOOD.to_string(), |t, (from, to)| t.replace(from, to));
+        let err = run_bad(c.tag, &text);
+        assert_has(c.tag, &err, &[&at(&text, c.at)]);
+        assert_has(c.tag, &err, c.says);
     }
 }
 
 #[test]
 fn the_good_file_is_good() {
     let d = Dir::new("good");
-    let sweep = d.0.join("sweep.toml");
-    std::fs::write(&sweep, GOOD).unwrap();
+    let sweep = d.file("sweep.toml", GOOD);
     let out = d.0.join("out.parquet");
-    let o = Command::new(BIN)
-        .args([
-            "run",
-            sweep.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_sweep_ok(&sweep, &out, &["--quiet"]);
     assert!(out.exists());
 }
 
 #[test]
 fn unknown_top_level_key_suggests_the_right_one() {
-    let text = GOOD.replace("sampler = ", "samplr = ");
-    let err = run_bad("topkey", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "samplr"),
+    assert_bad_cases(&[Bad {
+        tag: "topkey",
+        edits: &[("sampler = ", "samplr = ")],
+        at: "samplr",
+        says: &[
             "unknown key `samplr`",
             "did you mean `sampler`",
             "expected one of",
         ],
-    );
+    }]);
 }
 
 #[test]
 fn unknown_parameter_in_vary_suggests_the_right_one() {
-    let text = GOOD.replace("vehicle.mass_kg", "vehicle.mas_kg");
-    let err = run_bad("param", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"vehicle.mas_kg\""),
+    assert_bad_cases(&[Bad {
+        tag: "param",
+        edits: &[("vehicle.mass_kg", "vehicle.mas_kg")],
+        at: "\"vehicle.mas_kg\"",
+        says: &[
             "unknown parameter `vehicle.mas_kg`",
             "did you mean `vehicle.mass_kg`",
         ],
-    );
+    }]);
 }
 
 #[test]
 fn unknown_key_in_maneuver_suggests_the_right_one() {
-    let text = GOOD.replace("duration_s = 0.05", "duraton_s = 0.05");
-    let err = run_bad("mkey", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "duraton_s"),
+    assert_bad_cases(&[Bad {
+        tag: "mkey",
+        edits: &[("duration_s = 0.05", "duraton_s = 0.05")],
+        at: "duraton_s",
+        says: &[
             "unknown key `duraton_s` in [maneuver]",
             "did you mean `duration_s`",
         ],
-    );
+    }]);
 }
 
 #[test]
 fn unknown_distribution_suggests_the_right_one() {
-    let text = GOOD.replace(
-        "{ uniform = [1900.0, 2100.0] }",
-        "{ unifrom = [1900.0, 2100.0] }",
-    );
-    let err = run_bad("dist", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "unifrom"),
-            "unknown distribution `unifrom`",
-            "did you mean `uniform`",
-        ],
-    );
+    assert_bad_cases(&[Bad {
+        tag: "dist",
+        edits: &[(
+            "{ uniform = [1900.0, 2100.0] }",
+            "{ unifrom = [1900.0, 2100.0] }",
+        )],
+        at: "unifrom",
+        says: &["unknown distribution `unifrom`", "did you mean `uniform`"],
+    }]);
 }
 
 #[test]
 fn wrong_types_say_what_was_expected() {
-    let text = GOOD.replace("samples = 4", "samples = \"four\"");
-    let err = run_bad("type-samples", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"four\""),
-            "`samples` must be a non-negative integer, found string",
-        ],
-    );
-
-    let text = GOOD.replace("duration_s = 0.05", "duration_s = \"long\"");
-    let err = run_bad("type-duration", &text);
-    assert_has(
-        &err,
-        &[&at(&text, "\"long\""), "must be a number, found string"],
-    );
-
-    let text = GOOD.replace("{ uniform = [1900.0, 2100.0] }", "true");
-    let err = run_bad("type-vary", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "true"),
-            "`vehicle.mass_kg` is a boolean",
-            "expected a number (a fixed value) or a table",
-        ],
-    );
-
-    let text = GOOD.replace("seed = 1", "seed = 1.5");
-    let err = run_bad("type-seed", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "1.5"),
-            "`seed` must be a non-negative integer, found the float 1.5",
-        ],
-    );
+    assert_bad_cases(&[
+        Bad {
+            tag: "type-samples",
+            edits: &[("samples = 4", "samples = \"four\"")],
+            at: "\"four\"",
+            says: &["`samples` must be a non-negative integer, found string"],
+        },
+        Bad {
+            tag: "type-duration",
+            edits: &[("duration_s = 0.05", "duration_s = \"long\"")],
+            at: "\"long\"",
+            says: &["must be a number, found string"],
+        },
+        Bad {
+            tag: "type-vary",
+            edits: &[("{ uniform = [1900.0, 2100.0] }", "true")],
+            at: "true",
+            says: &[
+                "`vehicle.mass_kg` is a boolean",
+                "expected a number (a fixed value) or a table",
+            ],
+        },
+        Bad {
+            tag: "type-seed",
+            edits: &[("seed = 1", "seed = 1.5")],
+            at: "1.5",
+            says: &["`seed` must be a non-negative integer, found the float 1.5"],
+        },
+    ]);
 }
 
 #[test]
 fn values_out_of_range_are_rejected_before_running() {
-    let text = GOOD.replace("[1900.0, 2100.0]", "[10.0, 2100.0]");
-    let err = run_bad("range-uniform", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "{ uniform"),
-            "leaves the allowed range",
-            "[50, 100000] kg",
-        ],
-    );
-
-    // An untruncated normal reaches about ±8.1 sd at the extreme draws.
-    let text = GOOD.replace(
-        "{ uniform = [1900.0, 2100.0] }",
-        "{ normal = { mean = 100.0, sd = 10.0 } }",
-    );
-    let err = run_bad("range-normal", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "{ normal"),
-            "leaves the allowed range",
-            "truncate it with `min`/`max`",
-        ],
-    );
-
-    let text = GOOD.replace("duration_s = 0.05", "duration_s = -1.0");
-    let err = run_bad("range-fixed", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "-1.0"),
-            "maneuver.duration_s",
-            "expected a finite value in [0.001, 20000] s",
-        ],
-    );
-
-    let text = GOOD.replace("samples = 4", "samples = 0");
-    let err = run_bad("range-samples", &text);
-    assert_has(&err, &[&at(&text, "0\nsampler"), "at least 1"]);
+    assert_bad_cases(&[
+        Bad {
+            tag: "range-uniform",
+            edits: &[("[1900.0, 2100.0]", "[10.0, 2100.0]")],
+            at: "{ uniform",
+            says: &["leaves the allowed range", "[50, 100000] kg"],
+        },
+        // An untruncated normal reaches about ±8.1 sd at the extreme draws.
+        Bad {
+            tag: "range-normal",
+            edits: &[(
+                "{ uniform = [1900.0, 2100.0] }",
+                "{ normal = { mean = 100.0, sd = 10.0 } }",
+            )],
+            at: "{ normal",
+            says: &["leaves the allowed range", "truncate it with `min`/`max`"],
+        },
+        Bad {
+            tag: "range-fixed",
+            edits: &[("duration_s = 0.05", "duration_s = -1.0")],
+            at: "-1.0",
+            says: &[
+                "maneuver.duration_s",
+                "expected a finite value in [0.001, 20000] s",
+            ],
+        },
+        Bad {
+            tag: "range-samples",
+            edits: &[("samples = 4", "samples = 0")],
+            at: "0\nsampler",
+            says: &["at least 1"],
+        },
+    ]);
 }
 
 #[test]
 fn unknown_presets_and_names_suggest_the_right_one() {
-    let text = GOOD.replace("vehicle = \"suv\"", "vehicle = \"suvv\"");
-    let err = run_bad("preset", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"suvv\""),
-            "unknown vehicle preset `suvv`",
-            "did you mean `suv`",
-            "seed002",
-        ],
-    );
-
-    let text = GOOD.replace("left = \"ice\"", "left = \"icy\"");
-    let err = run_bad("surface", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"icy\""),
-            "unknown surface `icy`",
-            "did you mean `ice`",
-        ],
-    );
-
-    let text = GOOD.replace("kind = \"launch\"", "kind = \"lanch\"");
-    let err = run_bad("maneuver", &text);
-    assert_has(&err, &[&at(&text, "\"lanch\""), "did you mean `launch`"]);
-
-    let text = GOOD.replace("sampler = \"random\"", "sampler = \"sobl\"");
-    let err = run_bad("sampler", &text);
-    assert_has(&err, &[&at(&text, "\"sobl\""), "did you mean `sobol`"]);
+    assert_bad_cases(&[
+        Bad {
+            tag: "preset",
+            edits: &[("vehicle = \"suv\"", "vehicle = \"suvv\"")],
+            at: "\"suvv\"",
+            says: &[
+                "unknown vehicle preset `suvv`",
+                "did you mean `suv`",
+                "seed002",
+            ],
+        },
+        Bad {
+            tag: "surface",
+            edits: &[("left = \"ice\"", "left = \"icy\"")],
+            at: "\"icy\"",
+            says: &["unknown surface `icy`", "did you mean `ice`"],
+        },
+        Bad {
+            tag: "maneuver",
+            edits: &[("kind = \"launch\"", "kind = \"lanch\"")],
+            at: "\"lanch\"",
+            says: &["did you mean `launch`"],
+        },
+        Bad {
+            tag: "sampler",
+            edits: &[("sampler = \"random\"", "sampler = \"sobl\"")],
+            at: "\"sobl\"",
+            says: &["did you mean `sobol`"],
+        },
+    ]);
 }
 
 #[test]
@@ -288,169 +271,146 @@ fn unreadable_files_are_named() {
     let d = Dir::new("nofile");
     let missing = d.0.join("missing.toml");
     let out = d.0.join("out.parquet");
-    let o = Command::new(BIN)
-        .args([
-            "run",
-            missing.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
+    let o = run_sweep(&missing, &out, &[]);
+    let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_has(&err, &["missing.toml", "cannot read the sweep file"]);
+    assert_has(
+        "nofile",
+        &err,
+        &["missing.toml", "cannot read the sweep file"],
+    );
     assert!(!out.exists());
 
     // A vehicle file it names.
-    let text = GOOD.replace("vehicle = \"suv\"", "vehicle = \"vehicles/nowhere.toml\"");
-    let err = run_bad("novehicle", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"vehicles/nowhere.toml\""),
-            "cannot read vehicle file",
-            "nowhere.toml",
-        ],
-    );
+    assert_bad_cases(&[Bad {
+        tag: "novehicle",
+        edits: &[("vehicle = \"suv\"", "vehicle = \"vehicles/nowhere.toml\"")],
+        at: "\"vehicles/nowhere.toml\"",
+        says: &["cannot read vehicle file", "nowhere.toml"],
+    }]);
 
     // Not TOML at all.
-    let text = GOOD.replace("[road]", "[road");
-    let err = run_bad("syntax", &text);
-    assert_has(&err, &["sweep.toml:", "not valid TOML"]);
+    let err = run_bad("syntax", &GOOD.replace("[road]", "[road"));
+    assert_has("syntax", &err, &["sweep.toml:", "not valid TOML"]);
 }
 
 #[test]
 fn errors_inside_a_vehicle_file_point_into_it() {
     let d = Dir::new("vehfile");
-    std::fs::write(
-        d.0.join("car.toml"),
-        "base = \"suv\"\n[vehicle]\nmass_kgg = 1500\n",
-    )
-    .unwrap();
+    d.file("car.toml", "base = \"suv\"\n[vehicle]\nmass_kgg = 1500\n");
     let text = GOOD.replace("vehicle = \"suv\"", "vehicle = \"car.toml\"");
-    std::fs::write(d.0.join("sweep.toml"), &text).unwrap();
-    let out = d.0.join("out.parquet");
-    let o = Command::new(BIN)
-        .args(["check", d.0.join("sweep.toml").to_str().unwrap()])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_has(&err, &["car.toml:3:1:", "did you mean `vehicle.mass_kg`"]);
-    assert!(!out.exists());
+    let err = check_fails(&d.file("sweep.toml", &text));
+    assert_has(
+        "vehfile",
+        &err,
+        &["car.toml:3:1:", "did you mean `vehicle.mass_kg`"],
+    );
+    assert!(!d.0.join("out.parquet").exists());
 }
 
 #[test]
 fn unknown_differentials_are_rejected() {
-    let text = GOOD.replace("front = \"open\"", "front = \"opn\"");
-    let err = run_bad("diff", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"opn\""),
-            "layout `open`, `front`",
-            "did you mean `open`",
-        ],
-    );
-
-    let text = GOOD.replace("center = \"open\"", "centre = \"open\"");
-    let err = run_bad("diff-key", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "centre"),
-            "unknown key `centre` in layout `open`",
-            "did you mean `center`",
-        ],
-    );
+    assert_bad_cases(&[
+        Bad {
+            tag: "diff",
+            edits: &[("front = \"open\"", "front = \"opn\"")],
+            at: "\"opn\"",
+            says: &["layout `open`, `front`", "did you mean `open`"],
+        },
+        Bad {
+            tag: "diff-key",
+            edits: &[("center = \"open\"", "centre = \"open\"")],
+            at: "centre",
+            says: &[
+                "unknown key `centre` in layout `open`",
+                "did you mean `center`",
+            ],
+        },
+    ]);
 }
 
 /// A differential's parameter table only takes that kind's parameters, each
 /// in its allowed range; a layout preset name must exist.
 #[test]
 fn differential_parameters_and_presets_are_checked() {
-    let table = "{ torsen = { tbr = 3.0, preload_nm = 10.0 } }";
-    let text = GOOD.replace("front = \"open\"", &format!("front = {table}"));
-    let err = run_bad("diff-param", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "preload_nm"),
-            "unknown parameter `preload_nm` of `torsen`",
-            "expected one of: tbr",
-        ],
-    );
-
-    let table = "{ torsen = { tbr = 0.5 } }";
-    let text = GOOD.replace("rear = \"open\"", &format!("rear = {table}"));
-    let err = run_bad("diff-range", &text);
-    assert_has(&err, &[&at(&text, "0.5"), "layout `open`"]);
-
-    let line = "open = { front = \"open\", center = \"open\", rear = \"open\" }";
-    let text = GOOD.replace(line, "ts = \"s004_ts_centre\"");
-    let err = run_bad("diff-preset", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"s004_ts_centre\""),
-            "unknown layout preset `s004_ts_centre`",
-            "did you mean `s004_ts_center`",
-        ],
-    );
+    assert_bad_cases(&[
+        Bad {
+            tag: "diff-param",
+            edits: &[(
+                "front = \"open\"",
+                "front = { torsen = { tbr = 3.0, preload_nm = 10.0 } }",
+            )],
+            at: "preload_nm",
+            says: &[
+                "unknown parameter `preload_nm` of `torsen`",
+                "expected one of: tbr",
+            ],
+        },
+        Bad {
+            tag: "diff-range",
+            edits: &[("rear = \"open\"", "rear = { torsen = { tbr = 0.5 } }")],
+            at: "0.5",
+            says: &["layout `open`"],
+        },
+        Bad {
+            tag: "diff-preset",
+            edits: &[(
+                "open = { front = \"open\", center = \"open\", rear = \"open\" }",
+                "ts = \"s004_ts_centre\"",
+            )],
+            at: "\"s004_ts_centre\"",
+            says: &[
+                "unknown layout preset `s004_ts_centre`",
+                "did you mean `s004_ts_center`",
+            ],
+        },
+    ]);
 }
 
 #[test]
 fn inconsistent_settings_are_rejected() {
-    // The same parameter set in [maneuver] and [vary].
-    let text = GOOD.replace("[vary]\n", "[vary]\n\"maneuver.duration_s\" = 1.0\n");
-    let err = run_bad("twice", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"maneuver.duration_s\""),
-            "already set on line 9",
-        ],
-    );
-
-    // A grid needs discrete levels.
-    let text = GOOD
-        .replace("sampler = \"random\"", "sampler = \"grid\"")
-        .replace("samples = 4\n", "");
-    let err = run_bad("grid", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "\"vehicle.mass_kg\""),
-            "needs discrete levels",
-            "linspace",
-        ],
-    );
-
-    // A road key that belongs to another road kind.
-    let text = GOOD.replace("right = \"dry\"", "right = \"dry\"\nsurface = \"wet\"");
-    let err = run_bad("roadkey", &text);
-    assert_has(
-        &err,
-        &[
-            &at(&text, "surface = \"wet\""),
-            "does not apply to a road of kind \"split\"",
-        ],
-    );
-
-    // The median variant fails the model's validation (step longer than the run).
-    let text = GOOD
-        .replace("[road]", "[sim]\ndt_s = 0.01\n\n[road]")
-        .replace("duration_s = 0.05", "duration_s = 0.005");
-    let err = run_bad("nominal", &text);
-    assert_has(&err, &[&at(&text, "0.01\n"), "invalid", "sim.dt_s"]);
+    assert_bad_cases(&[
+        // The same parameter set in [maneuver] and [vary].
+        Bad {
+            tag: "twice",
+            edits: &[("[vary]\n", "[vary]\n\"maneuver.duration_s\" = 1.0\n")],
+            at: "\"maneuver.duration_s\"",
+            says: &["already set on line 9"],
+        },
+        // A grid needs discrete levels.
+        Bad {
+            tag: "grid",
+            edits: &[
+                ("sampler = \"random\"", "sampler = \"grid\""),
+                ("samples = 4\n", ""),
+            ],
+            at: "\"vehicle.mass_kg\"",
+            says: &["needs discrete levels", "linspace"],
+        },
+        // A road key that belongs to another road kind.
+        Bad {
+            tag: "roadkey",
+            edits: &[("right = \"dry\"", "right = \"dry\"\nsurface = \"wet\"")],
+            at: "surface = \"wet\"",
+            says: &["does not apply to a road of kind \"split\""],
+        },
+        // The median variant fails the model's validation (step longer than the run).
+        Bad {
+            tag: "nominal",
+            edits: &[
+                ("[road]", "[sim]\ndt_s = 0.01\n\n[road]"),
+                ("duration_s = 0.05", "duration_s = 0.005"),
+            ],
+            at: "0.01\n",
+            says: &["invalid", "sim.dt_s"],
+        },
+    ]);
 }
 
 #[test]
 fn bad_command_line_values_exit_2() {
     let d = Dir::new("cli");
-    let sweep = d.0.join("sweep.toml");
-    std::fs::write(&sweep, GOOD).unwrap();
+    let sweep = d.file("sweep.toml", GOOD);
     let out = d.0.join("out.parquet");
     for extra in [
         vec!["--ids", "3..2"],
@@ -460,94 +420,85 @@ fn bad_command_line_values_exit_2() {
         vec!["--backend", "tpu"],
         vec!["--trace", "1"],
     ] {
-        let o = Command::new(BIN)
-            .args([
-                "run",
-                sweep.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--quiet",
-            ])
-            .args(&extra)
-            .current_dir(&d.0)
-            .output()
-            .unwrap();
-        assert_eq!(
-            o.status.code(),
-            Some(2),
-            "{extra:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        let mut args = vec![
+            "run",
+            sweep.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ];
+        args.extend(&extra);
+        let o = diffsweep_in(&d.0, &args);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
         assert!(!out.exists(), "{extra:?}");
         assert!(!Path::new(&d.0.join("t.parquet")).exists());
     }
 }
+
+/// The edit of `GOOD` into a drive cycle (UDDS) sweep.
+const TO_CYCLE: (&str, &str) = (
+    "kind = \"launch\"\nduration_s = 0.05",
+    "kind = \"drive_cycle\"\ncycle = \"udds\"",
+);
 
 /// Drive cycles: a missing or unknown cycle, a cycle on another maneuver, a
 /// speed control on a drive cycle, an unknown powertrain, and a user CSV with a
 /// bad line (the error names the CSV file and its line).
 #[test]
 fn drive_cycle_mistakes_are_named() {
-    let cycle = GOOD.replace(
-        "kind = \"launch\"\nduration_s = 0.05",
-        "kind = \"drive_cycle\"\ncycle = \"udds\"",
-    );
-    // (tag, sweep text, where the error points, what it says)
-    let cases: [(&str, String, &str, &[&str]); 5] = [
-        (
-            "cyc-missing",
-            cycle.replace("cycle = \"udds\"", ""),
-            "\"drive_cycle\"",
-            &["needs `cycle`", "udds, hwfet, us06"],
-        ),
-        (
-            "cyc-unknown",
-            cycle.replace("cycle = \"udds\"", "cycle = \"uds\""),
-            "\"uds\"",
-            &["unknown drive cycle `uds`", "did you mean `udds`"],
-        ),
-        (
-            "cyc-wrong-maneuver",
-            GOOD.replace("duration_s = 0.05", "duration_s = 0.05\ncycle = \"udds\""),
-            "cycle =",
-            &["applies only to maneuver `drive_cycle`"],
-        ),
-        (
-            "cyc-speed-control",
-            cycle.replace(
-                "cycle = \"udds\"",
-                "cycle = \"udds\"\nspeed_control = \"hold\"",
-            ),
-            "speed_control",
-            &["does not apply to maneuver `drive_cycle`"],
-        ),
-        (
-            "cyc-powertrain",
-            cycle.replace(
-                "vehicle = \"suv\"",
-                "vehicle = \"suv\"\npowertrain = \"hybrid\"",
-            ),
-            "\"hybrid\"",
-            &["unknown powertrain `hybrid`", "series_hybrid"],
-        ),
-    ];
-    for (tag, text, needle, says) in &cases {
-        let err = run_bad(tag, text);
-        assert_has(&err, &[&at(text, needle)]);
-        assert_has(&err, says);
-    }
+    assert_bad_cases(&[
+        Bad {
+            tag: "cyc-missing",
+            edits: &[TO_CYCLE, ("cycle = \"udds\"", "")],
+            at: "\"drive_cycle\"",
+            says: &["needs `cycle`", "udds, hwfet, us06"],
+        },
+        Bad {
+            tag: "cyc-unknown",
+            edits: &[TO_CYCLE, ("cycle = \"udds\"", "cycle = \"uds\"")],
+            at: "\"uds\"",
+            says: &["unknown drive cycle `uds`", "did you mean `udds`"],
+        },
+        Bad {
+            tag: "cyc-wrong-maneuver",
+            edits: &[("duration_s = 0.05", "duration_s = 0.05\ncycle = \"udds\"")],
+            at: "cycle =",
+            says: &["applies only to maneuver `drive_cycle`"],
+        },
+        Bad {
+            tag: "cyc-speed-control",
+            edits: &[
+                TO_CYCLE,
+                (
+                    "cycle = \"udds\"",
+                    "cycle = \"udds\"\nspeed_control = \"hold\"",
+                ),
+            ],
+            at: "speed_control",
+            says: &["does not apply to maneuver `drive_cycle`"],
+        },
+        Bad {
+            tag: "cyc-powertrain",
+            edits: &[
+                TO_CYCLE,
+                (
+                    "vehicle = \"suv\"",
+                    "vehicle = \"suv\"\npowertrain = \"hybrid\"",
+                ),
+            ],
+            at: "\"hybrid\"",
+            says: &["unknown powertrain `hybrid`", "series_hybrid"],
+        },
+    ]);
 
     let d = Dir::new("cyc-csv");
-    std::fs::write(d.0.join("mine.csv"), "time_s,speed_mps\n0,0\n1,2\n1,3\n").unwrap();
-    let text = cycle.replace("cycle = \"udds\"", "cycle = \"mine.csv\"");
-    std::fs::write(d.0.join("sweep.toml"), &text).unwrap();
-    let o = Command::new(BIN)
-        .args(["check", d.0.join("sweep.toml").to_str().unwrap()])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    d.file("mine.csv", "time_s,speed_mps\n0,0\n1,2\n1,3\n");
+    let text = GOOD
+        .replace(TO_CYCLE.0, TO_CYCLE.1)
+        .replace("cycle = \"udds\"", "cycle = \"mine.csv\"");
+    let err = check_fails(&d.file("sweep.toml", &text));
     assert_has(
+        "cyc-csv",
         &err,
         &[
             &at(&text, "\"mine.csv\""),
@@ -561,35 +512,16 @@ fn drive_cycle_mistakes_are_named() {
 #[test]
 fn user_drive_cycle_runs() {
     let d = Dir::new("cyc-user");
-    std::fs::write(
-        d.0.join("short.csv"),
-        "time_s,speed_mps\n0,0\n4,4\n6,4\n8,0\n",
-    )
-    .unwrap();
+    d.file("short.csv", "time_s,speed_mps\n0,0\n4,4\n6,4\n8,0\n");
     let text = GOOD
-        .replace(
-            "kind = \"launch\"\nduration_s = 0.05",
-            "kind = \"drive_cycle\"\ncycle = \"short.csv\"",
-        )
+        .replace(TO_CYCLE.0, "kind = \"drive_cycle\"\ncycle = \"short.csv\"")
         .replace(
             "vehicle = \"suv\"",
             "vehicle = \"suv\"\npowertrain = \"electric\"",
         );
-    std::fs::write(d.0.join("sweep.toml"), &text).unwrap();
+    let sweep = d.file("sweep.toml", &text);
     let out = d.0.join("out.parquet");
-    let o = Command::new(BIN)
-        .args([
-            "run",
-            d.0.join("sweep.toml").to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--backend",
-            "cpu",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_sweep_ok(&sweep, &out, &["--quiet", "--backend", "cpu"]);
     assert!(out.exists());
 }
 
@@ -641,7 +573,7 @@ fn vocabulary_errors_use_words_not_type_names() {
     for (from, to, expect) in cases {
         let text = GOOD.replacen(from, to, 1);
         let err = run_bad("vocab", &text);
-        assert_has(&err, &[expect, "expected one of"]);
+        assert_has(expect, &err, &[expect, "expected one of"]);
         let lower = err.to_lowercase();
         for type_name in [
             "maneuverkind",
@@ -651,7 +583,7 @@ fn vocabulary_errors_use_words_not_type_names() {
             "tiremodel",
             "speedcontrol",
         ] {
-            assert!(!lower.contains(type_name), "type name in: {err}");
+            assert!(!lower.contains(type_name), "{expect}: type name in: {err}");
         }
     }
 }
@@ -669,25 +601,13 @@ fn a_byte_order_mark_is_accepted_in_every_input() {
     ];
     for text in &sweeps {
         let sweep = d.file("sweep.toml", text);
-        let o = Command::new(BIN)
-            .args(["check", sweep.to_str().unwrap(), "--no-estimate"])
-            .output()
-            .unwrap();
-        assert_eq!(
-            o.status.code(),
-            Some(0),
-            "{text}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        let o = diffsweep(&["check", sweep.to_str().unwrap(), "--no-estimate"]);
+        assert_eq!(o.status.code(), Some(0), "{text}: {}", stderr(&o));
     }
     // An error on the first line after a BOM still has the right column.
     let sweep = d.file("sweep.toml", "\u{feff}samplez = 2\n");
-    let o = Command::new(BIN)
-        .args(["check", sweep.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_has(&err, &["sweep.toml:1:1: unknown key `samplez`"]);
+    let err = stderr(&diffsweep(&["check", sweep.to_str().unwrap()]));
+    assert_has("bom", &err, &["sweep.toml:1:1: unknown key `samplez`"]);
 }
 
 #[test]
@@ -710,7 +630,7 @@ fn a_closed_pipe_ends_listings_quietly() {
             .stdout(writer)
             .output()
             .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
+        let err = stderr(&o);
         assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
         assert!(err.is_empty(), "{args:?}: {err}");
     }

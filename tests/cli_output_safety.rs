@@ -15,16 +15,13 @@ use std::process::{Command, Output};
 mod common;
 use common::{diffsweep_in, names, stderr, Dir, BIN};
 
-const SWEEP: &str = r#"seed = 3
-samples = 4
-[maneuver]
-kind = "launch"
-duration_s = 0.05
-[layouts]
-awd = { front = "open", center = "open", rear = "open", drive = "awd" }
-[vary]
-"vehicle.mass_kg" = { uniform = [1900.0, 2100.0] }
-"#;
+const SWEEP: &str = concat!(
+    "seed = 3\nsamples = 4\n",
+    sweep_part!(launch "0.05"),
+    "[layouts]\n",
+    sweep_part!(awd),
+    sweep_part!(vary_mass),
+);
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -276,6 +273,17 @@ fn output_permissions_follow_the_umask() {
     }
 }
 
+/// The run failed, and its error names `path` as given and no temporary file.
+fn assert_fails_naming(o: &Output, path: &str) {
+    let err = stderr(o);
+    assert_ne!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains(&format!("`{path}`")), "{err}");
+    assert!(
+        !err.contains(".partial") && !err.contains(".tmp"),
+        "a temporary name in: {err}"
+    );
+}
+
 /// Errors about an output name the path as the user gave it, never a
 /// temporary or checkpoint file; nothing is left behind.
 #[test]
@@ -291,31 +299,10 @@ fn output_errors_name_the_users_path() {
         &d.0,
         &["run", "s.toml", "--out", "/proc/diffsweep-r.parquet"],
     );
-    let err = stderr(&o);
-    assert_ne!(o.status.code(), Some(0), "{err}");
-    assert!(err.contains("`/proc/diffsweep-r.parquet`"), "{err}");
-    assert!(
-        !err.contains(".partial") && !err.contains(".tmp"),
-        "a temporary name in: {err}"
-    );
+    assert_fails_naming(&o, "/proc/diffsweep-r.parquet");
     // The same for the traces.
-    let o = run_in(
-        &d.0,
-        &[
-            "run",
-            "s.toml",
-            "--out",
-            "r.parquet",
-            "--trace",
-            "0",
-            "--trace-out",
-            "/proc/diffsweep-t.parquet",
-        ],
-    );
-    let err = stderr(&o);
-    assert_ne!(o.status.code(), Some(0), "{err}");
-    assert!(err.contains("`/proc/diffsweep-t.parquet`"), "{err}");
-    assert!(!err.contains(".partial") && !err.contains(".tmp"), "{err}");
+    let args = traced_run("r.parquet", "/proc/diffsweep-t.parquet", false);
+    assert_fails_naming(&run_in(&d.0, &args), "/proc/diffsweep-t.parquet");
     assert_eq!(names(&d.0), ["s.toml"]);
 }
 

@@ -19,18 +19,14 @@ mod common;
 use common::{diffsweep_in, names, stderr, Dir, BIN};
 
 /// 1200 variants of a 0.2 s launch (about a second on two cores).
-const SWEEP: &str = r#"seed = 3
-samples = 600
-sampler = "lhs"
-[maneuver]
-kind = "launch"
-duration_s = 0.2
-[layouts]
-awd = { front = "open", center = "open", rear = "open", drive = "awd" }
-rwd = { front = "open", center = "open", rear = "open", drive = "rwd" }
-[vary]
-"vehicle.mass_kg" = { uniform = [1900.0, 2100.0] }
-"#;
+const SWEEP: &str = concat!(
+    "seed = 3\nsamples = 600\nsampler = \"lhs\"\n",
+    sweep_part!(launch "0.2"),
+    "[layouts]\n",
+    sweep_part!(awd),
+    sweep_part!(rwd),
+    sweep_part!(vary_mass),
+);
 
 const CKPT: &str = ".r.parquet.diffsweep-checkpoint";
 

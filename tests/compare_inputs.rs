@@ -6,19 +6,14 @@ use std::path::{Path, PathBuf};
 mod common;
 use common::{diffsweep, run_sweep_ok, stderr, Dir};
 
-const SWEEP: &str = r#"samples = 4
-seed = 3
-[maneuver]
-kind = "launch"
-duration_s = 0.05
-
-[layouts]
-open = "open"
-locked = { front = "open", center = "locked", rear = "open" }
-
-[vary]
-"vehicle.mass_kg" = { uniform = [1900.0, 2100.0] }
-"#;
+const SWEEP: &str = concat!(
+    "samples = 4\nseed = 3\n",
+    sweep_part!(launch "0.05"),
+    "\n",
+    sweep_part!(open_locked),
+    "\n",
+    sweep_part!(vary_mass),
+);
 
 /// `run` the sweep into `name` with extra options.
 fn run(d: &Dir, name: &str, extra: &[&str]) -> PathBuf {

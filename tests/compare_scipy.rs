@@ -10,6 +10,9 @@ use std::process::Command;
 use diffsweep::compare::stats::{self, PMethod};
 use serde_json::{json, Value};
 
+mod common;
+use common::python_or_skip;
+
 /// Deterministic test data: a SplitMix64 stream mapped to floats.
 struct Gen(u64);
 
@@ -53,27 +56,14 @@ fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or(f64::NAN)
 }
 
-fn python_with_scipy() -> Option<String> {
-    for exe in ["python3", "python"] {
-        let ok = Command::new(exe)
-            .args(["-c", "import scipy.stats, numpy"])
-            .output()
-            .map(|o| o.status.success())
-            .unwrap_or(false);
-        if ok {
-            return Some(exe.to_string());
-        }
-    }
-    None
-}
-
 #[test]
 fn statistics_match_scipy() {
-    let Some(python) = python_with_scipy() else {
-        if std::env::var_os("CI").is_some() {
-            panic!("CI is set but python3 with scipy and numpy is not available: .ci/run must `pip install scipy`");
-        }
-        eprintln!("\n*** SKIPPING compare_scipy: python3 with scipy/numpy not found (pip install scipy) ***\n");
+    let Some(python) = python_or_skip(
+        "compare_scipy",
+        "scipy.stats, numpy",
+        "scipy and numpy",
+        "scipy",
+    ) else {
         return;
     };
     let mut g = Gen(20_240_607);

@@ -7,6 +7,9 @@
 
 use diffsweep_reference::*;
 
+mod common;
+use common::{scale_of, simulate_ok, wheel_torques_and_speeds};
+
 const PLACES: [&str; 3] = ["front", "center", "rear"];
 
 fn layout_with(place: usize, kind: DiffKind, drive: Drive) -> Layout {
@@ -41,15 +44,7 @@ fn run(
     let mut cfg = Config::for_maneuver(kind);
     cfg.layout = layout;
     cfg.road = road;
-    let r = simulate::<f64>(
-        p,
-        &cfg,
-        &RunOptions {
-            trace_decimation: trace.then_some(1),
-        },
-    );
-    assert_eq!(r.status, Status::Ok, "{:?}", r.message);
-    r
+    simulate_ok(p, &cfg, trace.then_some(1))
 }
 
 fn split() -> RoadSpec {
@@ -73,10 +68,8 @@ fn check_laws(p: &Params, layout: &Layout, r: &VariantResult, label: &str) {
     let mut min_dissipation = 0.0f64;
     for i in 0..tr.rows() {
         let row = tr.row(i);
-        let td = |k: usize| row[Channel::DriveFl as usize + k];
-        let w = |k: usize| row[Channel::OmegaFl as usize + k];
-        let w_max = (0..4).map(|k| w(k).abs()).fold(1.0, f64::max);
-        let t_scale = (0..4).map(|k| td(k).abs()).fold(1.0, f64::max);
+        let (td, w) = wheel_torques_and_speeds(row);
+        let (w_max, t_scale) = (scale_of(&w), scale_of(&td));
         for k in 0..3 {
             if k == 1 && !center_present {
                 continue;
@@ -85,19 +78,19 @@ fn check_laws(p: &Params, layout: &Layout, r: &VariantResult, label: &str) {
             let hi = row[Channel::CapHiFront as usize + k];
             // Output torques (a, b), output speeds and the nominal split u of this differential.
             let (ta, tb, wa, wb, u) = match k {
-                0 => (td(0), td(1), w(0), w(1), d.front_torque_ratio),
-                2 => (td(2), td(3), w(2), w(3), d.rear_torque_ratio),
+                0 => (td[0], td[1], w[0], w[1], d.front_torque_ratio),
+                2 => (td[2], td[3], w[2], w[3], d.rear_torque_ratio),
                 _ => {
-                    let cf = (w(0) + d.front_torque_ratio * w(1)) / (1.0 + d.front_torque_ratio);
-                    let cr = (w(2) + d.rear_torque_ratio * w(3)) / (1.0 + d.rear_torque_ratio);
+                    let cf = (w[0] + d.front_torque_ratio * w[1]) / (1.0 + d.front_torque_ratio);
+                    let cr = (w[2] + d.rear_torque_ratio * w[3]) / (1.0 + d.rear_torque_ratio);
                     let u = match layout.drive {
                         Drive::Awd => d.center_torque_ratio,
                         Drive::FrontPrimary => 0.0,
                         _ => f64::INFINITY,
                     };
                     (
-                        (td(0) + td(1)) / d.final_drive_front,
-                        (td(2) + td(3)) / d.final_drive_rear,
+                        (td[0] + td[1]) / d.final_drive_front,
+                        (td[2] + td[3]) / d.final_drive_rear,
                         d.final_drive_front * cf,
                         d.final_drive_rear * cr,
                         u,
@@ -163,6 +156,12 @@ fn check_laws(p: &Params, layout: &Layout, r: &VariantResult, label: &str) {
     );
 }
 
+/// [`check_laws`] on a traced [`run`] of `kind` on `road`.
+fn check_laws_of_run(p: &Params, layout: Layout, road: RoadSpec, kind: ManeuverKind, label: &str) {
+    let r = run(p, layout, road, kind, true);
+    check_laws(p, &layout, &r, label);
+}
+
 #[test]
 fn the_laws_hold_at_every_step_of_every_run() {
     let base = preset("suv").unwrap();
@@ -180,31 +179,17 @@ fn the_laws_hold_at_every_step_of_every_run() {
             let mut p = base;
             p.maneuver.duration_s = 3.0;
             p.maneuver.slip_limit = 0.0; // open-loop pedal: the couplings work hardest
-            let r = run(&p, layout, split(), ManeuverKind::Launch, true);
-            check_laws(
-                &p,
-                &layout,
-                &r,
-                &format!("{kind} at {} (split-μ launch)", PLACES[place]),
-            );
+            let at = PLACES[place];
+            let label = format!("{kind} at {at} (split-μ launch)");
+            check_laws_of_run(&p, layout, split(), ManeuverKind::Launch, &label);
             let mut q = base;
             q.maneuver.duration_s = 4.0;
             q.maneuver.initial_speed_mps = 20.0;
-            let r = run(
-                &q,
-                layout,
-                RoadSpec::Uniform {
-                    surface: Surface::Dry,
-                },
-                ManeuverKind::Fishhook,
-                true,
-            );
-            check_laws(
-                &q,
-                &layout,
-                &r,
-                &format!("{kind} at {} (fishhook)", PLACES[place]),
-            );
+            let dry = RoadSpec::Uniform {
+                surface: Surface::Dry,
+            };
+            let label = format!("{kind} at {at} (fishhook)");
+            check_laws_of_run(&q, layout, dry, ManeuverKind::Fishhook, &label);
         }
     }
     // A degressive viscous law (n < 1) and the on-demand center couplings.
@@ -219,8 +204,8 @@ fn the_laws_hold_at_every_step_of_every_run() {
             DiffKind::Locked,
         ] {
             let layout = layout_with(1, kind, drive);
-            let r = run(&p, layout, split(), ManeuverKind::Launch, true);
-            check_laws(&p, &layout, &r, &format!("{kind} center, {drive}"));
+            let label = format!("{kind} center, {drive}");
+            check_laws_of_run(&p, layout, split(), ManeuverKind::Launch, &label);
         }
     }
 }

@@ -7,36 +7,17 @@ use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::{Dir, BIN};
+use common::{python_or_skip, run_sweep_ok, Dir};
 
-const SWEEP: &str = r#"name = "pyarrow check"
-seed = 5
-samples = 16
-sampler = "lhs"
-[maneuver]
-kind = "launch"
-duration_s = 0.2
-[layouts]
-awd = { front = "open", center = "open", rear = "open", drive = "awd" }
-rwd = { front = "open", center = "open", rear = "open", drive = "rwd" }
-[vary]
-"vehicle.mass_kg" = { uniform = [1900.0, 2100.0] }
-"tire.cornering_stiffness_n_per_rad" = { normal = { mean = 90000.0, sd = 5000.0 } }
-"#;
-
-fn python() -> Option<String> {
-    for py in ["python3", "python"] {
-        let ok = Command::new(py)
-            .args(["-c", "import pyarrow"])
-            .output()
-            .map(|o| o.status.success())
-            .unwrap_or(false);
-        if ok {
-            return Some(py.to_string());
-        }
-    }
-    None
-}
+const SWEEP: &str = concat!(
+    "name = \"pyarrow check\"\nseed = 5\nsamples = 16\nsampler = \"lhs\"\n",
+    sweep_part!(launch "0.2"),
+    "[layouts]\n",
+    sweep_part!(awd),
+    sweep_part!(rwd),
+    sweep_part!(vary_mass),
+    "\"tire.cornering_stiffness_n_per_rad\" = { normal = { mean = 90000.0, sd = 5000.0 } }\n",
+);
 
 fn json_list(items: &[&str]) -> String {
     let quoted: Vec<String> = items
@@ -48,29 +29,13 @@ fn json_list(items: &[&str]) -> String {
 
 #[test]
 fn pyarrow_reads_the_results() {
-    let Some(py) = python() else {
-        if std::env::var_os("CI").is_some() {
-            panic!(
-                "CI is set but python3 with pyarrow is missing: .ci/run must `pip install pyarrow`"
-            );
-        }
-        eprintln!("\n*** SKIPPED parquet_pyarrow: python3 with pyarrow not found (pip install pyarrow) ***\n");
+    let Some(py) = python_or_skip("parquet_pyarrow", "pyarrow", "pyarrow", "pyarrow") else {
         return;
     };
     let d = Dir::new("pyarrow");
     let sweep = d.file("s.toml", SWEEP);
     let out = d.0.join("r.parquet");
-    let o = Command::new(BIN)
-        .args([
-            "run",
-            sweep.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_sweep_ok(&sweep, &out, &["--quiet"]);
     let metrics: Vec<&str> = diffsweep::reference::METRICS
         .iter()
         .map(|m| m.name)

@@ -6,6 +6,7 @@ use std::collections::HashMap;
 use std::fs::File;
 use std::path::Path;
 use std::process::Command;
+use std::time::Duration;
 
 use arrow_array::{Array, Float64Array, RecordBatch, StringArray, UInt64Array};
 use arrow_schema::DataType;
@@ -13,7 +14,7 @@ use diffsweep::reference::{CHANNELS, METRICS};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 mod common;
-use common::{diffsweep_ok, Dir, BIN};
+use common::{run_sweep_ok, wait_with_peak_kb, Dir, BIN};
 
 const SWEEP: &str = r#"name = "parquet test"
 seed = 99
@@ -62,51 +63,31 @@ fn read(path: &Path) -> Read {
     }
 }
 
-fn u64s(r: &Read, name: &str) -> Vec<u64> {
+/// Column `name` of every batch of `r`, as an `A`, mapped by `values`.
+fn column<A: Array + 'static, T>(r: &Read, name: &str, values: impl Fn(&A) -> Vec<T>) -> Vec<T> {
     r.batches
         .iter()
         .flat_map(|b| {
-            let c = b
-                .column_by_name(name)
-                .unwrap()
-                .as_any()
-                .downcast_ref::<UInt64Array>()
-                .unwrap();
-            c.values().to_vec()
+            let c = b.column_by_name(name).unwrap().as_any().downcast_ref::<A>();
+            values(c.unwrap())
         })
         .collect()
+}
+
+fn u64s(r: &Read, name: &str) -> Vec<u64> {
+    column(r, name, |c: &UInt64Array| c.values().to_vec())
 }
 
 fn f64_bits(r: &Read, name: &str) -> Vec<u64> {
-    r.batches
-        .iter()
-        .flat_map(|b| {
-            let c = b
-                .column_by_name(name)
-                .unwrap()
-                .as_any()
-                .downcast_ref::<Float64Array>()
-                .unwrap();
-            c.values().iter().map(|x| x.to_bits()).collect::<Vec<_>>()
-        })
-        .collect()
+    column(r, name, |c: &Float64Array| {
+        c.values().iter().map(|x| x.to_bits()).collect()
+    })
 }
 
 fn strings(r: &Read, name: &str) -> Vec<String> {
-    r.batches
-        .iter()
-        .flat_map(|b| {
-            let c = b
-                .column_by_name(name)
-                .unwrap()
-                .as_any()
-                .downcast_ref::<StringArray>()
-                .unwrap();
-            (0..c.len())
-                .map(|i| c.value(i).to_string())
-                .collect::<Vec<_>>()
-        })
-        .collect()
+    column(r, name, |c: &StringArray| {
+        (0..c.len()).map(|i| c.value(i).to_string()).collect()
+    })
 }
 
 fn all_columns(r: &Read) -> Vec<(String, Vec<u64>)> {
@@ -135,16 +116,9 @@ fn all_columns(r: &Read) -> Vec<(String, Vec<u64>)> {
 #[test]
 fn schema_metadata_and_values_match_the_plan() {
     let d = Dir::new("schema");
-    let sweep = d.0.join("s.toml");
-    std::fs::write(&sweep, SWEEP).unwrap();
+    let sweep = d.file("s.toml", SWEEP);
     let out = d.0.join("r.parquet");
-    diffsweep_ok(&[
-        "run",
-        sweep.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    run_sweep_ok(&sweep, &out, &["--quiet"]);
     let r = read(&out);
     let schema = r.batches[0].schema();
     let mut expect: Vec<(String, DataType)> = vec![
@@ -223,28 +197,11 @@ fn schema_metadata_and_values_match_the_plan() {
 #[test]
 fn thread_count_does_not_change_a_byte() {
     let d = Dir::new("threads");
-    let sweep = d.0.join("s.toml");
-    std::fs::write(&sweep, SWEEP).unwrap();
+    let sweep = d.file("s.toml", SWEEP);
     let a = d.0.join("a.parquet");
     let b = d.0.join("b.parquet");
-    diffsweep_ok(&[
-        "run",
-        sweep.to_str().unwrap(),
-        "--out",
-        a.to_str().unwrap(),
-        "--threads",
-        "1",
-        "--quiet",
-    ]);
-    diffsweep_ok(&[
-        "run",
-        sweep.to_str().unwrap(),
-        "--out",
-        b.to_str().unwrap(),
-        "--threads",
-        "2",
-        "--quiet",
-    ]);
+    run_sweep_ok(&sweep, &a, &["--threads", "1", "--quiet"]);
+    run_sweep_ok(&sweep, &b, &["--threads", "2", "--quiet"]);
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
 }
 
@@ -252,41 +209,14 @@ fn thread_count_does_not_change_a_byte() {
 #[test]
 fn shards_concatenate_to_the_whole_run() {
     let d = Dir::new("shards");
-    let sweep = d.0.join("s.toml");
-    std::fs::write(&sweep, SWEEP).unwrap();
+    let sweep = d.file("s.toml", SWEEP);
     let whole = d.0.join("whole.parquet");
     let s0 = d.0.join("s0.parquet");
     let s1 = d.0.join("s1.parquet");
-    let sw = sweep.to_str().unwrap();
-    diffsweep_ok(&[
-        "run",
-        sw,
-        "--out",
-        whole.to_str().unwrap(),
-        "--quiet",
-        "--ids",
-        "0..60",
-    ]);
-    diffsweep_ok(&[
-        "run",
-        sw,
-        "--out",
-        s0.to_str().unwrap(),
-        "--quiet",
-        "--ids",
-        "0..30",
-        "--threads",
-        "1",
-    ]);
-    diffsweep_ok(&[
-        "run",
-        sw,
-        "--out",
-        s1.to_str().unwrap(),
-        "--quiet",
-        "--ids",
-        "30..60",
-    ]);
+    run_sweep_ok(&sweep, &whole, &["--quiet", "--ids", "0..60"]);
+    let shard0 = ["--quiet", "--ids", "0..30", "--threads", "1"];
+    run_sweep_ok(&sweep, &s0, &shard0);
+    run_sweep_ok(&sweep, &s1, &["--quiet", "--ids", "30..60"]);
     let (w, a, b) = (read(&whole), read(&s0), read(&s1));
     assert_eq!(a.kv["diffsweep.id_range"], "0..30");
     for ((name, wv), ((_, av), (_, bv))) in all_columns(&w)
@@ -303,26 +233,17 @@ fn shards_concatenate_to_the_whole_run() {
 #[test]
 fn traces_are_long_form_and_do_not_change_results() {
     let d = Dir::new("traces");
-    let sweep = d.0.join("s.toml");
-    std::fs::write(&sweep, SWEEP).unwrap();
+    let sweep = d.file("s.toml", SWEEP);
     let out = d.0.join("r.parquet");
     let plain = d.0.join("plain.parquet");
     let tr = d.0.join("t.parquet");
-    let sw = sweep.to_str().unwrap();
-    diffsweep_ok(&[
-        "run",
-        sw,
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--trace",
-        "3,41-42",
-        "--trace-out",
-        tr.to_str().unwrap(),
-        "--trace-every",
-        "20",
-    ]);
-    diffsweep_ok(&["run", sw, "--out", plain.to_str().unwrap(), "--quiet"]);
+    let trace = ["--trace", "3,41-42", "--trace-out", tr.to_str().unwrap()];
+    run_sweep_ok(
+        &sweep,
+        &out,
+        &[&["--quiet"], &trace[..], &["--trace-every", "20"]].concat(),
+    );
+    run_sweep_ok(&sweep, &plain, &["--quiet"]);
     let t = read(&tr);
     let schema = t.batches[0].schema();
     let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
@@ -354,9 +275,8 @@ fn traces_are_long_form_and_do_not_change_results() {
 #[test]
 fn a_million_variants_stream_in_flat_memory() {
     let d = Dir::new("million");
-    let sweep = d.0.join("s.toml");
-    std::fs::write(
-        &sweep,
+    let sweep = d.file(
+        "s.toml",
         r#"seed = 1
 samples = 1000000
 sampler = "sobol"
@@ -366,36 +286,15 @@ duration_s = 0.001
 [vary]
 "vehicle.mass_kg" = { uniform = [1800.0, 2200.0] }
 "#,
-    )
-    .unwrap();
+    );
     let out = d.0.join("r.parquet");
-    let mut child = Command::new(BIN)
-        .args([
-            "run",
-            sweep.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
+    let child = Command::new(BIN)
+        .args(["run", sweep.to_str().unwrap(), "--out"])
+        .args([out.to_str().unwrap(), "--quiet"])
         .spawn()
         .unwrap();
-    let status_file = format!("/proc/{}/status", child.id());
-    let mut peak_kb = 0u64;
-    let status = loop {
-        if let Some(st) = child.try_wait().unwrap() {
-            break st;
-        }
-        if let Ok(s) = std::fs::read_to_string(&status_file) {
-            for l in s.lines() {
-                if let Some(v) = l.strip_prefix("VmHWM:") {
-                    let kb: u64 = v.trim().trim_end_matches("kB").trim().parse().unwrap_or(0);
-                    peak_kb = peak_kb.max(kb);
-                }
-            }
-        }
-        std::thread::sleep(std::time::Duration::from_millis(25));
-    };
-    assert!(status.success());
+    let (o, peak_kb) = wait_with_peak_kb(child, Duration::from_millis(25));
+    assert!(o.status.success());
     let b = ParquetRecordBatchReaderBuilder::try_new(File::open(&out).unwrap()).unwrap();
     let md = b.metadata();
     assert_eq!(md.file_metadata().num_rows(), 1_000_000);

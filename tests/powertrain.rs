@@ -5,28 +5,18 @@
 //! expected trends of a battery-capacity sweep.
 
 use diffsweep::reference::{
-    builtin_cycle, preset, simulate, Channel, Config, Metric, Model, Params, Powertrain,
-    RunOptions, Status, VariantResult,
+    builtin_cycle, preset, Channel, Config, Metric, Model, Params, Powertrain,
 };
 use diffsweep::reference::{ManeuverKind, G_MPS2};
+
+mod common;
+use common::simulate_ok;
 
 fn cycle_config(cycle: &str, powertrain: Powertrain) -> Config {
     let mut cfg = Config::for_maneuver(ManeuverKind::DriveCycle);
     cfg.cycle = Some(builtin_cycle(cycle).expect("shipped cycle"));
     cfg.powertrain = powertrain;
     cfg
-}
-
-fn run(p: &Params, cfg: &Config, trace: Option<u32>) -> VariantResult {
-    let r = simulate::<f64>(
-        p,
-        cfg,
-        &RunOptions {
-            trace_decimation: trace,
-        },
-    );
-    assert_eq!(r.status, Status::Ok, "{:?}", r.message);
-    r
 }
 
 fn total_mass(p: &Params, cfg: &Config) -> f64 {
@@ -43,7 +33,7 @@ fn total_mass(p: &Params, cfg: &Config) -> f64 {
 fn energy_balance_closes_over_udds() {
     let p = preset("suv").unwrap();
     let cfg = cycle_config("udds", Powertrain::Electric);
-    let r = run(&p, &cfg, None);
+    let r = simulate_ok(&p, &cfg, None);
     let kwh = |m: Metric| r.get(m);
     let duration_s = builtin_cycle("udds").unwrap().duration_s();
     let aux_kwh = p.battery.aux_power_w * duration_s / 3.6e6;
@@ -104,7 +94,7 @@ fn driver_tracks_the_cycles() {
         ("seed002_engine", &seed, Powertrain::Combustion),
     ] {
         for cycle in ["udds", "hwfet", "us06"] {
-            let r = run(p, &cycle_config(cycle, pt), None);
+            let r = simulate_ok(p, &cycle_config(cycle, pt), None);
             let rms = r.get(Metric::RmsSpeedError);
             let km = r.get(Metric::Distance) / 1000.0;
             let expect_km = builtin_cycle(cycle).unwrap().distance_m() / 1000.0;
@@ -131,10 +121,10 @@ fn driver_tracks_the_cycles() {
 fn udds_consumption_is_plausible_and_regeneration_recovers_energy() {
     let p = preset("suv").unwrap();
     let cfg = cycle_config("udds", Powertrain::Electric);
-    let with = run(&p, &cfg, None);
+    let with = simulate_ok(&p, &cfg, None);
     let mut q = p;
     q.brake.regen_fade_speed_mps = 50.0;
-    let without = run(&q, &cfg, None);
+    let without = simulate_ok(&q, &cfg, None);
     let c_with = with.get(Metric::ElectricConsumption);
     let c_without = without.get(Metric::ElectricConsumption);
     let regen = with.get(Metric::RegenEnergy);
@@ -162,7 +152,7 @@ fn series_hybrid_thermostat_keeps_soc_in_band() {
     p.battery.initial_soc = 0.7;
     p.maneuver.cycle_repeats = 3.0;
     let cfg = cycle_config("udds", Powertrain::SeriesHybrid);
-    let r = run(&p, &cfg, Some(10));
+    let r = simulate_ok(&p, &cfg, Some(10));
     let tr = r.trace.as_ref().unwrap();
     let soc = tr.column(Channel::Soc);
     let on = tr.column(Channel::EngineOn);
@@ -213,9 +203,9 @@ fn battery_capacity_sweep_shows_the_expected_trends() {
         let mut p = preset("suv").unwrap();
         p.battery.capacity_ah = cap;
         p.battery.initial_soc = 0.7;
-        let e = run(&p, &electric, None);
+        let e = simulate_ok(&p, &electric, None);
         p.maneuver.cycle_repeats = 3.0;
-        let h = run(&p, &hybrid, None);
+        let h = simulate_ok(&p, &hybrid, None);
         let mass = total_mass(&p, &hybrid);
         let row = (
             cap,
@@ -255,7 +245,7 @@ fn seed002_engine_launch_shifts_and_accelerates() {
     p.maneuver.target_speed_mps = 100.0 / 3.6;
     let mut cfg = Config::for_maneuver(ManeuverKind::Launch);
     cfg.powertrain = Powertrain::Combustion;
-    let r = run(&p, &cfg, Some(10));
+    let r = simulate_ok(&p, &cfg, Some(10));
     let t100 = r.get(Metric::TimeToSpeed);
     let tr = r.trace.as_ref().unwrap();
     let gears = tr.column(Channel::Gear);
@@ -293,7 +283,7 @@ fn seed002_engine_split_launch_ranks_torsen_over_open() {
             left: Surface::Ice,
             right: Surface::Dry,
         };
-        let r = run(&p, &cfg, None);
+        let r = simulate_ok(&p, &cfg, None);
         println!(
             "{name}: final speed {:.2} m/s, peak traction {:.0} N, fuel {:.3} kg",
             r.get(Metric::FinalSpeed),

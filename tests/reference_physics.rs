@@ -4,20 +4,11 @@
 
 use diffsweep_reference::*;
 
+mod common;
+use common::{scale_of, simulate_ok, wheel_torques_and_speeds};
+
 fn suv() -> Params {
     preset("suv").unwrap()
-}
-
-fn run(p: &Params, cfg: &Config, decimation: Option<u32>) -> VariantResult {
-    let r = simulate::<f64>(
-        p,
-        cfg,
-        &RunOptions {
-            trace_decimation: decimation,
-        },
-    );
-    assert_eq!(r.status, Status::Ok, "{:?}", r.message);
-    r
 }
 
 /// Static loaded (free-rolling) radius of each wheel, UAB (13).
@@ -37,7 +28,7 @@ fn coast_down_matches_closed_form() {
     p.maneuver.initial_speed_mps = 30.0;
     p.maneuver.duration_s = 60.0;
     let cfg = Config::for_maneuver(ManeuverKind::CoastDown);
-    let r = run(&p, &cfg, Some(100));
+    let r = simulate_ok(&p, &cfg, Some(100));
     let tr = r.trace.as_ref().unwrap();
 
     // m_eff v̇ = −(f m g + ½ρc_xA v²), m_eff including wheel and motor spin inertia.
@@ -97,7 +88,7 @@ fn steady_turn_matches_linear_single_track() {
         p.maneuver.radius_m = radius;
         p.maneuver.duration_s = 25.0;
         let cfg = Config::for_maneuver(ManeuverKind::SteadyTurn);
-        let r = run(&p, &cfg, None);
+        let r = simulate_ok(&p, &cfg, None);
         let ay = speed * speed / radius;
         assert!(ay <= 2.0 + 1e-9);
         let delta_lin = l / radius + k_us * ay;
@@ -138,7 +129,7 @@ fn launch_never_exceeds_friction() {
             let mut cfg = Config::for_maneuver(ManeuverKind::Launch);
             cfg.road = RoadSpec::Uniform { surface };
             cfg.layout.drive = drive;
-            let r = run(&p, &cfg, Some(1));
+            let r = simulate_ok(&p, &cfg, Some(1));
             let mu = surface.magic_formula().d * scale;
             let tr = r.trace.as_ref().unwrap();
             let peak = tr.column(Channel::Ax).into_iter().fold(f64::MIN, f64::max);
@@ -156,7 +147,7 @@ fn launch_never_exceeds_friction() {
 fn launch_on_dry_is_traction_limited_then_power_limited() {
     let p = suv();
     let cfg = Config::for_maneuver(ManeuverKind::Launch);
-    let r = run(&p, &cfg, Some(1));
+    let r = simulate_ok(&p, &cfg, Some(1));
     let tr = r.trace.as_ref().unwrap();
     let base_speed = p.motor.peak_power_w / p.motor.peak_torque_nm;
     // Early: the motor is at its torque limit and some axle is at its grip limit.
@@ -242,7 +233,7 @@ fn launch_is_well_behaved_and_converges_in_dt() {
         for dt in [1e-3, 5e-4] {
             let mut p = suv();
             p.sim.dt_s = dt;
-            let r = run(&p, &cfg, Some(1));
+            let r = simulate_ok(&p, &cfg, Some(1));
             let tr = r.trace.as_ref().unwrap();
             for row in 0..tr.rows() {
                 // The SOC channel is NaN by design without a battery.
@@ -285,22 +276,20 @@ fn launch_is_well_behaved_and_converges_in_dt() {
 /// Check T_right = u·T_left on each axle, T_rear = u_c (u_r/u_f) T_front across
 /// the center, the carrier kinematics and the power balance, at every step.
 fn check_open_diff_laws(p: &Params, cfg: &Config, label: &str) {
-    let r = run(p, cfg, Some(1));
+    let r = simulate_ok(p, cfg, Some(1));
     let tr = r.trace.as_ref().unwrap();
     let d = &p.driveline;
     let mut worst_ratio = 0.0f64;
     let mut worst_kin = 0.0f64;
     for i in 0..tr.rows() {
-        let row = tr.row(i);
-        let td = |k: usize| row[Channel::DriveFl as usize + k];
-        let w = |k: usize| row[Channel::OmegaFl as usize + k];
-        let scale = (0..4).map(|k| td(k).abs()).fold(1.0, f64::max);
+        let (td, w) = wheel_torques_and_speeds(tr.row(i));
+        let scale = scale_of(&td);
         // Axle differentials: T_R = u T_L.
-        let e_front = (td(1) - d.front_torque_ratio * td(0)).abs() / scale;
-        let e_rear = (td(3) - d.rear_torque_ratio * td(2)).abs() / scale;
+        let e_front = (td[1] - d.front_torque_ratio * td[0]).abs() / scale;
+        let e_rear = (td[3] - d.rear_torque_ratio * td[2]).abs() / scale;
         // Center: the axle input torques (T_L + T_R) / u_final split T_rear/T_front = u_c.
-        let t_front_in = (td(0) + td(1)) / d.final_drive_front;
-        let t_rear_in = (td(2) + td(3)) / d.final_drive_rear;
+        let t_front_in = (td[0] + td[1]) / d.final_drive_front;
+        let t_rear_in = (td[2] + td[3]) / d.final_drive_rear;
         let e_center = match cfg.layout.drive {
             Drive::Awd => (t_rear_in - d.center_torque_ratio * t_front_in).abs() / scale,
             Drive::Fwd | Drive::FrontPrimary => t_rear_in.abs() / scale,
@@ -308,8 +297,8 @@ fn check_open_diff_laws(p: &Params, cfg: &Config, label: &str) {
         };
         worst_ratio = worst_ratio.max(e_front).max(e_rear).max(e_center);
         // Carrier kinematics (UAB (35)–(36), (45)).
-        let wcf = (w(0) + d.front_torque_ratio * w(1)) / (1.0 + d.front_torque_ratio);
-        let wcr = (w(2) + d.rear_torque_ratio * w(3)) / (1.0 + d.rear_torque_ratio);
+        let wcf = (w[0] + d.front_torque_ratio * w[1]) / (1.0 + d.front_torque_ratio);
+        let wcr = (w[2] + d.rear_torque_ratio * w[3]) / (1.0 + d.rear_torque_ratio);
         let wm_kin = match cfg.layout.drive {
             Drive::Awd => {
                 d.reduction_ratio
@@ -371,8 +360,8 @@ fn fishhook_on_dry_exceeds_half_grip_and_is_deterministic() {
     let mut p = suv();
     p.maneuver.initial_speed_mps = 80.0 / 3.6;
     let cfg = Config::for_maneuver(ManeuverKind::Fishhook);
-    let a = run(&p, &cfg, Some(10));
-    let b = run(&p, &cfg, Some(10));
+    let a = simulate_ok(&p, &cfg, Some(10));
+    let b = simulate_ok(&p, &cfg, Some(10));
     let k = a.get(Metric::PeakGripUtilization);
     println!(
         "fishhook 80 km/h dry: peak K {k:.3} (> 0.5), {:.2} s above 0.5, peak sideslip {:.2}°, peak a_y {:.2} m/s²",

@@ -6,25 +6,23 @@
 
 use std::path::Path;
 use std::process::Command;
+use std::time::Duration;
 
 mod common;
-use common::{Dir, BIN};
+use common::{stderr, wait_with_peak_kb, Dir, BIN};
 
 /// 400 variants of a 2 s launch, each traced at every step: 2000 rows of
 /// about 0.6 kB, 1.2 MB per traced variant (470 MB for all 400 if a run
 /// held them at once).
-const SWEEP: &str = r#"seed = 1
-samples = 400
-[maneuver]
-kind = "launch"
-duration_s = 2.0
-[vary]
-"vehicle.mass_kg" = { uniform = [1900.0, 2100.0] }
-"#;
+const SWEEP: &str = concat!(
+    "seed = 1\nsamples = 400\n",
+    sweep_part!(launch "2.0"),
+    sweep_part!(vary_mass),
+);
 
 /// Peak resident memory (kB) of a run tracing `ids`, and its trace rows.
 fn peak_kb(dir: &Path, ids: &str) -> (u64, u64) {
-    let mut child = Command::new(BIN)
+    let child = Command::new(BIN)
         .current_dir(dir)
         .args([
             "run",
@@ -46,24 +44,8 @@ fn peak_kb(dir: &Path, ids: &str) -> (u64, u64) {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let status_file = format!("/proc/{}/status", child.id());
-    let mut peak = 0u64;
-    loop {
-        if let Ok(s) = std::fs::read_to_string(&status_file) {
-            for l in s.lines() {
-                if let Some(v) = l.strip_prefix("VmHWM:") {
-                    let kb: u64 = v.trim().trim_end_matches("kB").trim().parse().unwrap_or(0);
-                    peak = peak.max(kb);
-                }
-            }
-        }
-        if child.try_wait().unwrap().is_some() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
-    let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
+    let (o, peak) = wait_with_peak_kb(child, Duration::from_millis(10));
+    let err = stderr(&o);
     assert!(o.status.success(), "{err}");
     let rows = err
         .lines()

@@ -4,7 +4,8 @@
 use std::ffi::OsStr;
 use std::fmt::Debug;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output};
+use std::time::Duration;
 
 /// The `diffsweep` binary under test.
 pub const BIN: &str = env!("CARGO_BIN_EXE_diffsweep");
@@ -89,4 +90,111 @@ pub fn names(dir: &Path) -> Vec<String> {
         .collect();
     v.sort();
     v
+}
+
+/// The first of `python3` and `python` that can `import MODULES`, or `None`.
+pub fn python_with(modules: &str) -> Option<String> {
+    ["python3", "python"]
+        .into_iter()
+        .find(|exe| {
+            Command::new(exe)
+                .args(["-c", &format!("import {modules}")])
+                .output()
+                .map(|o| o.status.success())
+                .unwrap_or(false)
+        })
+        .map(str::to_string)
+}
+
+/// [`python_with`] for the test `test`; without such a Python the test
+/// fails when `CI` is set and is skipped loudly (`None`) otherwise. `what`
+/// names the modules for people, `pip` the packages to install.
+pub fn python_or_skip(test: &str, modules: &str, what: &str, pip: &str) -> Option<String> {
+    let py = python_with(modules);
+    if py.is_none() {
+        if std::env::var_os("CI").is_some() {
+            panic!(
+                "CI is set but python3 with {what} is missing: .ci/run must `pip install {pip}`"
+            );
+        }
+        eprintln!("\n*** SKIPPED {test}: python3 with {what} not found (pip install {pip}) ***\n");
+    }
+    py
+}
+
+/// Wait for `child`, sampling its peak resident memory (VmHWM, kB) from
+/// /proc every `poll` until it exits: its output and that peak (0 where
+/// /proc cannot be read).
+pub fn wait_with_peak_kb(mut child: Child, poll: Duration) -> (Output, u64) {
+    let status_file = format!("/proc/{}/status", child.id());
+    let mut peak = 0u64;
+    loop {
+        if let Ok(s) = std::fs::read_to_string(&status_file) {
+            let hwm = s.lines().find_map(|l| l.strip_prefix("VmHWM:"));
+            if let Some(v) = hwm {
+                let kb: u64 = v.trim().trim_end_matches("kB").trim().parse().unwrap_or(0);
+                peak = peak.max(kb);
+            }
+        }
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(poll);
+    }
+    (child.wait_with_output().unwrap(), peak)
+}
+
+/// Pieces of the tests' sweep files, as string literals for `concat!`, so
+/// that each piece is written once: `sweep_part!(launch "0.05")` is a
+/// `[maneuver]` launch of that duration (s); `awd`, `rwd` and `fwd` are
+/// `[layouts]` lines, open differentials driving those wheels; `open_locked`
+/// is a `[layouts]` table of an open and a locked-centre layout; `vary_mass`
+/// is a `[vary]` table of the vehicle mass, uniform in [1900, 2100] kg.
+#[macro_export]
+macro_rules! sweep_part {
+    (launch $duration_s:literal) => {
+        concat!("[maneuver]\nkind = \"launch\"\nduration_s = ", $duration_s, "\n")
+    };
+    (awd) => {
+        "awd = { front = \"open\", center = \"open\", rear = \"open\", drive = \"awd\" }\n"
+    };
+    (rwd) => {
+        "rwd = { front = \"open\", center = \"open\", rear = \"open\", drive = \"rwd\" }\n"
+    };
+    (fwd) => {
+        "fwd = { front = \"open\", center = \"open\", rear = \"open\", drive = \"fwd\" }\n"
+    };
+    (open_locked) => {
+        "[layouts]\nopen = \"open\"\nlocked = { front = \"open\", center = \"locked\", rear = \"open\" }\n"
+    };
+    (vary_mass) => {
+        "[vary]\n\"vehicle.mass_kg\" = { uniform = [1900.0, 2100.0] }\n"
+    };
+}
+
+/// The reference model on `p` and `cfg` in f64, asserting that it ends
+/// `Ok` (the panic shows its message); `trace_decimation` as in
+/// [`RunOptions`](diffsweep::reference::RunOptions).
+pub fn simulate_ok(
+    p: &diffsweep::reference::Params,
+    cfg: &diffsweep::reference::Config,
+    trace_decimation: Option<u32>,
+) -> diffsweep::reference::VariantResult {
+    use diffsweep::reference::{simulate, RunOptions, Status};
+    let r = simulate::<f64>(p, cfg, &RunOptions { trace_decimation });
+    assert_eq!(r.status, Status::Ok, "{:?}", r.message);
+    r
+}
+
+/// A trace row's delivered drive torques (N·m) and spin speeds (rad/s) of
+/// the four wheels, FL, FR, RL, RR.
+pub fn wheel_torques_and_speeds(row: &[f64]) -> ([f64; 4], [f64; 4]) {
+    use diffsweep::reference::Channel;
+    let at = |first: Channel| std::array::from_fn(|k| row[first as usize + k]);
+    (at(Channel::DriveFl), at(Channel::OmegaFl))
+}
+
+/// The largest magnitude in `v`, and at least 1 (a scale for residuals).
+pub fn scale_of(v: &[f64; 4]) -> f64 {
+    v.iter().map(|x| x.abs()).fold(1.0, f64::max)
 }

@@ -36,6 +36,17 @@ def cliffs_delta(x, y):
     return (gt - lt) / (len(x) * len(y))
 
 
+def t_test(r, confidence):
+    """A scipy t-test result: statistic, degrees of freedom, p-value and CI."""
+    ci = r.confidence_interval(confidence_level=confidence)
+    return {
+        "t": float(r.statistic),
+        "df": float(r.df),
+        "p_value": float(r.pvalue),
+        "ci": [float(ci.low), float(ci.high)],
+    }
+
+
 def nan_to_none(v):
     """JSON has no NaN: write null (the Rust side reads null as NaN)."""
     if isinstance(v, float) and v != v:
@@ -79,31 +90,14 @@ def main():
         )
         out["mann_whitney"].append({"u1": float(r.statistic), "p_value": float(r.pvalue)})
 
-    out["welch"] = []
-    for c in cases["welch"]:
-        r = stats.ttest_ind(c["x"], c["y"], equal_var=False)
-        ci = r.confidence_interval(confidence_level=c["confidence"])
-        out["welch"].append(
-            {
-                "t": float(r.statistic),
-                "df": float(r.df),
-                "p_value": float(r.pvalue),
-                "ci": [float(ci.low), float(ci.high)],
-            }
-        )
-
-    out["one_sample_t"] = []
-    for c in cases["one_sample_t"]:
-        r = stats.ttest_1samp(c["d"], 0.0)
-        ci = r.confidence_interval(confidence_level=c["confidence"])
-        out["one_sample_t"].append(
-            {
-                "t": float(r.statistic),
-                "df": float(r.df),
-                "p_value": float(r.pvalue),
-                "ci": [float(ci.low), float(ci.high)],
-            }
-        )
+    out["welch"] = [
+        t_test(stats.ttest_ind(c["x"], c["y"], equal_var=False), c["confidence"])
+        for c in cases["welch"]
+    ]
+    out["one_sample_t"] = [
+        t_test(stats.ttest_1samp(c["d"], 0.0), c["confidence"])
+        for c in cases["one_sample_t"]
+    ]
 
     out["wilson"] = []
     for c in cases["wilson"]:
