@@ -26,29 +26,20 @@
 mod args;
 #[path = "common/flops.rs"]
 mod flops;
+#[path = "common/variants.rs"]
+mod variants;
 
 use args::arg;
+use variants::variants_with;
 
 use std::time::Instant;
 
 use diffsweep::gpu::{layout, GpuBackend, GpuOptions};
 use diffsweep::reference::*;
 
+/// `n` launches of `duration_s` on the default layout.
 fn variants(n: usize, duration_s: f64) -> Vec<Variant> {
-    let base = preset("suv").expect("suv preset");
-    (0..n)
-        .map(|i| {
-            let mut p = base;
-            p.vehicle.mass_kg = 1900.0 + (i % 97) as f64 * 3.0;
-            p.tire.cornering_stiffness_n_per_rad = 80000.0 + (i % 89) as f64 * 200.0;
-            p.maneuver.duration_s = duration_s;
-            Variant {
-                params: p,
-                config: Config::for_maneuver(ManeuverKind::Launch),
-                options: RunOptions::default(),
-            }
-        })
-        .collect()
+    variants_with(ManeuverKind::Launch, n, duration_s, Layout::default())
 }
 
 /// FP32 peak (non-tensor, TFLOP/s, an FMA counted as 2) of cards by name,

@@ -10,36 +10,17 @@
 //! A custom harness: criterion's ≥10 samples per point would need minutes per
 //! point at these sizes on 2 cores.
 
+#[path = "common/variants.rs"]
+mod variants;
+
+use variants::variants_with;
+
 use std::time::Instant;
 
 use diffsweep_reference::*;
 
 fn variants(kind: ManeuverKind, n: usize, duration_s: f64) -> Vec<Variant> {
     variants_with(kind, n, duration_s, Layout::default())
-}
-
-fn variants_with(kind: ManeuverKind, n: usize, duration_s: f64, layout: Layout) -> Vec<Variant> {
-    let base = preset("suv").unwrap();
-    (0..n)
-        .map(|i| {
-            let mut p = base;
-            // Spread the parameters a little so the work is not identical.
-            p.vehicle.mass_kg = 1900.0 + (i % 97) as f64 * 3.0;
-            p.tire.cornering_stiffness_n_per_rad = 80000.0 + (i % 89) as f64 * 200.0;
-            p.maneuver.duration_s = duration_s;
-            if kind != ManeuverKind::Launch {
-                p.maneuver.initial_speed_mps = 80.0 / 3.6;
-                p.maneuver.steer_start_s = 0.2;
-            }
-            let mut config = Config::for_maneuver(kind);
-            config.layout = layout;
-            Variant {
-                params: p,
-                config,
-                options: RunOptions::default(),
-            }
-        })
-        .collect()
 }
 
 /// Rate of one layout on one thread (median of three), variant-steps/s.

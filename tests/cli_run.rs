@@ -8,7 +8,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{Dir, BIN};
+use common::{names, run_sweep_ok, Dir, BIN};
 
 fn small(samples: u64, duration_s: f64) -> String {
     format!(
@@ -50,9 +50,7 @@ fn run_writes_results_and_a_summary() {
     let d = Dir::new("summary");
     let sweep = d.file("s.toml", &small(6, 0.2));
     let out = d.0.join("r.parquet");
-    let o = run(&["run", s(&sweep), "--out", s(&out), "--backend", "cpu"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
+    let err = run_sweep_ok(&sweep, &out, &["--backend", "cpu"]);
     assert!(out.exists());
     assert!(
         err.contains("12 variants (12 ok, 0 diverged, 0 invalid, 0 implausible)"),
@@ -60,10 +58,7 @@ fn run_writes_results_and_a_summary() {
     );
     assert!(err.contains("variant-steps/s"), "{err}");
     // No temporary file is left beside the result.
-    let names: Vec<_> = std::fs::read_dir(&d.0)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let names = names(&d.0);
     assert_eq!(names.len(), 2, "{names:?}");
     // --quiet prints nothing on success.
     let o = run(&["run", s(&sweep), "--out", s(&out), "--force", "--quiet"]);
@@ -159,10 +154,7 @@ fn a_run_killed_midway_leaves_no_file_at_the_output_path() {
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(!out.exists(), "a killed run left a file at the output path");
-    let names: Vec<_> = std::fs::read_dir(&d.0)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
+    let names = names(&d.0);
     assert_eq!(
         names.len(),
         2,
@@ -222,9 +214,7 @@ fn gpu_backend_runs_on_the_software_adapter_and_devices_lists_it() {
     let d = Dir::new("gpu_run");
     let sweep = d.file("s.toml", &small(3, 0.2));
     let out = d.0.join("r.parquet");
-    let o = run(&["run", s(&sweep), "--out", s(&out), "--backend", "gpu"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
+    let err = run_sweep_ok(&sweep, &out, &["--backend", "gpu"]);
     assert!(err.contains("backend gpu:"), "{err}");
     assert!(out.exists());
 }

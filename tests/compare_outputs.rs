@@ -156,6 +156,11 @@ fn simulated_trace(dir: &TempDir, ids: &[(u64, Drive)]) -> PathBuf {
     path
 }
 
+/// `compare INPUT OPTIONS --quiet`, which must succeed.
+fn compare_quietly(input: &Path, options: &[&str]) {
+    compare::run(&args(&[&[s(input)], options, &["--quiet"]].concat())).unwrap();
+}
+
 #[test]
 fn full_run_writes_tables_json_report_and_plots() {
     let dir = TempDir::new("compare-outputs");
@@ -184,17 +189,9 @@ fn full_run_writes_tables_json_report_and_plots() {
     let json = dir.path("out/compare.json");
     let report = dir.path("out/report.md");
     std::fs::create_dir_all(dir.path("out")).unwrap();
-    let a = args(&[
-        s(&dir.path("parts")),
-        "--json",
-        s(&json),
-        "--report",
-        s(&report),
-        "--trace",
-        s(&trace),
-        "--quiet",
-    ]);
-    compare::run(&a).unwrap();
+    let parts = dir.path("parts");
+    let outputs = ["--json", s(&json), "--report", s(&report)];
+    compare_quietly(&parts, &[&outputs[..], &["--trace", s(&trace)]].concat());
 
     // JSON: groups, pairing, the statistics in place.
     let an = read_json(&json);
@@ -326,17 +323,9 @@ fn full_run_writes_tables_json_report_and_plots() {
     // Same data, same seed: identical JSON and plots (reproducible).
     let json2 = dir.path("out/again.json");
     let plots2 = dir.path("again_plots");
-    let b = args(&[
-        s(&dir.path("parts")),
-        "--json",
-        s(&json2),
-        "--plots",
-        s(&plots2),
-        "--metric",
-        "peak_traction_n",
-        "--quiet",
-    ]);
-    compare::run(&b).unwrap();
+    let one_metric = ["--metric", "peak_traction_n"];
+    let outputs = ["--json", s(&json2), "--plots", s(&plots2)];
+    compare_quietly(&parts, &[&outputs[..], &one_metric[..]].concat());
     let an2 = read_json(&json2);
     // Selecting one metric changes neither its numbers nor its bootstrap (own stream)…
     let pt2 = metric(&an2, "peak_traction_n");
@@ -356,15 +345,8 @@ fn full_run_writes_tables_json_report_and_plots() {
     let other = fixture(40, -300.0, 12);
     other.write(&dir.path("other.parquet"));
     let plots3 = dir.path("other_plots");
-    compare::run(&args(&[
-        s(&dir.path("other.parquet")),
-        "--plots",
-        s(&plots3),
-        "--metric",
-        "peak_traction_n",
-        "--quiet",
-    ]))
-    .unwrap();
+    let other_plots = [&["--plots", s(&plots3)][..], &one_metric[..]].concat();
+    compare_quietly(&dir.path("other.parquet"), &other_plots);
     for stem in [
         "peak_traction_n_box",
         "peak_traction_n_ecdf",

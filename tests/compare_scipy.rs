@@ -11,37 +11,9 @@ use diffsweep::compare::stats::{self, PMethod};
 use serde_json::{json, Value};
 
 mod common;
+mod compare_common;
 use common::python_or_skip;
-
-/// Deterministic test data: a SplitMix64 stream mapped to floats.
-struct Gen(u64);
-
-impl Gen {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Roughly normal (sum of 12 uniforms − 6), scaled.
-    fn normal(&mut self, mean: f64, sd: f64) -> f64 {
-        let s: f64 = (0..12).map(|_| self.uniform()).sum();
-        mean + sd * (s - 6.0)
-    }
-    fn normals(&mut self, n: usize, mean: f64, sd: f64) -> Vec<f64> {
-        (0..n).map(|_| self.normal(mean, sd)).collect()
-    }
-    /// Values rounded to `step`, so there are ties.
-    fn rounded(&mut self, n: usize, mean: f64, sd: f64, step: f64) -> Vec<f64> {
-        (0..n)
-            .map(|_| (self.normal(mean, sd) / step).round() * step)
-            .collect()
-    }
-}
+use compare_common::Gen;
 
 fn close(what: &str, ours: f64, reference: f64) {
     let tol = 1e-6 * reference.abs().max(1e-3);
@@ -50,6 +22,25 @@ fn close(what: &str, ours: f64, reference: f64) {
         "{what}: ours {ours:e}, scipy {reference:e} (difference {:e}, tolerance {tol:e})",
         (ours - reference).abs()
     );
+}
+
+/// A t-test's statistic, degrees of freedom, p-value and interval against
+/// scipy's `rv` (each check named `what` and the quantity).
+fn close_t(what: &str, t: &stats::TTest, rv: &Value) {
+    close(&format!("{what} t"), t.t, f(&rv["t"]));
+    close(&format!("{what} df"), t.df, f(&rv["df"]));
+    close(&format!("{what} p"), t.p_value, f(&rv["p_value"]));
+    close(&format!("{what} CI low"), t.ci[0], f(&rv["ci"][0]));
+    close(&format!("{what} CI high"), t.ci[1], f(&rv["ci"][1]));
+}
+
+/// `check(i, case, reference)` for each of `ours` and its reference
+/// result in `r[key]`, in order.
+fn each<T>(ours: &[T], r: &Value, key: &str, check: impl Fn(usize, &T, &Value)) {
+    let reference = r[key].as_array().unwrap();
+    for (i, (case, rv)) in ours.iter().zip(reference).enumerate() {
+        check(i, case, rv);
+    }
 }
 
 fn f(v: &Value) -> f64 {
@@ -221,11 +212,7 @@ fn statistics_match_scipy() {
         r["scipy_version"], r["numpy_version"]
     );
 
-    for (i, (x, rv)) in summary
-        .iter()
-        .zip(r["summary"].as_array().unwrap())
-        .enumerate()
-    {
+    each(&summary, &r, "summary", |i, x, rv| {
         close(&format!("mean #{i}"), stats::mean(x), f(&rv["mean"]));
         if x.len() > 1 {
             close(&format!("sd #{i}"), stats::sd(x), f(&rv["sd"]));
@@ -235,106 +222,59 @@ fn statistics_match_scipy() {
         for (p, q) in probs.iter().zip(rv["quantiles"].as_array().unwrap()) {
             close(&format!("quantile {p} #{i}"), stats::quantile(x, *p), f(q));
         }
+        let median = stats::quantile(x, 0.5);
+        close(&format!("median #{i}"), stats::median(x), median);
+    });
+    each(&our_w, &r, "wilcoxon", |i, w, rv| {
+        let what = format!("wilcoxon #{i}");
         close(
-            &format!("median #{i}"),
-            stats::median(x),
-            stats::quantile(x, 0.5),
-        );
-    }
-    for (i, (w, rv)) in our_w
-        .iter()
-        .zip(r["wilcoxon"].as_array().unwrap())
-        .enumerate()
-    {
-        close(
-            &format!("wilcoxon statistic #{i}"),
+            &format!("{what} statistic"),
             w.statistic,
             f(&rv["statistic"]),
         );
-        close(&format!("wilcoxon p #{i}"), w.p_value, f(&rv["p_value"]));
-    }
-    for (i, (u, rv)) in our_u
-        .iter()
-        .zip(r["mann_whitney"].as_array().unwrap())
-        .enumerate()
-    {
-        close(&format!("Mann–Whitney U #{i}"), u.u1, f(&rv["u1"]));
+        close(&format!("{what} p"), w.p_value, f(&rv["p_value"]));
+    });
+    each(&our_u, &r, "mann_whitney", |i, u, rv| {
+        close(&format!("Mann–Whitney #{i} U"), u.u1, f(&rv["u1"]));
         close(
-            &format!("Mann–Whitney p #{i}"),
+            &format!("Mann–Whitney #{i} p"),
             u.p_value,
             f(&rv["p_value"]),
         );
-    }
-    for (i, ((x, y, c), rv)) in welch.iter().zip(r["welch"].as_array().unwrap()).enumerate() {
+    });
+    each(&welch, &r, "welch", |i, (x, y, c), rv| {
         let t = stats::welch_t(x, y, *c).unwrap();
-        close(&format!("Welch t #{i}"), t.t, f(&rv["t"]));
-        close(&format!("Welch df #{i}"), t.df, f(&rv["df"]));
-        close(&format!("Welch p #{i}"), t.p_value, f(&rv["p_value"]));
-        close(&format!("Welch CI low #{i}"), t.ci[0], f(&rv["ci"][0]));
-        close(&format!("Welch CI high #{i}"), t.ci[1], f(&rv["ci"][1]));
-    }
-    for (i, ((d, c), rv)) in one_sample
-        .iter()
-        .zip(r["one_sample_t"].as_array().unwrap())
-        .enumerate()
-    {
+        close_t(&format!("Welch #{i}"), &t, rv);
+    });
+    each(&one_sample, &r, "one_sample_t", |i, (d, c), rv| {
         let t = stats::one_sample_t(d, *c).unwrap();
-        close(&format!("paired t #{i}"), t.t, f(&rv["t"]));
-        close(&format!("paired df #{i}"), t.df, f(&rv["df"]));
-        close(&format!("paired p #{i}"), t.p_value, f(&rv["p_value"]));
-        close(&format!("paired CI low #{i}"), t.ci[0], f(&rv["ci"][0]));
-        close(&format!("paired CI high #{i}"), t.ci[1], f(&rv["ci"][1]));
-    }
-    for (i, ((k, n, c), rv)) in wilson
-        .iter()
-        .zip(r["wilson"].as_array().unwrap())
-        .enumerate()
-    {
+        close_t(&format!("paired #{i}"), &t, rv);
+    });
+    each(&wilson, &r, "wilson", |i, (k, n, c), rv| {
         let ci = stats::wilson(*k, *n, *c);
-        close(&format!("Wilson low #{i}"), ci[0], f(&rv[0]));
-        close(&format!("Wilson high #{i}"), ci[1], f(&rv[1]));
-    }
-    for (i, ((a, df), rv)) in t_critical
-        .iter()
-        .zip(r["t_critical"].as_array().unwrap())
-        .enumerate()
-    {
-        close(
-            &format!("t critical #{i}"),
-            stats::t_critical(*a, *df),
-            f(rv),
-        );
-    }
-    for (p, rv) in normal_q
-        .iter()
-        .zip(r["normal_quantile"].as_array().unwrap())
-    {
+        close(&format!("Wilson #{i} low"), ci[0], f(&rv[0]));
+        close(&format!("Wilson #{i} high"), ci[1], f(&rv[1]));
+    });
+    each(&t_critical, &r, "t_critical", |i, (a, df), rv| {
+        let t = stats::t_critical(*a, *df);
+        close(&format!("t critical #{i}"), t, f(rv));
+    });
+    each(&normal_q, &r, "normal_quantile", |_, p, rv| {
         close(
             &format!("normal quantile {p}"),
             stats::normal_quantile(*p),
             f(rv),
         );
-    }
-    for (i, (fam, rv)) in holm_fams
-        .iter()
-        .zip(r["holm"].as_array().unwrap())
-        .enumerate()
-    {
+    });
+    each(&holm_fams, &r, "holm", |i, fam, rv| {
         let ours = stats::holm(fam);
         for (j, (o, e)) in ours.iter().zip(rv.as_array().unwrap()).enumerate() {
             close(&format!("Holm #{i}[{j}]"), *o, f(e));
         }
-    }
-    for (i, ((x, y), rv)) in cliff
-        .iter()
-        .zip(r["cliffs_delta"].as_array().unwrap())
-        .enumerate()
-    {
-        close(
-            &format!("Cliff's delta #{i}"),
-            stats::cliffs_delta(x, y),
-            f(rv),
-        );
-    }
+    });
+    each(&cliff, &r, "cliffs_delta", |i, (x, y), rv| {
+        let delta = stats::cliffs_delta(x, y);
+        close(&format!("Cliff's delta #{i}"), delta, f(rv));
+    });
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -128,23 +128,33 @@ fn traction(an: &Value) -> (&Value, &Value) {
     (m, &m["comparisons"][0])
 }
 
+/// The sweep on `road` compared (`name` names the files): the analysis;
+/// prints the traction comparison.
+fn compared_on(road: RoadSpec, dir: &TempDir, name: &str) -> Value {
+    let results = sweep(road, dir, name);
+    let an = compare(&results, dir, name);
+    let (_, c) = traction(&an);
+    eprintln!("{name}: {}", serde_json::to_string_pretty(c).unwrap());
+    an
+}
+
+/// A JSON interval `[low, high]`.
+fn interval(v: &Value) -> [f64; 2] {
+    [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()]
+}
+
 #[test]
 fn split_friction_ranks_and_uniform_road_is_honest() {
     let dir = TempDir::new("compare-seed002");
     let (winner, open) = (layouts()[0].0, layouts()[1].0);
 
     // Split: left wheels on ice, right on dry.
-    let split = sweep(
-        RoadSpec::Split {
-            left: Surface::Ice,
-            right: Surface::Dry,
-        },
-        &dir,
-        "split",
-    );
-    let an = compare(&split, &dir, "split");
+    let split = RoadSpec::Split {
+        left: Surface::Ice,
+        right: Surface::Dry,
+    };
+    let an = compared_on(split, &dir, "split");
     let (m, c) = traction(&an);
-    eprintln!("split: {}", serde_json::to_string_pretty(c).unwrap());
     assert_eq!(c["a"], winner);
     assert_eq!(c["b"], open);
     assert_eq!(c["paired"], true, "same samples across layouts must pair");
@@ -154,10 +164,7 @@ fn split_friction_ranks_and_uniform_road_is_honest() {
     assert!(p_holm < 0.01, "Holm-adjusted p {p_holm} not below 0.01");
     let split_diff = c["mean_diff"].as_f64().unwrap();
     assert!(split_diff > 0.0);
-    let ci = [
-        c["diff_ci"][0].as_f64().unwrap(),
-        c["diff_ci"][1].as_f64().unwrap(),
-    ];
+    let ci = interval(&c["diff_ci"]);
     assert!(
         ci[0] > 0.0,
         "split-road interval {ci:?} should exclude zero"
@@ -175,26 +182,15 @@ fn split_friction_ranks_and_uniform_road_is_honest() {
     assert!(p_best > 0.99, "P(best) {p_best}");
 
     // Uniform dry road, same draws: the layouts barely differ.
-    let uniform = sweep(
-        RoadSpec::Uniform {
-            surface: Surface::Dry,
-        },
-        &dir,
-        "uniform",
-    );
-    let an = compare(&uniform, &dir, "uniform");
+    let uniform = RoadSpec::Uniform {
+        surface: Surface::Dry,
+    };
+    let an = compared_on(uniform, &dir, "uniform");
     let (_, c) = traction(&an);
-    eprintln!("uniform: {}", serde_json::to_string_pretty(c).unwrap());
     let d = c["mean_diff"].as_f64().unwrap();
     let mean_open = c["mean_b"].as_f64().unwrap();
-    let ci = [
-        c["diff_ci"][0].as_f64().unwrap(),
-        c["diff_ci"][1].as_f64().unwrap(),
-    ];
-    let t_ci = [
-        c["t_test"]["ci"][0].as_f64().unwrap(),
-        c["t_test"]["ci"][1].as_f64().unwrap(),
-    ];
+    let ci = interval(&c["diff_ci"]);
+    let t_ci = interval(&c["t_test"]["ci"]);
     // Small: under 2 % of the force, and a small fraction of the split-road effect.
     assert!(
         d.abs() < 0.02 * mean_open,

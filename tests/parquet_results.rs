@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 use std::fs::File;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
 
@@ -36,6 +36,13 @@ fwd = { front = "open", center = "open", rear = "open", drive = "fwd" }
 "driveline.final_drive_front" = { choice = [3.5, 3.9, 4.1] }
 "road.mu_scale_right" = 0.95
 "#;
+
+/// A fresh directory `tag` holding `SWEEP` as s.toml, and that file's path.
+fn with_sweep(tag: &str) -> (Dir, PathBuf) {
+    let d = Dir::new(tag);
+    let sweep = d.file("s.toml", SWEEP);
+    (d, sweep)
+}
 
 struct Read {
     batches: Vec<RecordBatch>,
@@ -115,8 +122,7 @@ fn all_columns(r: &Read) -> Vec<(String, Vec<u64>)> {
 
 #[test]
 fn schema_metadata_and_values_match_the_plan() {
-    let d = Dir::new("schema");
-    let sweep = d.file("s.toml", SWEEP);
+    let (d, sweep) = with_sweep("schema");
     let out = d.0.join("r.parquet");
     run_sweep_ok(&sweep, &out, &["--quiet"]);
     let r = read(&out);
@@ -196,8 +202,7 @@ fn schema_metadata_and_values_match_the_plan() {
 /// recorded in the file, and the results do not depend on scheduling).
 #[test]
 fn thread_count_does_not_change_a_byte() {
-    let d = Dir::new("threads");
-    let sweep = d.file("s.toml", SWEEP);
+    let (d, sweep) = with_sweep("threads");
     let a = d.0.join("a.parquet");
     let b = d.0.join("b.parquet");
     run_sweep_ok(&sweep, &a, &["--threads", "1", "--quiet"]);
@@ -208,11 +213,8 @@ fn thread_count_does_not_change_a_byte() {
 /// Shards [0, n) and [n, 2n) run separately hold exactly the rows of [0, 2n).
 #[test]
 fn shards_concatenate_to_the_whole_run() {
-    let d = Dir::new("shards");
-    let sweep = d.file("s.toml", SWEEP);
-    let whole = d.0.join("whole.parquet");
-    let s0 = d.0.join("s0.parquet");
-    let s1 = d.0.join("s1.parquet");
+    let (d, sweep) = with_sweep("shards");
+    let [whole, s0, s1] = ["whole", "s0", "s1"].map(|n| d.0.join(format!("{n}.parquet")));
     run_sweep_ok(&sweep, &whole, &["--quiet", "--ids", "0..60"]);
     let shard0 = ["--quiet", "--ids", "0..30", "--threads", "1"];
     run_sweep_ok(&sweep, &s0, &shard0);
@@ -232,11 +234,8 @@ fn shards_concatenate_to_the_whole_run() {
 /// channels in `CHANNELS` order; the results are unchanged by tracing.
 #[test]
 fn traces_are_long_form_and_do_not_change_results() {
-    let d = Dir::new("traces");
-    let sweep = d.file("s.toml", SWEEP);
-    let out = d.0.join("r.parquet");
-    let plain = d.0.join("plain.parquet");
-    let tr = d.0.join("t.parquet");
+    let (d, sweep) = with_sweep("traces");
+    let [out, plain, tr] = ["r", "plain", "t"].map(|n| d.0.join(format!("{n}.parquet")));
     let trace = ["--trace", "3,41-42", "--trace-out", tr.to_str().unwrap()];
     run_sweep_ok(
         &sweep,

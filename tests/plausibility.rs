@@ -49,25 +49,29 @@ fn wide_fishhook_has_no_ok_row_above_the_friction_bound() {
         .filter(|l| !l.starts_with("steer_amplitude_rad") && !l.starts_with("initial_speed_mps"))
         .map(|l| format!("{l}\n"))
         .collect();
-    let sweep = format!(
-        "{head}[vary]
-\"vehicle.mass_kg\" = {{ uniform = [50.0, 20000.0] }}
-\"vehicle.cg_height_m\" = {{ uniform = [0.0, 5.0] }}
-\"vehicle.track_front_m\" = {{ uniform = [0.3, 5.0] }}
-\"vehicle.track_rear_m\" = {{ uniform = [0.3, 5.0] }}
-\"vehicle.cg_to_front_m\" = {{ uniform = [0.05, 10.0] }}
-\"vehicle.cg_to_rear_m\" = {{ uniform = [0.05, 10.0] }}
-\"vehicle.yaw_inertia_kgm2\" = {{ uniform = [1.0, 1.0e6] }}
-\"vehicle.load_transfer_lag_s\" = {{ uniform = [0.0, 2.0] }}
-\"tire.cornering_stiffness_n_per_rad\" = {{ uniform = [100.0, 1.0e7] }}
-\"tire.wheel_inertia_kgm2\" = {{ uniform = [0.01, 100.0] }}
-\"suspension.unsprung_mass_kg\" = {{ uniform = [1.0, 800.0] }}
-\"road.mu_scale_left\" = {{ uniform = [0.0, 5.0] }}
-\"road.mu_scale_right\" = {{ uniform = [0.0, 5.0] }}
-\"maneuver.steer_amplitude_rad\" = {{ uniform = [-0.7, 0.7] }}
-\"maneuver.initial_speed_mps\" = {{ uniform = [1.0, 60.0] }}
-"
-    );
+    // Each varied parameter, uniform over [low, high] (as written in TOML).
+    let wide: [(&str, &str, &str); 15] = [
+        ("vehicle.mass_kg", "50.0", "20000.0"),
+        ("vehicle.cg_height_m", "0.0", "5.0"),
+        ("vehicle.track_front_m", "0.3", "5.0"),
+        ("vehicle.track_rear_m", "0.3", "5.0"),
+        ("vehicle.cg_to_front_m", "0.05", "10.0"),
+        ("vehicle.cg_to_rear_m", "0.05", "10.0"),
+        ("vehicle.yaw_inertia_kgm2", "1.0", "1.0e6"),
+        ("vehicle.load_transfer_lag_s", "0.0", "2.0"),
+        ("tire.cornering_stiffness_n_per_rad", "100.0", "1.0e7"),
+        ("tire.wheel_inertia_kgm2", "0.01", "100.0"),
+        ("suspension.unsprung_mass_kg", "1.0", "800.0"),
+        ("road.mu_scale_left", "0.0", "5.0"),
+        ("road.mu_scale_right", "0.0", "5.0"),
+        ("maneuver.steer_amplitude_rad", "-0.7", "0.7"),
+        ("maneuver.initial_speed_mps", "1.0", "60.0"),
+    ];
+    let vary: String = wide
+        .iter()
+        .map(|(name, low, high)| format!("\"{name}\" = {{ uniform = [{low}, {high}] }}\n"))
+        .collect();
+    let sweep = format!("{head}[vary]\n{vary}");
     let d = Dir::new("plaus-fishhook");
     let file = d.file("wide.toml", &sweep);
     let out = d.0.join("wide.parquet");

@@ -164,9 +164,19 @@ impl Gen {
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.uniform()
     }
+    /// Roughly normal (sum of 12 uniforms − 6), scaled.
     pub fn normal(&mut self, mean: f64, sd: f64) -> f64 {
         let s: f64 = (0..12).map(|_| self.uniform()).sum();
         mean + sd * (s - 6.0)
+    }
+    pub fn normals(&mut self, n: usize, mean: f64, sd: f64) -> Vec<f64> {
+        (0..n).map(|_| self.normal(mean, sd)).collect()
+    }
+    /// Values rounded to `step`, so there are ties.
+    pub fn rounded(&mut self, n: usize, mean: f64, sd: f64, step: f64) -> Vec<f64> {
+        (0..n)
+            .map(|_| (self.normal(mean, sd) / step).round() * step)
+            .collect()
     }
 }
 
