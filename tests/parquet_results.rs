@@ -4,8 +4,9 @@
 
 use std::collections::HashMap;
 use std::fs::File;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::Duration;
 
 use arrow_array::{Array, Float64Array, RecordBatch, StringArray, UInt64Array};
 use arrow_schema::DataType;
@@ -13,7 +14,7 @@ use diffsweep::reference::{CHANNELS, METRICS};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 mod common;
-use common::{diffsweep_ok, Dir, BIN};
+use common::{run_sweep_ok, wait_with_peak_kb, Dir, BIN};
 
 const SWEEP: &str = r#"name = "parquet test"
 seed = 99
@@ -35,6 +36,13 @@ fwd = { front = "open", center = "open", rear = "open", drive = "fwd" }
 "driveline.final_drive_front" = { choice = [3.5, 3.9, 4.1] }
 "road.mu_scale_right" = 0.95
 "#;
+
+/// A fresh directory `tag` holding `SWEEP` as s.toml, and that file's path.
+fn with_sweep(tag: &str) -> (Dir, PathBuf) {
+    let d = Dir::new(tag);
+    let sweep = d.file("s.toml", SWEEP);
+    (d, sweep)
+}
 
 struct Read {
     batches: Vec<RecordBatch>,
@@ -62,51 +70,31 @@ fn read(path: &Path) -> Read {
     }
 }
 
-fn u64s(r: &Read, name: &str) -> Vec<u64> {
+/// Column `name` of every batch of `r`, as an `A`, mapped by `values`.
+fn column<A: Array + 'static, T>(r: &Read, name: &str, values: impl Fn(&A) -> Vec<T>) -> Vec<T> {
     r.batches
         .iter()
         .flat_map(|b| {
-            let c = b
-                .column_by_name(name)
-                .unwrap()
-                .as_any()
-                .downcast_ref::<UInt64Array>()
-                .unwrap();
-            c.values().to_vec()
+            let c = b.column_by_name(name).unwrap().as_any().downcast_ref::<A>();
+            values(c.unwrap())
         })
         .collect()
+}
+
+fn u64s(r: &Read, name: &str) -> Vec<u64> {
+    column(r, name, |c: &UInt64Array| c.values().to_vec())
 }
 
 fn f64_bits(r: &Read, name: &str) -> Vec<u64> {
-    r.batches
-        .iter()
-        .flat_map(|b| {
-            let c = b
-                .column_by_name(name)
-                .unwrap()
-                .as_any()
-                .downcast_ref::<Float64Array>()
-                .unwrap();
-            c.values().iter().map(|x| x.to_bits()).collect::<Vec<_>>()
-        })
-        .collect()
+    column(r, name, |c: &Float64Array| {
+        c.values().iter().map(|x| x.to_bits()).collect()
+    })
 }
 
 fn strings(r: &Read, name: &str) -> Vec<String> {
-    r.batches
-        .iter()
-        .flat_map(|b| {
-            let c = b
-                .column_by_name(name)
-                .unwrap()
-                .as_any()
-                .downcast_ref::<StringArray>()
-                .unwrap();
-            (0..c.len())
-                .map(|i| c.value(i).to_string())
-                .collect::<Vec<_>>()
-        })
-        .collect()
+    column(r, name, |c: &StringArray| {
+        (0..c.len()).map(|i| c.value(i).to_string()).collect()
+    })
 }
 
 fn all_columns(r: &Read) -> Vec<(String, Vec<u64>)> {
@@ -134,17 +122,9 @@ fn all_columns(r: &Read) -> Vec<(String, Vec<u64>)> {
 
 #[test]
 fn schema_metadata_and_values_match_the_plan() {
-    let d = Dir::new("schema");
-    let sweep = d.0.join("s.toml");
-    std::fs::write(&sweep, SWEEP).unwrap();
+    let (d, sweep) = with_sweep("schema");
     let out = d.0.join("r.parquet");
-    diffsweep_ok(&[
-        "run",
-        sweep.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    run_sweep_ok(&sweep, &out, &["--quiet"]);
     let r = read(&out);
     let schema = r.batches[0].schema();
     let mut expect: Vec<(String, DataType)> = vec![
@@ -222,71 +202,23 @@ fn schema_metadata_and_values_match_the_plan() {
 /// recorded in the file, and the results do not depend on scheduling).
 #[test]
 fn thread_count_does_not_change_a_byte() {
-    let d = Dir::new("threads");
-    let sweep = d.0.join("s.toml");
-    std::fs::write(&sweep, SWEEP).unwrap();
+    let (d, sweep) = with_sweep("threads");
     let a = d.0.join("a.parquet");
     let b = d.0.join("b.parquet");
-    diffsweep_ok(&[
-        "run",
-        sweep.to_str().unwrap(),
-        "--out",
-        a.to_str().unwrap(),
-        "--threads",
-        "1",
-        "--quiet",
-    ]);
-    diffsweep_ok(&[
-        "run",
-        sweep.to_str().unwrap(),
-        "--out",
-        b.to_str().unwrap(),
-        "--threads",
-        "2",
-        "--quiet",
-    ]);
+    run_sweep_ok(&sweep, &a, &["--threads", "1", "--quiet"]);
+    run_sweep_ok(&sweep, &b, &["--threads", "2", "--quiet"]);
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
 }
 
 /// Shards [0, n) and [n, 2n) run separately hold exactly the rows of [0, 2n).
 #[test]
 fn shards_concatenate_to_the_whole_run() {
-    let d = Dir::new("shards");
-    let sweep = d.0.join("s.toml");
-    std::fs::write(&sweep, SWEEP).unwrap();
-    let whole = d.0.join("whole.parquet");
-    let s0 = d.0.join("s0.parquet");
-    let s1 = d.0.join("s1.parquet");
-    let sw = sweep.to_str().unwrap();
-    diffsweep_ok(&[
-        "run",
-        sw,
-        "--out",
-        whole.to_str().unwrap(),
-        "--quiet",
-        "--ids",
-        "0..60",
-    ]);
-    diffsweep_ok(&[
-        "run",
-        sw,
-        "--out",
-        s0.to_str().unwrap(),
-        "--quiet",
-        "--ids",
-        "0..30",
-        "--threads",
-        "1",
-    ]);
-    diffsweep_ok(&[
-        "run",
-        sw,
-        "--out",
-        s1.to_str().unwrap(),
-        "--quiet",
-        "--ids",
-        "30..60",
-    ]);
+    let (d, sweep) = with_sweep("shards");
+    let [whole, s0, s1] = ["whole", "s0", "s1"].map(|n| d.0.join(format!("{n}.parquet")));
+    run_sweep_ok(&sweep, &whole, &["--quiet", "--ids", "0..60"]);
+    let shard0 = ["--quiet", "--ids", "0..30", "--threads", "1"];
+    run_sweep_ok(&sweep, &s0, &shard0);
+    run_sweep_ok(&sweep, &s1, &["--quiet", "--ids", "30..60"]);
     let (w, a, b) = (read(&whole), read(&s0), read(&s1));
     assert_eq!(a.kv["diffsweep.id_range"], "0..30");
     for ((name, wv), ((_, av), (_, bv))) in all_columns(&w)
@@ -302,27 +234,15 @@ fn shards_concatenate_to_the_whole_run() {
 /// channels in `CHANNELS` order; the results are unchanged by tracing.
 #[test]
 fn traces_are_long_form_and_do_not_change_results() {
-    let d = Dir::new("traces");
-    let sweep = d.0.join("s.toml");
-    std::fs::write(&sweep, SWEEP).unwrap();
-    let out = d.0.join("r.parquet");
-    let plain = d.0.join("plain.parquet");
-    let tr = d.0.join("t.parquet");
-    let sw = sweep.to_str().unwrap();
-    diffsweep_ok(&[
-        "run",
-        sw,
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--trace",
-        "3,41-42",
-        "--trace-out",
-        tr.to_str().unwrap(),
-        "--trace-every",
-        "20",
-    ]);
-    diffsweep_ok(&["run", sw, "--out", plain.to_str().unwrap(), "--quiet"]);
+    let (d, sweep) = with_sweep("traces");
+    let [out, plain, tr] = ["r", "plain", "t"].map(|n| d.0.join(format!("{n}.parquet")));
+    let trace = ["--trace", "3,41-42", "--trace-out", tr.to_str().unwrap()];
+    run_sweep_ok(
+        &sweep,
+        &out,
+        &[&["--quiet"], &trace[..], &["--trace-every", "20"]].concat(),
+    );
+    run_sweep_ok(&sweep, &plain, &["--quiet"]);
     let t = read(&tr);
     let schema = t.batches[0].schema();
     let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
@@ -354,9 +274,8 @@ fn traces_are_long_form_and_do_not_change_results() {
 #[test]
 fn a_million_variants_stream_in_flat_memory() {
     let d = Dir::new("million");
-    let sweep = d.0.join("s.toml");
-    std::fs::write(
-        &sweep,
+    let sweep = d.file(
+        "s.toml",
         r#"seed = 1
 samples = 1000000
 sampler = "sobol"
@@ -366,36 +285,15 @@ duration_s = 0.001
 [vary]
 "vehicle.mass_kg" = { uniform = [1800.0, 2200.0] }
 "#,
-    )
-    .unwrap();
+    );
     let out = d.0.join("r.parquet");
-    let mut child = Command::new(BIN)
-        .args([
-            "run",
-            sweep.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
+    let child = Command::new(BIN)
+        .args(["run", sweep.to_str().unwrap(), "--out"])
+        .args([out.to_str().unwrap(), "--quiet"])
         .spawn()
         .unwrap();
-    let status_file = format!("/proc/{}/status", child.id());
-    let mut peak_kb = 0u64;
-    let status = loop {
-        if let Some(st) = child.try_wait().unwrap() {
-            break st;
-        }
-        if let Ok(s) = std::fs::read_to_string(&status_file) {
-            for l in s.lines() {
-                if let Some(v) = l.strip_prefix("VmHWM:") {
-                    let kb: u64 = v.trim().trim_end_matches("kB").trim().parse().unwrap_or(0);
-                    peak_kb = peak_kb.max(kb);
-                }
-            }
-        }
-        std::thread::sleep(std::time::Duration::from_millis(25));
-    };
-    assert!(status.success());
+    let (o, peak_kb) = wait_with_peak_kb(child, Duration::from_millis(25));
+    assert!(o.status.success());
     let b = ParquetRecordBatchReaderBuilder::try_new(File::open(&out).unwrap()).unwrap();
     let md = b.metadata();
     assert_eq!(md.file_metadata().num_rows(), 1_000_000);
