@@ -29,9 +29,7 @@
 //! 5 on symmetric roads). Every powertrain but combustion appears at least 25
 //! times with and without a drive cycle. `combustion_agreement_on_random_variants`
 //! draws combustion for 20 % of the same set instead of hybrids (random
-//! engine, gearbox shift speeds, time in gear and efficiency) and runs it with
-//! `GpuOptions::combustion_on_gpu` (the default; cleared, combustion runs on
-//! the CPU reference, `powertrains_and_drive_cycles_on_the_device`).
+//! engine, gearbox shift speeds, time in gear and efficiency).
 //! Every metric is compared with the tolerance of [`tolerance`]:
 //!
 //!   |gpu − ref| ≤ atol + rtol·|ref|.
@@ -92,10 +90,7 @@
 //! drive-cycle variants (all open) are left out, so that it measures the
 //! coupled driveline alone. `coupled_powertrain_agreement_on_random_variants`
 //! keeps the drawn powertrains on the coupled variants and the drive-cycle
-//! variants (`GpuOptions::coupled_powertrains_on_gpu`, the default). With
-//! `GpuOptions::couplings_on_gpu` cleared those layouts run on the CPU
-//! reference, and with `coupled_powertrains_on_gpu` cleared those of them
-//! with a battery or engine (`coupling_kinds_run_on_the_device_unless_opted_out`).
+//! variants.
 //!
 //! In CI (`CI` set) a missing adapter fails the test; locally it is skipped
 //! with a loud message.
@@ -311,16 +306,14 @@ fn agreement_on_random_variants() {
 }
 
 /// The same set with the combustion powertrain drawn for a fifth of the
-/// variants, on the device (`GpuOptions::combustion_on_gpu`, the default):
-/// 2562/2562 (docs/gpu.md, "The combustion powertrain").
+/// variants: 2562/2562 (docs/gpu.md, "The combustion powertrain").
 #[test]
 fn combustion_agreement_on_random_variants() {
     check_agreement(false, true);
 }
 
 /// A coupling element together with a battery or engine powertrain or a
-/// drive cycle on the device (`GpuOptions::coupled_powertrains_on_gpu`, the
-/// default): 2559/2562 (99.883 %), 3 outliers, all chaotic (docs/gpu.md,
+/// drive cycle on the device: 2559/2562 (99.883 %), 3 outliers, all chaotic (docs/gpu.md,
 /// "Coupling elements with a battery or engine powertrain").
 #[test]
 fn coupled_powertrain_agreement_on_random_variants() {
@@ -353,12 +346,7 @@ fn check_agreement(couplings: bool, combustion: bool) {
 }
 
 fn check_agreement_with(couplings: bool, combustion: bool, coupled_powertrains: bool) {
-    let Some(mut gpu) = backend(GpuOptions {
-        couplings_on_gpu: couplings,
-        combustion_on_gpu: combustion,
-        coupled_powertrains_on_gpu: coupled_powertrains,
-        ..GpuOptions::default()
-    }) else {
+    let Some(mut gpu) = backend(GpuOptions::default()) else {
         return;
     };
     let mut variants = agreement_set(couplings, combustion);
@@ -783,13 +771,10 @@ fn device_loss_without_a_fresh_device_falls_back_to_the_cpu() {
     }
 }
 
-/// Every differential kind at every place runs on the device by default,
-/// whatever the powertrain; with `couplings_on_gpu` cleared, the layouts with
-/// a coupling element run on the CPU reference instead (bit for bit the
-/// reference's result, with a warning), and with `coupled_powertrains_on_gpu`
-/// cleared those of them with a battery or engine powertrain.
+/// Every differential kind at every place runs on the device, whatever the
+/// powertrain, within the coupled layouts' loop budget.
 #[test]
-fn coupling_kinds_run_on_the_device_unless_opted_out() {
+fn coupling_kinds_run_on_the_device() {
     let mut rng = Rng(SEED ^ 6);
     let mut variants: Vec<Variant> = (0..18).map(|i| random_variant(&mut rng, i)).collect();
     let kinds: Vec<DiffKind> = DiffKind::ALL.iter().map(|k| k.0).collect();
@@ -803,8 +788,8 @@ fn coupling_kinds_run_on_the_device_unless_opted_out() {
         }
         l.drive = Drive::Awd;
     }
-    // The drawn powertrains are kept: by default a coupled layout runs on the
-    // device with a battery or engine too (`coupled_powertrains_on_gpu`).
+    // The drawn powertrains are kept: a coupled layout runs on the device
+    // with a battery or engine too.
     let coupled_with_powertrain = variants
         .iter()
         .filter(|v| has_coupling(&v.config.layout) && v.config.powertrain != Powertrain::Ideal)
@@ -818,68 +803,17 @@ fn coupling_kinds_run_on_the_device_unless_opted_out() {
 
     let Some(mut gpu) = backend(GpuOptions {
         print_warnings: false,
-        couplings_on_gpu: false,
         ..GpuOptions::default()
     }) else {
         return;
     };
     let got = gpu.simulate(&variants);
     let report = gpu.last_report().clone();
-    assert_eq!(report.on_cpu, with_coupling, "{report:?}");
-    assert_eq!(report.on_gpu, variants.len() - with_coupling, "{report:?}");
-    for (i, v) in variants.iter().enumerate() {
-        if has_coupling(&v.config.layout) {
-            let want = simulate::<f64>(&v.params, &v.config, &v.options);
-            assert_identical(&got[i..=i], &[want], "coupling variant on the CPU");
-        }
-    }
-    assert!(gpu.take_warnings().iter().any(|w| w.contains("coupling")));
-
-    let Some(mut default) = backend(GpuOptions {
-        print_warnings: false,
-        ..GpuOptions::default()
-    }) else {
-        return;
-    };
-    let got = default.simulate(&variants);
-    let report = default.last_report().clone();
     assert_eq!(report.on_cpu, 0, "{report:?}");
     assert_eq!(report.on_gpu, variants.len(), "{report:?}");
     assert!(got.iter().all(|r| r.status == Status::Ok));
     assert!(report.max_steps_per_dispatch <= diffsweep::gpu::MAX_STEPS_PER_DISPATCH_COUPLED);
-
-    // Opted out of the combination: the coupled layouts with a battery or
-    // engine run on the CPU reference (bit for bit, with a warning), the rest
-    // on the device.
-    let Some(mut opted_out) = backend(GpuOptions {
-        print_warnings: false,
-        coupled_powertrains_on_gpu: false,
-        ..GpuOptions::default()
-    }) else {
-        return;
-    };
-    let got = opted_out.simulate(&variants);
-    let report = opted_out.last_report().clone();
-    assert_eq!(report.on_cpu, coupled_with_powertrain, "{report:?}");
-    assert_eq!(
-        report.on_gpu,
-        variants.len() - coupled_with_powertrain,
-        "{report:?}"
-    );
-    for (i, v) in variants.iter().enumerate() {
-        if has_coupling(&v.config.layout) && v.config.powertrain != Powertrain::Ideal {
-            let want = simulate::<f64>(&v.params, &v.config, &v.options);
-            assert_identical(
-                &got[i..=i],
-                &[want],
-                "coupled powertrain variant on the CPU",
-            );
-        }
-    }
-    assert!(opted_out
-        .take_warnings()
-        .iter()
-        .any(|w| w.contains("coupled_powertrains_on_gpu")));
+    assert!(gpu.take_warnings().is_empty());
 }
 
 /// A short drive cycle (3 s: pull away, cruise, brake to a stop) for the
@@ -891,18 +825,14 @@ fn short_cycle() -> &'static diffsweep::reference::DriveCycle {
     )
 }
 
-/// Every powertrain runs on the device, with and without a drive cycle,
-/// whether or not couplings are opted in — the combustion powertrain with
-/// `GpuOptions::combustion_on_gpu` (the default); with it cleared, combustion
-/// variants run on the CPU reference (bit for bit its f64 result, counted in
-/// the report, with a warning). On the device the reference's NaN metrics are NaN, and
-/// the brake energy is 0 without a drive cycle.
+/// Every powertrain runs on the device, with and without a drive cycle. On
+/// the device the reference's NaN metrics are NaN, and the brake energy is 0
+/// without a drive cycle.
 #[test]
 fn powertrains_and_drive_cycles_on_the_device() {
     let mut rng = Rng(SEED ^ 7);
     let powertrains: Vec<Powertrain> = Powertrain::ALL.iter().map(|p| p.0).collect();
     assert_eq!(powertrains.len(), 4);
-    assert!(GpuOptions::default().combustion_on_gpu);
     let cycle = short_cycle();
     let mut variants: Vec<Variant> = Vec::new();
     for k in 0..16 {
@@ -918,8 +848,10 @@ fn powertrains_and_drive_cycles_on_the_device() {
         }
         variants.push(v);
     }
-    let combustion = |v: &Variant| v.config.powertrain == Powertrain::Combustion;
-    let n_combustion = variants.iter().filter(|v| combustion(v)).count();
+    let n_combustion = variants
+        .iter()
+        .filter(|v| v.config.powertrain == Powertrain::Combustion)
+        .count();
     assert_eq!(n_combustion, 4);
     let want = simulate_batch(&variants);
     assert!(
@@ -931,48 +863,32 @@ fn powertrains_and_drive_cycles_on_the_device() {
         want.iter().map(|r| &r.message).collect::<Vec<_>>()
     );
 
-    for (couplings_on_gpu, combustion_on_gpu) in [(false, false), (true, false), (false, true)] {
-        let Some(mut gpu) = backend(GpuOptions {
-            print_warnings: false,
-            couplings_on_gpu,
-            combustion_on_gpu,
-            ..GpuOptions::default()
-        }) else {
-            return;
-        };
-        let got = gpu.simulate(&variants);
-        let report = gpu.last_report().clone();
-        let n_cpu = if combustion_on_gpu { 0 } else { n_combustion };
-        assert_eq!(report.on_cpu, n_cpu, "{report:?}");
-        assert_eq!(report.powertrain_on_cpu, n_cpu, "{report:?}");
-        assert_eq!(report.on_gpu, variants.len() - n_cpu, "{report:?}");
-        assert_eq!((report.fallback, report.invalid), (0, 0), "{report:?}");
-        let warnings = gpu.take_warnings();
-        assert_eq!(
-            warnings.iter().any(|w| w.contains("combustion")),
-            !combustion_on_gpu,
-            "{warnings:?}"
-        );
-        for (i, v) in variants.iter().enumerate() {
-            if combustion(v) && !combustion_on_gpu {
-                assert_identical(&got[i..=i], &want[i..=i], "combustion variant on the CPU");
-                assert_eq!(got[i].message, want[i].message, "variant {i}");
-                continue;
-            }
-            assert_eq!(got[i].status, want[i].status, "variant {i}");
-            for m in 0..N_METRICS {
-                assert_eq!(
-                    got[i].metrics[m].is_nan(),
-                    want[i].metrics[m].is_nan(),
-                    "variant {i} ({}) metric {}: NaN on one side only",
-                    v.config.powertrain,
-                    METRICS[m].name
-                );
-            }
-            if v.config.maneuver != ManeuverKind::DriveCycle {
-                assert_eq!(got[i].get(Metric::BrakeEnergy), 0.0, "variant {i}");
-                assert_eq!(want[i].get(Metric::BrakeEnergy), 0.0, "variant {i}");
-            }
+    let Some(mut gpu) = backend(GpuOptions {
+        print_warnings: false,
+        ..GpuOptions::default()
+    }) else {
+        return;
+    };
+    let got = gpu.simulate(&variants);
+    let report = gpu.last_report().clone();
+    assert_eq!(report.on_cpu, 0, "{report:?}");
+    assert_eq!(report.on_gpu, variants.len(), "{report:?}");
+    assert_eq!((report.fallback, report.invalid), (0, 0), "{report:?}");
+    assert!(gpu.take_warnings().is_empty());
+    for (i, v) in variants.iter().enumerate() {
+        assert_eq!(got[i].status, want[i].status, "variant {i}");
+        for m in 0..N_METRICS {
+            assert_eq!(
+                got[i].metrics[m].is_nan(),
+                want[i].metrics[m].is_nan(),
+                "variant {i} ({}) metric {}: NaN on one side only",
+                v.config.powertrain,
+                METRICS[m].name
+            );
+        }
+        if v.config.maneuver != ManeuverKind::DriveCycle {
+            assert_eq!(got[i].get(Metric::BrakeEnergy), 0.0, "variant {i}");
+            assert_eq!(want[i].get(Metric::BrakeEnergy), 0.0, "variant {i}");
         }
     }
 }

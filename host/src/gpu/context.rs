@@ -174,6 +174,8 @@ pub struct Context {
     queue: wgpu::Queue,
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+    /// The shader's bindings (naga), in binding order.
+    bindings: Vec<shaders::Binding>,
     buffers: Option<Buffers>,
     health: Arc<Health>,
     pub capacity: usize,
@@ -181,17 +183,71 @@ pub struct Context {
     timeout: Duration,
 }
 
-fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+/// The bind-group layout entry of a binding the shader declares.
+fn layout_entry(b: &shaders::Binding) -> wgpu::BindGroupLayoutEntry {
+    let ty = match b.kind {
+        shaders::BindingKind::Storage { read_only } => {
+            wgpu::BufferBindingType::Storage { read_only }
+        }
+        shaders::BindingKind::Uniform { .. } => wgpu::BufferBindingType::Uniform,
+    };
+    let min_binding_size = match b.kind {
+        shaders::BindingKind::Uniform { size } => wgpu::BufferSize::new(size),
+        shaders::BindingKind::Storage { .. } => None,
+    };
     wgpu::BindGroupLayoutEntry {
-        binding,
+        binding: b.binding,
         visibility: wgpu::ShaderStages::COMPUTE,
         ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
+            ty,
             has_dynamic_offset: false,
-            min_binding_size: None,
+            min_binding_size,
         },
         count: None,
     }
+}
+
+/// The names of the buffers the host binds, each to the WGSL variable of the
+/// same name (`Context::buffers` matches them).
+pub const BUFFER_NAMES: [&str; 6] = [
+    "models",
+    "states",
+    "accumulators",
+    "outcomes",
+    "dispatch",
+    "cycles",
+];
+
+/// Check the shader's bindings against the host's buffers: every binding
+/// backed by a buffer of its name and every buffer bound, the uniform of
+/// `Dispatch`'s size.
+pub fn check_bindings(bindings: &[shaders::Binding]) -> Vec<String> {
+    let mut problems = Vec::new();
+    for b in bindings {
+        if !BUFFER_NAMES.contains(&b.name.as_str()) {
+            problems.push(format!(
+                "the shader binds `{}` (binding {}), for which the host has no buffer",
+                b.name, b.binding
+            ));
+        }
+        if let shaders::BindingKind::Uniform { size } = b.kind {
+            if size != size_of::<Dispatch>() as u64 {
+                problems.push(format!(
+                    "uniform `{}` is {size} bytes in WGSL, Dispatch {} in Rust",
+                    b.name,
+                    size_of::<Dispatch>()
+                ));
+            }
+        }
+    }
+    for name in BUFFER_NAMES {
+        if !bindings.iter().any(|b| b.name == name) {
+            problems.push(format!(
+                "the host's buffer `{name}` is bound to nothing in the shader"
+            ));
+        }
+    }
+    problems
 }
 
 /// Variants per chunk that the device's limits allow.
@@ -211,100 +267,115 @@ pub fn capacity_from_limits(l: &wgpu::Limits, max_chunk: usize) -> usize {
     per_binding.min(per_dispatch).min(max_chunk as u64).max(1) as usize
 }
 
+/// The adapter must allow the kernel's workgroup and its storage buffers.
+fn check_adapter_limits(al: &wgpu::Limits, info: &AdapterSummary) -> Result<(), GpuError> {
+    let storage = BUFFER_NAMES.len() as u32 - 1; // all but the uniform
+    if al.max_compute_invocations_per_workgroup < WORKGROUP_SIZE
+        || al.max_compute_workgroup_size_x < WORKGROUP_SIZE
+        || al.max_storage_buffers_per_shader_stage < storage
+    {
+        return Err(GpuError::Unsupported(format!(
+            "adapter {} allows {} invocations per workgroup (x ≤ {}) and {} storage buffers per stage; \
+             the step kernel needs {} and {storage}",
+            info.name,
+            al.max_compute_invocations_per_workgroup,
+            al.max_compute_workgroup_size_x,
+            al.max_storage_buffers_per_shader_stage,
+            WORKGROUP_SIZE
+        )));
+    }
+    Ok(())
+}
+
+/// Open the device with the adapter's limits; its loss and errors go to `health`.
+fn open_device(
+    adapter: &wgpu::Adapter,
+    info: &AdapterSummary,
+    health: &Arc<Health>,
+) -> Result<(wgpu::Device, wgpu::Queue), GpuError> {
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("diffsweep"),
+        required_features: wgpu::Features::empty(),
+        required_limits: adapter.limits(),
+        experimental_features: wgpu::ExperimentalFeatures::disabled(),
+        memory_hints: wgpu::MemoryHints::Performance,
+        trace: wgpu::Trace::Off,
+    }))
+    .map_err(|e| GpuError::RequestDevice(format!("{}: {e}", info.name)))?;
+    let h = health.clone();
+    device.set_device_lost_callback(move |reason, msg| {
+        h.fail(format!("device lost ({reason:?}): {msg}"));
+    });
+    let h = health.clone();
+    device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+        h.fail(format!("device error: {e}"));
+    }));
+    Ok((device, queue))
+}
+
+/// The composed shader, checked by naga first (errors name the file and
+/// line; a layout drift is caught before anything runs), and its bindings.
+fn checked_shader() -> Result<(String, Vec<shaders::Binding>), GpuError> {
+    let composed = shaders::composed();
+    let (module, _) = shaders::parse_and_validate(&composed).map_err(GpuError::Shader)?;
+    let mut problems = shaders::check_layout(&module);
+    let bindings = shaders::bindings(&module).map_err(GpuError::Shader)?;
+    problems.extend(check_bindings(&bindings));
+    if !problems.is_empty() {
+        return Err(GpuError::Layout(problems));
+    }
+    Ok((composed.source, bindings))
+}
+
+/// The compute pipeline of the `step` kernel, with the bind-group layout
+/// the shader's own bindings give.
+fn build_pipeline(
+    device: &wgpu::Device,
+    source: String,
+    bindings: &[shaders::Binding],
+) -> Result<(wgpu::ComputePipeline, wgpu::BindGroupLayout), GpuError> {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("step.wgsl (composed)"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = bindings.iter().map(layout_entry).collect();
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("step bindings"),
+        entries: &entries,
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("step pipeline layout"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("step pipeline"),
+        layout: Some(&pipeline_layout),
+        module: &shader,
+        entry_point: Some(shaders::ENTRY_POINT),
+        compilation_options: wgpu::PipelineCompilationOptions::default(),
+        cache: None,
+    });
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(GpuError::Shader(format!(
+            "the device rejected the shader: {e}"
+        )));
+    }
+    Ok((pipeline, layout))
+}
+
 impl Context {
     pub fn new(
         adapter: &wgpu::Adapter,
         info: &AdapterSummary,
         opts: &super::GpuOptions,
     ) -> Result<Self, GpuError> {
-        let al = adapter.limits();
-        if al.max_compute_invocations_per_workgroup < WORKGROUP_SIZE
-            || al.max_compute_workgroup_size_x < WORKGROUP_SIZE
-            || al.max_storage_buffers_per_shader_stage < 5
-        {
-            return Err(GpuError::Unsupported(format!(
-                "adapter {} allows {} invocations per workgroup (x ≤ {}) and {} storage buffers per stage; \
-                 the step kernel needs {} and 5",
-                info.name,
-                al.max_compute_invocations_per_workgroup,
-                al.max_compute_workgroup_size_x,
-                al.max_storage_buffers_per_shader_stage,
-                WORKGROUP_SIZE
-            )));
-        }
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("diffsweep"),
-            required_features: wgpu::Features::empty(),
-            required_limits: al.clone(),
-            experimental_features: wgpu::ExperimentalFeatures::disabled(),
-            memory_hints: wgpu::MemoryHints::Performance,
-            trace: wgpu::Trace::Off,
-        }))
-        .map_err(|e| GpuError::RequestDevice(format!("{}: {e}", info.name)))?;
+        check_adapter_limits(&adapter.limits(), info)?;
         let health = Arc::new(Health::default());
-        {
-            let h = health.clone();
-            device.set_device_lost_callback(move |reason, msg| {
-                h.fail(format!("device lost ({reason:?}): {msg}"));
-            });
-            let h = health.clone();
-            device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-                h.fail(format!("device error: {e}"));
-            }));
-        }
-
-        // Our own checks first: they name the file and line of a shader error
-        // and catch a layout drift before anything runs.
-        let composed = shaders::composed();
-        let (module, _) = shaders::parse_and_validate(&composed).map_err(GpuError::Shader)?;
-        let problems = shaders::check_layout(&module);
-        if !problems.is_empty() {
-            return Err(GpuError::Layout(problems));
-        }
-
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("step.wgsl (composed)"),
-            source: wgpu::ShaderSource::Wgsl(composed.source.into()),
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("step bindings"),
-            entries: &[
-                storage_entry(0, true),
-                storage_entry(1, false),
-                storage_entry(2, false),
-                storage_entry(3, false),
-                storage_entry(5, true),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 4,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(size_of::<Dispatch>() as u64),
-                    },
-                    count: None,
-                },
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("step pipeline layout"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("step pipeline"),
-            layout: Some(&pipeline_layout),
-            module: &shader,
-            entry_point: Some(shaders::ENTRY_POINT),
-            compilation_options: wgpu::PipelineCompilationOptions::default(),
-            cache: None,
-        });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Shader(format!(
-                "the device rejected the shader: {e}"
-            )));
-        }
+        let (device, queue) = open_device(adapter, info, &health)?;
+        let (source, bindings) = checked_shader()?;
+        let (pipeline, layout) = build_pipeline(&device, source, &bindings)?;
         health.check()?;
 
         let capacity = capacity_from_limits(&device.limits(), opts.max_chunk);
@@ -314,6 +385,7 @@ impl Context {
             queue,
             pipeline,
             layout,
+            bindings,
             buffers: None,
             health,
             capacity,
@@ -378,35 +450,27 @@ impl Context {
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
+            let by_name = |name: &str| match name {
+                "models" => &models,
+                "states" => &states,
+                "accumulators" => &accumulators,
+                "outcomes" => &outcomes,
+                "dispatch" => &dispatch,
+                "cycles" => &cycles,
+                other => unreachable!("`{other}` passed check_bindings without a buffer"),
+            };
+            let entries: Vec<wgpu::BindGroupEntry> = self
+                .bindings
+                .iter()
+                .map(|b| wgpu::BindGroupEntry {
+                    binding: b.binding,
+                    resource: by_name(&b.name).as_entire_binding(),
+                })
+                .collect();
             let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("step bind group"),
                 layout: &self.layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: models.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: states.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: accumulators.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: outcomes.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: dispatch.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 5,
-                        resource: cycles.as_entire_binding(),
-                    },
-                ],
+                entries: &entries,
             });
             self.buffers = Some(Buffers {
                 capacity,
@@ -466,58 +530,61 @@ impl Context {
             MAX_STEPS_PER_DISPATCH
         };
         self.pacer.start_chunk(n);
-        let groups = (n as u32).div_ceil(WORKGROUP_SIZE);
-        let out_bytes = (size_of::<Outcome>() * n) as u64;
-        self.buffers(n, cycles.len());
-        {
-            let b = self.buffers.as_ref().expect("buffers exist");
-            if !cycles.is_empty() {
-                self.queue
-                    .write_buffer(&b.cycles, 0, bytemuck::cast_slice(cycles));
-            }
-            self.queue
-                .write_buffer(&b.models, 0, bytemuck::cast_slice(models));
-            self.queue
-                .write_buffer(&b.states, 0, bytemuck::cast_slice(states));
-            self.queue
-                .write_buffer(&b.accumulators, 0, bytemuck::cast_slice(accumulators));
+        self.upload(models, states, accumulators, cycles);
+        self.dispatch_to_end(n, max_steps, loop_cap, &mut stats)?;
+        stats.compute = t_chunk.elapsed();
+        let t_readback = Instant::now();
+        let out = self.read_outcomes(n)?;
+        stats.readback = t_readback.elapsed();
+        self.health.check()?;
+        let unfinished = out
+            .iter()
+            .filter(|o| o.status != layout::STATUS_OK && o.status != layout::STATUS_DIVERGED)
+            .count();
+        if unfinished > 0 {
+            return Err(GpuError::Incomplete { unfinished, of: n });
         }
+        Ok((out, stats))
+    }
+
+    /// Write a chunk's models, initial states, accumulators and cycle samples.
+    fn upload(
+        &mut self,
+        models: &[Model],
+        states: &[State],
+        accumulators: &[Accumulator],
+        cycles: &[f32],
+    ) {
+        self.buffers(models.len(), cycles.len());
+        let b = self.buffers.as_ref().expect("buffers exist");
+        if !cycles.is_empty() {
+            self.queue
+                .write_buffer(&b.cycles, 0, bytemuck::cast_slice(cycles));
+        }
+        self.queue
+            .write_buffer(&b.models, 0, bytemuck::cast_slice(models));
+        self.queue
+            .write_buffer(&b.states, 0, bytemuck::cast_slice(states));
+        self.queue
+            .write_buffer(&b.accumulators, 0, bytemuck::cast_slice(accumulators));
+    }
+
+    /// Dispatch until every variant of the chunk (`n`) has integrated
+    /// `max_steps`, each dispatch at most `loop_cap` steps (the pacer sets
+    /// how many); the first clears the outcomes.
+    fn dispatch_to_end(
+        &mut self,
+        n: usize,
+        max_steps: u32,
+        loop_cap: u32,
+        stats: &mut ChunkStats,
+    ) -> Result<(), GpuError> {
         let mut done: u32 = 0;
         let mut first = true;
         while first || done < max_steps {
-            let b = self.buffers.as_ref().expect("buffers exist");
             let steps = self.pacer.steps.min(loop_cap).min(max_steps - done);
-            self.queue.write_buffer(
-                &b.dispatch,
-                0,
-                bytemuck::bytes_of(&Dispatch {
-                    count: n as u32,
-                    steps,
-                    zero: 0,
-                    pad1: 0,
-                }),
-            );
-            let mut enc = self
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("step dispatch"),
-                });
-            if first {
-                // Outcomes start as STATUS_RUNNING (all zero).
-                enc.clear_buffer(&b.outcomes, 0, Some(out_bytes));
-            }
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("step"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &b.bind_group, &[]);
-                pass.dispatch_workgroups(groups, 1, 1);
-            }
             let t0 = Instant::now();
-            let index = self.queue.submit([enc.finish()]);
-            self.wait(index)?;
+            self.dispatch(n, steps, first)?;
             let elapsed = t0.elapsed();
             stats.dispatches += 1;
             stats.longest_dispatch = stats.longest_dispatch.max(elapsed);
@@ -528,10 +595,47 @@ impl Context {
             done += steps;
             first = false;
         }
+        Ok(())
+    }
 
-        // Read the outcomes back.
-        stats.compute = t_chunk.elapsed();
-        let t_readback = Instant::now();
+    /// One dispatch of `steps` steps over the chunk's `n` variants, waited for.
+    fn dispatch(&self, n: usize, steps: u32, clear_outcomes: bool) -> Result<(), GpuError> {
+        let b = self.buffers.as_ref().expect("buffers exist");
+        self.queue.write_buffer(
+            &b.dispatch,
+            0,
+            bytemuck::bytes_of(&Dispatch {
+                count: n as u32,
+                steps,
+                zero: 0,
+                pad1: 0,
+            }),
+        );
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("step dispatch"),
+            });
+        if clear_outcomes {
+            // Outcomes start as STATUS_RUNNING (all zero).
+            enc.clear_buffer(&b.outcomes, 0, Some((size_of::<Outcome>() * n) as u64));
+        }
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("step"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &b.bind_group, &[]);
+            pass.dispatch_workgroups((n as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
+        }
+        let index = self.queue.submit([enc.finish()]);
+        self.wait(index)
+    }
+
+    /// Copy the chunk's `n` outcomes to the readback buffer and read them.
+    fn read_outcomes(&self, n: usize) -> Result<Vec<Outcome>, GpuError> {
+        let out_bytes = (size_of::<Outcome>() * n) as u64;
         let b = self.buffers.as_ref().expect("buffers exist");
         let mut enc = self
             .device
@@ -566,16 +670,7 @@ impl Context {
             bytemuck::cast_slice::<u8, Outcome>(&view).to_vec()
         };
         b.readback.unmap();
-        stats.readback = t_readback.elapsed();
-        self.health.check()?;
-        let unfinished = out
-            .iter()
-            .filter(|o| o.status != layout::STATUS_OK && o.status != layout::STATUS_DIVERGED)
-            .count();
-        if unfinished > 0 {
-            return Err(GpuError::Incomplete { unfinished, of: n });
-        }
-        Ok((out, stats))
+        Ok(out)
     }
 
     /// Destroy the device (fault injection in tests: a real loss mid-sweep).
@@ -586,8 +681,49 @@ impl Context {
 
 #[cfg(test)]
 mod tests {
-    use super::Pacer;
+    use super::{check_bindings, shaders, Pacer, BUFFER_NAMES};
     use std::time::Duration;
+
+    fn shader_bindings() -> Vec<shaders::Binding> {
+        let c = shaders::composed();
+        let (module, _) = shaders::parse_and_validate(&c).expect("the shader validates");
+        shaders::bindings(&module).expect("buffer bindings")
+    }
+
+    #[test]
+    fn the_shader_binds_exactly_the_host_buffers() {
+        let b = shader_bindings();
+        assert_eq!(check_bindings(&b), Vec::<String>::new());
+        assert_eq!(b.len(), BUFFER_NAMES.len());
+        let kind = |name: &str| b.iter().find(|x| x.name == name).map(|x| x.kind);
+        assert_eq!(
+            kind("models"),
+            Some(shaders::BindingKind::Storage { read_only: true })
+        );
+        assert_eq!(
+            kind("states"),
+            Some(shaders::BindingKind::Storage { read_only: false })
+        );
+        assert!(matches!(
+            kind("dispatch"),
+            Some(shaders::BindingKind::Uniform { .. })
+        ));
+    }
+
+    #[test]
+    fn a_binding_the_host_lacks_or_a_buffer_left_unbound_is_reported() {
+        let mut b = shader_bindings();
+        b[0].name = "extra".into();
+        let problems = check_bindings(&b);
+        assert!(
+            problems.iter().any(|p| p.contains("`extra`")),
+            "{problems:?}"
+        );
+        assert!(
+            problems.iter().any(|p| p.contains("bound to nothing")),
+            "{problems:?}"
+        );
+    }
 
     #[test]
     fn pacer_scales_down_for_a_larger_chunk() {

@@ -782,17 +782,6 @@ pub fn powertrain_code(k: Powertrain) -> u32 {
         .expect("every powertrain is in Powertrain::ALL") as u32
 }
 
-/// Whether the device simulates this powertrain (all four are ported).
-pub fn powertrain_on_device(k: Powertrain) -> bool {
-    matches!(
-        k,
-        Powertrain::Ideal
-            | Powertrain::Electric
-            | Powertrain::SeriesHybrid
-            | Powertrain::Combustion
-    )
-}
-
 /// Code of a speed control: its position in [`SpeedControl::ALL`].
 pub fn speed_control_code(k: SpeedControl) -> u32 {
     SpeedControl::ALL
@@ -806,9 +795,6 @@ pub fn speed_control_code(k: SpeedControl) -> u32 {
 pub enum PackError {
     /// More steps than the device's u32 step counter holds.
     TooManySteps(u64),
-    /// A powertrain the shaders do not simulate (none at present: kept so
-    /// that a new powertrain cannot reach the device unported).
-    Powertrain(Powertrain),
     /// A drive cycle with more samples than the device's segment search covers.
     CycleTooLong(usize),
 }
@@ -819,9 +805,6 @@ pub enum PackError {
 /// pack). `cycle_offset` is left 0: the host sets it per chunk, where the cycle's
 /// samples lie in the chunk's cycle buffer ([`pack_cycle`]).
 pub fn pack_model(m: &RefModel<f32>) -> Result<Model, PackError> {
-    if !powertrain_on_device(m.pt.kind) {
-        return Err(PackError::Powertrain(m.pt.kind));
-    }
     let cycle_len = match (m.drive_cycle, m.driver.cycle) {
         (true, Some(c)) => {
             if c.time_s.len() > MAX_CYCLE_SAMPLES {

@@ -37,8 +37,7 @@ use std::time::{Duration, Instant};
 
 use diffsweep_reference::cycle::DriveCycle;
 use diffsweep_reference::{
-    plausibility, simulate, Model as RefModel, Powertrain, Status, Variant, VariantResult,
-    N_METRICS,
+    plausibility, simulate, Model as RefModel, Status, Variant, VariantResult, N_METRICS,
 };
 use rayon::prelude::*;
 
@@ -225,21 +224,6 @@ pub struct GpuOptions {
     pub device_retries: u32,
     /// Print warnings to stderr as they happen (they are kept in any case).
     pub print_warnings: bool,
-    /// Run layouts with a coupling element (locked, viscous, torque-sensing,
-    /// clutch LSD, active) on the device (the default; the agreement test's
-    /// coupled variants agree to the same criterion as the open ones,
-    /// docs/gpu.md). Cleared, such variants run on the CPU reference (f64).
-    pub couplings_on_gpu: bool,
-    /// Run the `combustion` powertrain (engine, launch clutch, gearbox and
-    /// shift schedule) on the device (the default; its agreement test gives
-    /// 99.727 %, every outlier chaotic, docs/gpu.md). Cleared, such variants
-    /// run on the CPU reference (f64).
-    pub combustion_on_gpu: bool,
-    /// Run layouts with a coupling element on the device also with a
-    /// powertrain other than `ideal` or a drive cycle (the default; its
-    /// agreement test gives 99.883 %, every outlier chaotic, docs/gpu.md).
-    /// Cleared, such variants run on the CPU reference (f64).
-    pub coupled_powertrains_on_gpu: bool,
     #[doc(hidden)]
     pub fault: FaultInjection,
 }
@@ -256,9 +240,6 @@ impl Default for GpuOptions {
             dispatch_timeout: Duration::from_secs(60),
             device_retries: 1,
             print_warnings: true,
-            couplings_on_gpu: true,
-            combustion_on_gpu: true,
-            coupled_powertrains_on_gpu: true,
             fault: FaultInjection::default(),
         }
     }
@@ -269,15 +250,12 @@ impl Default for GpuOptions {
 pub struct RunReport {
     /// Variants whose results came from the device.
     pub on_gpu: usize,
-    /// Variants run by the CPU reference (traces, powertrains and maneuvers not
-    /// ported, couplings unless opted in, too many steps, fallback after a failure).
+    /// Variants run by the CPU reference (traces, more steps than the device's
+    /// step counter holds, drive cycles longer than its segment search,
+    /// fallback after a failure).
     pub on_cpu: usize,
     /// Of those, variants that fell back because the device failed.
     pub fallback: usize,
-    /// Of `on_cpu`, variants whose powertrain does not run on the device:
-    /// `combustion` where [`GpuOptions::combustion_on_gpu`] is cleared (every
-    /// powertrain is ported; an unported new one would be counted here too).
-    pub powertrain_on_cpu: usize,
     /// Variants rejected before simulating.
     pub invalid: usize,
     pub chunks: usize,
@@ -572,14 +550,10 @@ impl GpuBackend {
         // one: host memory for packed models stays at one or two chunks, and
         // the device does not wait for the packing of the whole call.
         let window = self.chunk_capacity().max(1);
-        let opts = self.opts.clone();
         let prepare = |lo: usize| -> (Vec<Plan>, Duration) {
             let t = Instant::now();
             let hi = (lo + window).min(n);
-            let plans = variants[lo..hi]
-                .par_iter()
-                .map(|v| plan(v, &opts))
-                .collect();
+            let plans = variants[lo..hi].par_iter().map(plan).collect();
             (plans, t.elapsed())
         };
         let mut resets_left = self.opts.device_retries;
@@ -600,9 +574,6 @@ impl GpuBackend {
                         results[i] = Some(*r);
                     }
                     Plan::Cpu(why) => {
-                        if why == CPU_POWERTRAIN || why == CPU_COMBUSTION {
-                            self.report.powertrain_on_cpu += 1;
-                        }
                         *cpu_reasons.entry(why).or_default() += 1;
                         cpu_idx.push(i);
                     }
@@ -670,17 +641,11 @@ impl GpuBackend {
     }
 }
 
-/// Why a variant with a powertrain the shaders lack runs on the CPU.
-const CPU_POWERTRAIN: &str = "a powertrain not ported to the GPU";
-/// Why a combustion variant runs on the CPU where its port is switched off.
-const CPU_COMBUSTION: &str = "the combustion powertrain (GpuOptions::combustion_on_gpu is cleared)";
 /// Why a variant with a very long drive cycle runs on the CPU.
 const CPU_LONG_CYCLE: &str =
     "a drive cycle of more samples than the GPU's segment search covers (layout::MAX_CYCLE_SAMPLES)";
 
-const CPU_COUPLED_POWERTRAIN: &str = "a coupling element with a battery or engine powertrain or a drive cycle (GpuOptions::coupled_powertrains_on_gpu is cleared)";
-
-fn plan(v: &Variant, opts: &GpuOptions) -> Plan {
+fn plan(v: &Variant) -> Plan {
     let m = match RefModel::<f32>::new(&v.params, &v.config) {
         Ok(m) => m,
         Err(e) => {
@@ -696,20 +661,6 @@ fn plan(v: &Variant, opts: &GpuOptions) -> Plan {
     if v.options.trace_decimation.is_some() {
         return Plan::Cpu("a trace (traces are CPU-only)");
     }
-    if v.config.powertrain == Powertrain::Combustion && !opts.combustion_on_gpu {
-        return Plan::Cpu(CPU_COMBUSTION);
-    }
-    if m.driveline.has_couplings && !opts.couplings_on_gpu {
-        return Plan::Cpu(
-            "a differential with a coupling element (GpuOptions::couplings_on_gpu is cleared)",
-        );
-    }
-    if m.driveline.has_couplings
-        && (v.config.powertrain != Powertrain::Ideal || m.drive_cycle)
-        && !opts.coupled_powertrains_on_gpu
-    {
-        return Plan::Cpu(CPU_COUPLED_POWERTRAIN);
-    }
     match layout::pack_model(&m) {
         Ok(pm) => Plan::Gpu(Box::new((
             pm,
@@ -720,8 +671,6 @@ fn plan(v: &Variant, opts: &GpuOptions) -> Plan {
         Err(layout::PackError::TooManySteps(_)) => {
             Plan::Cpu("more steps than the device's u32 step counter")
         }
-        // Routed above already; kept so that a new rejection cannot reach the device.
-        Err(layout::PackError::Powertrain(_)) => Plan::Cpu(CPU_POWERTRAIN),
         Err(layout::PackError::CycleTooLong(_)) => Plan::Cpu(CPU_LONG_CYCLE),
     }
 }

@@ -6,7 +6,8 @@
 //! [`validate_all`] parses and validates every file with naga together with
 //! what it depends on, and reports each failure with the file and line where
 //! it lies; [`check_layout`] compares the offsets and sizes naga gives every
-//! shared struct with the Rust ones.
+//! shared struct with the Rust ones; [`bindings`] reads the resource bindings
+//! the shader declares, from which the host builds its bind-group layout.
 
 use std::fmt::Write as _;
 
@@ -260,6 +261,61 @@ pub fn check_layout(module: &naga::Module) -> Vec<String> {
         }
     }
     problems
+}
+
+/// How the shader reads a bound buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    /// A storage buffer (read-only or read-write).
+    Storage { read_only: bool },
+    /// A uniform buffer of this many bytes.
+    Uniform { size: u64 },
+}
+
+/// One resource binding the shader declares (`@group(0) @binding(N) var<…> name`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Binding {
+    /// The WGSL variable's name: the host binds the buffer of the same name.
+    pub name: String,
+    pub binding: u32,
+    pub kind: BindingKind,
+}
+
+/// The buffer bindings of a validated module, in binding order: the single
+/// source of the bind-group layout (everything must be in group 0; anything
+/// other than a storage or uniform buffer is an error).
+pub fn bindings(module: &naga::Module) -> Result<Vec<Binding>, String> {
+    let mut layouter = naga::proc::Layouter::default();
+    layouter
+        .update(module.to_ctx())
+        .map_err(|e| format!("naga could not lay out the module: {e}"))?;
+    let mut out = Vec::new();
+    for (_, var) in module.global_variables.iter() {
+        let Some(rb) = &var.binding else { continue };
+        let name = var.name.clone().unwrap_or_default();
+        if rb.group != 0 {
+            return Err(format!(
+                "`{name}` is bound in group {}: the host binds group 0 only",
+                rb.group
+            ));
+        }
+        let kind = match var.space {
+            naga::AddressSpace::Storage { access } => BindingKind::Storage {
+                read_only: !access.contains(naga::StorageAccess::STORE),
+            },
+            naga::AddressSpace::Uniform => BindingKind::Uniform {
+                size: u64::from(layouter[var.ty].size),
+            },
+            other => return Err(format!("`{name}` is a {other:?} binding: not a buffer")),
+        };
+        out.push(Binding {
+            name,
+            binding: rb.binding,
+            kind,
+        });
+    }
+    out.sort_by_key(|b| b.binding);
+    Ok(out)
 }
 
 /// The workgroup size the WGSL declares for the entry point.
