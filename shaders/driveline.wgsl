@@ -34,8 +34,8 @@ fn motor_speed(d: DrivelineModel, omega: array<f32, 4>) -> f32 {
 // (N·m).
 fn motor_envelope(d: DrivelineModel, omega_m: f32) -> f32 {
     let w = abs(omega_m);
-    let by_power = d.peak_power / max(w, 1e-6);
-    let taper = clamp((d.max_speed - w) / (0.05 * d.max_speed), 0.0, 1.0);
+    let by_power = d.peak_power / max(w, MOTOR_SPEED_FLOOR_RADPS);
+    let taper = clamp((d.max_speed - w) / (MOTOR_TAPER * d.max_speed), 0.0, 1.0);
     return min(d.peak_torque, by_power) * taper;
 }
 
@@ -88,13 +88,13 @@ fn open_sensitivity(d: DrivelineModel, jw: f32, dt: f32, damping: vec4<f32>) -> 
 // Speed difference Δω = gᵀ ω of the outputs at place k (reference
 // `CouplingModel::slip_speed`).
 fn slip_speed(d: DrivelineModel, k: u32, omega: vec4<f32>) -> f32 {
-    let g = d.coupling_g[k];
+    let g = d.coupling[k].g;
     return g[0] * omega[0] + g[1] * omega[1] + g[2] * omega[2] + g[3] * omega[3];
 }
 
 // g_k as a vector.
 fn coupling_dir(d: DrivelineModel, k: u32) -> vec4<f32> {
-    let g = d.coupling_g[k];
+    let g = d.coupling[k].g;
     return vec4<f32>(g[0], g[1], g[2], g[3]);
 }
 
@@ -125,20 +125,20 @@ struct PlaceBound {
 fn place_bound(d: DrivelineModel, k: u32, omega: vec4<f32>, t_in: f32, active_cap: f32) -> PlaceBound {
     let tin = abs(t_in);
     var b = PlaceBound(false, 0.0, 0.0, 0.0);
-    switch d.coupling_kind[k] {
+    switch d.coupling[k].kind {
         case COUPLING_LOCKED: {
             b = PlaceBound(true, -LOCKED_CAPACITY_NM, LOCKED_CAPACITY_NM, 0.0);
         }
         case COUPLING_VISCOUS: {
             let w = max(abs(slip_speed(d, k, omega)), VISCOUS_SPEED_FLOOR_RADPS);
-            b.visc = d.visc_c[k] * pow(w, d.visc_n[k] - 1.0);
+            b.visc = d.coupling[k].visc_c * pow(w, d.coupling[k].visc_n - 1.0);
         }
         case COUPLING_TORSEN: {
             // T ∈ [−k_a|T_in|, k_b|T_in|] (factors derived on the host from u and TBR).
-            b = PlaceBound(true, -d.bias_ka[k] * tin, d.bias_kb[k] * tin, 0.0);
+            b = PlaceBound(true, -d.coupling[k].bias_ka * tin, d.coupling[k].bias_kb * tin, 0.0);
         }
-        case COUPLING_CLUTCH: {
-            let cap = d.preload[k] + d.ramp[k] * tin;
+        case COUPLING_CLUTCH_LSD: {
+            let cap = d.coupling[k].preload + d.coupling[k].ramp * tin;
             b = PlaceBound(true, -cap, cap, 0.0);
         }
         case COUPLING_ACTIVE: {
@@ -168,18 +168,18 @@ fn coupling_bounds(d: DrivelineModel, omega: vec4<f32>, t_in: vec3<f32>, active_
 // Whether the capacity at place k depends on the input torque
 // (torque-sensing, clutch ramp; reference `CouplingModel::torque_dependent`).
 fn torque_dependent(d: DrivelineModel, k: u32) -> bool {
-    let kind = d.coupling_kind[k];
-    return kind == COUPLING_TORSEN || (kind == COUPLING_CLUTCH && d.ramp[k] > 0.0);
+    let kind = d.coupling[k].kind;
+    return kind == COUPLING_TORSEN || (kind == COUPLING_CLUTCH_LSD && d.coupling[k].ramp > 0.0);
 }
 
 // Active clutch at place k: the capacity follows K·|Δω| through the
 // hydraulic lag (the reference's loop in `step`); other kinds keep `cap`.
 fn active_capacity(d: DrivelineModel, k: u32, omega: vec4<f32>, cap: f32, dt: f32) -> f32 {
-    if d.coupling_kind[k] != COUPLING_ACTIVE {
+    if d.coupling[k].kind != COUPLING_ACTIVE {
         return cap;
     }
-    let cmd = min(d.active_gain[k] * abs(slip_speed(d, k, omega)), d.active_max[k]);
-    return cap + dt / (d.active_lag[k] + dt) * (cmd - cap);
+    let cmd = min(d.coupling[k].active_gain * abs(slip_speed(d, k, omega)), d.coupling[k].active_max);
+    return cap + dt / (d.coupling[k].active_lag + dt) * (cmd - cap);
 }
 
 // The part of a wheel-spin update that does not depend on the friction
@@ -347,7 +347,7 @@ fn finish_driveline(d: DrivelineModel, dt: f32, omega: vec4<f32>, p: DrivePrep, 
     dw -= dt * p.xg1 * t[1];
     dw -= dt * p.xg2 * t[2];
     let slip_end = slip_speeds(d, omega + dw);
-    let kinds = vec3<u32>(d.coupling_kind[0], d.coupling_kind[1], d.coupling_kind[2]);
+    let kinds = vec3<u32>(d.coupling[0].kind, d.coupling[1].kind, d.coupling[2].kind);
     let torque = select(t, bounds.visc * slip_end, kinds == vec3<u32>(COUPLING_VISCOUS));
     return DriveSolve(dw, torque, slip_end, st.stick);
 }

@@ -69,7 +69,7 @@ fn steer_profile(d: DriverModel, t: f32) -> f32 {
         }
         case MANEUVER_SINE_DWELL: {
             let period = 1.0 / d.freq;
-            let t_peak2 = 0.75 * period;
+            let t_peak2 = SINE_DWELL_SECOND_PEAK * period;
             if tau < t_peak2 {
                 return a * sin(TWO_PI * d.freq * tau);
             } else if tau < t_peak2 + d.dwell {
@@ -122,7 +122,7 @@ fn driver(d: DriverModel, s_in: DriverState, t: f32, vx: f32, yaw_rate: f32, dt:
     var command: f32;
     switch d.speed_control {
         case SPEED_CONTROL_THROTTLE: {
-            command = d.throttle * min(t / max(d.pedal_rise, 1e-9), 1.0);
+            command = d.throttle * min(t / max(d.pedal_rise, PEDAL_RISE_FLOOR_S), 1.0);
         }
         case SPEED_CONTROL_HOLD: {
             let err = d.v_hold - vx;

@@ -91,7 +91,7 @@ fn metrics_update(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
     (*a).dissipation_comp = kc.comp;
     peak(a, M_PEAK_MOTOR_POWER_W, p_motor);
     // Energy (kWh): the step's energy flows times dt, as the reference's `add`.
-    let e = dt * KWH_PER_J;
+    let e = dt * KWH;
     let kg = kahan_add((*a).m[M_GEAR_LOSS_KWH], (*a).gear_loss_comp, (*o).p_gear_loss * e);
     (*a).m[M_GEAR_LOSS_KWH] = kg.sum;
     (*a).gear_loss_comp = kg.comp;
@@ -107,35 +107,35 @@ fn metrics_update(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
     let kh = kahan_add((*a).m[M_GRADE_ENERGY_KWH], (*a).grade_comp, (*o).p_grade * e);
     (*a).m[M_GRADE_ENERGY_KWH] = kh.sum;
     (*a).grade_comp = kh.comp;
-    let kb = kahan_add((*a).m[M_BRAKE_ENERGY_KWH], (*a).brake_comp, (*o).p_brake * e);
+    let kb = kahan_add((*a).m[M_BRAKE_ENERGY_KWH], (*a).brake_comp, (*o).pt.p_brake * e);
     (*a).m[M_BRAKE_ENERGY_KWH] = kb.sum;
     (*a).brake_comp = kb.comp;
-    let kbe = kahan_add((*a).m[M_BATTERY_ENERGY_KWH], (*a).battery_comp, (*o).p_battery * e);
+    let kbe = kahan_add((*a).m[M_BATTERY_ENERGY_KWH], (*a).battery_comp, (*o).pt.p_battery * e);
     (*a).m[M_BATTERY_ENERGY_KWH] = kbe.sum;
     (*a).battery_comp = kbe.comp;
-    let kbl = kahan_add((*a).m[M_BATTERY_LOSS_KWH], (*a).battery_loss_comp, (*o).p_battery_loss * e);
+    let kbl = kahan_add((*a).m[M_BATTERY_LOSS_KWH], (*a).battery_loss_comp, (*o).pt.p_battery_loss * e);
     (*a).m[M_BATTERY_LOSS_KWH] = kbl.sum;
     (*a).battery_loss_comp = kbl.comp;
-    let kre = kahan_add((*a).m[M_REGEN_ENERGY_KWH], (*a).regen_comp, max(-(*o).p_motor_elec, 0.0) * e);
+    let kre = kahan_add((*a).m[M_REGEN_ENERGY_KWH], (*a).regen_comp, max(-(*o).pt.p_motor_elec, 0.0) * e);
     (*a).m[M_REGEN_ENERGY_KWH] = kre.sum;
     (*a).regen_comp = kre.comp;
-    let kml = kahan_add((*a).m[M_MOTOR_LOSS_KWH], (*a).motor_loss_comp, ((*o).p_motor_elec - p_motor) * e);
+    let kml = kahan_add((*a).m[M_MOTOR_LOSS_KWH], (*a).motor_loss_comp, ((*o).pt.p_motor_elec - p_motor) * e);
     (*a).m[M_MOTOR_LOSS_KWH] = kml.sum;
     (*a).motor_loss_comp = kml.comp;
-    let kgen = kahan_add((*a).m[M_GENERATOR_ENERGY_KWH], (*a).generator_comp, (*o).p_gen * e);
+    let kgen = kahan_add((*a).m[M_GENERATOR_ENERGY_KWH], (*a).generator_comp, (*o).pt.p_gen * e);
     (*a).m[M_GENERATOR_ENERGY_KWH] = kgen.sum;
     (*a).generator_comp = kgen.comp;
-    let kf = kahan_add((*a).m[M_FUEL_USED_KG], (*a).fuel_comp, (*o).fuel_rate * dt);
+    let kf = kahan_add((*a).m[M_FUEL_USED_KG], (*a).fuel_comp, (*o).pt.fuel_rate * dt);
     (*a).m[M_FUEL_USED_KG] = kf.sum;
     (*a).fuel_comp = kf.comp;
-    if (*o).engine_on {
+    if (*o).pt.engine_on {
         (*a).engine_on_steps += 1u;
     }
-    if (*o).engine_start {
+    if (*o).pt.engine_start {
         (*a).m[M_ENGINE_STARTS] += 1.0;
     }
-    if (*s).soc < (*a).m[M_MIN_SOC] {
-        (*a).m[M_MIN_SOC] = (*s).soc;
+    if (*s).pt.soc < (*a).m[M_MIN_SOC] {
+        (*a).m[M_MIN_SOC] = (*s).pt.soc;
     }
     let ev = (*o).v_ref - vx;
     let kev = kahan_add((*a).speed_err2, (*a).speed_err2_comp, ev * ev * dt);
@@ -171,7 +171,7 @@ fn metrics_finish(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
     r[M_FINAL_STEER_RAD] = (*a).last_steer;
     r[M_FINAL_LAT_ACCEL_MPS2] = (*a).last_ay;
     let km = r[M_DISTANCE_M] / 1000.0;
-    r[M_FINAL_SOC] = (*s).soc;
+    r[M_FINAL_SOC] = (*s).pt.soc;
     r[M_ELECTRIC_KWH_PER_100KM] = select(nan_f32(), 100.0 * r[M_BATTERY_ENERGY_KWH] / km, km > 0.0);
     r[M_FUEL_L_PER_100KM] = select(nan_f32(), 100.0 * (r[M_FUEL_USED_KG] / (*m).pt.fuel_density) / km, km > 0.0);
     r[M_ENGINE_ON_TIME_S] = f32((*a).engine_on_steps) * dt;

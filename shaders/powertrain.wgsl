@@ -63,7 +63,7 @@ fn motor_efficiency(m: ptr<function, Model>, torque: f32, speed: f32) -> f32 {
         MOTOR_MAP_TORQUE,
         MOTOR_MAP_SPEED,
         (*m).pt.motor_eff,
-        abs(torque) / max((*m).pt.motor_peak_torque, 1e-9),
+        abs(torque) / max((*m).pt.motor_peak_torque, TORQUE_SCALE_FLOOR_NM),
         abs(speed) / (*m).pt.motor_max_speed,
     );
 }
@@ -89,9 +89,9 @@ fn open_circuit_voltage(m: ptr<function, Model>, soc: f32) -> f32 {
 // Largest terminal power the battery may deliver at this SOC (W).
 fn discharge_limit(m: ptr<function, Model>, soc: f32) -> f32 {
     let voc = open_circuit_voltage(m, soc);
-    let matched = voc * voc / (4.0 * max((*m).pt.r_int, 1e-9));
+    let matched = voc * voc / (4.0 * max((*m).pt.r_int, R_INT_FLOOR_OHM));
     let taper = clamp(soc / SOC_TAPER, 0.0, 1.0);
-    return min((*m).pt.p_discharge, 0.95 * matched) * taper;
+    return min((*m).pt.p_discharge, MATCHED_POWER_SHARE * matched) * taper;
 }
 
 // Largest terminal power the battery may accept at this SOC (W).
@@ -112,7 +112,7 @@ fn battery_current(m: ptr<function, Model>, voc: f32, p: f32) -> f32 {
 fn limit_by_battery(m: ptr<function, Model>, soc: f32, p_gen: f32, tm: f32, omega_m: f32) -> f32 {
     let eta = motor_efficiency(m, tm, omega_m);
     let p_motor = electric_power(tm * omega_m, eta);
-    let w = max(abs(omega_m), 1e-3);
+    let w = max(abs(omega_m), ELECTRIC_SPEED_FLOOR_RADPS);
     let max_in = max(discharge_limit(m, soc) - (*m).pt.aux + p_gen, 0.0);
     let max_out = max(charge_limit(m, soc) + (*m).pt.aux - p_gen, 0.0);
     if p_motor > max_in {
@@ -149,7 +149,7 @@ fn battery_step(m: ptr<function, Model>, soc: f32, soc_comp: f32, p: f32, dt: f3
 fn engine_max_torque(m: ptr<function, Model>, w: f32) -> f32 {
     let x = w / (*m).pt.e_wp;
     let torque = (*m).pt.e_pmax / (*m).pt.e_wp * (1.0 + x - x * x);
-    let taper = clamp(((*m).pt.e_wmax - w) / (0.05 * (*m).pt.e_wmax), 0.0, 1.0);
+    let taper = clamp(((*m).pt.e_wmax - w) / (ENGINE_TAPER * (*m).pt.e_wmax), 0.0, 1.0);
     return select(0.0, max(torque, 0.0) * taper, w >= (*m).pt.e_stall);
 }
 
@@ -163,7 +163,7 @@ fn engine_torque(m: ptr<function, Model>, throttle: f32, w: f32, locked: bool) -
 
 // Fuel flow (kg/s) of a fuelled engine delivering torque T ≥ 0 at speed Ω.
 fn fuel_rate(m: ptr<function, Model>, torque: f32, w: f32) -> f32 {
-    let tmax = max(engine_max_torque(m, w), 1e-6);
+    let tmax = max(engine_max_torque(m, w), ENGINE_TORQUE_FLOOR_NM);
     let tf = max(torque / tmax, 0.0);
     let rel = bilinear67(BSFC_TORQUE, BSFC_SPEED, (*m).pt.bsfc, tf, w / (*m).pt.e_wp);
     return rel * (*m).pt.bsfc_min * max(torque * w, 0.0) + (*m).pt.idle_fuel * w / (*m).pt.e_idle;
@@ -184,15 +184,15 @@ struct GensetOut {
 // explicit Euler over dt (reference `genset_step`). Updates the thermostat,
 // the governor's integral, the engine speed and p_gen of the state.
 fn genset_step(m: ptr<function, Model>, s: ptr<function, State>, dt: f32) -> GensetOut {
-    let was_on = (*s).engine_on != 0u;
+    let was_on = (*s).pt.engine_on != 0u;
     var on = was_on;
-    if (*s).soc < (*m).pt.soc_min {
+    if (*s).pt.soc < (*m).pt.soc_min {
         on = true;
-    } else if (*s).soc > (*m).pt.soc_max {
+    } else if (*s).pt.soc > (*m).pt.soc_max {
         on = false;
     }
-    (*s).engine_on = select(0u, 1u, on);
-    let w = (*s).engine_speed;
+    (*s).pt.engine_on = select(0u, 1u, on);
+    let w = (*s).pt.engine_speed;
     var t_engine = 0.0;
     // Generator torque at the engine shaft (+ loads the engine).
     var t_gen = 0.0;
@@ -201,14 +201,14 @@ fn genset_step(m: ptr<function, Model>, s: ptr<function, State>, dt: f32) -> Gen
         if w < (*m).pt.e_idle {
             // Cranking: the generator motors the engine up to idle, fuel off.
             t_gen = -(*m).pt.g_crank;
-            (*s).genset_int = 0.0;
+            (*s).pt.speed_int = 0.0;
         } else {
             let err = (*m).pt.g_speed - w;
             let tmax = engine_max_torque(m, w);
-            let u = (*m).pt.g_kp * err + (*m).pt.g_ki * (*s).genset_int;
+            let u = (*m).pt.g_kp * err + (*m).pt.g_ki * (*s).pt.speed_int;
             let saturated = (u >= 1.0 && err > 0.0) || (u <= 0.0 && err < 0.0);
             if !saturated {
-                (*s).genset_int += err * dt;
+                (*s).pt.speed_int += err * dt;
             }
             let throttle = clamp(u, 0.0, 1.0);
             t_engine = throttle * tmax;
@@ -218,10 +218,10 @@ fn genset_step(m: ptr<function, Model>, s: ptr<function, State>, dt: f32) -> Gen
             t_gen = (*m).pt.g_power / ((*m).pt.g_eff * (*m).pt.g_speed) * ramp;
         }
     }
-    let friction = (*m).pt.e_friction * clamp(w / 10.0, 0.0, 1.0);
+    let friction = (*m).pt.e_friction * clamp(w / ENGINE_FRICTION_SPEED_RADPS, 0.0, 1.0);
     let p_gen = select(t_gen * w / (*m).pt.g_eff, t_gen * w * (*m).pt.g_eff, t_gen >= 0.0);
-    (*s).engine_speed = max(w + (t_engine - t_gen - friction) / (*m).pt.e_inertia * dt, 0.0);
-    (*s).p_gen = p_gen;
+    (*s).pt.engine_speed = max(w + (t_engine - t_gen - friction) / (*m).pt.e_inertia * dt, 0.0);
+    (*s).pt.p_gen = p_gen;
     let fuel = select(0.0, fuel_rate(m, t_engine, w), fuelled);
     return GensetOut(p_gen, fuel, fuelled, on && !was_on);
 }
@@ -236,16 +236,16 @@ fn gear_ratio(m: ptr<function, Model>, gear: u32) -> f32 {
 // shortest time in gear (reference `shift`; its `gear_time` is
 // gear_steps · dt here).
 fn shift(m: ptr<function, Model>, s: ptr<function, State>, w_engine: f32, throttle: f32, dt: f32) {
-    (*s).gear_steps += 1u;
-    if f32((*s).gear_steps) * dt < (*m).pt.min_gear_time {
+    (*s).pt.gear_steps += 1u;
+    if f32((*s).pt.gear_steps) * dt < (*m).pt.min_gear_time {
         return;
     }
     let up = (*m).pt.light_upshift + clamp(throttle, 0.0, 1.0) * ((*m).pt.upshift - (*m).pt.light_upshift);
-    if w_engine > up && (*s).gear < (*m).pt.n_gears {
-        (*s).gear += 1u;
-        (*s).gear_steps = 0u;
-    } else if w_engine < (*m).pt.downshift && (*s).gear > 1u {
-        (*s).gear -= 1u;
-        (*s).gear_steps = 0u;
+    if w_engine > up && (*s).pt.gear < (*m).pt.n_gears {
+        (*s).pt.gear += 1u;
+        (*s).pt.gear_steps = 0u;
+    } else if w_engine < (*m).pt.downshift && (*s).pt.gear > 1u {
+        (*s).pt.gear -= 1u;
+        (*s).pt.gear_steps = 0u;
     }
 }

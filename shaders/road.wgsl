@@ -4,7 +4,7 @@
 
 // Surface coefficients and friction scale at a ground point.
 struct SurfaceAt {
-    s: SurfaceCoef32,
+    s: SurfaceCoef,
     scale: f32,
 }
 

@@ -184,7 +184,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     // input shaft (ω_m). The clutch slips while i_g ω_m is below idle; the
     // engine's inertia joins the driveline (J_e i_g²) once it is locked.
     let combustion = (*m).pt.kind == POWERTRAIN_COMBUSTION;
-    let ig = select(1.0, gear_ratio(m, (*s).gear), combustion);
+    let ig = select(1.0, gear_ratio(m, (*s).pt.gear), combustion);
     let w_kin = ig * omega_m;
     let clutch_locked = w_kin >= (*m).pt.e_idle;
     let w_engine = max(w_kin, (*m).pt.e_idle);
@@ -204,10 +204,10 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         let wheel_torque = d.force_demand * (*m).r0;
         let eff = (*m).pt.gb_eff * dl.eta;
         let per_te = ig * (*m).sum_c;
-        let te_req = select(wheel_torque * eff / max(per_te, 1e-6), wheel_torque / max(per_te * eff, 1e-6), wheel_torque >= 0.0);
+        let te_req = select(wheel_torque * eff / max(per_te, DEMAND_DIVISOR_FLOOR), wheel_torque / max(per_te * eff, DEMAND_DIVISOR_FLOOR), wheel_torque >= 0.0);
         let fric = select(0.0, (*m).pt.e_friction, clutch_locked);
         if te_req >= -fric {
-            let raw = (te_req + fric) / max(engine_max_torque(m, w_engine) + fric, 1e-6);
+            let raw = (te_req + fric) / max(engine_max_torque(m, w_engine) + fric, DEMAND_DIVISOR_FLOOR);
             command = min(raw, 1.0);
             (*s).drv.saturated = select(0u, 1u, raw > 1.0 && d.force_demand > 0.0);
         } else {
@@ -220,7 +220,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         let wheel_torque = d.force_demand * (*m).r0;
         let capacity = envelope * dl.eta * (*m).sum_c;
         if wheel_torque >= 0.0 {
-            let raw = wheel_torque / max(capacity, 1e-6);
+            let raw = wheel_torque / max(capacity, DEMAND_DIVISOR_FLOOR);
             command = min(raw, 1.0);
             (*s).drv.saturated = select(0u, 1u, raw > 1.0 && d.force_demand > 0.0);
         } else {
@@ -249,7 +249,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
             tm = -min(want * fade, envelope) * sign(omega_m);
         }
         if (*m).pt.has_battery != 0u {
-            tm = limit_by_battery(m, (*s).soc, (*s).p_gen, tm, omega_m);
+            tm = limit_by_battery(m, (*s).pt.soc, (*s).pt.p_gen, tm, omega_m);
         }
         // Gearing efficiency: η in traction, 1/η in regeneration (UAB (44)).
         let motoring = tm * omega_m >= 0.0;
@@ -323,7 +323,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         for (var i = 0u; i < 4u; i++) {
             let k_end = (((*s).omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i];
             let dk_dt = radius[i] / den[i] * sens[i];
-            if dk_dt > 1e-12 && k_end > (*m).slip_limit {
+            if dk_dt > TC_SLIP_RATE_FLOOR && k_end > (*m).slip_limit {
                 cut = max(cut, (k_end - (*m).slip_limit) / dk_dt);
             }
         }
@@ -406,7 +406,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
             let change = max(max(max(0.0, d3[0]), d3[1]), d3[2]);
             let n3 = abs(next);
             let size = max(max(max(1.0, n3[0]), n3[1]), n3[2]);
-            if change <= 1e-7 * size {
+            if change <= TORQUE_PASS_TOLERANCE * size {
                 break;
             }
             inputs = next;
@@ -469,40 +469,40 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     (*o).p_drag = drag * (*s).vx;
     (*o).p_grade = mg * (*m).sin_grade * (*s).vx;
     (*o).v_ref = d.v_ref;
-    (*o).p_brake = p_brake;
+    (*o).pt.p_brake = p_brake;
     // Powertrain energy (explicit, after the wheels fixed the torque).
-    (*o).p_motor_elec = 0.0;
-    (*o).p_battery = 0.0;
-    (*o).p_battery_loss = 0.0;
-    (*o).p_gen = 0.0;
-    (*o).fuel_rate = 0.0;
-    (*o).engine_on = false;
-    (*o).engine_start = false;
+    (*o).pt.p_motor_elec = 0.0;
+    (*o).pt.p_battery = 0.0;
+    (*o).pt.p_battery_loss = 0.0;
+    (*o).pt.p_gen = 0.0;
+    (*o).pt.fuel_rate = 0.0;
+    (*o).pt.engine_on = false;
+    (*o).pt.engine_start = false;
     let kind = (*m).pt.kind;
     if kind == POWERTRAIN_ELECTRIC || kind == POWERTRAIN_SERIES_HYBRID {
         var p_gen = 0.0;
         if kind == POWERTRAIN_SERIES_HYBRID {
             let gs = genset_step(m, s, dt);
             p_gen = gs.p_gen;
-            (*o).fuel_rate = gs.fuel_rate;
-            (*o).engine_on = gs.engine_on;
-            (*o).engine_start = gs.engine_start;
+            (*o).pt.fuel_rate = gs.fuel_rate;
+            (*o).pt.engine_on = gs.engine_on;
+            (*o).pt.engine_start = gs.engine_start;
         }
         let p_motor = motor_electric_power(m, tm, omega_m);
         let p_term = p_motor + (*m).pt.aux - p_gen;
-        let bs = battery_step(m, (*s).soc, (*s).soc_comp, p_term, dt);
-        (*s).soc = bs.soc;
-        (*s).soc_comp = bs.soc_comp;
-        (*o).p_motor_elec = p_motor;
-        (*o).p_gen = p_gen;
-        (*o).p_battery = p_term;
-        (*o).p_battery_loss = bs.loss;
+        let bs = battery_step(m, (*s).pt.soc, (*s).pt.soc_comp, p_term, dt);
+        (*s).pt.soc = bs.soc;
+        (*s).pt.soc_comp = bs.soc_comp;
+        (*o).pt.p_motor_elec = p_motor;
+        (*o).pt.p_gen = p_gen;
+        (*o).pt.p_battery = p_term;
+        (*o).pt.p_battery_loss = bs.loss;
     } else if combustion {
         // The engine runs all the time: fuelled while it delivers torque or
         // idles behind a slipping clutch; fuel cut while engine braking.
         let fuelled = tm > 0.0 || !clutch_locked;
-        (*o).engine_on = fuelled;
-        (*o).fuel_rate = select(0.0, fuel_rate(m, max(tm, 0.0), w_engine), fuelled);
+        (*o).pt.engine_on = fuelled;
+        (*o).pt.fuel_rate = select(0.0, fuel_rate(m, max(tm, 0.0), w_engine), fuelled);
         let w_next = ig * motor_speed(dl, (*s).omega);
         shift(m, s, w_next, command, dt);
     }

@@ -21,14 +21,8 @@ struct TireIn {
     exp_shape: f32,
 }
 
-// Combined-slip forces of one tire in the wheel frame (reference `TireOut`).
-struct TireOut {
-    fy0: f32,
-    fx: f32,
-    fy: f32,
-    dfx_dkappa: f32,
-    grip: f32,
-}
+// TireOut (the combined-slip forces of one tire) is generated into the
+// layout from the reference's declaration.
 
 // Magic-formula shape y = sin(C·atan(Bx − E(Bx − atan Bx))) and dy/dx.
 fn magic_formula(x: f32, b: f32, c: f32, e: f32) -> ForceSlope {
@@ -59,14 +53,14 @@ fn lat_force(i: TireIn, exponential: bool) -> f32 {
     let mu_fz = i.mu * i.fz;
     if exponential {
         // F_y = μF_z·tanh(k_y α / (μ F_z)): linear law (20) saturated at μ F_z.
-        let cap = max(mu_fz, 1e-9);
+        let cap = max(mu_fz, MU_FZ_FLOOR_N);
         let x = i.c_alpha * i.alpha / cap;
-        let x2 = clamp(x + x, -60.0, 60.0);
+        let x2 = clamp(x + x, -TANH_ARG_LIMIT, TANH_ARG_LIMIT);
         return mu_fz * (1.0 - 2.0 / (exp(x2) + 1.0));
     }
     // Slope C·D·B_y·F_z = k_y  ⇒  B_y = k_y / (C μ F_z).
     let fz_safe = max(i.fz, FZ_FLOOR_N);
-    let mu_safe = max(i.mu, 1e-6);
+    let mu_safe = max(i.mu, MU_FLOOR);
     let by = i.c_alpha / (i.c * mu_safe * fz_safe);
     let yy = magic_formula(i.alpha, by, i.c, i.e);
     return mu_fz * yy.f;
@@ -81,8 +75,8 @@ fn inv_hyp(x: f32) -> f32 {
 // G_xα = cos(atan(B_xα α)), B_xα = 13 cos(atan(10 κ)) weights the longitudinal
 // force; G_yκ = cos(atan(B_yκ κ)), B_yκ = 10.6 cos(atan(7.8 α)) the lateral one.
 fn combined_weights(kappa: f32, alpha: f32) -> vec2<f32> {
-    let bxa = 13.0 * inv_hyp(10.0 * kappa);
-    let byk = 10.6 * inv_hyp(7.8 * alpha);
+    let bxa = R_BX1 * inv_hyp(R_BX2 * kappa);
+    let byk = R_BY1 * inv_hyp(R_BY2 * alpha);
     return vec2<f32>(inv_hyp(bxa * alpha), inv_hyp(byk * kappa));
 }
 
@@ -101,8 +95,8 @@ fn combine(fx0: f32, fy0: f32, dfx0: f32, mu_fz: f32, kappa: f32, alpha: f32) ->
     let gy = gw.y;
     let fxw = fx0 * gx;
     let fyw = fy0 * gy;
-    let cap = max(mu_fz, 1e-9);
+    let cap = max(mu_fz, MU_FZ_FLOOR_N);
     let s = sqrt(fxw * fxw + fyw * fyw) / cap;
     let scale = 1.0 / max(s, 1.0);
-    return TireOut(fy0, fxw * scale, fyw * scale, dfx0 * gx * scale, select(0.0, min(s, 1.0), mu_fz > 1e-9));
+    return TireOut(fy0, fxw * scale, fyw * scale, dfx0 * gx * scale, select(0.0, min(s, 1.0), mu_fz > MU_FZ_FLOOR_N));
 }

@@ -93,11 +93,13 @@ fn check_edited(edit: impl Fn(&str) -> String) -> Vec<String> {
 #[test]
 fn layout_check_catches_a_swapped_member() {
     let problems = check_edited(|w| {
-        w.replacen(
-            "    mass: f32,\n    yaw_inertia: f32,",
-            "    yaw_inertia: f32,\n    mass: f32,",
-            1,
-        )
+        // Swap the names of Model's first two members.
+        let (head, model) = w.split_at(w.find("struct Model {").expect("struct Model"));
+        let model = model
+            .replacen("    mass: f32,", "    @@: f32,", 1)
+            .replacen("    yaw_inertia: f32,", "    mass: f32,", 1)
+            .replacen("    @@: f32,", "    yaw_inertia: f32,", 1);
+        format!("{head}{model}")
     });
     assert!(
         problems.iter().any(|p| p.contains("Model.mass")),

@@ -39,87 +39,89 @@ pub const FR: usize = 1;
 pub const RL: usize = 2;
 pub const RR: usize = 3;
 
-/// The driveline in the form the step reads.
-#[derive(Clone, Copy, Debug)]
-pub struct DrivelineModel<T> {
-    /// Kinematic coefficients: ω_m = Σ c_i ω_i, and wheel i receives c_i·T_shaft.
-    pub c: [T; 4],
-    /// Motor inertia J_m (kg·m²).
-    pub jm: T,
-    /// Gearing efficiency η_tr.
-    pub eta: T,
-    pub peak_torque: T,
-    pub peak_power: T,
-    pub max_speed: T,
-    /// Internal ratios u_d of the center, front and rear differentials.
-    pub u_center: T,
-    pub u_front: T,
-    pub u_rear: T,
-    /// Motor-to-center reduction and final drives.
-    pub reduction: T,
-    pub final_front: T,
-    pub final_rear: T,
-    /// Coupling element at each place ([`FRONT`], [`CENTER`], [`REAR`]).
-    pub coupling: [CouplingModel<T>; 3],
-    /// Whether any place has a coupling element (otherwise the cheaper open solve runs).
-    pub has_couplings: bool,
-    /// Whether any coupling's capacity depends on the input torque (torque-sensing, clutch ramp).
-    pub torque_dependent: bool,
-}
-
 /// Places of the three differentials, indexing [`DrivelineModel::coupling`].
 pub const FRONT: usize = 0;
 pub const CENTER: usize = 1;
 pub const REAR: usize = 2;
 
-/// Coupling kinds as numbers (the GPU reads the same codes).
-pub const COUPLING_NONE: u32 = 0;
-pub const COUPLING_LOCKED: u32 = 1;
-pub const COUPLING_VISCOUS: u32 = 2;
-pub const COUPLING_TORSEN: u32 = 3;
-pub const COUPLING_CLUTCH: u32 = 4;
-pub const COUPLING_ACTIVE: u32 = 5;
+/// Motor envelope: smallest speed the peak power is divided by (rad/s), and
+/// the fraction of the largest speed over which the torque tapers to 0 (−).
+pub const MOTOR_SPEED_FLOOR_RADPS: f64 = 1e-6;
+pub const MOTOR_TAPER: f64 = 0.05;
+
+/// Iterations of one attempt of the active-set friction solve
+/// ([`finish_driveline`]).
+pub const ACTIVE_SET_ITERATIONS: usize = 8;
 
 /// A capacity standing for "unbounded" (locked), N·m.
 pub const LOCKED_CAPACITY_NM: f64 = 1.0e12;
 
-/// The coupling element across the outputs of one differential.
-#[derive(Clone, Copy, Debug)]
-pub struct CouplingModel<T> {
-    /// One of the `COUPLING_*` codes.
-    pub kind: u32,
-    /// Δω = gᵀ ω: speed of output a minus speed of output b (rad/s), at the
-    /// differential's outputs (before the final drives for the center).
-    pub g: [T; 4],
-    /// Internal torque ratio u_d of the differential (for the bias bounds).
-    pub u: T,
-    /// Viscous law T = C sgn(Δω)|Δω|ⁿ.
-    pub visc_c: T,
-    pub visc_n: T,
-    /// Torque bias ratio T_high/T_low (torque-sensing).
-    pub tbr: T,
-    /// Torque-sensing bound factors: T ∈ [−k_a|T_in|, k_b|T_in|] (derived from u and TBR).
-    pub bias_ka: T,
-    pub bias_kb: T,
-    /// Clutch-pack LSD: capacity = preload + ramp·|T_in|.
-    pub preload: T,
-    pub ramp: T,
-    /// Active clutch: commanded capacity gain·|Δω| (N·m per rad/s), first-order lag, limit.
-    pub active_gain: T,
-    pub active_lag: T,
-    pub active_max: T,
+crate::model_structs! {
+    /// The coupling element across the outputs of one differential.
+    pub struct CouplingModel<T> => CouplingModelGpu {
+        /// The differential's kind (COUPLING_* on the device; `Open`: no element).
+        kind: DiffKind,
+        /// Δω = gᵀ ω: speed of output a minus speed of output b (rad/s), at the
+        /// differential's outputs (before the final drives for the center);
+        /// g is dimensionless.
+        g: [T; 4],
+        /// Viscous law T = C sgn(Δω)|Δω|ⁿ: C (N·m·(s/rad)ⁿ) and n (−).
+        visc_c: T,
+        visc_n: T,
+        /// Torque-sensing bound factors: T ∈ [−k_a|T_in|, k_b|T_in|] (−;
+        /// derived from u and TBR).
+        bias_ka: T,
+        bias_kb: T,
+        /// Clutch-pack LSD: capacity = preload (N·m) + ramp (−)·|T_in|.
+        preload: T,
+        ramp: T,
+        /// Active clutch: commanded capacity gain·|Δω| (N·m per rad/s),
+        /// first-order lag (s), limit (N·m).
+        active_gain: T,
+        active_lag: T,
+        active_max: T,
+    }
+    cpu {
+        /// Internal torque ratio u_d of the differential (−; for the bias bounds).
+        u: T,
+        /// Torque bias ratio T_high/T_low (−; torque-sensing).
+        tbr: T,
+    }
+
+    /// The driveline in the form the step reads.
+    pub struct DrivelineModel<T> => DrivelineModelGpu {
+        /// Kinematic coefficients (−): ω_m = Σ c_i ω_i, and wheel i receives c_i·T_shaft.
+        c: [T; 4],
+        /// Motor inertia J_m (kg·m²).
+        jm: T,
+        /// Gearing efficiency η_tr (−).
+        eta: T,
+        /// Motor envelope: peak torque (N·m), peak power (W), largest speed (rad/s).
+        peak_torque: T,
+        peak_power: T,
+        max_speed: T,
+        /// Final drives front and rear (−; for the center's input torque).
+        final_front: T,
+        final_rear: T,
+        /// Coupling element at each place ([`FRONT`], [`CENTER`], [`REAR`]).
+        coupling: [CouplingModel<T>; 3],
+        /// Whether any place has a coupling element (otherwise the cheaper open solve runs).
+        has_couplings: bool,
+        /// Whether any coupling's capacity depends on the input torque (torque-sensing, clutch ramp).
+        torque_dependent: bool,
+    }
+    cpu {
+        /// Internal ratios u_d of the center, front and rear differentials (−).
+        u_center: T,
+        u_front: T,
+        u_rear: T,
+        /// Motor-to-center reduction (−).
+        reduction: T,
+    }
 }
 
 impl<T: Real> CouplingModel<T> {
     fn new(kind: DiffKind, g: [f64; 4], u: f64, p: &crate::params::DiffPlace) -> Self {
-        let code = match kind {
-            DiffKind::Open => COUPLING_NONE,
-            DiffKind::Locked => COUPLING_LOCKED,
-            DiffKind::Viscous => COUPLING_VISCOUS,
-            DiffKind::Torsen => COUPLING_TORSEN,
-            DiffKind::ClutchLsd => COUPLING_CLUTCH,
-            DiffKind::Active => COUPLING_ACTIVE,
-        };
         let t = T::from_f64;
         // Output torques T_a = T_in/(1+u) − T, T_b = u T_in/(1+u) + T with
         // (T_b/u)/T_a and T_a/(T_b/u) both ≤ TBR give these bounds.
@@ -129,7 +131,7 @@ impl<T: Real> CouplingModel<T> {
         CouplingModel {
             bias_ka: t(bias_ka),
             bias_kb: t(bias_kb),
-            kind: code,
+            kind,
             g: g.map(t),
             u: t(u),
             visc_c: t(p.viscous_c),
@@ -146,7 +148,7 @@ impl<T: Real> CouplingModel<T> {
     /// Whether the capacity depends on the input torque (torque-sensing, clutch ramp).
     #[inline(always)]
     pub fn torque_dependent(&self) -> bool {
-        self.kind == COUPLING_TORSEN || (self.kind == COUPLING_CLUTCH && self.ramp > T::zero())
+        self.kind == DiffKind::Torsen || (self.kind == DiffKind::ClutchLsd && self.ramp > T::zero())
     }
 
     /// Speed difference of the outputs for wheel speeds ω (rad/s).
@@ -189,30 +191,30 @@ pub fn coupling_bounds<T: Real>(
         let c = &d.coupling[k];
         let tin = t_in[k].abs();
         match c.kind {
-            COUPLING_LOCKED => {
+            DiffKind::Locked => {
                 b.friction[k] = true;
                 b.lo[k] = T::from_f64(-LOCKED_CAPACITY_NM);
                 b.hi[k] = T::from_f64(LOCKED_CAPACITY_NM);
             }
-            COUPLING_VISCOUS => {
+            DiffKind::Viscous => {
                 let w = c
                     .slip_speed(omega)
                     .abs()
                     .max(T::from_f64(VISCOUS_SPEED_FLOOR_RADPS));
                 b.visc[k] = c.visc_c * w.powf(c.visc_n - one);
             }
-            COUPLING_TORSEN => {
+            DiffKind::Torsen => {
                 b.friction[k] = true;
                 b.lo[k] = -c.bias_ka * tin;
                 b.hi[k] = c.bias_kb * tin;
             }
-            COUPLING_CLUTCH => {
+            DiffKind::ClutchLsd => {
                 let cap = c.preload + c.ramp * tin;
                 b.friction[k] = true;
                 b.lo[k] = -cap;
                 b.hi[k] = cap;
             }
-            COUPLING_ACTIVE => {
+            DiffKind::Active => {
                 let cap = active_cap[k].max(zero);
                 b.friction[k] = true;
                 b.lo[k] = -cap;
@@ -329,9 +331,9 @@ impl<T: Real> DrivelineModel<T> {
             CouplingModel::new(layout.rear, g_rear, ur, &p.diff.place(REAR)),
         ];
         DrivelineModel {
-            has_couplings: coupling.iter().any(|c| c.kind != COUPLING_NONE),
+            has_couplings: coupling.iter().any(|c| c.kind != DiffKind::Open),
             torque_dependent: coupling.iter().any(|c| {
-                c.kind == COUPLING_TORSEN || (c.kind == COUPLING_CLUTCH && c.ramp > T::zero())
+                c.kind == DiffKind::Torsen || (c.kind == DiffKind::ClutchLsd && c.ramp > T::zero())
             }),
             coupling,
             c: c.map(T::from_f64),
@@ -362,8 +364,9 @@ impl<T: Real> DrivelineModel<T> {
 #[inline(always)]
 pub fn motor_envelope<T: Real>(d: &DrivelineModel<T>, omega_m: T) -> T {
     let w = omega_m.abs();
-    let by_power = d.peak_power / w.max(T::from_f64(1e-6));
-    let taper = ((d.max_speed - w) / (T::from_f64(0.05) * d.max_speed)).clamp(T::zero(), T::one());
+    let by_power = d.peak_power / w.max(T::from_f64(MOTOR_SPEED_FLOOR_RADPS));
+    let taper =
+        ((d.max_speed - w) / (T::from_f64(MOTOR_TAPER) * d.max_speed)).clamp(T::zero(), T::one());
     d.peak_torque.min(by_power) * taper
 }
 
@@ -507,7 +510,7 @@ pub fn finish_driveline<T: Real>(
             stick = bounds.friction;
             t = [zero; 3];
         }
-        for _ in 0..8 {
+        for _ in 0..ACTIVE_SET_ITERATIONS {
             // Solve W_SS T_S = v_S − W_SB T_B (identity rows for the others).
             let mut ws = [[zero; 3]; 3];
             let mut rs = [zero; 3];
@@ -582,7 +585,7 @@ pub fn finish_driveline<T: Real>(
     };
     for k in 0..3 {
         out.slip_end[k] = d.coupling[k].slip_speed(&end);
-        if d.coupling[k].kind == COUPLING_VISCOUS {
+        if d.coupling[k].kind == DiffKind::Viscous {
             out.torque[k] = bounds.visc[k] * out.slip_end[k];
         }
     }

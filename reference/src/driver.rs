@@ -6,55 +6,86 @@ use crate::config::{ManeuverKind, SpeedControl};
 use crate::cycle::DriveCycle;
 use crate::real::Real;
 
-/// Maneuver inputs in the model's number type.
-#[derive(Clone, Copy, Debug)]
-pub struct DriverModel<T> {
-    pub kind: ManeuverKind,
-    pub speed_control: SpeedControl,
-    pub v_hold: T,
-    pub throttle: T,
-    pub pedal_rise: T,
-    pub amplitude: T,
-    pub rate: T,
-    pub t0: T,
-    pub dwell: T,
-    pub freq: T,
-    pub radius: T,
-    pub speed_kp: T,
-    pub speed_ki: T,
-    pub yaw_kp: T,
-    pub yaw_ki: T,
-    /// Wheelbase (for the steady-turn feed-forward L/R).
-    pub wheelbase: T,
-    /// Drive cycle (maneuver `drive_cycle`) and the driver's gains.
-    pub cycle: Option<&'static DriveCycle>,
-    pub cycle_kp: T,
-    pub cycle_ki: T,
-    pub cycle_kd: T,
-    pub cycle_ff: T,
-    /// What the driver knows of the vehicle for the feed-forward: total mass
-    /// (kg), ½ρc_xA (kg/m), rolling force f·m·g·cos α (N), grade force m·g·sin α
-    /// (N), and the rolling-sign speed floor (m/s).
-    pub mass: T,
-    pub drag_k: T,
-    pub roll_force: T,
-    pub grade_force: T,
-    pub v_roll_floor: T,
-}
+/// Sine with dwell: the second peak, where the dwell starts, lies at this
+/// fraction of the sine's period (−).
+pub const SINE_DWELL_SECOND_PEAK: f64 = 0.75;
 
-/// Controller states carried between steps.
-#[derive(Clone, Copy, Debug)]
-pub struct DriverState<T> {
-    /// Integral of the speed error (m).
-    pub speed_int: T,
-    /// Integral of the yaw-rate error (rad).
-    pub yaw_int: T,
-    /// Drive cycle: segment index of the last sample, previous speed error
-    /// (m/s), and whether the last demand saturated (set by the step; the
-    /// integral then holds: anti-windup).
-    pub cycle_cursor: usize,
-    pub cycle_err_prev: T,
-    pub saturated: bool,
+/// Shortest pedal rise time a throttle ramp is divided by (s).
+pub const PEDAL_RISE_FLOOR_S: f64 = 1e-9;
+
+crate::model_structs! {
+    /// Maneuver inputs in the model's number type.
+    pub struct DriverModel<T> => DriverModelGpu {
+        /// The maneuver (MANEUVER_* on the device).
+        kind: ManeuverKind,
+        /// How the speed is held (SPEED_CONTROL_* on the device).
+        speed_control: SpeedControl,
+        /// Speed to hold (m/s).
+        v_hold: T,
+        /// Throttle of the throttle maneuvers (−, fraction of the envelope).
+        throttle: T,
+        /// Time the pedal takes to reach the throttle (s).
+        pedal_rise: T,
+        /// Steer amplitude (rad) and ramp rate (rad/s).
+        amplitude: T,
+        rate: T,
+        /// Steer start (s) and dwell (s).
+        t0: T,
+        dwell: T,
+        /// Sine-with-dwell frequency (Hz).
+        freq: T,
+        /// Steady-turn radius (m).
+        radius: T,
+        /// Speed-hold PI gains on the speed error, giving the command:
+        /// proportional (s/m) and integral (1/m).
+        speed_kp: T,
+        speed_ki: T,
+        /// Yaw-rate PI gains of the steady turn, giving the steer angle:
+        /// proportional (s) and integral (−).
+        yaw_kp: T,
+        yaw_ki: T,
+        /// Wheelbase (m; for the steady-turn feed-forward L/R).
+        wheelbase: T,
+        /// Drive cycle: the driver's PID gains on the speed error, giving the
+        /// demanded acceleration: proportional (1/s), integral (1/s²) and
+        /// derivative (−), and the feed-forward factor on the schedule's
+        /// acceleration (−).
+        cycle_kp: T,
+        cycle_ki: T,
+        cycle_kd: T,
+        cycle_ff: T,
+        /// What the driver knows of the vehicle for the feed-forward: total mass
+        /// (kg), ½ρc_xA (kg/m), rolling force f·m·g·cos α (N), grade force m·g·sin α
+        /// (N), and the rolling-sign speed floor (m/s).
+        mass: T,
+        drag_k: T,
+        roll_force: T,
+        grade_force: T,
+        v_roll_floor: T,
+    }
+    cpu {
+        /// Drive cycle of maneuver `drive_cycle` (on the device: the chunk's
+        /// cycle buffer, Model::cycle_offset and cycle_len).
+        cycle: Option<&'static DriveCycle>,
+    }
+
+    /// Controller states carried between steps.
+    pub struct DriverState<T> => DriverStateGpu {
+        /// Integral of the speed error (m).
+        speed_int: T,
+        /// Integral of the yaw-rate error (rad).
+        yaw_int: T,
+        /// Drive cycle: previous speed error (m/s).
+        cycle_err_prev: T,
+        /// Drive cycle: whether the last demand saturated (set by the step;
+        /// the integral then holds: anti-windup).
+        saturated: bool,
+    }
+    cpu {
+        /// Drive cycle: segment index of the last sample (the device searches
+        /// the segment instead, cycle.wgsl).
+        cycle_cursor: usize,
+    }
 }
 
 /// What the driver commands this step.
@@ -122,7 +153,7 @@ pub fn steer_profile<T: Real>(d: &DriverModel<T>, t: T) -> T {
         ManeuverKind::SineDwell => {
             let two_pi = T::from_f64(2.0 * std::f64::consts::PI);
             let period = T::one() / d.freq;
-            let t_peak2 = T::from_f64(0.75) * period;
+            let t_peak2 = T::from_f64(SINE_DWELL_SECOND_PEAK) * period;
             if tau < t_peak2 {
                 a * (two_pi * d.freq * tau).sin()
             } else if tau < t_peak2 + d.dwell {
@@ -190,7 +221,9 @@ pub fn driver<T: Real>(
         };
     }
     let command = match d.speed_control {
-        SpeedControl::Throttle => d.throttle * (t / d.pedal_rise.max(T::from_f64(1e-9))).min(one),
+        SpeedControl::Throttle => {
+            d.throttle * (t / d.pedal_rise.max(T::from_f64(PEDAL_RISE_FLOOR_S))).min(one)
+        }
         SpeedControl::Release => T::zero(),
         SpeedControl::Hold => {
             let err = d.v_hold - vx;

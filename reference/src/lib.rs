@@ -29,6 +29,7 @@ pub mod doc_tables;
 pub mod driveline;
 pub mod driver;
 pub mod files;
+pub mod layout;
 pub mod metrics;
 pub mod params;
 pub mod plausibility;

@@ -53,101 +53,156 @@ pub const BSFC_MAP: [[f64; 7]; 6] = [
 /// Below this SOC the discharge limit tapers to zero (and above 1 − this the charge limit).
 pub const SOC_TAPER: f64 = 0.05;
 
-/// Powertrain data in the model's number type.
-#[derive(Clone, Copy, Debug)]
-pub struct PowertrainModel<T> {
-    pub kind: Powertrain,
-    pub has_battery: bool,
-    pub motor_eff: [[T; 7]; 6],
-    pub motor_peak_torque: T,
-    pub motor_max_speed: T,
-    /// Battery capacity in A·s.
-    pub capacity_as: T,
-    pub v_nom: T,
-    pub r_int: T,
-    pub p_discharge: T,
-    pub p_charge: T,
-    pub eta_coulomb: T,
-    pub soc0: T,
-    pub aux: T,
-    pub soc_min: T,
-    pub soc_max: T,
-    /// Pack mass added to the vehicle (kg).
-    pub pack_mass: T,
-    pub brake_max: T,
-    /// Friction-brake share of each wheel (sums to 1).
-    pub brake_share: [T; 4],
-    pub regen_fade: T,
-    pub e_pmax: T,
-    pub e_wp: T,
-    pub e_wmax: T,
-    pub e_stall: T,
-    pub e_idle: T,
-    pub e_inertia: T,
-    pub e_friction: T,
-    /// Lowest BSFC in kg/J, and the relative BSFC map.
-    pub bsfc_min: T,
-    pub bsfc: [[T; 7]; 6],
-    /// Idle fuel flow (kg/s).
-    pub idle_fuel: T,
-    pub fuel_density: T,
-    pub g_power: T,
-    pub g_speed: T,
-    pub g_eff: T,
-    pub g_crank: T,
-    pub g_kp: T,
-    pub g_ki: T,
-    pub gears: [T; 6],
-    pub n_gears: u32,
-    pub upshift: T,
-    pub light_upshift: T,
-    pub downshift: T,
-    pub min_gear_time: T,
-    pub gb_eff: T,
+/// Smallest motor peak torque the efficiency map's torque axis is scaled by (N·m).
+pub const TORQUE_SCALE_FLOOR_NM: f64 = 1e-9;
+/// Smallest motor speed in the electric power of a torque (rad/s).
+pub const ELECTRIC_SPEED_FLOOR_RADPS: f64 = 1e-3;
+/// Smallest internal resistance in the matched-load power V²/4R (Ω).
+pub const R_INT_FLOOR_OHM: f64 = 1e-9;
+/// Share of the matched-load power the battery may deliver (−).
+pub const MATCHED_POWER_SHARE: f64 = 0.95;
+/// Smallest engine torque capacity the genset's throttle is divided by (N·m).
+pub const ENGINE_TORQUE_FLOOR_NM: f64 = 1e-6;
+/// Engine speed at which the friction torque is fully developed (rad/s).
+pub const ENGINE_FRICTION_SPEED_RADPS: f64 = 10.0;
+
+crate::model_structs! {
+    /// Powertrain data in the model's number type.
+    pub struct PowertrainModel<T> => PowertrainModelGpu {
+        /// The powertrain (POWERTRAIN_* on the device).
+        kind: Powertrain,
+        /// Whether it has a traction battery.
+        has_battery: bool,
+        /// Motor efficiency map (−; absolute: the relative map times the peak
+        /// efficiency), rows MOTOR_MAP_TORQUE, columns MOTOR_MAP_SPEED.
+        motor_eff: [[T; 7]; 6],
+        /// Motor peak torque (N·m) and largest speed (rad/s), the map's scales.
+        motor_peak_torque: T,
+        motor_max_speed: T,
+        /// Battery capacity (A·s).
+        capacity_as: T,
+        /// Battery nominal voltage (V) and internal resistance (Ω).
+        v_nom: T,
+        r_int: T,
+        /// Battery's largest discharge and charge power (W).
+        p_discharge: T,
+        p_charge: T,
+        /// Coulombic efficiency of charging (−).
+        eta_coulomb: T,
+        /// Initial, lowest and highest state of charge (−).
+        soc0: T,
+        /// Accessory load (W; 0 without a battery).
+        aux: T,
+        soc_min: T,
+        soc_max: T,
+        /// Largest friction-brake torque of all wheels together (N·m).
+        brake_max: T,
+        /// Friction-brake share of each wheel (−, sums to 1).
+        brake_share: [T; 4],
+        /// Speed below which regeneration fades out (m/s).
+        regen_fade: T,
+        /// Engine: largest power (W), speed at it (rad/s), largest and stall
+        /// speeds (rad/s), idle speed (rad/s), inertia (kg·m²), friction
+        /// torque (N·m).
+        e_pmax: T,
+        e_wp: T,
+        e_wmax: T,
+        e_stall: T,
+        e_idle: T,
+        e_inertia: T,
+        e_friction: T,
+        /// Lowest BSFC (kg/J), and the relative BSFC map (−; rows BSFC_TORQUE,
+        /// columns BSFC_SPEED).
+        bsfc_min: T,
+        bsfc: [[T; 7]; 6],
+        /// Idle fuel flow (kg/s).
+        idle_fuel: T,
+        /// Fuel density (kg/L).
+        fuel_density: T,
+        /// Genset: electrical power (W), set speed (rad/s), efficiency (−),
+        /// crank torque (N·m), PI gains on the speed error giving the
+        /// throttle: proportional (s/rad) and integral (1/rad).
+        g_power: T,
+        g_speed: T,
+        g_eff: T,
+        g_crank: T,
+        g_kp: T,
+        g_ki: T,
+        /// Gearbox ratios (−; 0 = unused).
+        gears: [T; 6],
+        /// Gears in use.
+        n_gears: u32,
+        /// Shift speeds of the engine: full-load and light-load upshift,
+        /// downshift (rad/s).
+        upshift: T,
+        light_upshift: T,
+        downshift: T,
+        /// Shortest time in gear (s).
+        min_gear_time: T,
+        /// Gearbox efficiency (−).
+        gb_eff: T,
+    }
+    cpu {
+        /// Pack mass added to the vehicle (kg; in Model::mass).
+        pack_mass: T,
+    }
+
+    /// Energy states carried between steps.
+    pub struct PowertrainState<T> => PowertrainStateGpu {
+        /// Battery state of charge (−).
+        soc: T,
+        /// Engine speed (rad/s): the genset's, or the combustion engine's.
+        engine_speed: T,
+        /// Thermostat state E (series hybrid) / engine fuelled.
+        engine_on: bool,
+        /// Integral of the genset's engine-speed error (rad).
+        speed_int: T,
+        /// Generator electrical power of the last step (W, + charging).
+        p_gen: T,
+        /// Engaged gear, 1-based (combustion).
+        gear: u32,
+    }
+    cpu {
+        /// Time since the last shift (s).
+        gear_time: T,
+    }
+    gpu {
+        /// Kahan compensation of `soc` (−; an f32 adaptation, docs/gpu.md).
+        soc_comp: f32,
+        /// Steps since the last shift (the CPU's `gear_time` is this times
+        /// dt; counted exactly, as the time metrics are).
+        gear_steps: u32,
+    }
 }
 
-/// Energy states carried between steps.
-#[derive(Clone, Copy, Debug)]
-pub struct PowertrainState<T> {
-    pub soc: T,
-    /// Engine speed (rad/s): the genset's, or the combustion engine's.
-    pub engine_speed: T,
-    /// Thermostat state E (series hybrid) / engine fuelled.
-    pub engine_on: bool,
-    /// Integral of the genset's engine-speed error (rad).
-    pub speed_int: T,
-    /// Generator electrical power of the last step (W, + charging).
-    pub p_gen: T,
-    /// Engaged gear, 1-based (combustion).
-    pub gear: u32,
-    /// Time since the last shift (s).
-    pub gear_time: T,
-}
-
-/// What the powertrain did in one step (for metrics and traces).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct PowertrainOut<T> {
-    /// Motor electrical input power (W; negative when regenerating).
-    pub p_motor_elec: T,
-    /// Battery terminal power (W, + discharge).
-    pub p_battery: T,
-    /// Battery current (A, + discharge) and its I²R loss (W).
-    pub i_battery: T,
-    pub p_battery_loss: T,
-    /// Generator electrical output (W, + charging; negative while cranking).
-    pub p_gen: T,
-    /// Friction-brake dissipation (W).
-    pub p_brake: T,
-    /// Fuel mass flow (kg/s).
-    pub fuel_rate: T,
-    /// Engine speed (rad/s) and engaged gear (combustion).
-    pub engine_speed: T,
-    pub gear: u32,
-    /// Whether the engine is fuelled this step, and whether it was started this step.
-    pub engine_on: bool,
-    pub engine_start: bool,
-    /// Gear and clutch losses of the combustion path (W).
-    pub p_clutch_loss: T,
+crate::local_struct! {
+    /// What the powertrain did in one step (for metrics and traces).
+    pub struct PowertrainOut<T> {
+        /// Motor electrical input power (W; negative when regenerating).
+        p_motor_elec: T,
+        /// Battery terminal power (W, + discharge).
+        p_battery: T,
+        /// Battery current (A, + discharge).
+        i_battery: T,
+        /// The battery's I²R loss (W).
+        p_battery_loss: T,
+        /// Generator electrical output (W, + charging; negative while cranking).
+        p_gen: T,
+        /// Friction-brake dissipation (W).
+        p_brake: T,
+        /// Fuel mass flow (kg/s).
+        fuel_rate: T,
+        /// Engine speed (rad/s; combustion).
+        engine_speed: T,
+        /// Engaged gear (combustion).
+        gear: u32,
+        /// Whether the engine is fuelled this step.
+        engine_on: bool,
+        /// Whether the engine was started this step.
+        engine_start: bool,
+        /// Gear and clutch losses of the combustion path (W).
+        p_clutch_loss: T,
+    }
 }
 
 impl crate::params::Battery {
@@ -270,7 +325,7 @@ pub fn motor_efficiency<T: Real>(pm: &PowertrainModel<T>, torque: T, speed: T) -
         &MOTOR_MAP_TORQUE,
         &MOTOR_MAP_SPEED,
         &pm.motor_eff,
-        torque.abs() / pm.motor_peak_torque.max(T::from_f64(1e-9)),
+        torque.abs() / pm.motor_peak_torque.max(T::from_f64(TORQUE_SCALE_FLOOR_NM)),
         speed.abs() / pm.motor_max_speed,
     )
 }
@@ -302,7 +357,7 @@ pub fn limit_by_battery<T: Real>(
     let zero = T::zero();
     let eta = motor_efficiency(pt, tm, omega_m);
     let p_motor = electric_power(tm * omega_m, eta);
-    let w = omega_m.abs().max(T::from_f64(1e-3));
+    let w = omega_m.abs().max(T::from_f64(ELECTRIC_SPEED_FLOOR_RADPS));
     let max_in = (discharge_limit(pt, s.soc) - pt.aux + s.p_gen).max(zero);
     let max_out = (charge_limit(pt, s.soc) + pt.aux - s.p_gen).max(zero);
     if p_motor > max_in {
@@ -327,9 +382,11 @@ pub fn open_circuit_voltage<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
 #[inline(always)]
 pub fn discharge_limit<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
     let voc = open_circuit_voltage(pm, soc);
-    let matched = voc * voc / (T::from_f64(4.0) * pm.r_int.max(T::from_f64(1e-9)));
+    let matched = voc * voc / (T::from_f64(4.0) * pm.r_int.max(T::from_f64(R_INT_FLOOR_OHM)));
     let taper = (soc / T::from_f64(SOC_TAPER)).clamp(T::zero(), T::one());
-    pm.p_discharge.min(T::from_f64(0.95) * matched) * taper
+    pm.p_discharge
+        .min(T::from_f64(MATCHED_POWER_SHARE) * matched)
+        * taper
 }
 
 /// Largest terminal power the battery may accept at this SOC (W), tapering to
@@ -406,7 +463,7 @@ pub fn initial_gear<T: Real>(pm: &PowertrainModel<T>, omega_m: T) -> u32 {
 /// BSFC(T/T_max, Ω/Ω_p)·T·Ω plus the idle flow scaled with speed.
 #[inline(always)]
 pub fn fuel_rate<T: Real>(pm: &PowertrainModel<T>, torque: T, w: T) -> T {
-    let tmax = engine_max_torque(pm, w).max(T::from_f64(1e-6));
+    let tmax = engine_max_torque(pm, w).max(T::from_f64(ENGINE_TORQUE_FLOOR_NM));
     let tf = (torque / tmax).max(T::zero());
     let rel = bilinear(&BSFC_TORQUE, &BSFC_SPEED, &pm.bsfc, tf, w / pm.e_wp);
     rel * pm.bsfc_min * (torque * w).max(T::zero()) + pm.idle_fuel * w / pm.e_idle
@@ -458,7 +515,7 @@ pub fn genset_step<T: Real>(
             t_gen = pm.g_power / (pm.g_eff * pm.g_speed) * ramp;
         }
     }
-    let friction = pm.e_friction * (w / T::from_f64(10.0)).clamp(zero, one);
+    let friction = pm.e_friction * (w / T::from_f64(ENGINE_FRICTION_SPEED_RADPS)).clamp(zero, one);
     let p_gen = T::select(t_gen >= zero, t_gen * w * pm.g_eff, t_gen * w / pm.g_eff);
     s.engine_speed = (w + (t_engine - t_gen - friction) / pm.e_inertia * dt).max(zero);
     out.fuel_rate = T::select(fuelled, fuel_rate(pm, t_engine, w), zero);

@@ -3,17 +3,48 @@
 //!
 //! Kernel name: `road` (shaders/road.wgsl mirrors this file).
 
-use crate::config::{MagicFormula, RoadSpec, Surface, MAX_PATCHES};
+use crate::config::{MagicFormula, RoadKind, RoadSpec, Surface, MAX_PATCHES};
 use crate::params::Params;
 use crate::real::Real;
 
-/// Surface coefficients in the model's number type.
-#[derive(Clone, Copy, Debug)]
-pub struct SurfaceCoef<T> {
-    pub b: T,
-    pub c: T,
-    pub d: T,
-    pub e: T,
+crate::model_structs! {
+    /// Magic-formula coefficients of one surface (dimensionless).
+    pub struct SurfaceCoef<T> => SurfaceCoefGpu {
+        /// Stiffness factor B (−).
+        b: T,
+        /// Shape factor C (−).
+        c: T,
+        /// Peak factor D: the peak friction coefficient μ_p (−).
+        d: T,
+        /// Curvature factor E (−).
+        e: T,
+    }
+
+    /// The road in the form the step reads.
+    pub struct RoadModel<T> => RoadModelGpu {
+        /// Road kind (ROAD_* on the device).
+        kind: RoadKind,
+        /// Uniform: [s, s]; split: [left, right]; transition: [first, then];
+        /// patches: [base, base].
+        surf: [SurfaceCoef<T>; 2],
+        /// Patches in use (≤ MAX_PATCHES; 0 unless patches).
+        n_patches: usize,
+        /// Patch rectangles [x_min, x_max, y_min, y_max] (m).
+        patch_rect: [[T; 4]; MAX_PATCHES],
+        /// Surface inside each patch.
+        patch_surf: [SurfaceCoef<T>; MAX_PATCHES],
+        /// Friction scale of the left and right side (−).
+        mu_scale_left: T,
+        mu_scale_right: T,
+        /// Split road: lateral position Y of the split line (m).
+        split_y: T,
+        /// Transition road: distance X where the second surface starts (m).
+        transition_x: T,
+        /// Height profile amplitude (m).
+        wave_amplitude: T,
+        /// 2π / wavelength (rad/m).
+        wave_number: T,
+    }
 }
 
 impl<T: Real> SurfaceCoef<T> {
@@ -27,31 +58,6 @@ impl<T: Real> SurfaceCoef<T> {
     }
 }
 
-/// Road kind as a number (the GPU reads the same codes).
-pub const ROAD_UNIFORM: u32 = 0;
-pub const ROAD_SPLIT: u32 = 1;
-pub const ROAD_TRANSITION: u32 = 2;
-pub const ROAD_PATCHES: u32 = 3;
-
-/// The road in the form the step reads.
-#[derive(Clone, Copy, Debug)]
-pub struct RoadModel<T> {
-    pub kind: u32,
-    /// Uniform: [s, s]; split: [left, right]; transition: [first, then]; patches: [base, base].
-    pub surf: [SurfaceCoef<T>; 2],
-    pub n_patches: usize,
-    /// Patch rectangles [x_min, x_max, y_min, y_max].
-    pub patch_rect: [[T; 4]; MAX_PATCHES],
-    pub patch_surf: [SurfaceCoef<T>; MAX_PATCHES],
-    pub mu_scale_left: T,
-    pub mu_scale_right: T,
-    pub split_y: T,
-    pub transition_x: T,
-    pub wave_amplitude: T,
-    /// 2π / wavelength (rad/m).
-    pub wave_number: T,
-}
-
 impl<T: Real> RoadModel<T> {
     pub fn new(spec: &RoadSpec, p: &Params) -> Self {
         let sc = |s: Surface| SurfaceCoef::<T>::from(s.magic_formula());
@@ -59,16 +65,18 @@ impl<T: Real> RoadModel<T> {
         let mut patch_rect = [[T::zero(); 4]; MAX_PATCHES];
         let mut patch_surf = [dry; MAX_PATCHES];
         let (kind, surf, n_patches) = match spec {
-            RoadSpec::Uniform { surface } => (ROAD_UNIFORM, [sc(*surface), sc(*surface)], 0),
-            RoadSpec::Split { left, right } => (ROAD_SPLIT, [sc(*left), sc(*right)], 0),
-            RoadSpec::Transition { first, then } => (ROAD_TRANSITION, [sc(*first), sc(*then)], 0),
+            RoadSpec::Uniform { surface } => (RoadKind::Uniform, [sc(*surface), sc(*surface)], 0),
+            RoadSpec::Split { left, right } => (RoadKind::Split, [sc(*left), sc(*right)], 0),
+            RoadSpec::Transition { first, then } => {
+                (RoadKind::Transition, [sc(*first), sc(*then)], 0)
+            }
             RoadSpec::Patches { base, patches } => {
                 for (k, pt) in patches.iter().take(MAX_PATCHES).enumerate() {
                     patch_rect[k] = [pt.x_m[0], pt.x_m[1], pt.y_m[0], pt.y_m[1]].map(T::from_f64);
                     patch_surf[k] = sc(pt.surface);
                 }
                 (
-                    ROAD_PATCHES,
+                    RoadKind::Patches,
                     [sc(*base), sc(*base)],
                     patches.len().min(MAX_PATCHES),
                 )
@@ -95,7 +103,7 @@ impl<T: Real> RoadModel<T> {
     #[inline(always)]
     pub fn surface_at(&self, x: T, y: T, left: bool) -> (SurfaceCoef<T>, T) {
         match self.kind {
-            ROAD_SPLIT => {
+            RoadKind::Split => {
                 let on_left = y > self.split_y;
                 let s = if on_left { self.surf[0] } else { self.surf[1] };
                 (
@@ -103,7 +111,7 @@ impl<T: Real> RoadModel<T> {
                     T::select(on_left, self.mu_scale_left, self.mu_scale_right),
                 )
             }
-            ROAD_TRANSITION => {
+            RoadKind::Transition => {
                 let s = if x < self.transition_x {
                     self.surf[0]
                 } else {
@@ -111,7 +119,7 @@ impl<T: Real> RoadModel<T> {
                 };
                 (s, T::select(left, self.mu_scale_left, self.mu_scale_right))
             }
-            ROAD_PATCHES => {
+            RoadKind::Patches => {
                 let mut s = self.surf[0];
                 for k in (0..self.n_patches).rev() {
                     let r = self.patch_rect[k];

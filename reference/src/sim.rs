@@ -15,11 +15,11 @@
 //!    path (UAB (37)–(39)); quarter-car update;
 //! 9. metrics.
 
+use crate::config::DiffKind;
 use crate::config::{Config, ManeuverKind, Powertrain, Vertical};
 use crate::driveline::{
     coupling_bounds, finish_driveline, motor_envelope, open_sensitivity, prepare_driveline,
-    shaft_sensitivity, shift_shaft, solve_open, DrivelineModel, CENTER, COUPLING_ACTIVE, FRONT,
-    REAR,
+    shaft_sensitivity, shift_shaft, solve_open, DrivelineModel, CENTER, FRONT, REAR,
 };
 use crate::driver::{driver, DriverModel, DriverState};
 use crate::metrics::{Metric, N_METRICS};
@@ -35,71 +35,184 @@ use crate::tire::{combine, long_force, tire_forces, TireIn, TireOut};
 use crate::trace::{Channel, Trace, N_CHANNELS};
 use crate::G_MPS2;
 
-/// Everything the step reads, in the model's number type: derived once per
-/// variant from [`Params`] and [`Config`].
-#[derive(Clone, Copy, Debug)]
-pub struct Model<T> {
-    pub mass: T,
-    pub yaw_inertia: T,
-    pub a: T,
-    pub b: T,
-    pub wheelbase: T,
-    pub cg_height: T,
-    /// Load-transfer filter factor dt / (τ + dt) (1 = no filter).
-    pub transfer_alpha: T,
-    /// Half tracks, front and rear (m).
-    pub half_track: [T; 2],
-    /// Wheel positions relative to the CG in body axes (m).
-    pub wx: [T; 4],
-    pub wy: [T; 4],
-    /// ½ ρ c_x A_f (kg/m).
-    pub drag_k: T,
-    pub drag_height: T,
-    pub f_roll: T,
-    pub sin_grade: T,
-    pub cos_grade: T,
-    pub jw: T,
-    pub r0: T,
-    /// Rolling-radius stiffness c_z = a_1 + a_2 p_w (N/m).
-    pub c_z: T,
-    pub c_alpha: T,
-    pub exp_shape: T,
-    pub tire_exponential: bool,
-    pub quarter_car: bool,
-    /// Static corner loads on level ground (N), for the quarter-car sprung masses.
-    pub fz_static: [T; 4],
-    pub m_sprung: [T; 4],
-    pub m_unsprung: T,
-    pub k_s: T,
-    pub c_s: T,
-    pub k_t: T,
-    pub c_t: T,
-    pub driveline: DrivelineModel<T>,
-    pub road: RoadModel<T>,
-    pub driver: DriverModel<T>,
-    pub dt: T,
-    pub n_steps: u64,
-    /// Newton iterations of the wheel-spin update after the linearised one.
-    pub newton_iterations: u32,
-    /// Traction-control slip limit (0 = off).
-    pub slip_limit: T,
-    /// Rate at which the traction control may restore shaft torque (N·m/s).
-    pub tc_rate: T,
-    pub v_floor: T,
-    pub v_roll_floor: T,
-    pub v0: T,
-    pub v_target: T,
-    pub duration: T,
-    pub spin_out_sideslip: T,
-    pub grip_threshold: T,
-    /// Battery, motor map, brakes, engine and gearbox.
-    pub pt: PowertrainModel<T>,
-    /// Σ c_i: total wheel torque per unit shaft torque.
-    pub sum_c: T,
-    /// Speed below which a friction brake's torque is regularised (rad/s).
-    pub brake_floor: T,
-    /// Whether the maneuver follows a drive cycle.
-    pub drive_cycle: bool,
+crate::model_structs! {
+    /// Everything the step reads, in the model's number type: derived once per
+    /// variant from [`Params`] and [`Config`].
+    pub struct Model<T> => ModelGpu {
+        /// Total mass, the traction battery included (kg).
+        mass: T,
+        /// Yaw moment of inertia (kg·m²).
+        yaw_inertia: T,
+        /// Distances of the CG to the front and rear axle (m).
+        a: T,
+        b: T,
+        /// Wheelbase a + b (m).
+        wheelbase: T,
+        /// CG height (m).
+        cg_height: T,
+        /// Load-transfer filter factor dt / (τ + dt) (−; 1 = no filter).
+        transfer_alpha: T,
+        /// Half tracks, front and rear (m).
+        half_track: [T; 2],
+        /// Wheel positions relative to the CG in body axes (m).
+        wx: [T; 4],
+        wy: [T; 4],
+        /// ½ ρ c_x A_f (kg/m).
+        drag_k: T,
+        /// Height of the drag force's line of action (m).
+        drag_height: T,
+        /// Rolling-resistance coefficient f (−).
+        f_roll: T,
+        /// sin and cos of the road grade (−).
+        sin_grade: T,
+        cos_grade: T,
+        /// Wheel spin inertia (kg·m²).
+        jw: T,
+        /// Unloaded tire radius (m).
+        r0: T,
+        /// Rolling-radius stiffness c_z = a_1 + a_2 p_w (N/m).
+        c_z: T,
+        /// Cornering stiffness (N/rad).
+        c_alpha: T,
+        /// Shape A of the exponential tire law (−).
+        exp_shape: T,
+        /// Exponential tire law (else the magic formula).
+        tire_exponential: bool,
+        /// Quarter-car vertical dynamics (else static).
+        quarter_car: bool,
+        /// Static corner loads on level ground (N), for the quarter-car sprung masses.
+        fz_static: [T; 4],
+        /// Sprung mass of each corner (kg).
+        m_sprung: [T; 4],
+        /// Unsprung mass of a corner (kg).
+        m_unsprung: T,
+        /// Suspension spring (N/m) and damper (N·s/m); tire vertical
+        /// stiffness (N/m) and damping (N·s/m).
+        k_s: T,
+        c_s: T,
+        k_t: T,
+        c_t: T,
+        /// Motor, differentials and couplings.
+        driveline: DrivelineModel<T>,
+        /// Surfaces and height profile.
+        road: RoadModel<T>,
+        /// Maneuver inputs.
+        driver: DriverModel<T>,
+        /// Time step (s).
+        dt: T,
+        /// Newton iterations of the wheel-spin update after the linearised one.
+        newton_iterations: u32,
+        /// Traction-control slip limit (−; 0 = off).
+        slip_limit: T,
+        /// Rate at which the traction control may restore shaft torque (N·m/s).
+        tc_rate: T,
+        /// Speed floor of the slip denominators (m/s).
+        v_floor: T,
+        /// Speed floor of the rolling-resistance sign (m/s).
+        v_roll_floor: T,
+        /// Initial speed (m/s).
+        v0: T,
+        /// Target speed of `time_to_speed_s` (m/s).
+        v_target: T,
+        /// Simulated time n_steps·dt (s).
+        duration: T,
+        /// Sideslip beyond which the run counts as a spin-out (rad).
+        spin_out_sideslip: T,
+        /// Grip utilisation above which `time_grip_above_threshold_s` counts (−).
+        grip_threshold: T,
+        /// Battery, motor map, brakes, engine and gearbox.
+        pt: PowertrainModel<T>,
+        /// Σ c_i: total wheel torque per unit shaft torque (−).
+        sum_c: T,
+        /// Speed below which a friction brake's torque is regularised (rad/s).
+        brake_floor: T,
+        /// Whether the maneuver follows a drive cycle.
+        drive_cycle: bool,
+    }
+    cpu {
+        /// Steps to integrate.
+        n_steps: u64,
+    }
+    gpu {
+        /// Steps to integrate (the CPU's u64, checked to fit by the host).
+        n_steps: u32,
+        /// The drive cycle's samples in the chunk's cycle buffer: first
+        /// sample and count (set per chunk by the host; 0, 0 without a cycle).
+        cycle_offset: u32,
+        cycle_len: u32,
+    }
+
+    /// The integrated state of one variant.
+    pub struct State<T> => StateGpu {
+        /// Body-frame velocities of the CG (m/s) and yaw rate (rad/s).
+        vx: T,
+        vy: T,
+        yaw_rate: T,
+        /// Global pose of the CG: position (m) and heading (rad).
+        x: T,
+        y: T,
+        heading: T,
+        /// sin and cos of the heading (−; carried so each step evaluates them once).
+        sin_heading: T,
+        cos_heading: T,
+        /// Kinematic (no-slip) path, UAB (37)–(39): position (m), heading (rad).
+        kx: T,
+        ky: T,
+        kheading: T,
+        /// Wheel spins (rad/s).
+        omega: [T; 4],
+        /// Time derivatives of v_x, v_y (m/s²) and ω_z (rad/s²) in the previous
+        /// step: the predictor of the end-of-step wheel-centre speeds used in the slips.
+        dvx: T,
+        dvy: T,
+        dyaw: T,
+        /// CG accelerations in body axes, low-passed over the load-transfer lag (m/s²).
+        ax: T,
+        ay: T,
+        /// Quarter-car states per corner: sprung and unsprung displacement (m) and velocity (m/s).
+        zs: [T; 4],
+        vzs: [T; 4],
+        zu: [T; 4],
+        vzu: [T; 4],
+        /// The driver's controller states.
+        drv: DriverState<T>,
+        /// Shaft torque the traction control allowed in the previous step (N·m).
+        tc_torque: T,
+        /// Which friction couplings were stuck at the end of the previous step (the
+        /// warm start of the active-set solve).
+        stick: [bool; 3],
+        /// Active-clutch capacity at each place (the hydraulic lag's state), N·m.
+        clutch_cap: [T; 3],
+        /// Input torque of each differential in the previous step (N·m), for the
+        /// torque-sensing and ramp capacities.
+        diff_input: [T; 3],
+        /// The same one step earlier (N·m; for the extrapolated prediction).
+        diff_input_prev: [T; 3],
+        /// SOC, engine, gear.
+        pt: PowertrainState<T>,
+    }
+    cpu {
+        /// Step counter.
+        k: u64,
+    }
+    gpu {
+        /// Step counter.
+        k: u32,
+        /// STATUS_RUNNING, STATUS_OK or STATUS_DIVERGED.
+        status: u32,
+        /// Kahan compensation terms of the body's velocities (m/s, rad/s),
+        /// heading (rad) and position (m): an f32 adaptation, docs/gpu.md.
+        vx_comp: f32,
+        vy_comp: f32,
+        yaw_rate_comp: f32,
+        heading_comp: f32,
+        x_comp: f32,
+        y_comp: f32,
+        /// The same for the kinematic path.
+        kheading_comp: f32,
+        kx_comp: f32,
+        ky_comp: f32,
+    }
 }
 
 impl<T: Real> Model<T> {
@@ -241,58 +354,6 @@ pub fn run_steps(p: &Params, cfg: &Config) -> f64 {
     (run_duration_s(p, cfg) / p.sim.dt_s).round()
 }
 
-/// The integrated state of one variant.
-#[derive(Clone, Copy, Debug)]
-pub struct State<T> {
-    /// Step counter.
-    pub k: u64,
-    /// Body-frame velocities of the CG (m/s) and yaw rate (rad/s).
-    pub vx: T,
-    pub vy: T,
-    pub yaw_rate: T,
-    /// Global pose of the CG.
-    pub x: T,
-    pub y: T,
-    pub heading: T,
-    /// sin and cos of the heading (carried so each step evaluates them once).
-    pub sin_heading: T,
-    pub cos_heading: T,
-    /// Kinematic (no-slip) path, UAB (37)–(39).
-    pub kx: T,
-    pub ky: T,
-    pub kheading: T,
-    /// Wheel spins (rad/s).
-    pub omega: [T; 4],
-    /// Time derivatives of v_x, v_y and ω_z in the previous step: the predictor of
-    /// the end-of-step wheel-centre speeds used in the slips.
-    pub dvx: T,
-    pub dvy: T,
-    pub dyaw: T,
-    /// CG accelerations in body axes, low-passed over the load-transfer lag (m/s²).
-    pub ax: T,
-    pub ay: T,
-    /// Quarter-car states per corner: sprung and unsprung displacement (m) and velocity (m/s).
-    pub zs: [T; 4],
-    pub vzs: [T; 4],
-    pub zu: [T; 4],
-    pub vzu: [T; 4],
-    pub drv: DriverState<T>,
-    /// Shaft torque the traction control allowed in the previous step (N·m).
-    pub tc_torque: T,
-    /// Which friction couplings were stuck at the end of the previous step (the
-    /// warm start of the active-set solve).
-    pub stick: [bool; 3],
-    /// Active-clutch capacity at each place (the hydraulic lag's state), N·m.
-    pub clutch_cap: [T; 3],
-    /// Input torque of each differential in the previous step (N·m), for the
-    /// torque-sensing and ramp capacities.
-    pub diff_input: [T; 3],
-    /// The same one step earlier (for the extrapolated prediction).
-    pub diff_input_prev: [T; 3],
-    /// SOC, engine, gear.
-    pub pt: PowertrainState<T>,
-}
-
 impl<T: Real> State<T> {
     /// At rest or rolling freely straight ahead at the maneuver's initial speed.
     pub fn initial(m: &Model<T>) -> Self {
@@ -347,49 +408,60 @@ impl<T: Real> State<T> {
     }
 }
 
-/// What one step computed (the forces of the state it started from).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct StepOut<T> {
-    pub t: T,
-    pub steer: T,
-    pub tire: [TireOut<T>; 4],
-    /// Longitudinal tire force applied to wheel and body alike: the linearised
-    /// end-of-step value of the implicit update (N).
-    pub fx: [T; 4],
-    pub fz: [T; 4],
-    pub kappa: [T; 4],
-    pub alpha: [T; 4],
-    pub mu: [T; 4],
-    pub motor_torque: T,
-    pub shaft_torque: T,
-    pub motor_speed: T,
-    /// Driveline torque delivered to each wheel, recovered from its spin equation (N·m).
-    pub drive_torque: [T; 4],
-    /// Coupling torque at each differential (front, center, rear), N·m.
-    pub coupling_torque: [T; 3],
-    /// Output speed difference of each differential at the end of the step, rad/s.
-    pub coupling_slip: [T; 3],
-    /// Capacity bounds [lo, hi] of each friction coupling this step, N·m.
-    pub coupling_lo: [T; 3],
-    pub coupling_hi: [T; 3],
-    /// CG accelerations (body axes) and yaw acceleration.
-    pub ax: T,
-    pub ay: T,
-    pub yaw_accel: T,
-    pub lifted: bool,
-    /// Drive cycle: the schedule's speed (m/s).
-    pub v_ref: T,
-    /// Friction-brake torque demanded of all wheels together (N·m).
-    pub brake_torque: T,
-    /// Energy flows of the step (W): gear loss between prime mover and
-    /// driveline, tire slip (longitudinal and lateral), rolling resistance,
-    /// drag, grade.
-    pub p_gear_loss: T,
-    pub p_tire_slip: T,
-    pub p_rolling: T,
-    pub p_drag: T,
-    pub p_grade: T,
-    pub pt: PowertrainOut<T>,
+crate::local_struct! {
+    /// What one step computed (the forces of the state it started from).
+    pub struct StepOut<T> {
+        /// Time at the start of the step (s).
+        t: T,
+        /// Average road-wheel steer angle δ (rad).
+        steer: T,
+        /// Tire forces of each wheel.
+        tire: [TireOut<T>; 4],
+        /// Longitudinal tire force applied to wheel and body alike: the linearised
+        /// end-of-step value of the implicit update (N).
+        fx: [T; 4],
+        /// Normal loads (N).
+        fz: [T; 4],
+        /// Longitudinal slips κ (−) and slip angles α (rad).
+        kappa: [T; 4],
+        alpha: [T; 4],
+        /// Friction scale under each wheel (−).
+        mu: [T; 4],
+        /// Motor torque (N·m), shaft torque into the driveline (N·m), motor
+        /// (or engine) speed (rad/s).
+        motor_torque: T,
+        shaft_torque: T,
+        motor_speed: T,
+        /// Driveline torque delivered to each wheel, recovered from its spin equation (N·m).
+        drive_torque: [T; 4],
+        /// Coupling torque at each differential (front, center, rear), N·m.
+        coupling_torque: [T; 3],
+        /// Output speed difference of each differential at the end of the step, rad/s.
+        coupling_slip: [T; 3],
+        /// Capacity bounds [lo, hi] of each friction coupling this step, N·m.
+        coupling_lo: [T; 3],
+        coupling_hi: [T; 3],
+        /// CG accelerations in body axes (m/s²) and yaw acceleration (rad/s²).
+        ax: T,
+        ay: T,
+        yaw_accel: T,
+        /// Whether a wheel left the ground.
+        lifted: bool,
+        /// Drive cycle: the schedule's speed (m/s).
+        v_ref: T,
+        /// Friction-brake torque demanded of all wheels together (N·m).
+        brake_torque: T,
+        /// Energy flows of the step (W): gear loss between prime mover and
+        /// driveline, tire slip (longitudinal and lateral), rolling resistance,
+        /// drag, grade.
+        p_gear_loss: T,
+        p_tire_slip: T,
+        p_rolling: T,
+        p_drag: T,
+        p_grade: T,
+        /// What the powertrain did.
+        pt: PowertrainOut<T>,
+    }
 }
 
 /// Advance one step of `m.dt`.
@@ -559,13 +631,13 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         let per_te = ig * m.sum_c;
         let te_req = T::select(
             wheel_torque >= zero,
-            wheel_torque / (per_te * eff).max(T::from_f64(1e-6)),
-            wheel_torque * eff / per_te.max(T::from_f64(1e-6)),
+            wheel_torque / (per_te * eff).max(T::from_f64(DEMAND_DIVISOR_FLOOR)),
+            wheel_torque * eff / per_te.max(T::from_f64(DEMAND_DIVISOR_FLOOR)),
         );
         let fric = T::select(clutch_locked, pt.e_friction, zero);
         if te_req >= -fric {
-            let raw =
-                (te_req + fric) / (engine_max_torque(pt, w_engine) + fric).max(T::from_f64(1e-6));
+            let raw = (te_req + fric)
+                / (engine_max_torque(pt, w_engine) + fric).max(T::from_f64(DEMAND_DIVISOR_FLOOR));
             command = raw.min(one);
             s.drv.saturated = raw > one && d.force_demand > zero;
         } else {
@@ -578,7 +650,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         let wheel_torque = d.force_demand * m.r0;
         let capacity = envelope * m.driveline.eta * m.sum_c;
         if wheel_torque >= zero {
-            let raw = wheel_torque / capacity.max(T::from_f64(1e-6));
+            let raw = wheel_torque / capacity.max(T::from_f64(DEMAND_DIVISOR_FLOOR));
             command = raw.min(one);
             s.drv.saturated = raw > one && d.force_demand > zero;
         } else {
@@ -666,7 +738,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     // Active clutches: capacity follows K·|Δω| through the hydraulic lag.
     for k in 0..3 {
         let c = &dl.coupling[k];
-        if c.kind == COUPLING_ACTIVE {
+        if c.kind == DiffKind::Active {
             let cmd = (c.active_gain * c.slip_speed(&s.omega).abs()).min(c.active_max);
             s.clutch_cap[k] += dt / (c.active_lag + dt) * (cmd - s.clutch_cap[k]);
         }
@@ -707,7 +779,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
         for i in 0..4 {
             let k_end = end_slip(i, s.omega[i] + sol.dw[i]);
             let dk_dt = radius[i] / den[i] * sens[i];
-            if dk_dt > T::from_f64(1e-12) && k_end > m.slip_limit {
+            if dk_dt > T::from_f64(TC_SLIP_RATE_FLOOR) && k_end > m.slip_limit {
                 cut = cut.max((k_end - m.slip_limit) / dk_dt);
             }
         }
@@ -832,7 +904,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
                 change = change.max((next[k] - inputs[k]).abs());
                 size = size.max(next[k].abs());
             }
-            if change <= T::from_f64(1e-7) * size {
+            if change <= T::from_f64(TORQUE_PASS_TOLERANCE) * size {
                 break;
             }
             inputs = next;
@@ -994,7 +1066,19 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
 }
 
 /// Fixed-point passes of the torque-dependent coupling capacities per step.
-const TORQUE_PASSES: usize = 6;
+pub const TORQUE_PASSES: usize = 6;
+
+/// The torque passes have converged when no differential's input torque
+/// moved by more than this, relative to the largest (−).
+pub const TORQUE_PASS_TOLERANCE: f64 = 1e-7;
+
+/// Traction control: a wheel whose end-of-step slip grows by less than this
+/// per N·m of shaft torque is not cut for (1/(N·m)).
+pub const TC_SLIP_RATE_FLOOR: f64 = 1e-12;
+
+/// Drive cycle: the smallest divisor of the torque demand, a gearing ratio
+/// (−) or a torque capacity (N·m).
+pub const DEMAND_DIVISOR_FLOOR: f64 = 1e-6;
 
 /// The Newton iteration of a wheel-spin update has converged when no wheel's
 /// end-of-step slip moved by more than this in its last iteration (−).
@@ -1091,9 +1175,10 @@ pub struct RunOptions {
     pub trace_decimation: Option<u32>,
 }
 
-/// States leaving these bounds are reported as divergence.
-const MAX_SPEED_MPS: f64 = 200.0;
-const MAX_WHEEL_SPEED_RADPS: f64 = 5000.0;
+/// States leaving these bounds are reported as divergence: body speed (m/s)
+/// and wheel spin (rad/s).
+pub const MAX_SPEED_MPS: f64 = 200.0;
+pub const MAX_WHEEL_SPEED_RADPS: f64 = 5000.0;
 
 /// Simulate one variant from its parameters and configuration.
 pub fn simulate<T: Real>(p: &Params, cfg: &Config, opts: &RunOptions) -> VariantResult {
@@ -1227,8 +1312,8 @@ struct Accumulator {
     speed_err2: f64,
 }
 
-/// J → kWh.
-const KWH: f64 = 1.0 / 3.6e6;
+/// J → kWh (kWh/J).
+pub const KWH: f64 = 1.0 / 3.6e6;
 
 impl Accumulator {
     fn new<T: Real>(m: &Model<T>) -> Self {

@@ -42,24 +42,42 @@ pub struct TireIn<T> {
     pub exp_shape: T,
 }
 
-/// Combined-slip forces of one tire in the wheel frame.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct TireOut<T> {
-    /// Pure-slip lateral force F_y0 before combination (N), kept so the
-    /// longitudinal force can be re-evaluated at a new slip (Newton iteration).
-    pub fy0: T,
-    /// Longitudinal (circumferential) force R_x (N).
-    pub fx: T,
-    /// Lateral force R_y (N).
-    pub fy: T,
-    /// ∂F_x/∂κ at the current point, for the implicit wheel-spin update (N).
-    pub dfx_dkappa: T,
-    /// Gripping utilisation factor K = √(F_x² + F_y²)/(μ_p F_z), UAB (43).
-    pub grip: T,
+crate::local_struct! {
+    /// Combined-slip forces of one tire in the wheel frame.
+    pub struct TireOut<T> {
+        /// Pure-slip lateral force F_y0 before combination (N), kept so the
+        /// longitudinal force can be re-evaluated at a new slip (Newton iteration).
+        fy0: T,
+        /// Longitudinal (circumferential) force R_x (N).
+        fx: T,
+        /// Lateral force R_y (N).
+        fy: T,
+        /// ∂F_x/∂κ at the current point, for the implicit wheel-spin update (N).
+        dfx_dkappa: T,
+        /// Gripping utilisation factor K = √(F_x² + F_y²)/(μ_p F_z), UAB (43) (−).
+        grip: T,
+    }
 }
 
 /// Minimum load used inside the lateral stiffness factor, so B_y stays finite at lift-off.
-const FZ_FLOOR_N: f64 = 1.0;
+pub const FZ_FLOOR_N: f64 = 1.0;
+
+/// Smallest friction capacity μF_z a force is divided by (N).
+pub const MU_FZ_FLOOR_N: f64 = 1e-9;
+
+/// Smallest friction coefficient inside the lateral stiffness factor (−).
+pub const MU_FLOOR: f64 = 1e-6;
+
+/// Bound of the exponent 2x in the exponential law's tanh (−): e^60 is far
+/// from overflow in f32, and tanh(30) is 1 to the last bit.
+pub const TANH_ARG_LIMIT: f64 = 60.0;
+
+/// Pacejka's combined-slip coefficients r_Bx1, r_Bx2, r_By1, r_By2 (−):
+/// B_xα = r_Bx1 cos(atan(r_Bx2 κ)), B_yκ = r_By1 cos(atan(r_By2 α)).
+pub const R_BX1: f64 = 13.0;
+pub const R_BX2: f64 = 10.0;
+pub const R_BY1: f64 = 10.6;
+pub const R_BY2: f64 = 7.8;
 
 /// Pure longitudinal force F_x0(κ) and its slope ∂F_x0/∂κ (N): the magic
 /// formula of seed 002 eq. (11), or the UAB exponential law (30).
@@ -85,14 +103,14 @@ pub fn lat_force<T: Real>(i: &TireIn<T>, exponential: bool) -> T {
     if exponential {
         // F_y = μF_z·tanh(k_y α / (μ F_z)): linear law (20) saturated at μ F_z.
         let one = T::one();
-        let cap = mu_fz.max(T::from_f64(1e-9));
+        let cap = mu_fz.max(T::from_f64(MU_FZ_FLOOR_N));
         let x = i.c_alpha * i.alpha / cap;
-        let x2 = (x + x).clamp(T::from_f64(-60.0), T::from_f64(60.0));
+        let x2 = (x + x).clamp(T::from_f64(-TANH_ARG_LIMIT), T::from_f64(TANH_ARG_LIMIT));
         mu_fz * (one - (one + one) / (x2.exp() + one))
     } else {
         // Slope C·D·B_y·F_z = k_y  ⇒  B_y = k_y / (C μ F_z).
         let fz_safe = i.fz.max(T::from_f64(FZ_FLOOR_N));
-        let mu_safe = i.mu.max(T::from_f64(1e-6));
+        let mu_safe = i.mu.max(T::from_f64(MU_FLOOR));
         let by = i.c_alpha / (i.c * mu_safe * fz_safe);
         let (yy, _) = magic_formula(i.alpha, by, i.c, i.e);
         mu_fz * yy
@@ -110,8 +128,8 @@ pub fn lat_force<T: Real>(i: &TireIn<T>, exponential: bool) -> T {
 pub fn combined_weights<T: Real>(kappa: T, alpha: T) -> (T, T) {
     let one = T::one();
     let inv_hyp = |x: T| one / (one + x * x).sqrt();
-    let bxa = T::from_f64(13.0) * inv_hyp(T::from_f64(10.0) * kappa);
-    let byk = T::from_f64(10.6) * inv_hyp(T::from_f64(7.8) * alpha);
+    let bxa = T::from_f64(R_BX1) * inv_hyp(T::from_f64(R_BX2) * kappa);
+    let byk = T::from_f64(R_BY1) * inv_hyp(T::from_f64(R_BY2) * alpha);
     (inv_hyp(bxa * alpha), inv_hyp(byk * kappa))
 }
 
@@ -142,7 +160,7 @@ pub fn combine<T: Real>(fx0: T, fy0: T, dfx0: T, mu_fz: T, kappa: T, alpha: T) -
     let (gx, gy) = combined_weights(kappa, alpha);
     let fxw = fx0 * gx;
     let fyw = fy0 * gy;
-    let cap = mu_fz.max(T::from_f64(1e-9));
+    let cap = mu_fz.max(T::from_f64(MU_FZ_FLOOR_N));
     let s = (fxw * fxw + fyw * fyw).sqrt() / cap;
     let scale = T::one() / s.max(T::one());
     TireOut {
@@ -150,7 +168,11 @@ pub fn combine<T: Real>(fx0: T, fy0: T, dfx0: T, mu_fz: T, kappa: T, alpha: T) -
         fx: fxw * scale,
         fy: fyw * scale,
         dfx_dkappa: dfx0 * gx * scale,
-        grip: T::select(mu_fz > T::from_f64(1e-9), s.min(T::one()), T::zero()),
+        grip: T::select(
+            mu_fz > T::from_f64(MU_FZ_FLOOR_N),
+            s.min(T::one()),
+            T::zero(),
+        ),
     }
 }
 

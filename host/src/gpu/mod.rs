@@ -600,7 +600,7 @@ impl GpuBackend {
                         results[i] = Some(*r);
                     }
                     Plan::Cpu(why) => {
-                        if why == CPU_POWERTRAIN || why == CPU_COMBUSTION {
+                        if why == CPU_COMBUSTION {
                             self.report.powertrain_on_cpu += 1;
                         }
                         *cpu_reasons.entry(why).or_default() += 1;
@@ -670,8 +670,6 @@ impl GpuBackend {
     }
 }
 
-/// Why a variant with a powertrain the shaders lack runs on the CPU.
-const CPU_POWERTRAIN: &str = "a powertrain not ported to the GPU";
 /// Why a combustion variant runs on the CPU where its port is switched off.
 const CPU_COMBUSTION: &str = "the combustion powertrain (GpuOptions::combustion_on_gpu is cleared)";
 /// Why a variant with a very long drive cycle runs on the CPU.
@@ -720,8 +718,6 @@ fn plan(v: &Variant, opts: &GpuOptions) -> Plan {
         Err(layout::PackError::TooManySteps(_)) => {
             Plan::Cpu("more steps than the device's u32 step counter")
         }
-        // Routed above already; kept so that a new rejection cannot reach the device.
-        Err(layout::PackError::Powertrain(_)) => Plan::Cpu(CPU_POWERTRAIN),
         Err(layout::PackError::CycleTooLong(_)) => Plan::Cpu(CPU_LONG_CYCLE),
     }
 }

@@ -37,7 +37,6 @@ shader_files!(
     "shaders/tire_forces.wgsl",
     "shaders/driveline.wgsl",
     "shaders/powertrain.wgsl",
-    "shaders/shared/step_out.wgsl",
     "shaders/metrics.wgsl",
     "shaders/step.wgsl",
 );
