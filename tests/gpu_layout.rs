@@ -8,7 +8,8 @@
 //!   loop-budget arithmetic assumes.
 //!
 //! `DIFFSWEEP_BLESS=1 cargo test --release --test gpu_layout` rewrites the
-//! checked-in layout file after a change to host/src/gpu/layout.rs.
+//! checked-in layout file after a change to a model struct of the reference
+//! (`model_structs!`), a shader constant or host/src/gpu/layout.rs.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -324,4 +325,92 @@ fn structs_have_no_vec3_and_no_padding() {
         }
         assert_eq!(end, s.size, "{} has tail padding", s.name);
     }
+}
+
+/// The float literals of a WGSL text, comments left out (a number is a
+/// float literal when it has a `.` or an exponent).
+fn float_literals(src: &str) -> Vec<String> {
+    let mut found = Vec::new();
+    for line in src.lines() {
+        let code = line.split("//").next().unwrap_or_default();
+        let b = code.as_bytes();
+        let mut i = 0;
+        while i < b.len() {
+            let starts = b[i].is_ascii_digit()
+                && (i == 0
+                    || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_' || b[i - 1] == b'.'));
+            if !starts {
+                i += 1;
+                continue;
+            }
+            let mut j = i;
+            while j < b.len()
+                && (b[j].is_ascii_alphanumeric()
+                    || b[j] == b'.'
+                    || b[j] == b'_'
+                    || ((b[j] == b'-' || b[j] == b'+') && (b[j - 1] == b'e')))
+            {
+                j += 1;
+            }
+            let tok = &code[i..j];
+            if !tok.starts_with("0x") && (tok.contains('.') || tok.contains('e')) {
+                found.push(tok.to_string());
+            }
+            i = j;
+        }
+    }
+    found
+}
+
+/// Every number the shaders compute with is a constant of the reference,
+/// emitted into the layout under its name: a float literal other than 0, 1,
+/// 0.5 and 2 is an error unless it is listed here with its reason.
+#[test]
+fn shaders_use_no_unnamed_float_literal() {
+    let allowed: &[(&str, &[&str])] = &[
+        // atan_f32: Cephes' range reduction and polynomial (no reference twin:
+        // the reference calls its libm).
+        (
+            "shaders/shared/real.wgsl",
+            &[
+                "2.414213562373095",
+                "1.5707963267948966",
+                "0.4142135623730950",
+                "0.7853981633974483",
+                "8.05374449538e-2",
+                "1.38776856032e-1",
+                "1.99777106478e-1",
+                "3.33329491539e-1",
+            ],
+        ),
+        // V²/4R and the quadratic formula's 4ac.
+        ("shaders/powertrain.wgsl", &["4.0"]),
+        // The metric accumulator (its own rewrite names these): the spin-out
+        // speed and the unit conversions of the reference's `finish`.
+        ("shaders/metrics.wgsl", &["3.0", "1000.0", "100.0", "3.6"]),
+    ];
+    let trivial = ["0.0", "1.0", "0.5", "2.0"];
+    let mut problems = Vec::new();
+    for f in shaders::SHADER_FILES {
+        let ok: &[&str] = allowed
+            .iter()
+            .find(|(p, _)| *p == f.path)
+            .map(|(_, l)| *l)
+            .unwrap_or(&[]);
+        for lit in float_literals(f.source) {
+            if !trivial.contains(&lit.as_str()) && !ok.contains(&lit.as_str()) {
+                problems.push(format!("{}: {lit}", f.path));
+            }
+        }
+    }
+    assert!(
+        problems.is_empty(),
+        "float literals without a reference constant (emit one in layout::constants):\n{}",
+        problems.join("\n")
+    );
+    // The scanner itself finds what it must.
+    assert_eq!(
+        float_literals("let a = max(x, 1e-6) * 0.75 + b2.0; // 9.0\nlet c = 3u + 7.8;"),
+        ["1e-6", "0.75", "7.8"]
+    );
 }

@@ -15,10 +15,6 @@ fn nan_f32() -> f32 {
     return bitcast<f32>(0x7fc00000u);
 }
 
-// 2π and 180/π rounded to f32, as the reference's `T::from_f64(..)` does.
-const TWO_PI: f32 = 6.283185307179586;
-const DEG_PER_RAD: f32 = 57.29577951308232;
-
 // A compensated sum (the metric integrals, the SOC).
 struct Kahan {
     sum: f32,

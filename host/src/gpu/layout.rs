@@ -262,6 +262,9 @@ pub fn constants() -> Vec<Constant> {
         f32_const("MAX_SPEED_MPS", sim::MAX_SPEED_MPS),
         f32_const("MAX_WHEEL_SPEED_RADPS", sim::MAX_WHEEL_SPEED_RADPS),
         f32_const("G_MPS2", diffsweep_reference::G_MPS2),
+        // 2π and 180/π rounded to f32, as the reference's `T::from_f64(..)` does.
+        f32_const("TWO_PI", core::f64::consts::TAU),
+        f32_const("DEG_PER_RAD", 180.0 / core::f64::consts::PI),
         f32_const("FZ_FLOOR_N", tire::FZ_FLOOR_N),
         f32_const("LOCKED_CAPACITY_NM", dl::LOCKED_CAPACITY_NM),
         f32_const("VISCOUS_SPEED_FLOOR_RADPS", dl::VISCOUS_SPEED_FLOOR_RADPS),
