@@ -186,8 +186,9 @@ pub fn code_constants<C: Code>() -> Vec<(String, &'static str, String)> {
         .collect()
 }
 
-/// Declare the model structs of one module (invoke it once per module: the
-/// Pod twins live in its `gpu` submodule).
+/// Declare the model structs of one module of this crate (invoke it once per
+/// module: the Pod twins live in its `gpu` submodule, which sees the module's
+/// items and reads `T` as `f32`).
 ///
 /// ```ignore
 /// model_structs! {
@@ -353,3 +354,59 @@ macro_rules! __gpu_member {
 
 #[doc(inline)]
 pub use crate::__gpu_member as gpu_member;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::driveline::CouplingModel;
+
+    #[test]
+    fn codes_are_positions_in_all() {
+        for (i, (k, _, _)) in DiffKind::ALL.iter().enumerate() {
+            assert_eq!(k.lower(), i as u32);
+        }
+        assert_eq!(DiffKind::ClutchLsd.code(), 4);
+        let names: Vec<String> = code_constants::<RoadKind>()
+            .into_iter()
+            .map(|c| c.0)
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "ROAD_UNIFORM",
+                "ROAD_SPLIT",
+                "ROAD_TRANSITION",
+                "ROAD_PATCHES"
+            ]
+        );
+    }
+
+    #[test]
+    fn to_gpu_lowers_every_kind_and_skips_cpu_fields() {
+        let c = CouplingModel::<f32> {
+            kind: DiffKind::Viscous,
+            g: [1.0, -1.0, 0.0, 0.0],
+            visc_c: 2.5,
+            visc_n: 0.5,
+            bias_ka: 0.1,
+            bias_kb: 0.2,
+            preload: 3.0,
+            ramp: 0.4,
+            active_gain: 5.0,
+            active_lag: 0.05,
+            active_max: 600.0,
+            u: 1.0,
+            tbr: 2.0,
+        };
+        let g = c.to_gpu();
+        assert_eq!(g.kind, 2);
+        assert_eq!(g.g, c.g);
+        assert_eq!((g.visc_c, g.active_max), (2.5, 600.0));
+        let info = crate::driveline::gpu::CouplingModelGpu::info();
+        assert_eq!(info.name, "CouplingModel");
+        assert_eq!(info.members.len(), 11, "u and tbr stay on the CPU");
+        assert_eq!(info.members[1].wgsl, "array<f32, 4>");
+        assert_eq!(info.size, 4 * (1 + 4 + 9));
+        assert!(true.lower() == 1 && false.lower() == 0);
+    }
+}
