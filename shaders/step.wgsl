@@ -1,28 +1,43 @@
 // The model as one time step, and the entry point that advances every variant
-// of a chunk by a bounded number of steps. Mirrors `step` and `run` of
-// reference/src/sim.rs, in the same step order:
-// 1. driver: steer δ and motor command at time t;
-// 2. per-wheel steer angles (Ackermann, UAB (1)–(2));
-// 3. normal loads: static split, longitudinal and lateral transfer from the
+// of a chunk by a bounded number of steps. Mirrors reference/src/step.rs
+// (`step`, the list of its stages, with the same names and the same structs
+// between them) and the run loop of reference/src/sim.rs:
+// 1. driver_inputs: steer δ, command and drive-cycle demand at time t;
+// 2. steer_angles: Ackermann angles of the front wheels (UAB (1)–(2));
+// 3. normal_loads: static split, longitudinal and lateral transfer from the
 //    previous step's accelerations, quarter-car dynamic part (UAB (3)–(11));
-// 4. rolling radii (UAB (13)); wheel-centre velocities (UAB (22)–(23));
-// 5. slips κ and α; friction under each wheel (road);
-// 6. tire forces (magic formula or exponential law, friction ellipse);
-// 7. motor torque at the current motor speed; implicit wheel-spin update;
-// 8. body accelerations (UAB (17)–(19)), explicit update of v_x, v_y, ω_z,
-//    then positions with the new velocities (UAB (40)–(42)) and the kinematic
-//    path (UAB (37)–(39)); quarter-car update;
-// 9. metrics (metrics.wgsl).
+// 4. slips: rolling radii (UAB (13)), wheel-centre velocities (UAB
+//    (22)–(23)), slips κ and α;
+// 5. tires: friction under each wheel (road), tire forces (magic formula or
+//    exponential law, friction ellipse) and their slip stiffness;
+// 6. driveline_solve: prime-mover torque, brakes, traction control and the
+//    implicit wheel-spin update (sub-stages combustion_clutch,
+//    drive_cycle_demand, prime_mover_torque, friction_brakes, traction_limit,
+//    active_clutches, first_solve, traction_control, newton_iterations,
+//    torque_passes);
+// 7. wheel_update: the new wheel spins, the forces they pass to the body and
+//    the wheels' energy flows;
+// 8. powertrain_energy: the prime mover's outputs and the powertrain's energy
+//    states (battery, genset, fuel, gear), explicitly;
+// 9. body (UAB (17)–(19), (40)–(42)), kinematic_path (UAB (37)–(39)),
+//    quarter_cars (UAB (9)–(10));
+// 10. accumulate: metrics_update (metrics.wgsl) in `main`, after the
+//     divergence test.
+// Model, State and StepOut pass as pointers (the reference's & and &mut);
+// the stage structs as values where a stage reads them, as pointers where it
+// updates them (the reference's &mut).
 //
 // Loop budget (docs/gpu.md, host/src/gpu/context.rs
-// `loop_iterations_per_step`): one step runs at most 1 + 7 loops of 4 wheels,
-// 4 × (MAX_PATCHES + 1) patch tests, newton_iterations × (1 + 4) Newton
-// iterations, TORQUE_PASSES + 1 torque passes and 2 + newton_iterations +
-// TORQUE_PASSES friction solves of ≤ 2 × (ACTIVE_SET_ITERATIONS + 1)
-// iterations (coupled layouts only; the host uses a lower cap then); the
-// host bounds the steps per dispatch so that a dispatch stays far below
-// lavapipe's 65 535 loop iterations per invocation. The drive cycle's
-// segment search, the motor-map and OCV lookups and the brakes add no loop.
+// `loop_iterations_per_step`): one step runs at most 1 + 7 loops of 4 wheels
+// (normal_loads, slips, tires, traction_control's cut, wheel_update,
+// quarter_cars; metrics_update), 4 × (MAX_PATCHES + 1) patch tests,
+// newton_iterations × (1 + 4) Newton iterations, TORQUE_PASSES + 1 torque
+// passes and 2 + newton_iterations + TORQUE_PASSES friction solves of
+// ≤ 2 × (ACTIVE_SET_ITERATIONS + 1) iterations (coupled layouts only; the
+// host uses a lower cap then); the host bounds the steps per dispatch so that
+// a dispatch stays far below lavapipe's 65 535 loop iterations per
+// invocation. The drive cycle's segment search, the motor-map and OCV
+// lookups, the brakes and traction_control's slip test add no loop.
 
 @group(0) @binding(0) var<storage, read> models: array<Model>;
 @group(0) @binding(1) var<storage, read_write> states: array<State>;
@@ -30,62 +45,78 @@
 @group(0) @binding(3) var<storage, read_write> outcomes: array<Outcome>;
 @group(0) @binding(4) var<uniform> dispatch: Dispatch;
 
-// Input torques of the three differentials (front, center, rear) implied by a
-// wheel update: each wheel's delivered torque J_w Δω/dt + r F_x(end of step)
-// less its friction-brake torque (reference sim.rs `diff_inputs`).
-fn diff_inputs(d: DrivelineModel, jw: f32, dt: f32, dw: vec4<f32>, eval_dw: vec4<f32>, tire_fx: vec4<f32>, damping: vec4<f32>, radius: vec4<f32>, tau_b: vec4<f32>, k_b: vec4<f32>) -> vec3<f32> {
-    let fx = tire_fx + damping * (dw - eval_dw) / radius;
-    let brake = tau_b - k_b * (dw - eval_dw);
-    let td = jw * dw / dt + radius * fx - brake;
-    let front = td[0] + td[1];
-    let rear = td[2] + td[3];
-    return vec3<f32>(front, front / d.final_front + rear / d.final_rear, rear);
-}
-
-// Friction-brake torques of the four wheels and their regularisation
-// stiffness −∂τ_b/∂ω at wheel speeds w (the reference's `brake_at`).
-struct Brakes {
-    tau: vec4<f32>,
-    k: vec4<f32>,
-}
-
-fn brake_at(m: ptr<function, Model>, brake_fric: f32, w: vec4<f32>) -> Brakes {
-    let share = vec4<f32>((*m).pt.brake_share[0], (*m).pt.brake_share[1], (*m).pt.brake_share[2], (*m).pt.brake_share[3]);
-    let b = brake_fric * share;
-    let x = w / (*m).brake_floor;
-    let k = select(vec4<f32>(0.0), b / (*m).brake_floor, abs(x) < vec4<f32>(1.0));
-    return Brakes(-b * clamp(x, vec4<f32>(-1.0), vec4<f32>(1.0)), k);
-}
-
-// Advance one step of m.dt.
+// Advance one step of m.dt: the stages in order.
 fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>) {
-    let half = 0.5;
-    let g = G_MPS2;
-    let dt = (*m).dt;
-    let t = f32((*s).k) * dt;
+    let t = f32((*s).k) * (*m).dt;
     (*o).t = t;
+    let d = driver_inputs(m, s, o, t);
+    let steer = steer_angles(m, d.steer);
+    let loads = normal_loads(m, s, o);
+    let wheels = slips(m, s, o, steer);
+    var tires = tires(m, o, loads, wheels);
+    let solved = driveline_solve(m, s, o, d, wheels, &tires);
+    let forces = wheel_update(m, s, o, steer, wheels, tires, solved);
+    powertrain_energy(m, s, o, loads, solved, forces);
+    body(m, s, o, loads, forces);
+    kinematic_path(m, s, steer);
+    quarter_cars(m, s, loads);
+    (*s).k += 1u;
+}
 
-    // 1. driver
+// 1. The driver (driver.wgsl): steer δ and command at time t; on a drive
+// cycle the force demand and the schedule's speed.
+fn driver_inputs(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, t: f32) -> DriverOut {
     var cyc = CycleSample(0.0, 0.0);
     if (*m).drive_cycle != 0u {
         cyc = cycle_sample((*m).cycle_offset, (*m).cycle_len, t);
     }
-    let d = driver((*m).driver, (*s).drv, t, (*s).vx, (*s).yaw_rate, dt, cyc);
+    let d = driver((*m).driver, (*s).drv, t, (*s).vx, (*s).yaw_rate, (*m).dt, cyc);
     (*s).drv = d.state;
     (*o).steer = d.steer;
+    (*o).v_ref = d.v_ref;
+    return d;
+}
 
-    // 2. Ackermann steer angles of the front wheels (UAB (1)–(2)): cot δ_l = cot δ − B/2L.
-    // Only tan δ_ij is needed: cos δ = 1/√(1 + tan²δ), sin δ = tan δ · cos δ.
-    let tan_d = tan(d.steer);
+// The steer angle of each wheel (the rear ones do not steer); tan δ of the
+// bicycle steer angle for the kinematic path.
+struct SteerAngles {
+    tan_d: f32,
+    sin_d: vec4<f32>,
+    cos_d: vec4<f32>,
+}
+
+// 2. Ackermann steer angles of the front wheels (UAB (1)–(2)): cot δ_l = cot δ − B/2L.
+// Only tan δ_ij is needed: cos δ = 1/√(1 + tan²δ), sin δ = tan δ · cos δ.
+fn steer_angles(m: ptr<function, Model>, steer: f32) -> SteerAngles {
+    let tan_d = tan(steer);
     let bf = (*m).half_track[0];
     let tan_l = (*m).wheelbase * tan_d / ((*m).wheelbase - bf * tan_d);
     let tan_r = (*m).wheelbase * tan_d / ((*m).wheelbase + bf * tan_d);
     let cos_l = 1.0 / sqrt(1.0 + tan_l * tan_l);
     let cos_r = 1.0 / sqrt(1.0 + tan_r * tan_r);
-    let sin_d = vec4<f32>(tan_l * cos_l, tan_r * cos_r, 0.0, 0.0);
-    let cos_d = vec4<f32>(cos_l, cos_r, 1.0, 1.0);
+    return SteerAngles(
+        tan_d,
+        vec4<f32>(tan_l * cos_l, tan_r * cos_r, 0.0, 0.0),
+        vec4<f32>(cos_l, cos_r, 1.0, 1.0),
+    );
+}
 
-    // 3. normal loads (UAB (3)–(8), (11))
+// What the normal-load stage hands on besides o.fz: weight and drag (N),
+// each wheel centre's global position (m) and the road under it (height m,
+// its rate m/s) for the quarter cars.
+struct NormalLoads {
+    mg: f32,
+    drag: f32,
+    gx: vec4<f32>,
+    gy: vec4<f32>,
+    q: vec4<f32>,
+    qdot: vec4<f32>,
+}
+
+// 3. Normal loads (UAB (3)–(8), (11)): o.fz, o.lifted.
+fn normal_loads(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>) -> NormalLoads {
+    let half = 0.5;
+    let g = G_MPS2;
     let mg = (*m).mass * g;
     let drag = (*m).drag_k * (*s).vx * abs((*s).vx);
     let moment = (mg * (*m).sin_grade + (*m).mass * (*s).ax) * (*m).cg_height + drag * (*m).drag_height;
@@ -104,47 +135,54 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     let sin_h = (*s).sin_heading;
     let cos_h = (*s).cos_heading;
     var lifted = false;
-    var q = vec4<f32>(0.0);
-    var qdot = vec4<f32>(0.0);
-    var gx = vec4<f32>(0.0);
-    var gy = vec4<f32>(0.0);
+    var l = NormalLoads(mg, drag, vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
     for (var i = 0u; i < 4u; i++) {
-        gx[i] = (*s).x + (*m).wx[i] * cos_h - (*m).wy[i] * sin_h;
-        gy[i] = (*s).y + (*m).wx[i] * sin_h + (*m).wy[i] * cos_h;
+        l.gx[i] = (*s).x + (*m).wx[i] * cos_h - (*m).wy[i] * sin_h;
+        l.gy[i] = (*s).y + (*m).wx[i] * sin_h + (*m).wy[i] * cos_h;
         var fz = fz_qs[i];
         if (*m).quarter_car != 0u {
-            let h = height_at(m, gx[i]);
+            let h = height_at(m, l.gx[i]);
             // Global X velocity of the wheel centre.
             let vwx = ((*s).vx - (*s).yaw_rate * (*m).wy[i]) * cos_h - ((*s).vy + (*s).yaw_rate * (*m).wx[i]) * sin_h;
-            q[i] = h.q;
-            qdot[i] = h.dq * vwx;
-            fz += (*m).k_t * (h.q - (*s).zu[i]) + (*m).c_t * (qdot[i] - (*s).vzu[i]);
+            l.q[i] = h.q;
+            l.qdot[i] = h.dq * vwx;
+            fz += (*m).k_t * (h.q - (*s).zu[i]) + (*m).c_t * (l.qdot[i] - (*s).vzu[i]);
         }
         lifted = lifted || fz <= 0.0;
         (*o).fz[i] = max(fz, 0.0);
     }
     (*o).lifted = lifted;
+    return l;
+}
 
-    // 4–6. radii, wheel-centre velocities, slips, friction, tire forces
-    var tau = vec4<f32>(0.0);
-    var damping = vec4<f32>(0.0);
-    var radius = vec4<f32>(0.0);
-    var rolling = vec4<f32>(0.0);
-    var tins: array<TireIn, 4>;
-    var v_long = vec4<f32>(0.0);
-    var v_lat4 = vec4<f32>(0.0);
-    var den = vec4<f32>(0.0);
-    let exponential = (*m).tire_exponential != 0u;
-    // Largest slip stiffness each wheel can meet (at zero slip): decides whether
-    // the spin update is stiff enough to need Newton iterations.
-    var stiff = false;
+// Each wheel's rolling radius (m), wheel-plane speed predicted at the end of
+// the step and lateral speed (m/s), and the slip denominator (m/s).
+struct WheelKinematics {
+    radius: vec4<f32>,
+    v_long: vec4<f32>,
+    v_lat: vec4<f32>,
+    den: vec4<f32>,
+}
+
+// Slip of wheel i at the end of the step for a wheel speed ω_i + Δω_i
+// (the reference's `WheelKinematics::end_slip`).
+fn end_slip(w: WheelKinematics, i: u32, wi: f32) -> f32 {
+    return (wi * w.radius[i] - w.v_long[i]) / w.den[i];
+}
+
+// 4. Rolling radii (UAB (13)), wheel-centre velocities (UAB (22)–(23)) and
+// slips: o.kappa, o.alpha.
+fn slips(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, steer: SteerAngles) -> WheelKinematics {
+    let half = 0.5;
+    let dt = (*m).dt;
+    var w = WheelKinematics(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
     for (var i = 0u; i < 4u; i++) {
         let fz = (*o).fz[i];
         let r = max((*m).r0 - fz / (*m).c_z, half * (*m).r0);
         let vxw = (*s).vx - (*s).yaw_rate * (*m).wy[i];
         let vyw = (*s).vy + (*s).yaw_rate * (*m).wx[i];
-        let sd = sin_d[i];
-        let cd = cos_d[i];
+        let sd = steer.sin_d[i];
+        let cd = steer.cos_d[i];
         // Wheel-plane speed predicted at the end of the step (the body is
         // integrated after the wheels): the slip is that of the end state.
         let dvxw = (*s).dvx - (*s).dyaw * (*m).wy[i];
@@ -154,60 +192,190 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         let dn = max(abs(vl), (*m).v_floor);
         let kappa = ((*s).omega[i] * r - vl) / dn;
         let alpha = -atan_f32(v_lat / dn);
-        v_long[i] = vl;
-        v_lat4[i] = v_lat;
-        den[i] = dn;
-        let sa = surface_at(m, gx[i], gy[i], i % 2u == 0u);
-        let mu = sa.s.d * sa.scale;
-        let tin = TireIn(kappa, alpha, fz, mu, sa.s.b, sa.s.c, sa.s.e, (*m).c_alpha, (*m).exp_shape);
-        let tf = tire_forces(tin, exponential);
-        // Rolling resistance R_f = f R_z (UAB (12)) opposing the wheel's travel.
-        rolling[i] = (*m).f_roll * fz * (vl / max(abs(vl), (*m).v_roll_floor));
-        tins[i] = tin;
-        let k0 = select(sa.s.b * sa.s.c, (*m).exp_shape, exponential) * mu * fz;
-        stiff = stiff || dt * r * r * k0 / dn > (*m).jw;
-        radius[i] = r;
-        tau[i] = -r * tf.fx;
-        // −∂τ/∂ω = r (∂F_x/∂κ)(r/den); only the stabilising part is implicit.
-        damping[i] = max(r * r * tf.dfx_dkappa / dn, 0.0);
-        (*o).tire[i] = tf;
+        w.radius[i] = r;
+        w.v_long[i] = vl;
+        w.v_lat[i] = v_lat;
+        w.den[i] = dn;
         (*o).kappa[i] = kappa;
         (*o).alpha[i] = alpha;
+    }
+    return w;
+}
+
+// The tires as the wheel-spin update sees them: their inputs, the torque
+// each puts on its wheel (N·m) and its stabilising part −∂τ/∂ω (N·m·s/rad),
+// both updated by the Newton iterations; rolling resistance (N); whether any
+// wheel's spin–slip coupling is stiff enough to need Newton iterations.
+struct Tires {
+    tins: array<TireIn, 4>,
+    tau: vec4<f32>,
+    damping: vec4<f32>,
+    rolling: vec4<f32>,
+    stiff: bool,
+}
+
+// 5. Friction under each wheel (road), tire forces and rolling resistance:
+// o.tire, o.mu.
+fn tires(m: ptr<function, Model>, o: ptr<function, StepOut>, loads: NormalLoads, w: WheelKinematics) -> Tires {
+    let dt = (*m).dt;
+    let exponential = (*m).tire_exponential != 0u;
+    var tr: Tires;
+    tr.stiff = false;
+    for (var i = 0u; i < 4u; i++) {
+        let fz = (*o).fz[i];
+        let r = w.radius[i];
+        let vl = w.v_long[i];
+        let dn = w.den[i];
+        let sa = surface_at(m, loads.gx[i], loads.gy[i], i % 2u == 0u);
+        let mu = sa.s.d * sa.scale;
+        let tin = TireIn((*o).kappa[i], (*o).alpha[i], fz, mu, sa.s.b, sa.s.c, sa.s.e, (*m).c_alpha, (*m).exp_shape);
+        let tf = tire_forces(tin, exponential);
+        // Rolling resistance R_f = f R_z (UAB (12)) opposing the wheel's travel.
+        tr.rolling[i] = (*m).f_roll * fz * (vl / max(abs(vl), (*m).v_roll_floor));
+        tr.tins[i] = tin;
+        // Largest slip stiffness the wheel can meet (at zero slip): decides
+        // whether the spin update is stiff enough to need Newton iterations.
+        let k0 = select(sa.s.b * sa.s.c, (*m).exp_shape, exponential) * mu * fz;
+        tr.stiff = tr.stiff || dt * r * r * k0 / dn > (*m).jw;
+        tr.tau[i] = -r * tf.fx;
+        // −∂τ/∂ω = r (∂F_x/∂κ)(r/den); only the stabilising part is implicit.
+        tr.damping[i] = max(r * r * tf.dfx_dkappa / dn, 0.0);
+        (*o).tire[i] = tf;
         (*o).mu[i] = mu;
     }
+    return tr;
+}
 
-    // 7. motor and implicit wheel-spin update
+// The combustion path: engine → launch clutch → gear i_g → the driveline's
+// input shaft (ω_m). i_g (1 on the other paths), the kinematic engine speed
+// i_g ω_m and the engine's (rad/s), and whether the clutch is locked.
+struct Clutch {
+    ig: f32,
+    w_kin: f32,
+    locked: bool,
+    w_engine: f32,
+}
+
+// The prime mover's command (throttle or fraction of the motor envelope) and
+// the brake torque demanded of all wheels together (N·m).
+struct Demand {
+    command: f32,
+    brake_demand: f32,
+}
+
+// Prime-mover torque (motor or engine, N·m) and the torque it puts on the
+// driveline's input shaft (N·m).
+struct Torques {
+    tm: f32,
+    shaft: f32,
+}
+
+// The friction brakes: the torque they take over from regeneration (N·m),
+// each wheel's brake torque (N·m) and regularisation stiffness −∂τ_b/∂ω
+// (N·m·s/rad) at the current evaluation point.
+struct Brakes {
+    fric: f32,
+    tau: vec4<f32>,
+    k: vec4<f32>,
+}
+
+// The implicit wheel-spin update as the driveline solve refines it: tire
+// plus brake torques and stiffnesses at the evaluation point, the input
+// torques predicted for the capacities, the coupling bounds, the prepared
+// system (coupled layouts), the solution and the point it was linearised
+// about.
+struct SpinSolve {
+    tau_s: vec4<f32>,
+    damp_s: vec4<f32>,
+    predicted: vec3<f32>,
+    bounds: CouplingBounds,
+    prep: DrivePrep,
+    sol: DriveSolve,
+    last_eval_dw: vec4<f32>,
+}
+
+// What the driveline solve hands on: motor speed (rad/s), the clutch, the
+// command, the torques, the brakes and the wheel-spin update Δω with the
+// point the tires were last evaluated at (rad/s).
+struct Solved {
+    omega_m: f32,
+    clutch: Clutch,
+    command: f32,
+    torque: Torques,
+    brakes: Brakes,
+    dw: vec4<f32>,
+    last_eval_dw: vec4<f32>,
+}
+
+// The wheel speeds at the start of the step, and the stick set the last
+// step ended with (the friction solve's warm start).
+fn wheel_speeds(s: ptr<function, State>) -> vec4<f32> {
+    return vec4<f32>((*s).omega[0], (*s).omega[1], (*s).omega[2], (*s).omega[3]);
+}
+
+fn last_stick(s: ptr<function, State>) -> vec3<bool> {
+    return vec3<bool>((*s).stick[0] != 0u, (*s).stick[1] != 0u, (*s).stick[2] != 0u);
+}
+
+// 6. The driveline: prime-mover torque at the current motor speed, brakes,
+// traction control and the implicit wheel-spin update (driveline.wgsl).
+fn driveline_solve(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, d: DriverOut, w: WheelKinematics, tires: ptr<function, Tires>) -> Solved {
     var dl = (*m).driveline;
     let omega_m = motor_speed(dl, (*s).omega);
-    let omega0 = vec4<f32>((*s).omega[0], (*s).omega[1], (*s).omega[2], (*s).omega[3]);
-    // Combustion path: engine → launch clutch → gear i_g → the driveline's
-    // input shaft (ω_m). The clutch slips while i_g ω_m is below idle; the
-    // engine's inertia joins the driveline (J_e i_g²) once it is locked.
     let combustion = (*m).pt.kind == POWERTRAIN_COMBUSTION;
-    let ig = select(1.0, gear_ratio(m, (*s).gear), combustion);
-    let w_kin = ig * omega_m;
-    let clutch_locked = w_kin >= (*m).pt.e_idle;
-    let w_engine = max(w_kin, (*m).pt.e_idle);
-    // Drive cycle: the driver's force demand becomes a motor command
-    // (fraction of what the motor can give now) or a brake demand.
-    var command = d.command;
-    var brake_demand = 0.0;
+    let clutch = combustion_clutch(m, s, omega_m);
     // The motor's torque envelope at this speed (electric and ideal paths):
     // the drive cycle's capacity, the command's torque, the regeneration cap.
     var envelope = 0.0;
     if !combustion {
         envelope = motor_envelope(dl, omega_m);
     }
+    let demand = drive_cycle_demand(m, s, d, clutch, envelope);
+    var torque = prime_mover_torque(m, s, clutch, demand, envelope, omega_m);
+    var brakes = friction_brakes(m, s, torque.shaft, demand.brake_demand);
+    // The driveline with the engine's inertia where the clutch is locked.
+    if combustion {
+        dl.jm = dl.jm + select(0.0, (*m).pt.e_inertia * clutch.ig * clutch.ig, clutch.locked);
+    }
+    let tc_active = traction_limit(m, s, &torque);
+    active_clutches(dl, s, (*m).dt);
+    var spins = first_solve(m, dl, s, *tires, brakes, torque.shaft);
+    traction_control(m, dl, s, w, tc_active, &torque, &spins);
+    newton_iterations(m, dl, s, o, w, tires, &brakes, torque.shaft, &spins);
+    torque_passes(m, dl, s, o, w, *tires, brakes, &spins);
+    let sol = spins.sol;
+    (*s).stick = array<u32, 3>(select(0u, 1u, sol.stick[0]), select(0u, 1u, sol.stick[1]), select(0u, 1u, sol.stick[2]));
+    (*o).coupling_torque = array<f32, 3>(sol.torque[0], sol.torque[1], sol.torque[2]);
+    (*o).coupling_slip = array<f32, 3>(sol.slip_end[0], sol.slip_end[1], sol.slip_end[2]);
+    return Solved(omega_m, clutch, demand.command, torque, brakes, sol.dw, spins.last_eval_dw);
+}
+
+// 6a. The launch clutch slips while i_g ω_m is below idle; the engine's
+// inertia joins the driveline (J_e i_g²) once it is locked.
+fn combustion_clutch(m: ptr<function, Model>, s: ptr<function, State>, omega_m: f32) -> Clutch {
+    let ig = select(1.0, gear_ratio(m, (*s).gear), (*m).pt.kind == POWERTRAIN_COMBUSTION);
+    let w_kin = ig * omega_m;
+    return Clutch(ig, w_kin, w_kin >= (*m).pt.e_idle, max(w_kin, (*m).pt.e_idle));
+}
+
+// 6b. Drive cycle: the driver's force demand becomes an accelerator command
+// (fraction of what the prime mover can give now) or a brake demand; the
+// other maneuvers keep the driver's command.
+fn drive_cycle_demand(m: ptr<function, Model>, s: ptr<function, State>, d: DriverOut, clutch: Clutch, envelope: f32) -> Demand {
+    let combustion = (*m).pt.kind == POWERTRAIN_COMBUSTION;
+    let ig = clutch.ig;
+    var command = d.command;
+    var brake_demand = 0.0;
     if (*m).drive_cycle != 0u && combustion {
         // Engine braking first: the throttle that gives the wanted wheel
         // torque, the friction brakes only for what engine braking lacks.
         let wheel_torque = d.force_demand * (*m).r0;
-        let eff = (*m).pt.gb_eff * dl.eta;
+        let eff = (*m).pt.gb_eff * (*m).driveline.eta;
         let per_te = ig * (*m).sum_c;
         let te_req = select(wheel_torque * eff / max(per_te, 1e-6), wheel_torque / max(per_te * eff, 1e-6), wheel_torque >= 0.0);
-        let fric = select(0.0, (*m).pt.e_friction, clutch_locked);
+        let fric = select(0.0, (*m).pt.e_friction, clutch.locked);
         if te_req >= -fric {
-            let raw = (te_req + fric) / max(engine_max_torque(m, w_engine) + fric, 1e-6);
+            let raw = (te_req + fric) / max(engine_max_torque(m, clutch.w_engine) + fric, 1e-6);
             command = min(raw, 1.0);
             (*s).drv.saturated = select(0u, 1u, raw > 1.0 && d.force_demand > 0.0);
         } else {
@@ -218,7 +386,7 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         }
     } else if (*m).drive_cycle != 0u {
         let wheel_torque = d.force_demand * (*m).r0;
-        let capacity = envelope * dl.eta * (*m).sum_c;
+        let capacity = envelope * (*m).driveline.eta * (*m).sum_c;
         if wheel_torque >= 0.0 {
             let raw = wheel_torque / max(capacity, 1e-6);
             command = min(raw, 1.0);
@@ -228,24 +396,33 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
             (*s).drv.saturated = select(0u, 1u, -wheel_torque > (*m).pt.brake_max);
         }
     }
+    return Demand(command, brake_demand);
+}
+
+// 6c. The prime mover's torque and the shaft torque it gives through the
+// gearing: the engine through clutch and gear, or the motor within its
+// envelope and the battery's limits, regenerating first when braking.
+fn prime_mover_torque(m: ptr<function, Model>, s: ptr<function, State>, clutch: Clutch, demand: Demand, envelope: f32, omega_m: f32) -> Torques {
+    let eta = (*m).driveline.eta;
     var tm: f32;
     var shaft: f32;
-    if combustion {
-        let throttle = clamp(command, 0.0, 1.0);
+    if (*m).pt.kind == POWERTRAIN_COMBUSTION {
+        let throttle = clamp(demand.command, 0.0, 1.0);
         // Full load to engine braking, continuously, through a locked clutch;
         // nothing is dragged through a slipping one.
-        let te = engine_torque(m, throttle, w_engine, clutch_locked);
-        let eff = (*m).pt.gb_eff * dl.eta;
+        let te = engine_torque(m, throttle, clutch.w_engine, clutch.locked);
+        let eff = (*m).pt.gb_eff * eta;
+        let ig = clutch.ig;
         tm = te;
         shaft = select(te * ig / eff, te * ig * eff, te >= 0.0);
     } else {
-        tm = command * envelope;
+        tm = demand.command * envelope;
         // Regeneration first, up to the motor envelope and what the battery
         // accepts, its share fading out linearly below the fade speed; the
         // friction brakes take the rest.
-        if brake_demand > 0.0 {
+        if demand.brake_demand > 0.0 {
             let fade = select(1.0, min(abs((*s).vx) / (*m).pt.regen_fade, 1.0), (*m).pt.regen_fade > 0.0);
-            let want = brake_demand * dl.eta / (*m).sum_c;
+            let want = demand.brake_demand * eta / (*m).sum_c;
             tm = -min(want * fade, envelope) * sign(omega_m);
         }
         if (*m).pt.has_battery != 0u {
@@ -253,155 +430,200 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         }
         // Gearing efficiency: η in traction, 1/η in regeneration (UAB (44)).
         let motoring = tm * omega_m >= 0.0;
-        shaft = select(tm / dl.eta, tm * dl.eta, motoring);
+        shaft = select(tm / eta, tm * eta, motoring);
     }
-    // Friction brakes: what regeneration did not cover, shared by the wheels,
-    // with a regularised sign of the wheel speed (implicit below the floor).
+    return Torques(tm, shaft);
+}
+
+// 6d. Friction brakes: what regeneration did not cover, shared by the
+// wheels, with a regularised sign of the wheel speed (implicit below the
+// floor).
+fn friction_brakes(m: ptr<function, Model>, s: ptr<function, State>, shaft: f32, brake_demand: f32) -> Brakes {
     let regen_wheel = select(0.0, -shaft * (*m).sum_c, shaft < 0.0);
     let brake_fric = max(brake_demand - regen_wheel, 0.0);
-    var tau_b = vec4<f32>(0.0);
-    var k_b = vec4<f32>(0.0);
+    var b = Brakes(brake_fric, vec4<f32>(0.0), vec4<f32>(0.0));
     if brake_fric > 0.0 {
-        let br = brake_at(m, brake_fric, omega0);
-        tau_b = br.tau;
-        k_b = br.k;
+        b = brake_at(m, brake_fric, wheel_speeds(s));
     }
-    // The driveline with the engine's inertia where the clutch is locked.
-    if combustion {
-        dl.jm = dl.jm + select(0.0, (*m).pt.e_inertia * ig * ig, clutch_locked);
-    }
-    var tau_s = tau + tau_b;
-    var damp_s = damping + k_b;
-    // The traction control starts from the torque it allowed last step, raised
-    // at most at its recovery rate, so that each step's cut is a small correction.
-    let tc_active = (*m).slip_limit > 0.0 && shaft > 0.0;
+    return b;
+}
+
+// Friction-brake torques of the four wheels and their regularisation
+// stiffness −∂τ_b/∂ω at wheel speeds w (the reference's `brake_at`, wheel
+// by wheel there).
+fn brake_at(m: ptr<function, Model>, brake_fric: f32, w: vec4<f32>) -> Brakes {
+    let share = vec4<f32>((*m).pt.brake_share[0], (*m).pt.brake_share[1], (*m).pt.brake_share[2], (*m).pt.brake_share[3]);
+    let b = brake_fric * share;
+    let x = w / (*m).brake_floor;
+    let k = select(vec4<f32>(0.0), b / (*m).brake_floor, abs(x) < vec4<f32>(1.0));
+    return Brakes(brake_fric, -b * clamp(x, vec4<f32>(-1.0), vec4<f32>(1.0)), k);
+}
+
+// 6e. The traction control starts from the torque it allowed last step,
+// raised at most at its recovery rate, so that each step's cut is a small
+// correction. Whether it is active this step.
+fn traction_limit(m: ptr<function, Model>, s: ptr<function, State>, torque: ptr<function, Torques>) -> bool {
+    let tc_active = (*m).slip_limit > 0.0 && (*torque).shaft > 0.0;
     if tc_active {
-        let allowed = max((*s).tc_torque, 0.0) + (*m).tc_rate * dt;
-        if shaft > allowed {
-            tm = tm * allowed / shaft;
-            shaft = allowed;
+        let allowed = max((*s).tc_torque, 0.0) + (*m).tc_rate * (*m).dt;
+        if (*torque).shaft > allowed {
+            (*torque).tm = (*torque).tm * allowed / (*torque).shaft;
+            (*torque).shaft = allowed;
         }
     }
-    // Active clutches: capacity follows K·|Δω| through the hydraulic lag.
+    return tc_active;
+}
+
+// 6f. Active clutches: capacity follows K·|Δω| through the hydraulic lag.
+fn active_clutches(dl: DrivelineModel, s: ptr<function, State>, dt: f32) {
+    let omega0 = wheel_speeds(s);
     (*s).clutch_cap[0] = active_capacity(dl, 0u, omega0, (*s).clutch_cap[0], dt);
     (*s).clutch_cap[1] = active_capacity(dl, 1u, omega0, (*s).clutch_cap[1], dt);
     (*s).clutch_cap[2] = active_capacity(dl, 2u, omega0, (*s).clutch_cap[2], dt);
+}
+
+// 6g. The first implicit wheel-spin update, linearised about the start of
+// the step, with the capacities of the input torques predicted by linear
+// extrapolation of the last two steps (the torque-dependent capacities then
+// usually start converged). Layouts with coupling elements keep the
+// prepared (factorised) system, so the traction control and the torque
+// passes only redo the cheap part.
+fn first_solve(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function, State>, tires: Tires, brakes: Brakes, shaft: f32) -> SpinSolve {
+    let dt = (*m).dt;
+    let omega0 = wheel_speeds(s);
+    var spins: SpinSolve;
+    spins.tau_s = tires.tau + brakes.tau;
+    spins.damp_s = tires.damping + brakes.k;
     let clutch_cap = vec3<f32>((*s).clutch_cap[0], (*s).clutch_cap[1], (*s).clutch_cap[2]);
-    // Input torques predicted by linear extrapolation of the last two steps:
-    // the torque-dependent capacities then usually start converged.
     let last_input = vec3<f32>((*s).diff_input[0], (*s).diff_input[1], (*s).diff_input[2]);
-    let predicted = last_input + (last_input - vec3<f32>((*s).diff_input_prev[0], (*s).diff_input_prev[1], (*s).diff_input_prev[2]));
-    var bounds = coupling_bounds(dl, omega0, predicted, clutch_cap);
+    spins.predicted = last_input + (last_input - vec3<f32>((*s).diff_input_prev[0], (*s).diff_input_prev[1], (*s).diff_input_prev[2]));
+    spins.bounds = coupling_bounds(dl, omega0, spins.predicted, clutch_cap);
     let zero4 = vec4<f32>(0.0);
-    let guess = vec3<bool>((*s).stick[0] != 0u, (*s).stick[1] != 0u, (*s).stick[2] != 0u);
-    // Layouts with coupling elements keep the prepared (factorised) system, so
-    // the traction control and the torque passes only redo the cheap part.
-    let coupled = dl.has_couplings != 0u;
-    var prep: DrivePrep;
-    var sol: DriveSolve;
-    if coupled {
-        prep = prepare_driveline(dl, (*m).jw, dt, shaft, omega0, tau_s, damp_s, zero4, bounds);
-        sol = finish_driveline(dl, dt, omega0, prep, bounds, guess);
+    if dl.has_couplings != 0u {
+        spins.prep = prepare_driveline(dl, (*m).jw, dt, shaft, omega0, spins.tau_s, spins.damp_s, zero4, spins.bounds);
+        spins.sol = finish_driveline(dl, dt, omega0, spins.prep, spins.bounds, last_stick(s));
     } else {
-        sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau_s, damp_s, zero4);
+        spins.sol = solve_open(dl, (*m).jw, dt, shaft, omega0, spins.tau_s, spins.damp_s, zero4);
     }
-    // Traction control (ideal slip limiter): cut a positive shaft torque to what
-    // keeps every wheel's end-of-step slip at or below the limit, using the
-    // sensitivity ∂Δω/∂T_shaft of the same solve; then solve again.
-    var over = false;
-    for (var i = 0u; i < 4u; i++) {
-        over = over || (((*s).omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i] > (*m).slip_limit;
-    }
+    spins.last_eval_dw = zero4;
+    return spins;
+}
+
+// 6h. Traction control (ideal slip limiter): cut a positive shaft torque to
+// what keeps every wheel's end-of-step slip at or below the limit, using the
+// sensitivity ∂Δω/∂T_shaft of the same solve; then solve again.
+fn traction_control(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function, State>, w: WheelKinematics, tc_active: bool, torque: ptr<function, Torques>, spins: ptr<function, SpinSolve>) {
+    let dt = (*m).dt;
+    let omega0 = wheel_speeds(s);
+    let coupled = dl.has_couplings != 0u;
+    // Every wheel's end-of-step slip at once (end_slip of each wheel).
+    let k_ends = ((omega0 + (*spins).sol.dw) * w.radius - w.v_long) / w.den;
+    let over = any(k_ends > vec4<f32>((*m).slip_limit));
     if tc_active && over {
         var sens: vec4<f32>;
         if coupled {
-            sens = shaft_sensitivity(dl, dt, prep, sol.stick);
+            sens = shaft_sensitivity(dl, dt, (*spins).prep, (*spins).sol.stick);
         } else {
-            sens = open_sensitivity(dl, (*m).jw, dt, damp_s);
+            sens = open_sensitivity(dl, (*m).jw, dt, (*spins).damp_s);
         }
         var cut = 0.0;
         for (var i = 0u; i < 4u; i++) {
-            let k_end = (((*s).omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i];
-            let dk_dt = radius[i] / den[i] * sens[i];
+            let k_end = end_slip(w, i, (*s).omega[i] + (*spins).sol.dw[i]);
+            let dk_dt = w.radius[i] / w.den[i] * sens[i];
             if dk_dt > 1e-12 && k_end > (*m).slip_limit {
                 cut = max(cut, (k_end - (*m).slip_limit) / dk_dt);
             }
         }
-        cut = min(cut, shaft);
+        cut = min(cut, (*torque).shaft);
         if cut > 0.0 {
-            let ratio = (shaft - cut) / shaft;
-            shaft -= cut;
-            tm *= ratio;
+            let ratio = ((*torque).shaft - cut) / (*torque).shaft;
+            (*torque).shaft -= cut;
+            (*torque).tm *= ratio;
             if coupled {
-                prep = shift_shaft(dl, prep, -cut);
-                sol = finish_driveline(dl, dt, omega0, prep, bounds, guess);
+                (*spins).prep = shift_shaft(dl, (*spins).prep, -cut);
+                (*spins).sol = finish_driveline(dl, dt, omega0, (*spins).prep, (*spins).bounds, last_stick(s));
             } else {
-                sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau_s, damp_s, zero4);
+                (*spins).sol = solve_open(dl, (*m).jw, dt, (*torque).shaft, omega0, (*spins).tau_s, (*spins).damp_s, vec4<f32>(0.0));
             }
         }
     }
     if tc_active {
-        (*s).tc_torque = shaft;
+        (*s).tc_torque = (*torque).shaft;
     }
-    // Newton iterations: re-evaluate the longitudinal tire force at the new
-    // wheel speeds and solve again, where the spin–slip coupling can be stiff
-    // (dt·r²·∂F/∂κ|₀/v > J_w: low speed, launch). newton_iterations is a cap:
-    // the iteration stops once no wheel's end-of-step slip moved by more than
-    // NEWTON_TOLERANCE.
-    let iterations = select(0u, (*m).newton_iterations, stiff);
-    var last_eval_dw = zero4;
+}
+
+// 6i. Newton iterations: re-evaluate the longitudinal tire force at the new
+// wheel speeds and solve again, where the spin–slip coupling can be stiff
+// (dt·r²·∂F/∂κ|₀/v > J_w: low speed, launch). newton_iterations is a cap:
+// the iteration stops once no wheel's end-of-step slip moved by more than
+// NEWTON_TOLERANCE.
+fn newton_iterations(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function, State>, o: ptr<function, StepOut>, w: WheelKinematics, tires: ptr<function, Tires>, brakes: ptr<function, Brakes>, shaft: f32, spins: ptr<function, SpinSolve>) {
+    let dt = (*m).dt;
+    let omega0 = wheel_speeds(s);
+    let iterations = select(0u, (*m).newton_iterations, (*tires).stiff);
     // Slip of each wheel at its last evaluation (the start of the step first).
     var eval_slip = (*o).kappa;
     for (var it = 0u; it < iterations; it++) {
-        for (var i = 0u; i < 4u; i++) {
-            var tin = tins[i];
-            let k = (((*s).omega[i] + sol.dw[i]) * radius[i] - v_long[i]) / den[i];
-            // A slip that changed sign since the last evaluation is evaluated
-            // at zero slip instead, the inflection point of both slip laws
-            // (reference sim.rs: Newton steps across it can cycle).
-            if k * eval_slip[i] < 0.0 {
-                last_eval_dw[i] = v_long[i] / radius[i] - (*s).omega[i];
-                tin.kappa = 0.0;
-            } else {
-                last_eval_dw[i] = sol.dw[i];
-                tin.kappa = k;
-            }
-            eval_slip[i] = tin.kappa;
-            let lf = long_force(tin, exponential);
-            let tf = combine(lf.f, (*o).tire[i].fy0, lf.df, tin.mu * tin.fz, tin.kappa, tin.alpha);
-            tau[i] = -radius[i] * tf.fx;
-            damping[i] = max(radius[i] * radius[i] * tf.dfx_dkappa / den[i], 0.0);
-            (*o).tire[i] = tf;
-        }
-        if brake_fric > 0.0 {
-            // At the tires' evaluation points (reference sim.rs).
-            let br = brake_at(m, brake_fric, omega0 + last_eval_dw);
-            tau_b = br.tau;
-            k_b = br.k;
-        }
-        tau_s = tau + tau_b;
-        damp_s = damping + k_b;
-        if coupled {
-            prep = prepare_driveline(dl, (*m).jw, dt, shaft, omega0, tau_s, damp_s, last_eval_dw, bounds);
-            sol = finish_driveline(dl, dt, omega0, prep, bounds, sol.stick);
+        reevaluate_tires(m, s, o, w, tires, brakes, spins, &eval_slip);
+        (*spins).tau_s = (*tires).tau + (*brakes).tau;
+        (*spins).damp_s = (*tires).damping + (*brakes).k;
+        if dl.has_couplings != 0u {
+            (*spins).prep = prepare_driveline(dl, (*m).jw, dt, shaft, omega0, (*spins).tau_s, (*spins).damp_s, (*spins).last_eval_dw, (*spins).bounds);
+            (*spins).sol = finish_driveline(dl, dt, omega0, (*spins).prep, (*spins).bounds, (*spins).sol.stick);
         } else {
-            sol = solve_open(dl, (*m).jw, dt, shaft, omega0, tau_s, damp_s, last_eval_dw);
+            (*spins).sol = solve_open(dl, (*m).jw, dt, shaft, omega0, (*spins).tau_s, (*spins).damp_s, (*spins).last_eval_dw);
         }
-        let moved = radius * abs(sol.dw - last_eval_dw) / den;
+        let moved = w.radius * abs((*spins).sol.dw - (*spins).last_eval_dw) / w.den;
         if max(max(moved[0], moved[1]), max(moved[2], moved[3])) <= NEWTON_TOLERANCE {
             break;
         }
     }
-    // Torque-sensing and ramp capacities depend on the differentials' input
-    // torques, which the solve itself decides: fixed-point passes with the
-    // inputs of the current solution until they agree (to 1e-7 relative, at
-    // most TORQUE_PASSES).
-    if coupled && dl.torque_dependent != 0u {
+}
+
+// One Newton iteration's evaluation of the tires (and brakes) at the wheel
+// speeds of the last solve: o.tire, the tires' torques and stiffnesses.
+fn reevaluate_tires(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, w: WheelKinematics, tires: ptr<function, Tires>, brakes: ptr<function, Brakes>, spins: ptr<function, SpinSolve>, eval_slip: ptr<function, vec4<f32>>) {
+    let exponential = (*m).tire_exponential != 0u;
+    for (var i = 0u; i < 4u; i++) {
+        var tin = (*tires).tins[i];
+        let k = end_slip(w, i, (*s).omega[i] + (*spins).sol.dw[i]);
+        // A slip that changed sign since the last evaluation is evaluated
+        // at zero slip instead, the inflection point of both slip laws
+        // (reference step.rs: Newton steps across it can cycle).
+        if k * (*eval_slip)[i] < 0.0 {
+            (*spins).last_eval_dw[i] = w.v_long[i] / w.radius[i] - (*s).omega[i];
+            tin.kappa = 0.0;
+        } else {
+            (*spins).last_eval_dw[i] = (*spins).sol.dw[i];
+            tin.kappa = k;
+        }
+        (*eval_slip)[i] = tin.kappa;
+        let lf = long_force(tin, exponential);
+        let tf = combine(lf.f, (*o).tire[i].fy0, lf.df, tin.mu * tin.fz, tin.kappa, tin.alpha);
+        (*tires).tau[i] = -w.radius[i] * tf.fx;
+        (*tires).damping[i] = max(w.radius[i] * w.radius[i] * tf.dfx_dkappa / w.den[i], 0.0);
+        (*o).tire[i] = tf;
+    }
+    if (*brakes).fric > 0.0 {
+        // At the tires' evaluation points (reference step.rs).
+        *brakes = brake_at(m, (*brakes).fric, wheel_speeds(s) + (*spins).last_eval_dw);
+    }
+}
+
+// 6j. Torque-sensing and ramp capacities depend on the differentials' input
+// torques, which the solve itself decides: fixed-point passes with the
+// inputs of the current solution until they agree (to 1e-7 relative, at
+// most TORQUE_PASSES).
+fn torque_passes(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function, State>, o: ptr<function, StepOut>, w: WheelKinematics, tires: Tires, brakes: Brakes, spins: ptr<function, SpinSolve>) {
+    let dt = (*m).dt;
+    if dl.has_couplings != 0u && dl.torque_dependent != 0u {
+        let omega0 = wheel_speeds(s);
+        let clutch_cap = vec3<f32>((*s).clutch_cap[0], (*s).clutch_cap[1], (*s).clutch_cap[2]);
         let tire_fx = vec4<f32>((*o).tire[0].fx, (*o).tire[1].fx, (*o).tire[2].fx, (*o).tire[3].fx);
-        var inputs = predicted;
+        var inputs = (*spins).predicted;
         let torque_dep = vec3<bool>(torque_dependent(dl, 0u), torque_dependent(dl, 1u), torque_dependent(dl, 2u));
         for (var np = 0u; np < TORQUE_PASSES; np++) {
-            let next = diff_inputs(dl, (*m).jw, dt, sol.dw, last_eval_dw, tire_fx, damping, radius, tau_b, k_b);
+            let next = diff_inputs(dl, (*m).jw, dt, (*spins).sol.dw, (*spins).last_eval_dw, tire_fx, tires.damping, w.radius, brakes.tau, brakes.k);
             let d3 = abs(next - inputs);
             let change = max(max(max(0.0, d3[0]), d3[1]), d3[2]);
             let n3 = abs(next);
@@ -413,20 +635,48 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
             let next_bounds = coupling_bounds(dl, omega0, inputs, clutch_cap);
             // Only a torque-dependent element at a bound, or one the new bounds
             // no longer contain, changes the solution.
-            let tq = sol.torque;
-            let moved = !sol.stick | (tq > next_bounds.hi) | (tq < next_bounds.lo);
+            let tq = (*spins).sol.torque;
+            let moved = !(*spins).sol.stick | (tq > next_bounds.hi) | (tq < next_bounds.lo);
             let needed = any(torque_dep & moved);
-            bounds = next_bounds;
+            (*spins).bounds = next_bounds;
             if !needed {
                 break;
             }
-            sol = finish_driveline(dl, dt, omega0, prep, bounds, sol.stick);
+            (*spins).sol = finish_driveline(dl, dt, omega0, (*spins).prep, (*spins).bounds, (*spins).sol.stick);
         }
     }
-    (*s).stick = array<u32, 3>(select(0u, 1u, sol.stick[0]), select(0u, 1u, sol.stick[1]), select(0u, 1u, sol.stick[2]));
-    let dw = sol.dw;
-    (*o).coupling_torque = array<f32, 3>(sol.torque[0], sol.torque[1], sol.torque[2]);
-    (*o).coupling_slip = array<f32, 3>(sol.slip_end[0], sol.slip_end[1], sol.slip_end[2]);
+}
+
+// Input torques of the three differentials (front, center, rear) implied by a
+// wheel update: each wheel's delivered torque J_w Δω/dt + r F_x(end of step)
+// less its friction-brake torque (reference step.rs `diff_inputs`).
+fn diff_inputs(d: DrivelineModel, jw: f32, dt: f32, dw: vec4<f32>, eval_dw: vec4<f32>, tire_fx: vec4<f32>, damping: vec4<f32>, radius: vec4<f32>, tau_b: vec4<f32>, k_b: vec4<f32>) -> vec3<f32> {
+    let fx = tire_fx + damping * (dw - eval_dw) / radius;
+    let brake = tau_b - k_b * (dw - eval_dw);
+    let td = jw * dw / dt + radius * fx - brake;
+    let front = td[0] + td[1];
+    let rear = td[2] + td[3];
+    return vec3<f32>(front, front / d.final_front + rear / d.final_rear, rear);
+}
+
+// The force and yaw moment the tires put on the body (body axes, N and N·m)
+// and the friction brakes' dissipation (W).
+struct BodyForces {
+    fx: f32,
+    fy: f32,
+    mz: f32,
+    p_brake: f32,
+}
+
+// 7. The wheels take their new spins: o.fx, o.drive_torque, o.kappa and the
+// tires' energy flows at the end of the step; the differentials' input
+// torques for next step's capacities.
+fn wheel_update(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, steer: SteerAngles, w: WheelKinematics, tires: Tires, solved: Solved) -> BodyForces {
+    let dt = (*m).dt;
+    let dw = solved.dw;
+    let last_eval_dw = solved.last_eval_dw;
+    let tau_b = solved.brakes.tau;
+    let k_b = solved.brakes.k;
     var fx_body = 0.0;
     var fy_body = 0.0;
     var mz = 0.0;
@@ -437,40 +687,59 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
         // Tire force at the end of the step, linearised about the last
         // evaluation: the wheel and the body feel the same force.
         let step_from_eval = dw[i] - last_eval_dw[i];
-        let fx = (*o).tire[i].fx + damping[i] * step_from_eval / radius[i];
+        let fx = (*o).tire[i].fx + tires.damping[i] * step_from_eval / w.radius[i];
         let brake_end = tau_b[i] - k_b[i] * step_from_eval;
         // Delivered driveline torque:
         // J_w Δω/dt = T_drive − r F_x(end of step) + T_brake.
-        (*o).drive_torque[i] = (*m).jw * dw[i] / dt + radius[i] * fx - brake_end;
-        (*o).kappa[i] = (((*s).omega[i] + dw[i]) * radius[i] - v_long[i]) / den[i];
+        (*o).drive_torque[i] = (*m).jw * dw[i] / dt + w.radius[i] * fx - brake_end;
+        (*o).kappa[i] = end_slip(w, i, (*s).omega[i] + dw[i]);
         (*s).omega[i] += dw[i];
         (*o).fx[i] = fx;
         // Energy flows at the end-of-step wheel speed: slip power F_x(ωr − v)
         // plus lateral sliding −F_y v_lat, rolling resistance. (The body has
         // not moved yet: v_lat is the one of the slips above.)
-        p_slip += fx * ((*s).omega[i] * radius[i] - v_long[i]) - (*o).tire[i].fy * v_lat4[i];
-        p_roll += rolling[i] * v_long[i];
+        p_slip += fx * ((*s).omega[i] * w.radius[i] - w.v_long[i]) - (*o).tire[i].fy * w.v_lat[i];
+        p_roll += tires.rolling[i] * w.v_long[i];
         p_brake -= brake_end * (*s).omega[i];
-        let fxw = fx - rolling[i];
-        let sd = sin_d[i];
-        let cd = cos_d[i];
+        let fxw = fx - tires.rolling[i];
+        let sd = steer.sin_d[i];
+        let cd = steer.cos_d[i];
         let fxb = fxw * cd - (*o).tire[i].fy * sd;
         let fyb = fxw * sd + (*o).tire[i].fy * cd;
         fx_body += fxb;
         fy_body += fyb;
         mz += (*m).wx[i] * fyb - (*m).wy[i] * fxb;
     }
-    (*o).motor_torque = tm;
-    (*o).shaft_torque = shaft;
-    (*o).motor_speed = select(omega_m, w_engine, combustion);
-    (*o).p_gear_loss = (tm * ig - shaft) * omega_m;
     (*o).p_tire_slip = p_slip;
     (*o).p_rolling = p_roll;
-    (*o).p_drag = drag * (*s).vx;
-    (*o).p_grade = mg * (*m).sin_grade * (*s).vx;
-    (*o).v_ref = d.v_ref;
-    (*o).p_brake = p_brake;
-    // Powertrain energy (explicit, after the wheels fixed the torque).
+    // Input torques of the differentials, for next step's capacities.
+    let td = (*o).drive_torque;
+    let front_in = td[0] + td[1];
+    let rear_in = td[2] + td[3];
+    (*s).diff_input_prev = (*s).diff_input;
+    (*s).diff_input[0] = front_in;
+    (*s).diff_input[2] = rear_in;
+    (*s).diff_input[1] = front_in / (*m).driveline.final_front + rear_in / (*m).driveline.final_rear;
+    return BodyForces(fx_body, fy_body, mz, p_brake);
+}
+
+// 8. The prime mover's outputs, the gear loss, drag and grade power, and the
+// powertrain's energy states (explicit, after the wheels fixed the torque).
+fn powertrain_energy(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, loads: NormalLoads, solved: Solved, forces: BodyForces) {
+    let dt = (*m).dt;
+    let tm = solved.torque.tm;
+    let shaft = solved.torque.shaft;
+    let omega_m = solved.omega_m;
+    let c = solved.clutch;
+    let kind = (*m).pt.kind;
+    let combustion = kind == POWERTRAIN_COMBUSTION;
+    (*o).motor_torque = tm;
+    (*o).shaft_torque = shaft;
+    (*o).motor_speed = select(omega_m, c.w_engine, combustion);
+    (*o).p_gear_loss = (tm * c.ig - shaft) * omega_m;
+    (*o).p_drag = loads.drag * (*s).vx;
+    (*o).p_grade = loads.mg * (*m).sin_grade * (*s).vx;
+    (*o).p_brake = forces.p_brake;
     (*o).p_motor_elec = 0.0;
     (*o).p_battery = 0.0;
     (*o).p_battery_loss = 0.0;
@@ -478,7 +747,6 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     (*o).fuel_rate = 0.0;
     (*o).engine_on = false;
     (*o).engine_start = false;
-    let kind = (*m).pt.kind;
     if kind == POWERTRAIN_ELECTRIC || kind == POWERTRAIN_SERIES_HYBRID {
         var p_gen = 0.0;
         if kind == POWERTRAIN_SERIES_HYBRID {
@@ -500,29 +768,25 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     } else if combustion {
         // The engine runs all the time: fuelled while it delivers torque or
         // idles behind a slipping clutch; fuel cut while engine braking.
-        let fuelled = tm > 0.0 || !clutch_locked;
+        let fuelled = tm > 0.0 || !c.locked;
         (*o).engine_on = fuelled;
-        (*o).fuel_rate = select(0.0, fuel_rate(m, max(tm, 0.0), w_engine), fuelled);
-        let w_next = ig * motor_speed(dl, (*s).omega);
-        shift(m, s, w_next, command, dt);
+        (*o).fuel_rate = select(0.0, fuel_rate(m, max(tm, 0.0), c.w_engine), fuelled);
+        let w_next = c.ig * motor_speed((*m).driveline, (*s).omega);
+        shift(m, s, w_next, solved.command, dt);
     }
-    // Input torques of the differentials, for next step's capacities.
-    let td = (*o).drive_torque;
-    let front_in = td[0] + td[1];
-    let rear_in = td[2] + td[3];
-    (*s).diff_input_prev = (*s).diff_input;
-    (*s).diff_input[0] = front_in;
-    (*s).diff_input[2] = rear_in;
-    (*s).diff_input[1] = front_in / dl.final_front + rear_in / dl.final_rear;
+}
 
-    // 8. body (UAB (17)–(19)) and paths (UAB (37)–(42))
-    let ax = (fx_body - drag - mg * (*m).sin_grade) / (*m).mass;
-    let ay = fy_body / (*m).mass;
-    let yaw_acc = mz / (*m).yaw_inertia;
+// 9. The body (UAB (17)–(19)): accelerations with the tire forces the
+// wheels felt, explicit update of v_x, v_y, ω_z, then the pose with the new
+// velocities (UAB (40)–(42)). Kahan sums (f32 adaptation, docs/gpu.md): near
+// a steady state the same increment rounds the same way every step.
+fn body(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, loads: NormalLoads, f: BodyForces) {
+    let dt = (*m).dt;
+    let ax = (f.fx - loads.drag - loads.mg * (*m).sin_grade) / (*m).mass;
+    let ay = f.fy / (*m).mass;
+    let yaw_acc = f.mz / (*m).yaw_inertia;
     let dvx = ax + (*s).yaw_rate * (*s).vy;
     let dvy = ay - (*s).yaw_rate * (*s).vx;
-    // Kahan sums (f32 adaptation, docs/gpu.md): near a steady state the same
-    // increment rounds the same way every step.
     let kvx = kahan_add((*s).vx, (*s).vx_comp, dvx * dt);
     (*s).vx = kvx.sum;
     (*s).vx_comp = kvx.comp;
@@ -553,7 +817,13 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     let ky = kahan_add((*s).y, (*s).y_comp, ((*s).vx * sin_h1 + (*s).vy * cos_h1) * dt);
     (*s).y = ky.sum;
     (*s).y_comp = ky.comp;
-    // Kinematic path (37)–(39): tan β = b tan δ / L and speed v_x / cos β.
+}
+
+// 9b. Kinematic path (UAB (37)–(39)): tan β = b tan δ / L and speed
+// v_x / cos β (Kahan sums as in body).
+fn kinematic_path(m: ptr<function, Model>, s: ptr<function, State>, steer: SteerAngles) {
+    let dt = (*m).dt;
+    let tan_d = steer.tan_d;
     let tan_beta = (*m).b * tan_d / (*m).wheelbase;
     let kkh = kahan_add((*s).kheading, (*s).kheading_comp, (*s).vx * tan_d / (*m).wheelbase * dt);
     (*s).kheading = kkh.sum;
@@ -566,19 +836,21 @@ fn step(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     let kky = kahan_add((*s).ky, (*s).ky_comp, (*s).vx * (sin_k + tan_beta * cos_k) * dt);
     (*s).ky = kky.sum;
     (*s).ky_comp = kky.comp;
+}
 
-    // Quarter cars (UAB (9)–(10)), semi-implicit Euler.
+// 9c. Quarter cars (UAB (9)–(10)), semi-implicit Euler.
+fn quarter_cars(m: ptr<function, Model>, s: ptr<function, State>, loads: NormalLoads) {
+    let dt = (*m).dt;
     if (*m).quarter_car != 0u {
         for (var i = 0u; i < 4u; i++) {
             let fs = (*m).k_s * ((*s).zu[i] - (*s).zs[i]) + (*m).c_s * ((*s).vzu[i] - (*s).vzs[i]);
-            let ft = (*m).k_t * (q[i] - (*s).zu[i]) + (*m).c_t * (qdot[i] - (*s).vzu[i]);
+            let ft = (*m).k_t * (loads.q[i] - (*s).zu[i]) + (*m).c_t * (loads.qdot[i] - (*s).vzu[i]);
             (*s).vzs[i] += fs / (*m).m_sprung[i] * dt;
             (*s).vzu[i] += (ft - fs) / (*m).m_unsprung * dt;
             (*s).zs[i] += (*s).vzs[i] * dt;
             (*s).zu[i] += (*s).vzu[i] * dt;
         }
     }
-    (*s).k += 1u;
 }
 
 // The reference's divergence test in `run`: a non-finite body velocity or one

@@ -253,9 +253,17 @@ fn loops_in_the_shaders_are_the_ones_the_budget_counts() {
         loops.insert(e.name.clone(), count_loops(&e.function.body));
     }
     let expected: BTreeMap<String, usize> = [
-        // loads, tires, slip check, cut, Newton outer + inner, torque passes,
-        // body, quarter car
-        ("step", 9),
+        // the wheel loops of the step's stages (step.wgsl), Newton outer and
+        // inner, the torque passes
+        ("normal_loads", 1),
+        ("slips", 1),
+        ("tires", 1),
+        ("traction_control", 1),
+        ("newton_iterations", 1),
+        ("reevaluate_tires", 1),
+        ("torque_passes", 1),
+        ("wheel_update", 1),
+        ("quarter_cars", 1),
         // the active-set iteration of the friction solve (one attempt)
         ("active_set", 1),
         // the wheel loop of the peaks

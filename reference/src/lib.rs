@@ -38,6 +38,7 @@ pub mod real;
 pub mod road;
 pub mod sim;
 pub mod stability;
+pub mod step;
 pub mod tire;
 pub mod trace;
 mod util;
