@@ -1,7 +1,8 @@
 // The model as one time step, and the entry point that advances every variant
 // of a chunk by a bounded number of steps. Mirrors reference/src/step.rs
 // (`step`, the list of its stages, with the same names and the same structs
-// between them) and the run loop of reference/src/sim.rs:
+// between them), then reference/src/step/driveline_solve.rs (stage 6's
+// sub-stages), and the run loop of reference/src/sim.rs:
 // 1. driver_inputs: steer δ, command and drive-cycle demand at time t;
 // 2. steer_angles: Ackermann angles of the front wheels (UAB (1)–(2));
 // 3. normal_loads: static split, longitudinal and lateral transfer from the
@@ -245,6 +246,203 @@ fn tires(m: ptr<function, Model>, o: ptr<function, StepOut>, loads: NormalLoads,
     }
     return tr;
 }
+
+// The force and yaw moment the tires put on the body (body axes, N and N·m)
+// and the friction brakes' dissipation (W).
+struct BodyForces {
+    fx: f32,
+    fy: f32,
+    mz: f32,
+    p_brake: f32,
+}
+
+// 7. The wheels take their new spins: o.fx, o.drive_torque, o.kappa and the
+// tires' energy flows at the end of the step; the differentials' input
+// torques for next step's capacities.
+fn wheel_update(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, steer: SteerAngles, w: WheelKinematics, tires: Tires, solved: Solved) -> BodyForces {
+    let dt = (*m).dt;
+    let dw = solved.dw;
+    let last_eval_dw = solved.last_eval_dw;
+    let tau_b = solved.brakes.tau;
+    let k_b = solved.brakes.k;
+    var fx_body = 0.0;
+    var fy_body = 0.0;
+    var mz = 0.0;
+    var p_slip = 0.0;
+    var p_roll = 0.0;
+    var p_brake = 0.0;
+    for (var i = 0u; i < 4u; i++) {
+        // Tire force at the end of the step, linearised about the last
+        // evaluation: the wheel and the body feel the same force.
+        let step_from_eval = dw[i] - last_eval_dw[i];
+        let fx = (*o).tire[i].fx + tires.damping[i] * step_from_eval / w.radius[i];
+        let brake_end = tau_b[i] - k_b[i] * step_from_eval;
+        // Delivered driveline torque:
+        // J_w Δω/dt = T_drive − r F_x(end of step) + T_brake.
+        (*o).drive_torque[i] = (*m).jw * dw[i] / dt + w.radius[i] * fx - brake_end;
+        (*o).kappa[i] = end_slip(w, i, (*s).omega[i] + dw[i]);
+        (*s).omega[i] += dw[i];
+        (*o).fx[i] = fx;
+        // Energy flows at the end-of-step wheel speed: slip power F_x(ωr − v)
+        // plus lateral sliding −F_y v_lat, rolling resistance. (The body has
+        // not moved yet: v_lat is the one of the slips above.)
+        p_slip += fx * ((*s).omega[i] * w.radius[i] - w.v_long[i]) - (*o).tire[i].fy * w.v_lat[i];
+        p_roll += tires.rolling[i] * w.v_long[i];
+        p_brake -= brake_end * (*s).omega[i];
+        let fxw = fx - tires.rolling[i];
+        let sd = steer.sin_d[i];
+        let cd = steer.cos_d[i];
+        let fxb = fxw * cd - (*o).tire[i].fy * sd;
+        let fyb = fxw * sd + (*o).tire[i].fy * cd;
+        fx_body += fxb;
+        fy_body += fyb;
+        mz += (*m).wx[i] * fyb - (*m).wy[i] * fxb;
+    }
+    (*o).p_tire_slip = p_slip;
+    (*o).p_rolling = p_roll;
+    // Input torques of the differentials, for next step's capacities.
+    let td = (*o).drive_torque;
+    let front_in = td[0] + td[1];
+    let rear_in = td[2] + td[3];
+    (*s).diff_input_prev = (*s).diff_input;
+    (*s).diff_input[0] = front_in;
+    (*s).diff_input[2] = rear_in;
+    (*s).diff_input[1] = front_in / (*m).driveline.final_front + rear_in / (*m).driveline.final_rear;
+    return BodyForces(fx_body, fy_body, mz, p_brake);
+}
+
+// 8. The prime mover's outputs, the gear loss, drag and grade power, and the
+// powertrain's energy states (explicit, after the wheels fixed the torque).
+fn powertrain_energy(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, loads: NormalLoads, solved: Solved, forces: BodyForces) {
+    let dt = (*m).dt;
+    let tm = solved.torque.tm;
+    let shaft = solved.torque.shaft;
+    let omega_m = solved.omega_m;
+    let c = solved.clutch;
+    let kind = (*m).pt.kind;
+    let combustion = kind == POWERTRAIN_COMBUSTION;
+    (*o).motor_torque = tm;
+    (*o).shaft_torque = shaft;
+    (*o).motor_speed = select(omega_m, c.w_engine, combustion);
+    (*o).p_gear_loss = (tm * c.ig - shaft) * omega_m;
+    (*o).p_drag = loads.drag * (*s).vx;
+    (*o).p_grade = loads.mg * (*m).sin_grade * (*s).vx;
+    (*o).p_brake = forces.p_brake;
+    (*o).p_motor_elec = 0.0;
+    (*o).p_battery = 0.0;
+    (*o).p_battery_loss = 0.0;
+    (*o).p_gen = 0.0;
+    (*o).fuel_rate = 0.0;
+    (*o).engine_on = false;
+    (*o).engine_start = false;
+    if kind == POWERTRAIN_ELECTRIC || kind == POWERTRAIN_SERIES_HYBRID {
+        var p_gen = 0.0;
+        if kind == POWERTRAIN_SERIES_HYBRID {
+            let gs = genset_step(m, s, dt);
+            p_gen = gs.p_gen;
+            (*o).fuel_rate = gs.fuel_rate;
+            (*o).engine_on = gs.engine_on;
+            (*o).engine_start = gs.engine_start;
+        }
+        let p_motor = motor_electric_power(m, tm, omega_m);
+        let p_term = p_motor + (*m).pt.aux - p_gen;
+        let bs = battery_step(m, (*s).soc, (*s).soc_comp, p_term, dt);
+        (*s).soc = bs.soc;
+        (*s).soc_comp = bs.soc_comp;
+        (*o).p_motor_elec = p_motor;
+        (*o).p_gen = p_gen;
+        (*o).p_battery = p_term;
+        (*o).p_battery_loss = bs.loss;
+    } else if combustion {
+        // The engine runs all the time: fuelled while it delivers torque or
+        // idles behind a slipping clutch; fuel cut while engine braking.
+        let fuelled = tm > 0.0 || !c.locked;
+        (*o).engine_on = fuelled;
+        (*o).fuel_rate = select(0.0, fuel_rate(m, max(tm, 0.0), c.w_engine), fuelled);
+        let w_next = c.ig * motor_speed((*m).driveline, (*s).omega);
+        shift(m, s, w_next, solved.command, dt);
+    }
+}
+
+// 9. The body (UAB (17)–(19)): accelerations with the tire forces the
+// wheels felt, explicit update of v_x, v_y, ω_z, then the pose with the new
+// velocities (UAB (40)–(42)). Kahan sums (f32 adaptation, docs/gpu.md): near
+// a steady state the same increment rounds the same way every step.
+fn body(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, loads: NormalLoads, f: BodyForces) {
+    let dt = (*m).dt;
+    let ax = (f.fx - loads.drag - loads.mg * (*m).sin_grade) / (*m).mass;
+    let ay = f.fy / (*m).mass;
+    let yaw_acc = f.mz / (*m).yaw_inertia;
+    let dvx = ax + (*s).yaw_rate * (*s).vy;
+    let dvy = ay - (*s).yaw_rate * (*s).vx;
+    let kvx = kahan_add((*s).vx, (*s).vx_comp, dvx * dt);
+    (*s).vx = kvx.sum;
+    (*s).vx_comp = kvx.comp;
+    let kvy = kahan_add((*s).vy, (*s).vy_comp, dvy * dt);
+    (*s).vy = kvy.sum;
+    (*s).vy_comp = kvy.comp;
+    let kyr = kahan_add((*s).yaw_rate, (*s).yaw_rate_comp, yaw_acc * dt);
+    (*s).yaw_rate = kyr.sum;
+    (*s).yaw_rate_comp = kyr.comp;
+    (*s).dvx = dvx;
+    (*s).dvy = dvy;
+    (*s).dyaw = yaw_acc;
+    (*s).ax += (*m).transfer_alpha * (ax - (*s).ax);
+    (*s).ay += (*m).transfer_alpha * (ay - (*s).ay);
+    (*o).ax = ax;
+    (*o).ay = ay;
+    (*o).yaw_accel = yaw_acc;
+    let kh = kahan_add((*s).heading, (*s).heading_comp, (*s).yaw_rate * dt);
+    (*s).heading = kh.sum;
+    (*s).heading_comp = kh.comp;
+    let sin_h1 = sin((*s).heading);
+    let cos_h1 = cos((*s).heading);
+    (*s).sin_heading = sin_h1;
+    (*s).cos_heading = cos_h1;
+    let kx = kahan_add((*s).x, (*s).x_comp, ((*s).vx * cos_h1 - (*s).vy * sin_h1) * dt);
+    (*s).x = kx.sum;
+    (*s).x_comp = kx.comp;
+    let ky = kahan_add((*s).y, (*s).y_comp, ((*s).vx * sin_h1 + (*s).vy * cos_h1) * dt);
+    (*s).y = ky.sum;
+    (*s).y_comp = ky.comp;
+}
+
+// 9b. Kinematic path (UAB (37)–(39)): tan β = b tan δ / L and speed
+// v_x / cos β (Kahan sums as in body).
+fn kinematic_path(m: ptr<function, Model>, s: ptr<function, State>, steer: SteerAngles) {
+    let dt = (*m).dt;
+    let tan_d = steer.tan_d;
+    let tan_beta = (*m).b * tan_d / (*m).wheelbase;
+    let kkh = kahan_add((*s).kheading, (*s).kheading_comp, (*s).vx * tan_d / (*m).wheelbase * dt);
+    (*s).kheading = kkh.sum;
+    (*s).kheading_comp = kkh.comp;
+    let sin_k = sin((*s).kheading);
+    let cos_k = cos((*s).kheading);
+    let kkx = kahan_add((*s).kx, (*s).kx_comp, (*s).vx * (cos_k - tan_beta * sin_k) * dt);
+    (*s).kx = kkx.sum;
+    (*s).kx_comp = kkx.comp;
+    let kky = kahan_add((*s).ky, (*s).ky_comp, (*s).vx * (sin_k + tan_beta * cos_k) * dt);
+    (*s).ky = kky.sum;
+    (*s).ky_comp = kky.comp;
+}
+
+// 9c. Quarter cars (UAB (9)–(10)), semi-implicit Euler.
+fn quarter_cars(m: ptr<function, Model>, s: ptr<function, State>, loads: NormalLoads) {
+    let dt = (*m).dt;
+    if (*m).quarter_car != 0u {
+        for (var i = 0u; i < 4u; i++) {
+            let fs = (*m).k_s * ((*s).zu[i] - (*s).zs[i]) + (*m).c_s * ((*s).vzu[i] - (*s).vzs[i]);
+            let ft = (*m).k_t * (loads.q[i] - (*s).zu[i]) + (*m).c_t * (loads.qdot[i] - (*s).vzu[i]);
+            (*s).vzs[i] += fs / (*m).m_sprung[i] * dt;
+            (*s).vzu[i] += (ft - fs) / (*m).m_unsprung * dt;
+            (*s).zs[i] += (*s).vzs[i] * dt;
+            (*s).zu[i] += (*s).vzu[i] * dt;
+        }
+    }
+}
+
+// ---- 6. The driveline solve and its sub-stages (reference
+// reference/src/step/driveline_solve.rs, in the same order). ----
 
 // The combustion path: engine → launch clutch → gear i_g → the driveline's
 // input shaft (ω_m). i_g (1 on the other paths), the kinematic engine speed
@@ -589,7 +787,7 @@ fn reevaluate_tires(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<fun
         let k = end_slip(w, i, (*s).omega[i] + (*spins).sol.dw[i]);
         // A slip that changed sign since the last evaluation is evaluated
         // at zero slip instead, the inflection point of both slip laws
-        // (reference step.rs: Newton steps across it can cycle).
+        // (reference driveline_solve.rs: Newton steps across it can cycle).
         if k * (*eval_slip)[i] < 0.0 {
             (*spins).last_eval_dw[i] = w.v_long[i] / w.radius[i] - (*s).omega[i];
             tin.kappa = 0.0;
@@ -605,7 +803,7 @@ fn reevaluate_tires(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<fun
         (*o).tire[i] = tf;
     }
     if (*brakes).fric > 0.0 {
-        // At the tires' evaluation points (reference step.rs).
+        // At the tires' evaluation points (reference driveline_solve.rs).
         *brakes = brake_at(m, (*brakes).fric, wheel_speeds(s) + (*spins).last_eval_dw);
     }
 }
@@ -649,7 +847,7 @@ fn torque_passes(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function, S
 
 // Input torques of the three differentials (front, center, rear) implied by a
 // wheel update: each wheel's delivered torque J_w Δω/dt + r F_x(end of step)
-// less its friction-brake torque (reference step.rs `diff_inputs`).
+// less its friction-brake torque (reference driveline_solve.rs `diff_inputs`).
 fn diff_inputs(d: DrivelineModel, jw: f32, dt: f32, dw: vec4<f32>, eval_dw: vec4<f32>, tire_fx: vec4<f32>, damping: vec4<f32>, radius: vec4<f32>, tau_b: vec4<f32>, k_b: vec4<f32>) -> vec3<f32> {
     let fx = tire_fx + damping * (dw - eval_dw) / radius;
     let brake = tau_b - k_b * (dw - eval_dw);
@@ -657,200 +855,6 @@ fn diff_inputs(d: DrivelineModel, jw: f32, dt: f32, dw: vec4<f32>, eval_dw: vec4
     let front = td[0] + td[1];
     let rear = td[2] + td[3];
     return vec3<f32>(front, front / d.final_front + rear / d.final_rear, rear);
-}
-
-// The force and yaw moment the tires put on the body (body axes, N and N·m)
-// and the friction brakes' dissipation (W).
-struct BodyForces {
-    fx: f32,
-    fy: f32,
-    mz: f32,
-    p_brake: f32,
-}
-
-// 7. The wheels take their new spins: o.fx, o.drive_torque, o.kappa and the
-// tires' energy flows at the end of the step; the differentials' input
-// torques for next step's capacities.
-fn wheel_update(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, steer: SteerAngles, w: WheelKinematics, tires: Tires, solved: Solved) -> BodyForces {
-    let dt = (*m).dt;
-    let dw = solved.dw;
-    let last_eval_dw = solved.last_eval_dw;
-    let tau_b = solved.brakes.tau;
-    let k_b = solved.brakes.k;
-    var fx_body = 0.0;
-    var fy_body = 0.0;
-    var mz = 0.0;
-    var p_slip = 0.0;
-    var p_roll = 0.0;
-    var p_brake = 0.0;
-    for (var i = 0u; i < 4u; i++) {
-        // Tire force at the end of the step, linearised about the last
-        // evaluation: the wheel and the body feel the same force.
-        let step_from_eval = dw[i] - last_eval_dw[i];
-        let fx = (*o).tire[i].fx + tires.damping[i] * step_from_eval / w.radius[i];
-        let brake_end = tau_b[i] - k_b[i] * step_from_eval;
-        // Delivered driveline torque:
-        // J_w Δω/dt = T_drive − r F_x(end of step) + T_brake.
-        (*o).drive_torque[i] = (*m).jw * dw[i] / dt + w.radius[i] * fx - brake_end;
-        (*o).kappa[i] = end_slip(w, i, (*s).omega[i] + dw[i]);
-        (*s).omega[i] += dw[i];
-        (*o).fx[i] = fx;
-        // Energy flows at the end-of-step wheel speed: slip power F_x(ωr − v)
-        // plus lateral sliding −F_y v_lat, rolling resistance. (The body has
-        // not moved yet: v_lat is the one of the slips above.)
-        p_slip += fx * ((*s).omega[i] * w.radius[i] - w.v_long[i]) - (*o).tire[i].fy * w.v_lat[i];
-        p_roll += tires.rolling[i] * w.v_long[i];
-        p_brake -= brake_end * (*s).omega[i];
-        let fxw = fx - tires.rolling[i];
-        let sd = steer.sin_d[i];
-        let cd = steer.cos_d[i];
-        let fxb = fxw * cd - (*o).tire[i].fy * sd;
-        let fyb = fxw * sd + (*o).tire[i].fy * cd;
-        fx_body += fxb;
-        fy_body += fyb;
-        mz += (*m).wx[i] * fyb - (*m).wy[i] * fxb;
-    }
-    (*o).p_tire_slip = p_slip;
-    (*o).p_rolling = p_roll;
-    // Input torques of the differentials, for next step's capacities.
-    let td = (*o).drive_torque;
-    let front_in = td[0] + td[1];
-    let rear_in = td[2] + td[3];
-    (*s).diff_input_prev = (*s).diff_input;
-    (*s).diff_input[0] = front_in;
-    (*s).diff_input[2] = rear_in;
-    (*s).diff_input[1] = front_in / (*m).driveline.final_front + rear_in / (*m).driveline.final_rear;
-    return BodyForces(fx_body, fy_body, mz, p_brake);
-}
-
-// 8. The prime mover's outputs, the gear loss, drag and grade power, and the
-// powertrain's energy states (explicit, after the wheels fixed the torque).
-fn powertrain_energy(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, loads: NormalLoads, solved: Solved, forces: BodyForces) {
-    let dt = (*m).dt;
-    let tm = solved.torque.tm;
-    let shaft = solved.torque.shaft;
-    let omega_m = solved.omega_m;
-    let c = solved.clutch;
-    let kind = (*m).pt.kind;
-    let combustion = kind == POWERTRAIN_COMBUSTION;
-    (*o).motor_torque = tm;
-    (*o).shaft_torque = shaft;
-    (*o).motor_speed = select(omega_m, c.w_engine, combustion);
-    (*o).p_gear_loss = (tm * c.ig - shaft) * omega_m;
-    (*o).p_drag = loads.drag * (*s).vx;
-    (*o).p_grade = loads.mg * (*m).sin_grade * (*s).vx;
-    (*o).p_brake = forces.p_brake;
-    (*o).p_motor_elec = 0.0;
-    (*o).p_battery = 0.0;
-    (*o).p_battery_loss = 0.0;
-    (*o).p_gen = 0.0;
-    (*o).fuel_rate = 0.0;
-    (*o).engine_on = false;
-    (*o).engine_start = false;
-    if kind == POWERTRAIN_ELECTRIC || kind == POWERTRAIN_SERIES_HYBRID {
-        var p_gen = 0.0;
-        if kind == POWERTRAIN_SERIES_HYBRID {
-            let gs = genset_step(m, s, dt);
-            p_gen = gs.p_gen;
-            (*o).fuel_rate = gs.fuel_rate;
-            (*o).engine_on = gs.engine_on;
-            (*o).engine_start = gs.engine_start;
-        }
-        let p_motor = motor_electric_power(m, tm, omega_m);
-        let p_term = p_motor + (*m).pt.aux - p_gen;
-        let bs = battery_step(m, (*s).soc, (*s).soc_comp, p_term, dt);
-        (*s).soc = bs.soc;
-        (*s).soc_comp = bs.soc_comp;
-        (*o).p_motor_elec = p_motor;
-        (*o).p_gen = p_gen;
-        (*o).p_battery = p_term;
-        (*o).p_battery_loss = bs.loss;
-    } else if combustion {
-        // The engine runs all the time: fuelled while it delivers torque or
-        // idles behind a slipping clutch; fuel cut while engine braking.
-        let fuelled = tm > 0.0 || !c.locked;
-        (*o).engine_on = fuelled;
-        (*o).fuel_rate = select(0.0, fuel_rate(m, max(tm, 0.0), c.w_engine), fuelled);
-        let w_next = c.ig * motor_speed((*m).driveline, (*s).omega);
-        shift(m, s, w_next, solved.command, dt);
-    }
-}
-
-// 9. The body (UAB (17)–(19)): accelerations with the tire forces the
-// wheels felt, explicit update of v_x, v_y, ω_z, then the pose with the new
-// velocities (UAB (40)–(42)). Kahan sums (f32 adaptation, docs/gpu.md): near
-// a steady state the same increment rounds the same way every step.
-fn body(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, loads: NormalLoads, f: BodyForces) {
-    let dt = (*m).dt;
-    let ax = (f.fx - loads.drag - loads.mg * (*m).sin_grade) / (*m).mass;
-    let ay = f.fy / (*m).mass;
-    let yaw_acc = f.mz / (*m).yaw_inertia;
-    let dvx = ax + (*s).yaw_rate * (*s).vy;
-    let dvy = ay - (*s).yaw_rate * (*s).vx;
-    let kvx = kahan_add((*s).vx, (*s).vx_comp, dvx * dt);
-    (*s).vx = kvx.sum;
-    (*s).vx_comp = kvx.comp;
-    let kvy = kahan_add((*s).vy, (*s).vy_comp, dvy * dt);
-    (*s).vy = kvy.sum;
-    (*s).vy_comp = kvy.comp;
-    let kyr = kahan_add((*s).yaw_rate, (*s).yaw_rate_comp, yaw_acc * dt);
-    (*s).yaw_rate = kyr.sum;
-    (*s).yaw_rate_comp = kyr.comp;
-    (*s).dvx = dvx;
-    (*s).dvy = dvy;
-    (*s).dyaw = yaw_acc;
-    (*s).ax += (*m).transfer_alpha * (ax - (*s).ax);
-    (*s).ay += (*m).transfer_alpha * (ay - (*s).ay);
-    (*o).ax = ax;
-    (*o).ay = ay;
-    (*o).yaw_accel = yaw_acc;
-    let kh = kahan_add((*s).heading, (*s).heading_comp, (*s).yaw_rate * dt);
-    (*s).heading = kh.sum;
-    (*s).heading_comp = kh.comp;
-    let sin_h1 = sin((*s).heading);
-    let cos_h1 = cos((*s).heading);
-    (*s).sin_heading = sin_h1;
-    (*s).cos_heading = cos_h1;
-    let kx = kahan_add((*s).x, (*s).x_comp, ((*s).vx * cos_h1 - (*s).vy * sin_h1) * dt);
-    (*s).x = kx.sum;
-    (*s).x_comp = kx.comp;
-    let ky = kahan_add((*s).y, (*s).y_comp, ((*s).vx * sin_h1 + (*s).vy * cos_h1) * dt);
-    (*s).y = ky.sum;
-    (*s).y_comp = ky.comp;
-}
-
-// 9b. Kinematic path (UAB (37)–(39)): tan β = b tan δ / L and speed
-// v_x / cos β (Kahan sums as in body).
-fn kinematic_path(m: ptr<function, Model>, s: ptr<function, State>, steer: SteerAngles) {
-    let dt = (*m).dt;
-    let tan_d = steer.tan_d;
-    let tan_beta = (*m).b * tan_d / (*m).wheelbase;
-    let kkh = kahan_add((*s).kheading, (*s).kheading_comp, (*s).vx * tan_d / (*m).wheelbase * dt);
-    (*s).kheading = kkh.sum;
-    (*s).kheading_comp = kkh.comp;
-    let sin_k = sin((*s).kheading);
-    let cos_k = cos((*s).kheading);
-    let kkx = kahan_add((*s).kx, (*s).kx_comp, (*s).vx * (cos_k - tan_beta * sin_k) * dt);
-    (*s).kx = kkx.sum;
-    (*s).kx_comp = kkx.comp;
-    let kky = kahan_add((*s).ky, (*s).ky_comp, (*s).vx * (sin_k + tan_beta * cos_k) * dt);
-    (*s).ky = kky.sum;
-    (*s).ky_comp = kky.comp;
-}
-
-// 9c. Quarter cars (UAB (9)–(10)), semi-implicit Euler.
-fn quarter_cars(m: ptr<function, Model>, s: ptr<function, State>, loads: NormalLoads) {
-    let dt = (*m).dt;
-    if (*m).quarter_car != 0u {
-        for (var i = 0u; i < 4u; i++) {
-            let fs = (*m).k_s * ((*s).zu[i] - (*s).zs[i]) + (*m).c_s * ((*s).vzu[i] - (*s).vzs[i]);
-            let ft = (*m).k_t * (loads.q[i] - (*s).zu[i]) + (*m).c_t * (loads.qdot[i] - (*s).vzu[i]);
-            (*s).vzs[i] += fs / (*m).m_sprung[i] * dt;
-            (*s).vzu[i] += (ft - fs) / (*m).m_unsprung * dt;
-            (*s).zs[i] += (*s).vzs[i] * dt;
-            (*s).zu[i] += (*s).vzu[i] * dt;
-        }
-    }
 }
 
 // The reference's divergence test in `run`: a non-finite body velocity or one

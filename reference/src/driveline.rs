@@ -468,10 +468,16 @@ pub fn shift_shaft<T: Real>(d: &DrivelineModel<T>, prep: &mut DrivePrep<T>, delt
     }
 }
 
+/// Iterations of one attempt of the active-set friction solve.
+pub const ACTIVE_SET_ITERATIONS: usize = 8;
+
 /// The friction torques of a prepared update: a box-constrained problem on the
 /// end-of-step slip speeds (stick: gᵀ(ω + Δω) = 0 with T within [lo, hi]; slip:
-/// T at the bound in the direction of slip), solved by an active-set iteration;
-/// then Δω, the end slip speeds and ∂Δω/∂T_shaft.
+/// T at the bound in the direction of slip), solved by an active-set iteration
+/// warm-started from `guess` (e.g. the previous step's stick set; slipping
+/// elements start at the bound in the direction of their free slip speed);
+/// should that not settle, a second attempt starts with every element stuck.
+/// Then Δω and the end slip speeds.
 #[inline(always)]
 pub fn finish_driveline<T: Real>(
     d: &DrivelineModel<T>,
@@ -482,88 +488,32 @@ pub fn finish_driveline<T: Real>(
     guess: &[bool; 3],
 ) -> DriveSolve<T> {
     let zero = T::zero();
-    let (x, w, v) = (&prep.x, &prep.w, &prep.v);
-    // Active set, warm-started from `guess` (e.g. the previous step's stick
-    // set); should that not settle, start again with every element stuck.
-    let mut t = [zero; 3];
-    let mut stick = [
+    let (x, v) = (&prep.x, &prep.v);
+    let mut t0 = [zero; 3];
+    let stick0 = [
         guess[0] && bounds.friction[0],
         guess[1] && bounds.friction[1],
         guess[2] && bounds.friction[2],
     ];
     for k in 0..3 {
-        if bounds.friction[k] && !stick[k] {
+        if bounds.friction[k] && !stick0[k] {
             // Slipping start: at the bound in the direction of the free slip speed.
-            t[k] = T::select(v[k] > zero, bounds.hi[k], bounds.lo[k]);
+            t0[k] = T::select(v[k] > zero, bounds.hi[k], bounds.lo[k]);
         }
     }
     let any_friction = bounds.friction[0] || bounds.friction[1] || bounds.friction[2];
-    let mut settled = !any_friction;
-    for attempt in 0..2 {
-        if settled {
-            break;
-        }
-        if attempt == 1 {
-            stick = bounds.friction;
-            t = [zero; 3];
-        }
-        for _ in 0..8 {
-            // Solve W_SS T_S = v_S − W_SB T_B (identity rows for the others).
-            let mut ws = [[zero; 3]; 3];
-            let mut rs = [zero; 3];
-            for j in 0..3 {
-                if stick[j] {
-                    let mut r = v[j];
-                    for k in 0..3 {
-                        if stick[k] {
-                            ws[j][k] = w[j][k];
-                        } else {
-                            r -= w[j][k] * t[k];
-                        }
-                    }
-                    rs[j] = r;
-                } else {
-                    ws[j][j] = T::one();
-                    rs[j] = t[j];
-                }
-            }
-            let ts = solve3(ws, rs);
-            for k in 0..3 {
-                if stick[k] {
-                    t[k] = ts[k];
-                }
-            }
-            let mut changed = false;
-            for k in 0..3 {
-                if stick[k] && (t[k] > bounds.hi[k] || t[k] < bounds.lo[k]) {
-                    t[k] = t[k].clamp(bounds.lo[k], bounds.hi[k]);
-                    stick[k] = false;
-                    changed = true;
-                }
-            }
-            if !changed {
-                // A slipping element whose end speed reversed must stick instead.
-                for k in 0..3 {
-                    if bounds.friction[k] && !stick[k] {
-                        let mut vk = v[k];
-                        for j in 0..3 {
-                            vk -= w[k][j] * t[j];
-                        }
-                        let wrong = (t[k] >= bounds.hi[k] && vk < zero)
-                            || (t[k] <= bounds.lo[k] && vk > zero);
-                        if wrong {
-                            stick[k] = true;
-                            changed = true;
-                        }
-                    }
-                }
-            }
-            if !changed {
-                settled = true;
-                break;
-            }
-        }
+    let mut st = ActiveSet {
+        stick: stick0,
+        t: t0,
+        settled: !any_friction,
+    };
+    if !st.settled {
+        st = active_set(prep, bounds, st.stick, st.t);
     }
+    if !st.settled {
+        st = active_set(prep, bounds, bounds.friction, [zero; 3]);
+    }
+    let t = st.t;
     let mut dw = x[0];
     for k in 0..3 {
         for i in 0..4 {
@@ -578,7 +528,7 @@ pub fn finish_driveline<T: Real>(
         dw,
         torque: t,
         slip_end: [zero; 3],
-        stick,
+        stick: st.stick,
     };
     for k in 0..3 {
         out.slip_end[k] = d.coupling[k].slip_speed(&end);
@@ -587,6 +537,88 @@ pub fn finish_driveline<T: Real>(
         }
     }
     out
+}
+
+/// The active-set state of the friction solve: which elements stick, the
+/// torques (N·m), and whether the iteration settled.
+#[derive(Clone, Copy, Debug)]
+pub struct ActiveSet<T> {
+    pub stick: [bool; 3],
+    pub t: [T; 3],
+    pub settled: bool,
+}
+
+/// Up to [`ACTIVE_SET_ITERATIONS`] active-set iterations from (stick, t): one
+/// attempt of [`finish_driveline`].
+#[inline(always)]
+pub fn active_set<T: Real>(
+    prep: &DrivePrep<T>,
+    bounds: &CouplingBounds<T>,
+    stick_in: [bool; 3],
+    t_in: [T; 3],
+) -> ActiveSet<T> {
+    let zero = T::zero();
+    let (w, v) = (&prep.w, &prep.v);
+    let mut stick = stick_in;
+    let mut t = t_in;
+    let mut settled = false;
+    for _ in 0..ACTIVE_SET_ITERATIONS {
+        // Solve W_SS T_S = v_S − W_SB T_B (identity rows for the others).
+        let mut ws = [[zero; 3]; 3];
+        let mut rs = [zero; 3];
+        for j in 0..3 {
+            if stick[j] {
+                let mut r = v[j];
+                for k in 0..3 {
+                    if stick[k] {
+                        ws[j][k] = w[j][k];
+                    } else {
+                        r -= w[j][k] * t[k];
+                    }
+                }
+                rs[j] = r;
+            } else {
+                ws[j][j] = T::one();
+                rs[j] = t[j];
+            }
+        }
+        let ts = solve3(ws, rs);
+        for k in 0..3 {
+            if stick[k] {
+                t[k] = ts[k];
+            }
+        }
+        let mut changed = false;
+        for k in 0..3 {
+            if stick[k] && (t[k] > bounds.hi[k] || t[k] < bounds.lo[k]) {
+                t[k] = t[k].clamp(bounds.lo[k], bounds.hi[k]);
+                stick[k] = false;
+                changed = true;
+            }
+        }
+        if !changed {
+            // A slipping element whose end speed reversed must stick instead.
+            for k in 0..3 {
+                if bounds.friction[k] && !stick[k] {
+                    let mut vk = v[k];
+                    for j in 0..3 {
+                        vk -= w[k][j] * t[j];
+                    }
+                    let wrong =
+                        (t[k] >= bounds.hi[k] && vk < zero) || (t[k] <= bounds.lo[k] && vk > zero);
+                    if wrong {
+                        stick[k] = true;
+                        changed = true;
+                    }
+                }
+            }
+        }
+        if !changed {
+            settled = true;
+            break;
+        }
+    }
+    ActiveSet { stick, t, settled }
 }
 
 /// One implicit (linearised backward-Euler) update of the coupled wheel spins:

@@ -1,0 +1,663 @@
+//! Stage 6 of the step, the driveline solve (docs/model.md §"Step order"):
+//! prime-mover torque at the current motor speed, brakes, traction control and
+//! the implicit wheel-spin update, as its sub-stages in order. The same
+//! functions and structs are in shaders/step.wgsl (its driveline-solve part).
+
+use super::{Tires, WheelKinematics};
+use crate::config::Powertrain;
+use crate::driveline::{
+    coupling_bounds, finish_driveline, motor_envelope, open_sensitivity, prepare_driveline,
+    shaft_sensitivity, shift_shaft, solve_open, CouplingBounds, DrivePrep, DriveSolve,
+    DrivelineModel, COUPLING_ACTIVE,
+};
+use crate::driver::DriverOut;
+use crate::powertrain::{engine_max_torque, engine_torque, gear_ratio, limit_by_battery};
+use crate::real::Real;
+use crate::sim::{Model, State, StepOut};
+use crate::tire::{combine, long_force, TireOut};
+
+/// The combustion path: engine → launch clutch → gear i_g → the driveline's
+/// input shaft (ω_m). i_g (1 on the other paths), the kinematic engine speed
+/// i_g ω_m and the engine's (rad/s), and whether the clutch is locked.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Clutch<T> {
+    pub(super) ig: T,
+    pub(super) w_kin: T,
+    pub(super) locked: bool,
+    pub(super) w_engine: T,
+}
+
+/// The prime mover's command (throttle or fraction of the motor envelope) and
+/// the brake torque demanded of all wheels together (N·m).
+#[derive(Clone, Copy, Debug)]
+struct Demand<T> {
+    command: T,
+    brake_demand: T,
+}
+
+/// Prime-mover torque (motor or engine, N·m) and the torque it puts on the
+/// driveline's input shaft (N·m).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Torques<T> {
+    pub(super) tm: T,
+    pub(super) shaft: T,
+}
+
+/// The friction brakes: the torque they take over from regeneration (N·m),
+/// each wheel's brake torque (N·m) and regularisation stiffness −∂τ_b/∂ω
+/// (N·m·s/rad) at the current evaluation point.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Brakes<T> {
+    pub(super) fric: T,
+    pub(super) tau: [T; 4],
+    pub(super) k: [T; 4],
+}
+
+/// The implicit wheel-spin update as the driveline solve refines it: tire plus
+/// brake torques and stiffnesses at the evaluation point, the input torques
+/// predicted for the capacities, the coupling bounds, the prepared system
+/// (coupled layouts), the solution and the point it was linearised about.
+#[derive(Clone, Copy, Debug)]
+struct SpinSolve<T> {
+    tau_s: [T; 4],
+    damp_s: [T; 4],
+    predicted: [T; 3],
+    bounds: CouplingBounds<T>,
+    prep: Option<DrivePrep<T>>,
+    sol: DriveSolve<T>,
+    last_eval_dw: [T; 4],
+}
+
+/// What the driveline solve hands on: motor speed (rad/s), the clutch, the
+/// command, the torques, the brakes and the wheel-spin update Δω with the
+/// point the tires were last evaluated at (rad/s).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Solved<T> {
+    pub(super) omega_m: T,
+    pub(super) clutch: Clutch<T>,
+    pub(super) command: T,
+    pub(super) torque: Torques<T>,
+    pub(super) brakes: Brakes<T>,
+    pub(super) dw: [T; 4],
+    pub(super) last_eval_dw: [T; 4],
+}
+
+/// 6. The driveline: prime-mover torque at the current motor speed, brakes,
+/// traction control and the implicit wheel-spin update (driveline.rs).
+#[inline(always)]
+pub(super) fn driveline_solve<T: Real>(
+    m: &Model<T>,
+    s: &mut State<T>,
+    o: &mut StepOut<T>,
+    d: &DriverOut<T>,
+    w: &WheelKinematics<T>,
+    tires: &mut Tires<T>,
+) -> Solved<T> {
+    let zero = T::zero();
+    let omega_m = m.driveline.motor_speed(&s.omega);
+    let combustion = m.pt.kind == Powertrain::Combustion;
+    let clutch = combustion_clutch(m, s, omega_m);
+    // The motor's torque envelope at this speed (electric and ideal paths):
+    // the drive cycle's capacity, the command's torque, the regeneration cap.
+    let envelope = if combustion {
+        zero
+    } else {
+        motor_envelope(&m.driveline, omega_m)
+    };
+    let demand = drive_cycle_demand(m, s, d, &clutch, envelope);
+    let mut torque = prime_mover_torque(m, s, &clutch, &demand, envelope, omega_m);
+    let mut brakes = friction_brakes(m, s, torque.shaft, demand.brake_demand);
+    o.brake_torque = brakes.fric;
+    // The driveline with the engine's inertia where the clutch is locked.
+    let dl_engine;
+    let dl: &DrivelineModel<T> = if combustion {
+        dl_engine = DrivelineModel {
+            jm: m.driveline.jm
+                + T::select(clutch.locked, m.pt.e_inertia * clutch.ig * clutch.ig, zero),
+            ..m.driveline
+        };
+        &dl_engine
+    } else {
+        &m.driveline
+    };
+    let tc_active = traction_limit(m, s, &mut torque);
+    active_clutches(dl, s, m.dt);
+    let mut spins = first_solve(m, dl, s, tires, &brakes, torque.shaft);
+    traction_control(m, dl, s, w, tc_active, &mut torque, &mut spins);
+    newton_iterations(m, dl, s, o, w, tires, &mut brakes, torque.shaft, &mut spins);
+    torque_passes(m, dl, s, o, w, tires, &brakes, &mut spins);
+    s.stick = spins.sol.stick;
+    o.coupling_torque = spins.sol.torque;
+    o.coupling_slip = spins.sol.slip_end;
+    o.coupling_lo = spins.bounds.lo;
+    o.coupling_hi = spins.bounds.hi;
+    Solved {
+        omega_m,
+        clutch,
+        command: demand.command,
+        torque,
+        brakes,
+        dw: spins.sol.dw,
+        last_eval_dw: spins.last_eval_dw,
+    }
+}
+
+/// 6a. The launch clutch slips while i_g ω_m is below idle; the engine's
+/// inertia joins the driveline (J_e i_g²) once it is locked.
+#[inline(always)]
+fn combustion_clutch<T: Real>(m: &Model<T>, s: &State<T>, omega_m: T) -> Clutch<T> {
+    let pt = &m.pt;
+    let ig = if pt.kind == Powertrain::Combustion {
+        gear_ratio(pt, s.pt.gear)
+    } else {
+        T::one()
+    };
+    let w_kin = ig * omega_m;
+    Clutch {
+        ig,
+        w_kin,
+        locked: w_kin >= pt.e_idle,
+        w_engine: w_kin.max(pt.e_idle),
+    }
+}
+
+/// 6b. Drive cycle: the driver's force demand becomes an accelerator command
+/// (fraction of what the prime mover can give now) or a brake demand; the
+/// other maneuvers keep the driver's command.
+#[inline(always)]
+fn drive_cycle_demand<T: Real>(
+    m: &Model<T>,
+    s: &mut State<T>,
+    d: &DriverOut<T>,
+    clutch: &Clutch<T>,
+    envelope: T,
+) -> Demand<T> {
+    let zero = T::zero();
+    let one = T::one();
+    let pt = &m.pt;
+    let combustion = pt.kind == Powertrain::Combustion;
+    let ig = clutch.ig;
+    let mut command = d.command;
+    let mut brake_demand = zero;
+    if m.drive_cycle && combustion {
+        // Engine braking first: the throttle that gives the wanted wheel torque
+        // (T_e = θ (T_max + T_fric) − T_fric through a locked clutch), the
+        // friction brakes only for what closed-throttle engine braking lacks.
+        let wheel_torque = d.force_demand * m.r0;
+        let eff = pt.gb_eff * m.driveline.eta;
+        let per_te = ig * m.sum_c;
+        let te_req = T::select(
+            wheel_torque >= zero,
+            wheel_torque / (per_te * eff).max(T::from_f64(1e-6)),
+            wheel_torque * eff / per_te.max(T::from_f64(1e-6)),
+        );
+        let fric = T::select(clutch.locked, pt.e_friction, zero);
+        if te_req >= -fric {
+            let raw = (te_req + fric)
+                / (engine_max_torque(pt, clutch.w_engine) + fric).max(T::from_f64(1e-6));
+            command = raw.min(one);
+            s.drv.saturated = raw > one && d.force_demand > zero;
+        } else {
+            let rest = -wheel_torque - fric * per_te / eff;
+            command = zero;
+            brake_demand = rest.min(pt.brake_max);
+            s.drv.saturated = rest > pt.brake_max;
+        }
+    } else if m.drive_cycle {
+        let wheel_torque = d.force_demand * m.r0;
+        let capacity = envelope * m.driveline.eta * m.sum_c;
+        if wheel_torque >= zero {
+            let raw = wheel_torque / capacity.max(T::from_f64(1e-6));
+            command = raw.min(one);
+            s.drv.saturated = raw > one && d.force_demand > zero;
+        } else {
+            brake_demand = (-wheel_torque).min(pt.brake_max);
+            s.drv.saturated = -wheel_torque > pt.brake_max;
+        }
+    }
+    Demand {
+        command,
+        brake_demand,
+    }
+}
+
+/// 6c. The prime mover's torque and the shaft torque it gives through the
+/// gearing: the engine through clutch and gear, or the motor within its
+/// envelope and the battery's limits, regenerating first when braking.
+#[inline(always)]
+fn prime_mover_torque<T: Real>(
+    m: &Model<T>,
+    s: &State<T>,
+    clutch: &Clutch<T>,
+    demand: &Demand<T>,
+    envelope: T,
+    omega_m: T,
+) -> Torques<T> {
+    let zero = T::zero();
+    let one = T::one();
+    let pt = &m.pt;
+    let (command, brake_demand) = (demand.command, demand.brake_demand);
+    let (tm, shaft) = if pt.kind == Powertrain::Combustion {
+        let throttle = command.clamp(zero, one);
+        // Full load to engine braking, continuously, through a locked clutch;
+        // nothing is dragged through a slipping one.
+        let te = engine_torque(pt, throttle, clutch.w_engine, clutch.locked);
+        let eff = pt.gb_eff * m.driveline.eta;
+        let ig = clutch.ig;
+        (te, T::select(te >= zero, te * ig * eff, te * ig / eff))
+    } else {
+        let mut tm = command * envelope;
+        // Regeneration first, up to the motor envelope and what the battery
+        // accepts, its share fading out linearly below the fade speed; the
+        // friction brakes take the rest.
+        if brake_demand > zero {
+            let fade = T::select(
+                pt.regen_fade > zero,
+                (s.vx.abs() / pt.regen_fade).min(one),
+                one,
+            );
+            let want = brake_demand * m.driveline.eta / m.sum_c;
+            tm = -(want * fade).min(envelope) * omega_m.sign();
+        }
+        if pt.has_battery {
+            tm = limit_by_battery(pt, &s.pt, tm, omega_m);
+        }
+        // Gearing efficiency: η in traction, 1/η in regeneration (UAB (44)).
+        let motoring = tm * omega_m >= zero;
+        (
+            tm,
+            T::select(motoring, tm * m.driveline.eta, tm / m.driveline.eta),
+        )
+    };
+    Torques { tm, shaft }
+}
+
+/// 6d. Friction brakes: what regeneration did not cover, shared by the wheels,
+/// with a regularised sign of the wheel speed (implicit below the floor).
+#[inline(always)]
+fn friction_brakes<T: Real>(m: &Model<T>, s: &State<T>, shaft: T, brake_demand: T) -> Brakes<T> {
+    let zero = T::zero();
+    let regen_wheel = T::select(shaft < zero, -shaft * m.sum_c, zero);
+    let brake_fric = (brake_demand - regen_wheel).max(zero);
+    let mut b = Brakes {
+        fric: brake_fric,
+        tau: [zero; 4],
+        k: [zero; 4],
+    };
+    if brake_fric > zero {
+        for i in 0..4 {
+            (b.tau[i], b.k[i]) = brake_at(m, brake_fric, i, s.omega[i]);
+        }
+    }
+    b
+}
+
+/// Friction-brake torque of wheel i and its regularisation stiffness
+/// −∂τ_b/∂ω at wheel speed w.
+#[inline(always)]
+fn brake_at<T: Real>(m: &Model<T>, brake_fric: T, i: usize, w: T) -> (T, T) {
+    let one = T::one();
+    let b = brake_fric * m.pt.brake_share[i];
+    let x = w / m.brake_floor;
+    let k = T::select(x.abs() < one, b / m.brake_floor, T::zero());
+    (-b * x.clamp(-one, one), k)
+}
+
+/// 6e. The traction control starts from the torque it allowed last step, raised
+/// at most at its recovery rate, so that each step's cut is a small correction.
+/// Whether it is active this step.
+#[inline(always)]
+fn traction_limit<T: Real>(m: &Model<T>, s: &State<T>, torque: &mut Torques<T>) -> bool {
+    let zero = T::zero();
+    let tc_active = m.slip_limit > zero && torque.shaft > zero;
+    if tc_active {
+        let allowed = s.tc_torque.max(zero) + m.tc_rate * m.dt;
+        if torque.shaft > allowed {
+            torque.tm = torque.tm * allowed / torque.shaft;
+            torque.shaft = allowed;
+        }
+    }
+    tc_active
+}
+
+/// 6f. Active clutches: capacity follows K·|Δω| through the hydraulic lag.
+#[inline(always)]
+fn active_clutches<T: Real>(dl: &DrivelineModel<T>, s: &mut State<T>, dt: T) {
+    for k in 0..3 {
+        let c = &dl.coupling[k];
+        if c.kind == COUPLING_ACTIVE {
+            let cmd = (c.active_gain * c.slip_speed(&s.omega).abs()).min(c.active_max);
+            s.clutch_cap[k] += dt / (c.active_lag + dt) * (cmd - s.clutch_cap[k]);
+        }
+    }
+}
+
+/// Tire plus brake torques and stiffnesses of the four wheels.
+#[inline(always)]
+fn with_brakes<T: Real>(tires: &Tires<T>, brakes: &Brakes<T>) -> ([T; 4], [T; 4]) {
+    (
+        core::array::from_fn(|i| tires.tau[i] + brakes.tau[i]),
+        core::array::from_fn(|i| tires.damping[i] + brakes.k[i]),
+    )
+}
+
+/// 6g. The first implicit wheel-spin update, linearised about the start of the
+/// step, with the capacities of the input torques predicted by linear
+/// extrapolation of the last two steps (the torque-dependent capacities then
+/// usually start converged). Layouts with coupling elements keep the prepared
+/// (factorised) system, so the traction control and the torque passes only
+/// redo the cheap part.
+#[inline(always)]
+fn first_solve<T: Real>(
+    m: &Model<T>,
+    dl: &DrivelineModel<T>,
+    s: &State<T>,
+    tires: &Tires<T>,
+    brakes: &Brakes<T>,
+    shaft: T,
+) -> SpinSolve<T> {
+    let zero = T::zero();
+    let dt = m.dt;
+    let (tau_s, damp_s) = with_brakes(tires, brakes);
+    let mut predicted = s.diff_input;
+    for k in 0..3 {
+        predicted[k] += s.diff_input[k] - s.diff_input_prev[k];
+    }
+    let bounds = coupling_bounds(dl, &s.omega, &predicted, &s.clutch_cap);
+    let zero4 = [zero; 4];
+    let prep = if m.driveline.has_couplings {
+        Some(prepare_driveline(
+            dl, m.jw, dt, shaft, &s.omega, &tau_s, &damp_s, &zero4, &bounds,
+        ))
+    } else {
+        None
+    };
+    let sol = match &prep {
+        Some(p) => finish_driveline(dl, dt, &s.omega, p, &bounds, &s.stick),
+        None => solve_open(dl, m.jw, dt, shaft, &s.omega, &tau_s, &damp_s, &zero4),
+    };
+    SpinSolve {
+        tau_s,
+        damp_s,
+        predicted,
+        bounds,
+        prep,
+        sol,
+        last_eval_dw: zero4,
+    }
+}
+
+/// 6h. Traction control (ideal slip limiter): cut a positive shaft torque to
+/// what keeps every wheel's end-of-step slip at or below the limit, using the
+/// sensitivity ∂Δω/∂T_shaft of the same solve; then solve again.
+#[inline(always)]
+fn traction_control<T: Real>(
+    m: &Model<T>,
+    dl: &DrivelineModel<T>,
+    s: &mut State<T>,
+    w: &WheelKinematics<T>,
+    tc_active: bool,
+    torque: &mut Torques<T>,
+    spins: &mut SpinSolve<T>,
+) {
+    let zero = T::zero();
+    let dt = m.dt;
+    let over = (0..4).any(|i| w.end_slip(i, s.omega[i] + spins.sol.dw[i]) > m.slip_limit);
+    if tc_active && over {
+        let sens = match &spins.prep {
+            Some(p) => shaft_sensitivity(dl, dt, p, &spins.sol.stick),
+            None => open_sensitivity(dl, m.jw, dt, &spins.damp_s),
+        };
+        let mut cut = zero;
+        for i in 0..4 {
+            let k_end = w.end_slip(i, s.omega[i] + spins.sol.dw[i]);
+            let dk_dt = w.radius[i] / w.den[i] * sens[i];
+            if dk_dt > T::from_f64(1e-12) && k_end > m.slip_limit {
+                cut = cut.max((k_end - m.slip_limit) / dk_dt);
+            }
+        }
+        let cut = cut.min(torque.shaft);
+        if cut > zero {
+            let ratio = (torque.shaft - cut) / torque.shaft;
+            torque.shaft -= cut;
+            torque.tm *= ratio;
+            spins.sol = match &mut spins.prep {
+                Some(p) => {
+                    shift_shaft(dl, p, -cut);
+                    finish_driveline(dl, dt, &s.omega, p, &spins.bounds, &s.stick)
+                }
+                None => solve_open(
+                    dl,
+                    m.jw,
+                    dt,
+                    torque.shaft,
+                    &s.omega,
+                    &spins.tau_s,
+                    &spins.damp_s,
+                    &[zero; 4],
+                ),
+            };
+        }
+    }
+    if tc_active {
+        s.tc_torque = torque.shaft;
+    }
+}
+
+/// 6i. Newton iterations: re-evaluate the longitudinal tire force at the new
+/// wheel speeds and solve again, so the stiff, concave slip law is solved, not
+/// just linearised. They matter where the spin–slip coupling can be stiff
+/// (dt·r²·∂F/∂κ|₀/v > J_w: low speed, launch); elsewhere the linearised update
+/// suffices. `newton_iterations` is a cap: the iteration stops once no
+/// wheel's end-of-step slip moved by more than NEWTON_TOLERANCE, so a step
+/// that converges does not depend on the cap.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn newton_iterations<T: Real>(
+    m: &Model<T>,
+    dl: &DrivelineModel<T>,
+    s: &State<T>,
+    o: &mut StepOut<T>,
+    w: &WheelKinematics<T>,
+    tires: &mut Tires<T>,
+    brakes: &mut Brakes<T>,
+    shaft: T,
+    spins: &mut SpinSolve<T>,
+) {
+    let zero = T::zero();
+    let dt = m.dt;
+    let iterations = if tires.stiff { m.newton_iterations } else { 0 };
+    // Slip of each wheel at its last evaluation (the start of the step first).
+    let mut eval_slip = o.kappa;
+    for _ in 0..iterations {
+        reevaluate_tires(m, s, o, w, tires, brakes, spins, &mut eval_slip);
+        (spins.tau_s, spins.damp_s) = with_brakes(tires, brakes);
+        if m.driveline.has_couplings {
+            let p = prepare_driveline(
+                dl,
+                m.jw,
+                dt,
+                shaft,
+                &s.omega,
+                &spins.tau_s,
+                &spins.damp_s,
+                &spins.last_eval_dw,
+                &spins.bounds,
+            );
+            spins.sol = finish_driveline(dl, dt, &s.omega, &p, &spins.bounds, &spins.sol.stick);
+            spins.prep = Some(p);
+        } else {
+            spins.sol = solve_open(
+                dl,
+                m.jw,
+                dt,
+                shaft,
+                &s.omega,
+                &spins.tau_s,
+                &spins.damp_s,
+                &spins.last_eval_dw,
+            );
+        }
+        let mut change = zero;
+        for i in 0..4 {
+            change = change
+                .max(w.radius[i] * (spins.sol.dw[i] - spins.last_eval_dw[i]).abs() / w.den[i]);
+        }
+        if change <= T::from_f64(NEWTON_TOLERANCE) {
+            break;
+        }
+    }
+}
+
+/// One Newton iteration's evaluation of the tires (and brakes) at the wheel
+/// speeds of the last solve: `o.tire`, the tires' torques and stiffnesses.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn reevaluate_tires<T: Real>(
+    m: &Model<T>,
+    s: &State<T>,
+    o: &mut StepOut<T>,
+    w: &WheelKinematics<T>,
+    tires: &mut Tires<T>,
+    brakes: &mut Brakes<T>,
+    spins: &mut SpinSolve<T>,
+    eval_slip: &mut [T; 4],
+) {
+    let zero = T::zero();
+    for i in 0..4 {
+        let mut tin = tires.tins[i];
+        let k = w.end_slip(i, s.omega[i] + spins.sol.dw[i]);
+        // A slip that changed sign since the last evaluation is evaluated
+        // at zero slip instead, the inflection point of both slip laws:
+        // tangents taken on the flat parts on either side can send the
+        // iteration back and forth across it without converging; from the
+        // steepest point it lands short of the root and then converges.
+        if k * eval_slip[i] < zero {
+            spins.last_eval_dw[i] = w.v_long[i] / w.radius[i] - s.omega[i];
+            tin.kappa = zero;
+        } else {
+            spins.last_eval_dw[i] = spins.sol.dw[i];
+            tin.kappa = k;
+        }
+        eval_slip[i] = tin.kappa;
+        let (fx0, dfx0) = long_force(&tin, m.tire_exponential);
+        let tf = combine(
+            fx0,
+            o.tire[i].fy0,
+            dfx0,
+            tin.mu * tin.fz,
+            tin.kappa,
+            tin.alpha,
+        );
+        tires.tau[i] = -w.radius[i] * tf.fx;
+        tires.damping[i] = (w.radius[i] * w.radius[i] * tf.dfx_dkappa / w.den[i]).max(zero);
+        o.tire[i] = tf;
+        if brakes.fric > zero {
+            // At the same evaluation point as the tire.
+            (brakes.tau[i], brakes.k[i]) =
+                brake_at(m, brakes.fric, i, s.omega[i] + spins.last_eval_dw[i]);
+        }
+    }
+}
+
+/// Fixed-point passes of the torque-dependent coupling capacities per step.
+pub const TORQUE_PASSES: usize = 6;
+
+/// The Newton iteration of a wheel-spin update has converged when no wheel's
+/// end-of-step slip moved by more than this in its last iteration (−).
+pub const NEWTON_TOLERANCE: f64 = 1e-6;
+
+/// 6j. Torque-sensing and ramp capacities depend on the differentials' input
+/// torques, which the solve itself decides: fixed-point passes with the
+/// inputs of the current solution until they agree (to 1e-7 relative, at most
+/// `TORQUE_PASSES`) keep the bias law exact within the step.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn torque_passes<T: Real>(
+    m: &Model<T>,
+    dl: &DrivelineModel<T>,
+    s: &State<T>,
+    o: &StepOut<T>,
+    w: &WheelKinematics<T>,
+    tires: &Tires<T>,
+    brakes: &Brakes<T>,
+    spins: &mut SpinSolve<T>,
+) {
+    let zero = T::zero();
+    let one = T::one();
+    let dt = m.dt;
+    if let (true, Some(p)) = (m.driveline.torque_dependent, &spins.prep) {
+        let mut inputs = spins.predicted;
+        for _ in 0..TORQUE_PASSES {
+            let next = diff_inputs(
+                m,
+                &spins.sol.dw,
+                &spins.last_eval_dw,
+                &o.tire,
+                &tires.damping,
+                &w.radius,
+                &brakes.tau,
+                &brakes.k,
+                dt,
+            );
+            let mut change = zero;
+            let mut size = one;
+            for k in 0..3 {
+                change = change.max((next[k] - inputs[k]).abs());
+                size = size.max(next[k].abs());
+            }
+            if change <= T::from_f64(1e-7) * size {
+                break;
+            }
+            inputs = next;
+            let next_bounds = coupling_bounds(dl, &s.omega, &inputs, &s.clutch_cap);
+            // Only a torque-dependent element at a bound, or one the new bounds
+            // no longer contain, changes the solution.
+            let mut needed = false;
+            for k in 0..3 {
+                if m.driveline.coupling[k].torque_dependent() {
+                    let t = spins.sol.torque[k];
+                    needed = needed
+                        || !spins.sol.stick[k]
+                        || t > next_bounds.hi[k]
+                        || t < next_bounds.lo[k];
+                }
+            }
+            spins.bounds = next_bounds;
+            if !needed {
+                break;
+            }
+            spins.sol = finish_driveline(dl, dt, &s.omega, p, &spins.bounds, &spins.sol.stick);
+        }
+    }
+}
+
+/// Input torques of the three differentials (front, center, rear) implied by a
+/// wheel update: each wheel's delivered torque J_w Δω/dt + r F_x(end of step).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn diff_inputs<T: Real>(
+    m: &Model<T>,
+    dw: &[T; 4],
+    eval_dw: &[T; 4],
+    tire: &[TireOut<T>; 4],
+    damping: &[T; 4],
+    radius: &[T; 4],
+    tau_b: &[T; 4],
+    k_b: &[T; 4],
+    dt: T,
+) -> [T; 3] {
+    let mut td = [T::zero(); 4];
+    for i in 0..4 {
+        let fx = tire[i].fx + damping[i] * (dw[i] - eval_dw[i]) / radius[i];
+        let brake = tau_b[i] - k_b[i] * (dw[i] - eval_dw[i]);
+        td[i] = m.jw * dw[i] / dt + radius[i] * fx - brake;
+    }
+    let front = td[0] + td[1];
+    let rear = td[2] + td[3];
+    [
+        front,
+        front / m.driveline.final_front + rear / m.driveline.final_rear,
+        rear,
+    ]
+}
