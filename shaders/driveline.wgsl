@@ -328,7 +328,7 @@ fn active_set(p: DrivePrep, bounds: CouplingBounds, stick_in: vec3<bool>, t_in: 
 // direction of slip), solved by an active-set iteration warm-started from
 // `guess` (slipping elements start at the bound in the direction of their
 // free slip speed); should that not settle, a second attempt starts with
-// every element stuck (the reference's `for attempt in 0..2`, written out).
+// every element stuck (two calls of active_set, as in the reference).
 // Then Δω and the end slip speeds.
 fn finish_driveline(d: DrivelineModel, dt: f32, omega: vec4<f32>, p: DrivePrep, bounds: CouplingBounds, guess: vec3<bool>) -> DriveSolve {
     let stick0 = guess & bounds.friction;

@@ -23,8 +23,9 @@ pub const LOOP_BUDGET: u32 = 65_535;
 /// Loop iterations one step of `shaders/step.wgsl` can take, counting each
 /// executed loop's final (exiting) test as one more iteration:
 /// - the step loop of the entry point: 1;
-/// - wheel loops of 4 in step (loads, tires, slip check, traction-control
-///   cut, body, quarter car) and metrics (peaks): 7 × (4 + 1);
+/// - wheel loops of 4 in the step's stages (`normal_loads`, `slips`, `tires`,
+///   the traction-control cut, `wheel_update`, `quarter_cars`) and metrics
+///   (peaks): 7 × (4 + 1);
 /// - the patch scan, per wheel: 4 × (`n_patches` + 1);
 /// - Newton: (`newton` + 1) outer, each with a wheel loop of 4 + 1;
 /// - only where the layout has a coupling element (`coupled`):
