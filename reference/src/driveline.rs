@@ -490,11 +490,7 @@ pub fn finish_driveline<T: Real>(
     let zero = T::zero();
     let (x, v) = (&prep.x, &prep.v);
     let mut t0 = [zero; 3];
-    let stick0 = [
-        guess[0] && bounds.friction[0],
-        guess[1] && bounds.friction[1],
-        guess[2] && bounds.friction[2],
-    ];
+    let stick0: [bool; 3] = core::array::from_fn(|k| guess[k] && bounds.friction[k]);
     for k in 0..3 {
         if bounds.friction[k] && !stick0[k] {
             // Slipping start: at the bound in the direction of the free slip speed.
@@ -520,10 +516,7 @@ pub fn finish_driveline<T: Real>(
             dw[i] -= dt * x[2 + k][i] * t[k];
         }
     }
-    let mut end = [zero; 4];
-    for i in 0..4 {
-        end[i] = omega[i] + dw[i];
-    }
+    let end: [T; 4] = core::array::from_fn(|i| omega[i] + dw[i]);
     let mut out = DriveSolve {
         dw,
         torque: t,

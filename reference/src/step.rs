@@ -63,7 +63,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     s.k += 1;
 }
 
-/// 1. The driver (driver.rs): steer δ and command at time t; on a drive cycle
+/// Stage 1: the driver (driver.rs): steer δ and command at time t; on a drive cycle
 /// the force demand and the schedule's speed.
 #[inline(always)]
 fn driver_inputs<T: Real>(
@@ -87,7 +87,7 @@ struct SteerAngles<T> {
     cos_d: [T; 4],
 }
 
-/// 2. Ackermann steer angles of the front wheels (UAB (1)–(2)): cot δ_l = cot δ − B/2L.
+/// Stage 2: Ackermann steer angles of the front wheels (UAB (1)–(2)): cot δ_l = cot δ − B/2L.
 /// Only tan δ_ij is needed: cos δ = 1/√(1 + tan²δ), sin δ = tan δ · cos δ.
 #[inline(always)]
 fn steer_angles<T: Real>(m: &Model<T>, steer: T) -> SteerAngles<T> {
@@ -119,7 +119,7 @@ struct NormalLoads<T> {
     qdot: [T; 4],
 }
 
-/// 3. Normal loads (UAB (3)–(8), (11)): `o.fz`, `o.lifted`.
+/// Stage 3: normal loads (UAB (3)–(8), (11)): `o.fz`, `o.lifted`.
 #[inline(always)]
 fn normal_loads<T: Real>(m: &Model<T>, s: &State<T>, o: &mut StepOut<T>) -> NormalLoads<T> {
     let zero = T::zero();
@@ -187,7 +187,7 @@ impl<T: Real> WheelKinematics<T> {
     }
 }
 
-/// 4. Rolling radii (UAB (13)), wheel-centre velocities (UAB (22)–(23)) and
+/// Stage 4: rolling radii (UAB (13)), wheel-centre velocities (UAB (22)–(23)) and
 /// slips: `o.kappa`, `o.alpha`.
 #[inline(always)]
 fn slips<T: Real>(
@@ -244,7 +244,7 @@ struct Tires<T> {
     stiff: bool,
 }
 
-/// 5. Friction under each wheel (road), tire forces and rolling resistance:
+/// Stage 5: friction under each wheel (road), tire forces and rolling resistance:
 /// `o.tire`, `o.mu`.
 #[inline(always)]
 fn tires<T: Real>(
@@ -309,7 +309,7 @@ struct BodyForces<T> {
     p_brake: T,
 }
 
-/// 7. The wheels take their new spins: `o.fx`, `o.drive_torque`, `o.kappa`
+/// Stage 7: the wheels take their new spins: `o.fx`, `o.drive_torque`, `o.kappa`
 /// and the tires' energy flows at the end of the step; the differentials'
 /// input torques for next step's capacities.
 #[inline(always)]
@@ -377,7 +377,7 @@ fn wheel_update<T: Real>(
     }
 }
 
-/// 8. The prime mover's outputs, the gear loss, drag and grade power, and the
+/// Stage 8: the prime mover's outputs, the gear loss, drag and grade power, and the
 /// powertrain's energy states (explicit, after the wheels fixed the torque):
 /// `o.pt`.
 #[inline(always)]
@@ -439,7 +439,7 @@ fn powertrain_energy<T: Real>(
     o.pt = po;
 }
 
-/// 9. The body (UAB (17)–(19)): accelerations with the tire forces the wheels
+/// Stage 9: the body (UAB (17)–(19)): accelerations with the tire forces the wheels
 /// felt, explicit update of v_x, v_y, ω_z, then the pose with the new
 /// velocities (UAB (40)–(42)).
 #[inline(always)]
@@ -475,7 +475,7 @@ fn body<T: Real>(
     s.y += (s.vx * sin_h + s.vy * cos_h) * dt;
 }
 
-/// 9b. Kinematic path (UAB (37)–(39)): tan β = b tan δ / L and speed v_x / cos β,
+/// Stage 9b: kinematic path (UAB (37)–(39)): tan β = b tan δ / L and speed v_x / cos β,
 /// so Ẋ = v_x (cos φ_t − tan β sin φ_t), Ẏ = v_x (sin φ_t + tan β cos φ_t).
 #[inline(always)]
 fn kinematic_path<T: Real>(m: &Model<T>, s: &mut State<T>, steer: &SteerAngles<T>) {
@@ -488,7 +488,7 @@ fn kinematic_path<T: Real>(m: &Model<T>, s: &mut State<T>, steer: &SteerAngles<T
     s.ky += s.vx * (sin_k + tan_beta * cos_k) * dt;
 }
 
-/// 9c. Quarter cars (UAB (9)–(10)), semi-implicit Euler.
+/// Stage 9c: quarter cars (UAB (9)–(10)), semi-implicit Euler.
 #[inline(always)]
 fn quarter_cars<T: Real>(m: &Model<T>, s: &mut State<T>, loads: &NormalLoads<T>) {
     let dt = m.dt;

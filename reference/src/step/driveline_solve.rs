@@ -82,7 +82,7 @@ pub(super) struct Solved<T> {
     pub(super) last_eval_dw: [T; 4],
 }
 
-/// 6. The driveline: prime-mover torque at the current motor speed, brakes,
+/// Stage 6: the driveline: prime-mover torque at the current motor speed, brakes,
 /// traction control and the implicit wheel-spin update (driveline.rs).
 #[inline(always)]
 pub(super) fn driveline_solve<T: Real>(
@@ -142,7 +142,7 @@ pub(super) fn driveline_solve<T: Real>(
     }
 }
 
-/// 6a. The launch clutch slips while i_g ω_m is below idle; the engine's
+/// Stage 6a: the launch clutch slips while i_g ω_m is below idle; the engine's
 /// inertia joins the driveline (J_e i_g²) once it is locked.
 #[inline(always)]
 fn combustion_clutch<T: Real>(m: &Model<T>, s: &State<T>, omega_m: T) -> Clutch<T> {
@@ -161,7 +161,7 @@ fn combustion_clutch<T: Real>(m: &Model<T>, s: &State<T>, omega_m: T) -> Clutch<
     }
 }
 
-/// 6b. Drive cycle: the driver's force demand becomes an accelerator command
+/// Stage 6b: drive cycle: the driver's force demand becomes an accelerator command
 /// (fraction of what the prime mover can give now) or a brake demand; the
 /// other maneuvers keep the driver's command.
 #[inline(always)]
@@ -221,7 +221,7 @@ fn drive_cycle_demand<T: Real>(
     }
 }
 
-/// 6c. The prime mover's torque and the shaft torque it gives through the
+/// Stage 6c: the prime mover's torque and the shaft torque it gives through the
 /// gearing: the engine through clutch and gear, or the motor within its
 /// envelope and the battery's limits, regenerating first when braking.
 #[inline(always)]
@@ -272,7 +272,7 @@ fn prime_mover_torque<T: Real>(
     Torques { tm, shaft }
 }
 
-/// 6d. Friction brakes: what regeneration did not cover, shared by the wheels,
+/// Stage 6d: friction brakes: what regeneration did not cover, shared by the wheels,
 /// with a regularised sign of the wheel speed (implicit below the floor).
 #[inline(always)]
 fn friction_brakes<T: Real>(m: &Model<T>, s: &State<T>, shaft: T, brake_demand: T) -> Brakes<T> {
@@ -303,7 +303,7 @@ fn brake_at<T: Real>(m: &Model<T>, brake_fric: T, i: usize, w: T) -> (T, T) {
     (-b * x.clamp(-one, one), k)
 }
 
-/// 6e. The traction control starts from the torque it allowed last step, raised
+/// Stage 6e: the traction control starts from the torque it allowed last step, raised
 /// at most at its recovery rate, so that each step's cut is a small correction.
 /// Whether it is active this step.
 #[inline(always)]
@@ -320,7 +320,7 @@ fn traction_limit<T: Real>(m: &Model<T>, s: &State<T>, torque: &mut Torques<T>) 
     tc_active
 }
 
-/// 6f. Active clutches: capacity follows K·|Δω| through the hydraulic lag.
+/// Stage 6f: active clutches: capacity follows K·|Δω| through the hydraulic lag.
 #[inline(always)]
 fn active_clutches<T: Real>(dl: &DrivelineModel<T>, s: &mut State<T>, dt: T) {
     for k in 0..3 {
@@ -341,7 +341,7 @@ fn with_brakes<T: Real>(tires: &Tires<T>, brakes: &Brakes<T>) -> ([T; 4], [T; 4]
     )
 }
 
-/// 6g. The first implicit wheel-spin update, linearised about the start of the
+/// Stage 6g: the first implicit wheel-spin update, linearised about the start of the
 /// step, with the capacities of the input torques predicted by linear
 /// extrapolation of the last two steps (the torque-dependent capacities then
 /// usually start converged). Layouts with coupling elements keep the prepared
@@ -387,7 +387,7 @@ fn first_solve<T: Real>(
     }
 }
 
-/// 6h. Traction control (ideal slip limiter): cut a positive shaft torque to
+/// Stage 6h: traction control (ideal slip limiter): cut a positive shaft torque to
 /// what keeps every wheel's end-of-step slip at or below the limit, using the
 /// sensitivity ∂Δω/∂T_shaft of the same solve; then solve again.
 #[inline(always)]
@@ -444,7 +444,7 @@ fn traction_control<T: Real>(
     }
 }
 
-/// 6i. Newton iterations: re-evaluate the longitudinal tire force at the new
+/// Stage 6i: Newton iterations: re-evaluate the longitudinal tire force at the new
 /// wheel speeds and solve again, so the stiff, concave slip law is solved, not
 /// just linearised. They matter where the spin–slip coupling can be stiff
 /// (dt·r²·∂F/∂κ|₀/v > J_w: low speed, launch); elsewhere the linearised update
@@ -567,7 +567,7 @@ pub const TORQUE_PASSES: usize = 6;
 /// end-of-step slip moved by more than this in its last iteration (−).
 pub const NEWTON_TOLERANCE: f64 = 1e-6;
 
-/// 6j. Torque-sensing and ramp capacities depend on the differentials' input
+/// Stage 6j: torque-sensing and ramp capacities depend on the differentials' input
 /// torques, which the solve itself decides: fixed-point passes with the
 /// inputs of the current solution until they agree (to 1e-7 relative, at most
 /// `TORQUE_PASSES`) keep the bias law exact within the step.
