@@ -1,0 +1,508 @@
+//! The model as one time step: `step(&model, &mut state, &mut out)` is the list
+//! of its stages in order, each a function below with the structs it hands on
+//! declared next to it; stage 6 and its sub-stages are in
+//! `step/driveline_solve.rs`. shaders/step.wgsl has the same stages under the
+//! same names, with the same structs, in the same order (this file, then
+//! driveline_solve.rs), so the two read side by side (docs/model.md §"Step
+//! order"):
+//!
+//! 1. `driver_inputs`: steer δ, command and drive-cycle demand at time t;
+//! 2. `steer_angles`: Ackermann angles of the front wheels (UAB (1)–(2));
+//! 3. `normal_loads`: static split, longitudinal and lateral transfer from the
+//!    previous step's accelerations, quarter-car dynamic part (UAB (3)–(11));
+//! 4. `slips`: rolling radii (UAB (13)), wheel-centre velocities (UAB
+//!    (22)–(23)), slips κ and α;
+//! 5. `tires`: friction under each wheel (road), tire forces (magic formula or
+//!    exponential law, friction ellipse) and their slip stiffness;
+//! 6. `driveline_solve`: prime-mover torque, brakes, traction control and the
+//!    implicit wheel-spin update (sub-stages `combustion_clutch`,
+//!    `drive_cycle_demand`, `prime_mover_torque`, `friction_brakes`,
+//!    `traction_limit`, `active_clutches`, `first_solve`, `traction_control`,
+//!    `newton_iterations`, `torque_passes`);
+//! 7. `wheel_update`: the new wheel spins, the forces they pass to the body and
+//!    the wheels' energy flows;
+//! 8. `powertrain_energy`: the prime mover's outputs and the powertrain's
+//!    energy states (battery, genset, fuel, gear), explicitly;
+//! 9. `body` (UAB (17)–(19), (40)–(42)), `kinematic_path` (UAB (37)–(39)),
+//!    `quarter_cars` (UAB (9)–(10));
+//! 10. accumulate: `Accumulator::update` in `sim::run`, after the divergence
+//!     check (`metrics_update` in the shader's entry point).
+
+use crate::config::Powertrain;
+use crate::driveline::{CENTER, FRONT, REAR};
+use crate::driver::{driver, DriverOut};
+use crate::powertrain::{
+    battery_step, fuel_rate, genset_step, motor_electric_power, shift, PowertrainOut,
+};
+use crate::real::Real;
+use crate::sim::{Model, State, StepOut};
+use crate::tire::{tire_forces, TireIn};
+use crate::G_MPS2;
+
+mod driveline_solve;
+
+use driveline_solve::{driveline_solve, Solved};
+pub use driveline_solve::{
+    DEMAND_DIVISOR_FLOOR, NEWTON_TOLERANCE, TC_SLIP_RATE_FLOOR, TORQUE_PASSES,
+    TORQUE_PASS_TOLERANCE,
+};
+
+/// Advance one step of `m.dt`: the stages in order.
+#[inline(always)]
+pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
+    let t = T::from_f64(s.k as f64) * m.dt;
+    o.t = t;
+    let d = driver_inputs(m, s, o, t);
+    let steer = steer_angles(m, d.steer);
+    let loads = normal_loads(m, s, o);
+    let wheels = slips(m, s, o, &steer);
+    let mut tires = tires(m, o, &loads, &wheels);
+    let solved = driveline_solve(m, s, o, &d, &wheels, &mut tires);
+    let forces = wheel_update(m, s, o, &steer, &wheels, &tires, &solved);
+    powertrain_energy(m, s, o, &loads, &solved, &forces);
+    body(m, s, o, &loads, &forces);
+    kinematic_path(m, s, &steer);
+    quarter_cars(m, s, &loads);
+    s.k += 1;
+}
+
+/// Stage 1: the driver (driver.rs): steer δ and command at time t; on a drive cycle
+/// the force demand and the schedule's speed.
+#[inline(always)]
+fn driver_inputs<T: Real>(
+    m: &Model<T>,
+    s: &mut State<T>,
+    o: &mut StepOut<T>,
+    t: T,
+) -> DriverOut<T> {
+    let d = driver(&m.driver, &mut s.drv, t, s.vx, s.yaw_rate, m.dt);
+    o.steer = d.steer;
+    o.v_ref = d.v_ref;
+    d
+}
+
+/// The steer angle of each wheel (the rear ones do not steer).
+#[derive(Clone, Copy, Debug)]
+struct SteerAngles<T> {
+    /// tan δ of the bicycle steer angle (for the kinematic path).
+    tan_d: T,
+    sin_d: [T; 4],
+    cos_d: [T; 4],
+}
+
+/// Stage 2: Ackermann steer angles of the front wheels (UAB (1)–(2)): cot δ_l = cot δ − B/2L.
+/// Only tan δ_ij is needed: cos δ = 1/√(1 + tan²δ), sin δ = tan δ · cos δ.
+#[inline(always)]
+fn steer_angles<T: Real>(m: &Model<T>, steer: T) -> SteerAngles<T> {
+    let zero = T::zero();
+    let one = T::one();
+    let tan_d = steer.tan();
+    let bf = m.half_track[0];
+    let tan_l = m.wheelbase * tan_d / (m.wheelbase - bf * tan_d);
+    let tan_r = m.wheelbase * tan_d / (m.wheelbase + bf * tan_d);
+    let cos_l = one / (one + tan_l * tan_l).sqrt();
+    let cos_r = one / (one + tan_r * tan_r).sqrt();
+    SteerAngles {
+        tan_d,
+        sin_d: [tan_l * cos_l, tan_r * cos_r, zero, zero],
+        cos_d: [cos_l, cos_r, one, one],
+    }
+}
+
+/// What the normal-load stage hands on besides `o.fz`: weight and drag (N),
+/// each wheel centre's global position (m) and the road under it (height m,
+/// its rate m/s) for the quarter cars.
+#[derive(Clone, Copy, Debug)]
+struct NormalLoads<T> {
+    mg: T,
+    drag: T,
+    gx: [T; 4],
+    gy: [T; 4],
+    q: [T; 4],
+    qdot: [T; 4],
+}
+
+/// Stage 3: normal loads (UAB (3)–(8), (11)): `o.fz`, `o.lifted`.
+#[inline(always)]
+fn normal_loads<T: Real>(m: &Model<T>, s: &State<T>, o: &mut StepOut<T>) -> NormalLoads<T> {
+    let zero = T::zero();
+    let half = T::from_f64(0.5);
+    let g = T::from_f64(G_MPS2);
+    let mg = m.mass * g;
+    let drag = m.drag_k * s.vx * s.vx.abs();
+    let moment = (mg * m.sin_grade + m.mass * s.ax) * m.cg_height + drag * m.drag_height;
+    let fz_front = mg * m.cos_grade * m.b / m.wheelbase - moment / m.wheelbase;
+    let fz_rear = mg * m.cos_grade * m.a / m.wheelbase + moment / m.wheelbase;
+    let py_front = m.mass * m.b / m.wheelbase * s.ay;
+    let py_rear = m.mass * m.a / m.wheelbase * s.ay;
+    let dz_front = py_front * m.cg_height / (m.half_track[0] + m.half_track[0]);
+    let dz_rear = py_rear * m.cg_height / (m.half_track[1] + m.half_track[1]);
+    let fz_qs = [
+        half * fz_front - dz_front,
+        half * fz_front + dz_front,
+        half * fz_rear - dz_rear,
+        half * fz_rear + dz_rear,
+    ];
+    let (sin_h, cos_h) = (s.sin_heading, s.cos_heading);
+    let mut lifted = false;
+    let mut l = NormalLoads {
+        mg,
+        drag,
+        gx: [zero; 4],
+        gy: [zero; 4],
+        q: [zero; 4],
+        qdot: [zero; 4],
+    };
+    for i in 0..4 {
+        l.gx[i] = s.x + m.wx[i] * cos_h - m.wy[i] * sin_h;
+        l.gy[i] = s.y + m.wx[i] * sin_h + m.wy[i] * cos_h;
+        let mut fz = fz_qs[i];
+        if m.quarter_car {
+            let (qi, dq) = m.road.height_at(l.gx[i]);
+            // Global X velocity of the wheel centre.
+            let vwx = (s.vx - s.yaw_rate * m.wy[i]) * cos_h - (s.vy + s.yaw_rate * m.wx[i]) * sin_h;
+            l.q[i] = qi;
+            l.qdot[i] = dq * vwx;
+            fz += m.k_t * (qi - s.zu[i]) + m.c_t * (l.qdot[i] - s.vzu[i]);
+        }
+        lifted = lifted || fz <= zero;
+        o.fz[i] = fz.max(zero);
+    }
+    o.lifted = lifted;
+    l
+}
+
+/// Each wheel's rolling radius (m), wheel-plane speed predicted at the end of
+/// the step and lateral speed (m/s), and the slip denominator (m/s).
+#[derive(Clone, Copy, Debug)]
+struct WheelKinematics<T> {
+    radius: [T; 4],
+    v_long: [T; 4],
+    v_lat: [T; 4],
+    den: [T; 4],
+}
+
+impl<T: Real> WheelKinematics<T> {
+    /// Slip of wheel i at the end of the step for a wheel speed ω_i + Δω_i.
+    #[inline(always)]
+    fn end_slip(&self, i: usize, w: T) -> T {
+        (w * self.radius[i] - self.v_long[i]) / self.den[i]
+    }
+}
+
+/// Stage 4: rolling radii (UAB (13)), wheel-centre velocities (UAB (22)–(23)) and
+/// slips: `o.kappa`, `o.alpha`.
+#[inline(always)]
+fn slips<T: Real>(
+    m: &Model<T>,
+    s: &State<T>,
+    o: &mut StepOut<T>,
+    steer: &SteerAngles<T>,
+) -> WheelKinematics<T> {
+    let zero = T::zero();
+    let half = T::from_f64(0.5);
+    let dt = m.dt;
+    let mut w = WheelKinematics {
+        radius: [zero; 4],
+        v_long: [zero; 4],
+        v_lat: [zero; 4],
+        den: [zero; 4],
+    };
+    for i in 0..4 {
+        let fz = o.fz[i];
+        let r = (m.r0 - fz / m.c_z).max(half * m.r0);
+        let vxw = s.vx - s.yaw_rate * m.wy[i];
+        let vyw = s.vy + s.yaw_rate * m.wx[i];
+        let (sd, cd) = (steer.sin_d[i], steer.cos_d[i]);
+        // Wheel-plane speed predicted at the end of the step (the body is
+        // integrated after the wheels): the slip is that of the end state,
+        // which removes a splitting error of order a·dt/v that is large at launch.
+        let dvxw = s.dvx - s.dyaw * m.wy[i];
+        let dvyw = s.dvy + s.dyaw * m.wx[i];
+        let vl = vxw * cd + vyw * sd + (dvxw * cd + dvyw * sd) * dt;
+        let v_lat = -vxw * sd + vyw * cd;
+        let dn = vl.abs().max(m.v_floor);
+        let kappa = (s.omega[i] * r - vl) / dn;
+        let alpha = -(v_lat / dn).atan();
+        w.radius[i] = r;
+        w.v_long[i] = vl;
+        w.v_lat[i] = v_lat;
+        w.den[i] = dn;
+        o.kappa[i] = kappa;
+        o.alpha[i] = alpha;
+    }
+    w
+}
+
+/// The tires as the wheel-spin update sees them: their inputs, the torque each
+/// puts on its wheel (N·m) and its stabilising part −∂τ/∂ω (N·m·s/rad), both
+/// updated by the Newton iterations; rolling resistance (N); whether any
+/// wheel's spin–slip coupling is stiff enough to need Newton iterations.
+#[derive(Clone, Copy, Debug)]
+struct Tires<T> {
+    tins: [TireIn<T>; 4],
+    tau: [T; 4],
+    damping: [T; 4],
+    rolling: [T; 4],
+    stiff: bool,
+}
+
+/// Stage 5: friction under each wheel (road), tire forces and rolling resistance:
+/// `o.tire`, `o.mu`.
+#[inline(always)]
+fn tires<T: Real>(
+    m: &Model<T>,
+    o: &mut StepOut<T>,
+    loads: &NormalLoads<T>,
+    w: &WheelKinematics<T>,
+) -> Tires<T> {
+    let zero = T::zero();
+    let dt = m.dt;
+    let mut tr = Tires {
+        tins: [TireIn::<T>::default(); 4],
+        tau: [zero; 4],
+        damping: [zero; 4],
+        rolling: [zero; 4],
+        stiff: false,
+    };
+    for i in 0..4 {
+        let (fz, r, vl, dn) = (o.fz[i], w.radius[i], w.v_long[i], w.den[i]);
+        let (sc, scale) = m.road.surface_at(loads.gx[i], loads.gy[i], i % 2 == 0);
+        let mu = sc.d * scale;
+        let tin = TireIn {
+            kappa: o.kappa[i],
+            alpha: o.alpha[i],
+            fz,
+            mu,
+            b: sc.b,
+            c: sc.c,
+            e: sc.e,
+            c_alpha: m.c_alpha,
+            exp_shape: m.exp_shape,
+        };
+        let tf = tire_forces(&tin, m.tire_exponential);
+        // Rolling resistance R_f = f R_z (UAB (12)) opposing the wheel's travel.
+        tr.rolling[i] = m.f_roll * fz * (vl / vl.abs().max(m.v_roll_floor));
+        tr.tins[i] = tin;
+        // Largest slip stiffness the wheel can meet (at zero slip): decides
+        // whether the spin update is stiff enough to need Newton iterations.
+        let k0 = if m.tire_exponential {
+            m.exp_shape
+        } else {
+            sc.b * sc.c
+        } * mu
+            * fz;
+        tr.stiff = tr.stiff || dt * r * r * k0 / dn > m.jw;
+        tr.tau[i] = -r * tf.fx;
+        // −∂τ/∂ω = r (∂F_x/∂κ)(r/den); only the stabilising part is implicit.
+        tr.damping[i] = (r * r * tf.dfx_dkappa / dn).max(zero);
+        o.tire[i] = tf;
+        o.mu[i] = mu;
+    }
+    tr
+}
+
+/// The force and yaw moment the tires put on the body (body axes, N and N·m)
+/// and the friction brakes' dissipation (W).
+#[derive(Clone, Copy, Debug)]
+struct BodyForces<T> {
+    fx: T,
+    fy: T,
+    mz: T,
+    p_brake: T,
+}
+
+/// Stage 7: the wheels take their new spins: `o.fx`, `o.drive_torque`, `o.kappa`
+/// and the tires' energy flows at the end of the step; the differentials'
+/// input torques for next step's capacities.
+#[inline(always)]
+fn wheel_update<T: Real>(
+    m: &Model<T>,
+    s: &mut State<T>,
+    o: &mut StepOut<T>,
+    steer: &SteerAngles<T>,
+    w: &WheelKinematics<T>,
+    tires: &Tires<T>,
+    solved: &Solved<T>,
+) -> BodyForces<T> {
+    let zero = T::zero();
+    let dt = m.dt;
+    let (dw, last_eval_dw) = (&solved.dw, &solved.last_eval_dw);
+    let (tau_b, k_b) = (&solved.brakes.tau, &solved.brakes.k);
+    let mut fx_body = zero;
+    let mut fy_body = zero;
+    let mut mz = zero;
+    let mut p_slip = zero;
+    let mut p_roll = zero;
+    let mut p_brake = zero;
+    for i in 0..4 {
+        // Tire force at the end of the step, linearised about the last
+        // evaluation (at ω + Δω_prev): the wheel and the body feel the same
+        // force, so momentum passes between them without loss.
+        let step_from_eval = dw[i] - last_eval_dw[i];
+        let fx = o.tire[i].fx + tires.damping[i] * step_from_eval / w.radius[i];
+        let brake_end = tau_b[i] - k_b[i] * step_from_eval;
+        // Delivered driveline torque recovered from the wheel's own equation:
+        // J_w Δω/dt = T_drive − r F_x(end of step) + T_brake.
+        o.drive_torque[i] = m.jw * dw[i] / dt + w.radius[i] * fx - brake_end;
+        o.kappa[i] = w.end_slip(i, s.omega[i] + dw[i]);
+        s.omega[i] += dw[i];
+        o.fx[i] = fx;
+        // Energy flows at the end-of-step wheel speed: slip power F_x(ωr − v)
+        // plus lateral sliding −F_y v_lat, rolling resistance, brakes. (The
+        // body has not moved yet: v_lat is the one of the slips above.)
+        p_slip += fx * (s.omega[i] * w.radius[i] - w.v_long[i]) - o.tire[i].fy * w.v_lat[i];
+        p_roll += tires.rolling[i] * w.v_long[i];
+        p_brake -= brake_end * s.omega[i];
+        let fxw = fx - tires.rolling[i];
+        let (sd, cd) = (steer.sin_d[i], steer.cos_d[i]);
+        let fxb = fxw * cd - o.tire[i].fy * sd;
+        let fyb = fxw * sd + o.tire[i].fy * cd;
+        fx_body += fxb;
+        fy_body += fyb;
+        mz += m.wx[i] * fyb - m.wy[i] * fxb;
+    }
+    o.p_tire_slip = p_slip;
+    o.p_rolling = p_roll;
+    // Input torques of the differentials, for next step's capacities.
+    let td = &o.drive_torque;
+    let front_in = td[0] + td[1];
+    let rear_in = td[2] + td[3];
+    s.diff_input_prev = s.diff_input;
+    s.diff_input[FRONT] = front_in;
+    s.diff_input[REAR] = rear_in;
+    s.diff_input[CENTER] = front_in / m.driveline.final_front + rear_in / m.driveline.final_rear;
+    BodyForces {
+        fx: fx_body,
+        fy: fy_body,
+        mz,
+        p_brake,
+    }
+}
+
+/// Stage 8: the prime mover's outputs, the gear loss, drag and grade power, and the
+/// powertrain's energy states (explicit, after the wheels fixed the torque):
+/// `o.pt`.
+#[inline(always)]
+fn powertrain_energy<T: Real>(
+    m: &Model<T>,
+    s: &mut State<T>,
+    o: &mut StepOut<T>,
+    loads: &NormalLoads<T>,
+    solved: &Solved<T>,
+    forces: &BodyForces<T>,
+) {
+    let zero = T::zero();
+    let dt = m.dt;
+    let pt = &m.pt;
+    let (tm, shaft, omega_m) = (solved.torque.tm, solved.torque.shaft, solved.omega_m);
+    let c = &solved.clutch;
+    let combustion = pt.kind == Powertrain::Combustion;
+    o.motor_torque = tm;
+    o.shaft_torque = shaft;
+    o.motor_speed = T::select(combustion, c.w_engine, omega_m);
+    o.p_gear_loss = (tm * c.ig - shaft) * omega_m;
+    o.p_drag = loads.drag * s.vx;
+    o.p_grade = loads.mg * m.sin_grade * s.vx;
+    let mut po = PowertrainOut {
+        p_brake: forces.p_brake,
+        engine_speed: c.w_engine,
+        gear: s.pt.gear,
+        ..PowertrainOut::default()
+    };
+    match pt.kind {
+        Powertrain::Ideal => {}
+        Powertrain::Electric | Powertrain::SeriesHybrid => {
+            let p_gen = if pt.kind == Powertrain::SeriesHybrid {
+                genset_step(pt, &mut s.pt, dt, &mut po)
+            } else {
+                zero
+            };
+            let p_motor = motor_electric_power(pt, tm, omega_m);
+            let p_term = p_motor + pt.aux - p_gen;
+            let (i_b, loss) = battery_step(pt, &mut s.pt, p_term, dt);
+            po.p_motor_elec = p_motor;
+            po.p_gen = p_gen;
+            po.p_battery = p_term;
+            po.i_battery = i_b;
+            po.p_battery_loss = loss;
+        }
+        Powertrain::Combustion => {
+            // The engine runs all the time: fuelled while it delivers torque or
+            // idles behind a slipping clutch; fuel cut while engine braking (T_e ≤ 0).
+            let fuelled = tm > zero || !c.locked;
+            po.engine_on = fuelled;
+            po.fuel_rate = T::select(fuelled, fuel_rate(pt, tm.max(zero), c.w_engine), zero);
+            po.p_clutch_loss = T::select(c.locked, zero, tm.max(zero) * (c.w_engine - c.w_kin));
+            po.engine_speed = c.w_engine;
+            let w_next = c.ig * m.driveline.motor_speed(&s.omega);
+            shift(pt, &mut s.pt, w_next, solved.command, dt);
+        }
+    }
+    o.pt = po;
+}
+
+/// Stage 9: the body (UAB (17)–(19)): accelerations with the tire forces the wheels
+/// felt, explicit update of v_x, v_y, ω_z, then the pose with the new
+/// velocities (UAB (40)–(42)).
+#[inline(always)]
+fn body<T: Real>(
+    m: &Model<T>,
+    s: &mut State<T>,
+    o: &mut StepOut<T>,
+    loads: &NormalLoads<T>,
+    f: &BodyForces<T>,
+) {
+    let dt = m.dt;
+    let ax = (f.fx - loads.drag - loads.mg * m.sin_grade) / m.mass;
+    let ay = f.fy / m.mass;
+    let yaw_acc = f.mz / m.yaw_inertia;
+    let dvx = ax + s.yaw_rate * s.vy;
+    let dvy = ay - s.yaw_rate * s.vx;
+    s.vx += dvx * dt;
+    s.vy += dvy * dt;
+    s.yaw_rate += yaw_acc * dt;
+    s.dvx = dvx;
+    s.dvy = dvy;
+    s.dyaw = yaw_acc;
+    s.ax += m.transfer_alpha * (ax - s.ax);
+    s.ay += m.transfer_alpha * (ay - s.ay);
+    o.ax = ax;
+    o.ay = ay;
+    o.yaw_accel = yaw_acc;
+    s.heading += s.yaw_rate * dt;
+    let (sin_h, cos_h) = (s.heading.sin(), s.heading.cos());
+    s.sin_heading = sin_h;
+    s.cos_heading = cos_h;
+    s.x += (s.vx * cos_h - s.vy * sin_h) * dt;
+    s.y += (s.vx * sin_h + s.vy * cos_h) * dt;
+}
+
+/// Stage 9b: kinematic path (UAB (37)–(39)): tan β = b tan δ / L and speed v_x / cos β,
+/// so Ẋ = v_x (cos φ_t − tan β sin φ_t), Ẏ = v_x (sin φ_t + tan β cos φ_t).
+#[inline(always)]
+fn kinematic_path<T: Real>(m: &Model<T>, s: &mut State<T>, steer: &SteerAngles<T>) {
+    let dt = m.dt;
+    let tan_d = steer.tan_d;
+    let tan_beta = m.b * tan_d / m.wheelbase;
+    s.kheading += s.vx * tan_d / m.wheelbase * dt;
+    let (sin_k, cos_k) = (s.kheading.sin(), s.kheading.cos());
+    s.kx += s.vx * (cos_k - tan_beta * sin_k) * dt;
+    s.ky += s.vx * (sin_k + tan_beta * cos_k) * dt;
+}
+
+/// Stage 9c: quarter cars (UAB (9)–(10)), semi-implicit Euler.
+#[inline(always)]
+fn quarter_cars<T: Real>(m: &Model<T>, s: &mut State<T>, loads: &NormalLoads<T>) {
+    let dt = m.dt;
+    if m.quarter_car {
+        for i in 0..4 {
+            let fs = m.k_s * (s.zu[i] - s.zs[i]) + m.c_s * (s.vzu[i] - s.vzs[i]);
+            let ft = m.k_t * (loads.q[i] - s.zu[i]) + m.c_t * (loads.qdot[i] - s.vzu[i]);
+            s.vzs[i] += fs / m.m_sprung[i] * dt;
+            s.vzu[i] += (ft - fs) / m.m_unsprung * dt;
+            s.zs[i] += s.vzs[i] * dt;
+            s.zu[i] += s.vzu[i] * dt;
+        }
+    }
+}
