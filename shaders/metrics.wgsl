@@ -1,202 +1,222 @@
-// Running reductions of the metrics and their final values.
-// Mirrors the `Accumulator` of reference/src/sim.rs (kernel name `metrics`;
-// the table of metrics is reference/src/metrics.rs, whose column names give
-// the M_* indices). Work per step is kept to comparisons: sideslip is tracked
-// as |v_y|/v_x (monotonic in |β| while v_x > 0) and path deviation as a
-// squared distance, converted at the end.
+// Running reductions of the metrics and their final values: the twin of
+// reference/src/accumulate.rs (kernel name `metrics`), written once over the
+// metric table of reference/src/metrics.rs. `metrics_sample` gives each
+// metric's per-step signal (the reference's `sample`, line for line) to
+// `metrics_reduce`, which reduces it by the metric's row (METRIC_REDUCTION,
+// METRIC_STEP_SCALE of the generated layout.wgsl: with the metric a constant
+// once inlined, each call compiles to its one case, and no loop runs over the
+// table per step, which keeps lavapipe's loop budget as it was).
+// `metrics_finish` applies each row's finish and NaN rule (METRIC_FINISH,
+// METRIC_OF, METRIC_NAN_RULE) in a loop over the table, once per variant.
 //
-// Two changes for f32, both documented in docs/gpu.md: the integrals
-// (distance, motor work, coupling dissipation and the energies) carry a Kahan
-// compensation term, and the time metrics count steps (exact) and are
-// multiplied by dt at the end.
-//
-// The battery metrics are NaN without a battery, the generator energy and
-// engine starts NaN but for the series hybrid, the fuel metrics and engine-on
-// time NaN without an engine and the RMS speed error NaN without a drive
-// cycle: `metrics_finish` writes those NaNs, as the reference's `finish`
-// does.
+// The sums (Integral, TimeAbove) go through `kahan_add` (shared/real.wgsl),
+// as the f32 reference's `Real::compensated_add` does.
 
-fn peak(a: ptr<function, Accumulator>, k: u32, v: f32) {
-    if v > (*a).m[k] {
-        (*a).m[k] = v;
+// (*a).m[k] += x with its compensation term.
+fn metrics_add(a: ptr<function, Accumulator>, k: u32, x: f32) {
+    let c = kahan_add((*a).m[k], (*a).comp[k], x);
+    (*a).m[k] = c.sum;
+    (*a).comp[k] = c.comp;
+}
+
+// Reduce one sample `v` of metric `k` by the table's reduction (the
+// reference's `Accumulator::reduce`); `t_end` is the time at the end of the step.
+fn metrics_reduce(a: ptr<function, Accumulator>, k: u32, v: f32, dt: f32, t_end: f32) {
+    switch METRIC_REDUCTION[k] {
+        case REDUCTION_PEAK: {
+            if v > (*a).m[k] {
+                (*a).m[k] = v;
+            }
+        }
+        case REDUCTION_MIN: {
+            if v < (*a).m[k] {
+                (*a).m[k] = v;
+            }
+        }
+        case REDUCTION_FINAL: {
+            (*a).m[k] = v;
+        }
+        case REDUCTION_INTEGRAL: {
+            metrics_add(a, k, v * (dt * METRIC_STEP_SCALE[k]));
+        }
+        case REDUCTION_TIME_ABOVE: {
+            if v > 0.0 {
+                metrics_add(a, k, dt);
+            }
+        }
+        case REDUCTION_FIRST_TIME: {
+            if v > 0.0 && (*a).m[k] < 0.0 {
+                (*a).m[k] = t_end;
+            }
+        }
+        case REDUCTION_FLAG: {
+            if v > 0.0 {
+                (*a).m[k] = 1.0;
+            }
+        }
+        case REDUCTION_COUNT: {
+            if v > 0.0 {
+                (*a).m[k] += 1.0;
+            }
+        }
+        default: {}
     }
 }
 
-// One step's contribution (the reference's `Accumulator::update`).
-fn metrics_update(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>) {
+// Every metric's signal at the end of one step, each reduced as it comes
+// (the reference's `sample` with `Accumulator::reduce`). Returns |β| while
+// v_x ≤ 0 and faster than 1 m/s, else 0 (the peak sideslip's second part).
+fn metrics_sample(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>) -> f32 {
     let dt = (*m).dt;
+    let t_end = (*o).t + dt;
     let vx = (*s).vx;
     let vy = (*s).vy;
     let speed = sqrt(vx * vx + vy * vy);
-    let kd = kahan_add((*a).m[M_DISTANCE_M], (*a).distance_comp, speed * dt);
-    (*a).m[M_DISTANCE_M] = kd.sum;
-    (*a).distance_comp = kd.comp;
-    if speed >= (*m).v_target && (*a).time_to_speed_step == NO_STEP {
-        // The reference records o.t + dt, the end of this step.
-        (*a).time_to_speed_step = (*s).k;
-    }
-    peak(a, M_PEAK_LONG_ACCEL_MPS2, (*o).ax);
     var traction = 0.0;
     var grip = 0.0;
     var slip = 0.0;
     for (var i = 0u; i < 4u; i++) {
         traction += (*o).fx[i];
-        if (*o).fz[i] > 0.0 {
-            grip = max(grip, (*o).tire[i].grip);
+        if (*o).fz[i] > 0.0 && (*o).tire[i].grip > grip {
+            grip = (*o).tire[i].grip;
         }
-        slip = max(slip, abs((*o).kappa[i]));
+        if abs((*o).kappa[i]) > slip {
+            slip = abs((*o).kappa[i]);
+        }
     }
-    peak(a, M_PEAK_TRACTION_N, traction);
+    var ratio = 0.0;
+    var beta_backward = 0.0;
+    var spun = false;
     if speed > 1.0 {
-        var spun: bool;
         if vx > 0.0 {
-            let ratio = abs(vy) / vx;
-            (*a).peak_slip_ratio = max((*a).peak_slip_ratio, ratio);
+            ratio = abs(vy) / vx;
             spun = ratio > (*a).tan_spin;
         } else {
-            let beta = abs(atan2(vy, vx));
-            (*a).peak_beta_backward = max((*a).peak_beta_backward, beta);
-            spun = beta > (*m).spin_out_sideslip;
+            beta_backward = abs(atan2(vy, vx));
+            spun = beta_backward > (*m).spin_out_sideslip;
         }
-        if spun && speed > 3.0 {
-            (*a).m[M_SPIN_OUT] = 1.0;
-        }
-    }
-    peak(a, M_PEAK_YAW_RATE_RADPS, abs((*s).yaw_rate));
-    peak(a, M_PEAK_YAW_ACCEL_RADPS2, abs((*o).yaw_accel));
-    peak(a, M_PEAK_LAT_ACCEL_MPS2, abs((*o).ay));
-    peak(a, M_PEAK_GRIP_UTILIZATION, grip);
-    if grip > (*m).grip_threshold {
-        (*a).grip_steps += 1u;
-    }
-    peak(a, M_PEAK_WHEEL_SLIP, slip);
-    if (*o).lifted {
-        (*a).m[M_LIFT_OFF] = 1.0;
-        (*a).lift_steps += 1u;
     }
     // Both paths are Kahan sums (step.wgsl): the true sums are sum − comp.
     let ex = ((*s).x - (*s).kx) - ((*s).x_comp - (*s).kx_comp);
     let ey = ((*s).y - (*s).ky) - ((*s).y_comp - (*s).ky_comp);
-    (*a).peak_dev2 = max((*a).peak_dev2, ex * ex + ey * ey);
-    peak(a, M_PEAK_STEER_RAD, abs((*o).steer));
+    let dev2 = ex * ex + ey * ey;
     let p_motor = (*o).motor_torque * (*o).motor_speed;
-    let kw = kahan_add((*a).m[M_MOTOR_WORK_J], (*a).work_comp, p_motor * dt);
-    (*a).m[M_MOTOR_WORK_J] = kw.sum;
-    (*a).work_comp = kw.comp;
     let diss = (*o).coupling_torque[0] * (*o).coupling_slip[0]
         + (*o).coupling_torque[1] * (*o).coupling_slip[1]
         + (*o).coupling_torque[2] * (*o).coupling_slip[2];
-    let kc = kahan_add((*a).m[M_COUPLING_DISSIPATION_J], (*a).dissipation_comp, diss * dt);
-    (*a).m[M_COUPLING_DISSIPATION_J] = kc.sum;
-    (*a).dissipation_comp = kc.comp;
-    peak(a, M_PEAK_MOTOR_POWER_W, p_motor);
-    // Energy (kWh): the step's energy flows times dt, as the reference's `add`.
-    let e = dt * KWH_PER_J;
-    let kg = kahan_add((*a).m[M_GEAR_LOSS_KWH], (*a).gear_loss_comp, (*o).p_gear_loss * e);
-    (*a).m[M_GEAR_LOSS_KWH] = kg.sum;
-    (*a).gear_loss_comp = kg.comp;
-    let ks = kahan_add((*a).m[M_TIRE_SLIP_ENERGY_KWH], (*a).tire_slip_comp, (*o).p_tire_slip * e);
-    (*a).m[M_TIRE_SLIP_ENERGY_KWH] = ks.sum;
-    (*a).tire_slip_comp = ks.comp;
-    let kr = kahan_add((*a).m[M_ROLLING_ENERGY_KWH], (*a).rolling_comp, (*o).p_rolling * e);
-    (*a).m[M_ROLLING_ENERGY_KWH] = kr.sum;
-    (*a).rolling_comp = kr.comp;
-    let ka = kahan_add((*a).m[M_DRAG_ENERGY_KWH], (*a).drag_comp, (*o).p_drag * e);
-    (*a).m[M_DRAG_ENERGY_KWH] = ka.sum;
-    (*a).drag_comp = ka.comp;
-    let kh = kahan_add((*a).m[M_GRADE_ENERGY_KWH], (*a).grade_comp, (*o).p_grade * e);
-    (*a).m[M_GRADE_ENERGY_KWH] = kh.sum;
-    (*a).grade_comp = kh.comp;
-    let kb = kahan_add((*a).m[M_BRAKE_ENERGY_KWH], (*a).brake_comp, (*o).p_brake * e);
-    (*a).m[M_BRAKE_ENERGY_KWH] = kb.sum;
-    (*a).brake_comp = kb.comp;
-    let kbe = kahan_add((*a).m[M_BATTERY_ENERGY_KWH], (*a).battery_comp, (*o).p_battery * e);
-    (*a).m[M_BATTERY_ENERGY_KWH] = kbe.sum;
-    (*a).battery_comp = kbe.comp;
-    let kbl = kahan_add((*a).m[M_BATTERY_LOSS_KWH], (*a).battery_loss_comp, (*o).p_battery_loss * e);
-    (*a).m[M_BATTERY_LOSS_KWH] = kbl.sum;
-    (*a).battery_loss_comp = kbl.comp;
-    let kre = kahan_add((*a).m[M_REGEN_ENERGY_KWH], (*a).regen_comp, max(-(*o).p_motor_elec, 0.0) * e);
-    (*a).m[M_REGEN_ENERGY_KWH] = kre.sum;
-    (*a).regen_comp = kre.comp;
-    let kml = kahan_add((*a).m[M_MOTOR_LOSS_KWH], (*a).motor_loss_comp, ((*o).p_motor_elec - p_motor) * e);
-    (*a).m[M_MOTOR_LOSS_KWH] = kml.sum;
-    (*a).motor_loss_comp = kml.comp;
-    let kgen = kahan_add((*a).m[M_GENERATOR_ENERGY_KWH], (*a).generator_comp, (*o).p_gen * e);
-    (*a).m[M_GENERATOR_ENERGY_KWH] = kgen.sum;
-    (*a).generator_comp = kgen.comp;
-    let kf = kahan_add((*a).m[M_FUEL_USED_KG], (*a).fuel_comp, (*o).fuel_rate * dt);
-    (*a).m[M_FUEL_USED_KG] = kf.sum;
-    (*a).fuel_comp = kf.comp;
-    if (*o).engine_on {
-        (*a).engine_on_steps += 1u;
-    }
-    if (*o).engine_start {
-        (*a).m[M_ENGINE_STARTS] += 1.0;
-    }
-    if (*s).soc < (*a).m[M_MIN_SOC] {
-        (*a).m[M_MIN_SOC] = (*s).soc;
-    }
     let ev = (*o).v_ref - vx;
-    let kev = kahan_add((*a).speed_err2, (*a).speed_err2_comp, ev * ev * dt);
-    (*a).speed_err2 = kev.sum;
-    (*a).speed_err2_comp = kev.comp;
-    (*a).last_steer = (*o).steer;
-    (*a).last_ay = (*o).ay;
+    metrics_reduce(a, M_FINAL_SPEED_MPS, speed, dt, t_end);
+    metrics_reduce(a, M_DISTANCE_M, speed, dt, t_end);
+    metrics_reduce(a, M_TIME_TO_SPEED_S, select(0.0, 1.0, speed >= (*m).v_target), dt, t_end);
+    metrics_reduce(a, M_AVG_ACCEL_MPS2, (speed - (*m).v0) / (*m).duration, dt, t_end);
+    metrics_reduce(a, M_PEAK_LONG_ACCEL_MPS2, (*o).ax, dt, t_end);
+    metrics_reduce(a, M_PEAK_TRACTION_N, traction, dt, t_end);
+    metrics_reduce(a, M_PEAK_SIDESLIP_DEG, ratio, dt, t_end);
+    metrics_reduce(a, M_PEAK_YAW_RATE_RADPS, abs((*s).yaw_rate), dt, t_end);
+    metrics_reduce(a, M_PEAK_YAW_ACCEL_RADPS2, abs((*o).yaw_accel), dt, t_end);
+    metrics_reduce(a, M_PEAK_LAT_ACCEL_MPS2, abs((*o).ay), dt, t_end);
+    metrics_reduce(a, M_PEAK_GRIP_UTILIZATION, grip, dt, t_end);
+    metrics_reduce(a, M_TIME_GRIP_ABOVE_THRESHOLD_S, select(0.0, 1.0, grip > (*m).grip_threshold), dt, t_end);
+    metrics_reduce(a, M_PEAK_WHEEL_SLIP, slip, dt, t_end);
+    metrics_reduce(a, M_LIFT_OFF, select(0.0, 1.0, (*o).lifted), dt, t_end);
+    metrics_reduce(a, M_LIFT_OFF_TIME_S, select(0.0, 1.0, (*o).lifted), dt, t_end);
+    metrics_reduce(a, M_SPIN_OUT, select(0.0, 1.0, spun && speed > 3.0), dt, t_end);
+    metrics_reduce(a, M_MAX_PATH_DEVIATION_M, dev2, dt, t_end);
+    metrics_reduce(a, M_FINAL_PATH_DEVIATION_M, dev2, dt, t_end);
+    metrics_reduce(a, M_FINAL_X_M, (*s).x, dt, t_end);
+    metrics_reduce(a, M_FINAL_Y_M, (*s).y, dt, t_end);
+    metrics_reduce(a, M_FINAL_HEADING_RAD, (*s).heading, dt, t_end);
+    metrics_reduce(a, M_FINAL_YAW_RATE_RADPS, (*s).yaw_rate, dt, t_end);
+    metrics_reduce(a, M_FINAL_STEER_RAD, (*o).steer, dt, t_end);
+    metrics_reduce(a, M_FINAL_LAT_ACCEL_MPS2, (*o).ay, dt, t_end);
+    metrics_reduce(a, M_PEAK_STEER_RAD, abs((*o).steer), dt, t_end);
+    metrics_reduce(a, M_MOTOR_WORK_J, p_motor, dt, t_end);
+    metrics_reduce(a, M_PEAK_MOTOR_POWER_W, p_motor, dt, t_end);
+    metrics_reduce(a, M_COUPLING_DISSIPATION_J, diss, dt, t_end);
+    metrics_reduce(a, M_BATTERY_ENERGY_KWH, (*o).p_battery, dt, t_end);
+    metrics_reduce(a, M_BATTERY_LOSS_KWH, (*o).p_battery_loss, dt, t_end);
+    metrics_reduce(a, M_FINAL_SOC, (*s).soc, dt, t_end);
+    // The minimum includes the initial SOC.
+    metrics_reduce(a, M_MIN_SOC, min((*s).soc, (*m).pt.soc0), dt, t_end);
+    metrics_reduce(a, M_REGEN_ENERGY_KWH, max(-(*o).p_motor_elec, 0.0), dt, t_end);
+    metrics_reduce(a, M_MOTOR_LOSS_KWH, (*o).p_motor_elec - p_motor, dt, t_end);
+    metrics_reduce(a, M_GENERATOR_ENERGY_KWH, (*o).p_gen, dt, t_end);
+    metrics_reduce(a, M_ELECTRIC_KWH_PER_100KM, 0.0, dt, t_end); // from its finish
+    metrics_reduce(a, M_BRAKE_ENERGY_KWH, (*o).p_brake, dt, t_end);
+    metrics_reduce(a, M_GEAR_LOSS_KWH, (*o).p_gear_loss, dt, t_end);
+    metrics_reduce(a, M_TIRE_SLIP_ENERGY_KWH, (*o).p_tire_slip, dt, t_end);
+    metrics_reduce(a, M_ROLLING_ENERGY_KWH, (*o).p_rolling, dt, t_end);
+    metrics_reduce(a, M_DRAG_ENERGY_KWH, (*o).p_drag, dt, t_end);
+    metrics_reduce(a, M_GRADE_ENERGY_KWH, (*o).p_grade, dt, t_end);
+    metrics_reduce(a, M_FUEL_USED_KG, (*o).fuel_rate, dt, t_end);
+    metrics_reduce(a, M_FUEL_L_PER_100KM, 0.0, dt, t_end); // from its finish
+    metrics_reduce(a, M_ENGINE_ON_TIME_S, select(0.0, 1.0, (*o).engine_on), dt, t_end);
+    metrics_reduce(a, M_ENGINE_STARTS, select(0.0, 1.0, (*o).engine_start), dt, t_end);
+    metrics_reduce(a, M_RMS_SPEED_ERROR_KMH, ev * ev, dt, t_end);
+    return beta_backward;
 }
 
-// The metrics at the end of the run (the reference's `Accumulator::finish`).
-fn metrics_finish(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr<function, State>) -> Outcome {
-    var r = (*a).m;
-    let dt = (*m).dt;
-    let vx = (*s).vx;
-    let vy = (*s).vy;
-    let speed = sqrt(vx * vx + vy * vy);
-    let beta = max(atan((*a).peak_slip_ratio), (*a).peak_beta_backward);
-    // Both paths are Kahan sums (step.wgsl): the true sums are sum − comp.
-    let ex = ((*s).x - (*s).kx) - ((*s).x_comp - (*s).kx_comp);
-    let ey = ((*s).y - (*s).ky) - ((*s).y_comp - (*s).ky_comp);
-    r[M_TIME_TO_SPEED_S] = select(nan_f32(), f32((*a).time_to_speed_step) * dt, (*a).time_to_speed_step != NO_STEP);
-    r[M_TIME_GRIP_ABOVE_THRESHOLD_S] = f32((*a).grip_steps) * dt;
-    r[M_LIFT_OFF_TIME_S] = f32((*a).lift_steps) * dt;
-    r[M_PEAK_SIDESLIP_DEG] = beta * DEG_PER_RAD;
-    r[M_MAX_PATH_DEVIATION_M] = sqrt((*a).peak_dev2);
-    r[M_FINAL_SPEED_MPS] = speed;
-    r[M_AVG_ACCEL_MPS2] = (speed - (*m).v0) / (*m).duration;
-    r[M_FINAL_PATH_DEVIATION_M] = sqrt(ex * ex + ey * ey);
-    r[M_FINAL_X_M] = (*s).x;
-    r[M_FINAL_Y_M] = (*s).y;
-    r[M_FINAL_HEADING_RAD] = (*s).heading;
-    r[M_FINAL_YAW_RATE_RADPS] = (*s).yaw_rate;
-    r[M_FINAL_STEER_RAD] = (*a).last_steer;
-    r[M_FINAL_LAT_ACCEL_MPS2] = (*a).last_ay;
-    let km = r[M_DISTANCE_M] / 1000.0;
-    r[M_FINAL_SOC] = (*s).soc;
-    r[M_ELECTRIC_KWH_PER_100KM] = select(nan_f32(), 100.0 * r[M_BATTERY_ENERGY_KWH] / km, km > 0.0);
-    r[M_FUEL_L_PER_100KM] = select(nan_f32(), 100.0 * (r[M_FUEL_USED_KG] / (*m).pt.fuel_density) / km, km > 0.0);
-    r[M_ENGINE_ON_TIME_S] = f32((*a).engine_on_steps) * dt;
-    r[M_RMS_SPEED_ERROR_KMH] = sqrt((*a).speed_err2 / (*m).duration) * 3.6;
-    if (*m).pt.has_battery == 0u {
-        r[M_BATTERY_ENERGY_KWH] = nan_f32();
-        r[M_BATTERY_LOSS_KWH] = nan_f32();
-        r[M_FINAL_SOC] = nan_f32();
-        r[M_MIN_SOC] = nan_f32();
-        r[M_REGEN_ENERGY_KWH] = nan_f32();
-        r[M_MOTOR_LOSS_KWH] = nan_f32();
-        r[M_ELECTRIC_KWH_PER_100KM] = nan_f32();
-    }
+// One step's contribution (the reference's `Accumulator::update`).
+fn metrics_update(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>) {
+    let beta_backward = metrics_sample(a, m, s, o);
+    (*a).peak_beta_backward = max((*a).peak_beta_backward, beta_backward);
+}
+
+// Whether a metric with this NaN rule is defined (the reference's `defined`).
+fn metric_defined(rule: u32, m: ptr<function, Model>) -> bool {
     let kind = (*m).pt.kind;
-    if kind != POWERTRAIN_SERIES_HYBRID {
-        r[M_GENERATOR_ENERGY_KWH] = nan_f32();
-        r[M_ENGINE_STARTS] = nan_f32();
+    switch rule {
+        case NAN_RULE_BATTERY: {
+            return (*m).pt.has_battery != 0u;
+        }
+        case NAN_RULE_SERIES_HYBRID: {
+            return kind == POWERTRAIN_SERIES_HYBRID;
+        }
+        case NAN_RULE_ENGINE: {
+            return kind == POWERTRAIN_SERIES_HYBRID || kind == POWERTRAIN_COMBUSTION;
+        }
+        case NAN_RULE_DRIVE_CYCLE: {
+            return (*m).drive_cycle != 0u;
+        }
+        default: {
+            return true;
+        }
     }
-    if kind != POWERTRAIN_SERIES_HYBRID && kind != POWERTRAIN_COMBUSTION {
-        r[M_FUEL_USED_KG] = nan_f32();
-        r[M_FUEL_L_PER_100KM] = nan_f32();
-        r[M_ENGINE_ON_TIME_S] = nan_f32();
-    }
-    if (*m).drive_cycle == 0u {
-        r[M_RMS_SPEED_ERROR_KMH] = nan_f32();
+}
+
+// 100 · x / km, NaN without distance.
+fn per_100km(x: f32, km: f32) -> f32 {
+    return select(nan_f32(), 100.0 * x / km, km > 0.0);
+}
+
+// The metrics at the end of the run (the reference's `Accumulator::finish`):
+// each row's finish, then its NaN rule.
+fn metrics_finish(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr<function, State>) -> Outcome {
+    var r: array<f32, N_METRICS>;
+    let km = (*a).m[M_DISTANCE_M] / 1000.0;
+    for (var k = 0u; k < N_METRICS; k++) {
+        var v = (*a).m[k];
+        let src = (*a).m[METRIC_OF[k]];
+        switch METRIC_FINISH[k] {
+            case FINISH_SQRT: {
+                v = sqrt(v);
+            }
+            case FINISH_SIDESLIP_DEG: {
+                v = max(atan(v), (*a).peak_beta_backward) * DEG_PER_RAD;
+            }
+            case FINISH_PER_100KM: {
+                v = per_100km(src, km);
+            }
+            case FINISH_LITRES_PER_100KM: {
+                v = per_100km(src / (*m).pt.fuel_density, km);
+            }
+            case FINISH_RMS_KMH: {
+                v = sqrt(v / (*m).duration) * 3.6;
+            }
+            default: {}
+        }
+        let never = METRIC_REDUCTION[k] == REDUCTION_FIRST_TIME && v < 0.0;
+        r[k] = select(v, nan_f32(), never || !metric_defined(METRIC_NAN_RULE[k], m));
     }
     return Outcome(STATUS_OK, (*s).k, r);
 }

@@ -32,7 +32,8 @@
 //! engine, gearbox shift speeds, time in gear and efficiency) and runs it with
 //! `GpuOptions::combustion_on_gpu` (the default; cleared, combustion runs on
 //! the CPU reference, `powertrains_and_drive_cycles_on_the_device`).
-//! Every metric is compared with the tolerance of [`tolerance`]:
+//! Every metric is compared with the tolerance of its row of the metric
+//! table (`METRICS[m].tolerance`, read by [`tolerance`]):
 //!
 //!   |gpu − ref| ≤ atol + rtol·|ref|.
 //!
@@ -138,74 +139,12 @@ fn backend(opts: GpuOptions) -> Option<GpuBackend> {
     }
 }
 
-/// 10 J in kWh: the absolute tolerance of the energy metrics.
-const ENERGY_ATOL_KWH: f64 = 10.0 / 3.6e6;
-
-/// (atol, rtol) of each metric, in the metric's unit; see the module doc.
+/// (atol, rtol) of metric `m`, in the metric's unit: its row's `tolerance`
+/// (reference `metrics::Tolerance`) for this step and the reference's
+/// distance travelled; see the module doc.
 fn tolerance(m: usize, dt: f64, reference: &[f64; N_METRICS]) -> (f64, f64) {
     let distance = reference[Metric::Distance as usize].abs();
-    let km = (distance / 1000.0).max(1e-9);
-    let time_tol = 3.0 * dt;
-    let rtol = 2e-3;
-    let atol = match m {
-        x if x == Metric::FinalSpeed as usize => 1e-3,
-        x if x == Metric::Distance as usize => 1e-3,
-        x if x == Metric::TimeToSpeed as usize => return (time_tol, 2e-2),
-        x if x == Metric::AvgAccel as usize => 1e-3,
-        x if x == Metric::PeakLongAccel as usize => 1e-2,
-        x if x == Metric::PeakTraction as usize => 5.0,
-        x if x == Metric::PeakSideslip as usize => 1e-2,
-        x if x == Metric::PeakYawRate as usize => 1e-3,
-        x if x == Metric::PeakYawAccel as usize => 1e-2,
-        x if x == Metric::PeakLatAccel as usize => 1e-2,
-        x if x == Metric::PeakGripUtilization as usize => 1e-3,
-        x if x == Metric::TimeGripAboveThreshold as usize => return (time_tol, 2e-2),
-        x if x == Metric::PeakWheelSlip as usize => 1e-4,
-        x if x == Metric::LiftOff as usize => return (0.0, 0.0),
-        x if x == Metric::LiftOffTime as usize => return (time_tol, 2e-2),
-        x if x == Metric::SpinOut as usize => return (0.0, 0.0),
-        x if x == Metric::MaxPathDeviation as usize => 1e-3 + 1e-4 * distance,
-        x if x == Metric::FinalPathDeviation as usize => 1e-3 + 1e-4 * distance,
-        x if x == Metric::FinalX as usize => 1e-3 + 1e-4 * distance,
-        x if x == Metric::FinalY as usize => 1e-3 + 1e-4 * distance,
-        x if x == Metric::FinalHeading as usize => 1e-4,
-        x if x == Metric::FinalYawRate as usize => 1e-4,
-        x if x == Metric::FinalSteer as usize => 1e-5,
-        x if x == Metric::FinalLatAccel as usize => 1e-2,
-        x if x == Metric::PeakSteer as usize => 1e-5,
-        x if x == Metric::MotorWork as usize => 10.0,
-        x if x == Metric::PeakMotorPower as usize => 50.0,
-        x if x == Metric::CouplingDissipation as usize => 1.0,
-        // Energies in kWh: 10 J (as motor_work_j) plus 2e-3 relative.
-        x if x == Metric::BrakeEnergy as usize => ENERGY_ATOL_KWH,
-        x if x == Metric::GearLoss as usize => ENERGY_ATOL_KWH,
-        x if x == Metric::TireSlipEnergy as usize => ENERGY_ATOL_KWH,
-        x if x == Metric::RollingEnergy as usize => ENERGY_ATOL_KWH,
-        x if x == Metric::DragEnergy as usize => ENERGY_ATOL_KWH,
-        x if x == Metric::GradeEnergy as usize => ENERGY_ATOL_KWH,
-        // NaN on both sides for every variant the device runs (ideal
-        // powertrain, no drive cycle): NaN must equal NaN. The tolerances are
-        // those these metrics will need once the powertrain is ported.
-        x if x == Metric::BatteryEnergy as usize => ENERGY_ATOL_KWH,
-        x if x == Metric::BatteryLoss as usize => ENERGY_ATOL_KWH,
-        x if x == Metric::RegenEnergy as usize => ENERGY_ATOL_KWH,
-        x if x == Metric::MotorLoss as usize => ENERGY_ATOL_KWH,
-        x if x == Metric::GeneratorEnergy as usize => ENERGY_ATOL_KWH,
-        x if x == Metric::FinalSoc as usize => 1e-6,
-        x if x == Metric::MinSoc as usize => 1e-6,
-        // Per 100 km: the absolute tolerance of the integral they are made
-        // of (10 J, 1 mg of fuel at the default density 0.745 kg/L) per
-        // distance travelled, so that a short run's figure is held to what
-        // its energy or fuel is held to, plus 1e-3.
-        x if x == Metric::ElectricConsumption as usize => 1e-3 + 100.0 * ENERGY_ATOL_KWH / km,
-        x if x == Metric::FuelUsed as usize => 1e-6,
-        x if x == Metric::FuelConsumption as usize => 1e-3 + 100.0 * (1e-6 / 0.745) / km,
-        x if x == Metric::EngineOnTime as usize => return (time_tol, 2e-2),
-        x if x == Metric::EngineStarts as usize => return (0.0, 0.0),
-        x if x == Metric::RmsSpeedError as usize => 1e-3,
-        _ => panic!("metric {} has no tolerance: add one", METRICS[m].name),
-    };
-    (atol, rtol)
+    METRICS[m].tolerance.bounds(dt, distance)
 }
 
 /// Metrics of `got` outside tolerance against `want`, with the error in units

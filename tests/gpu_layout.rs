@@ -186,6 +186,13 @@ fn constants_in_wgsl_equal_the_rust_values() {
                     .unwrap_or_default();
                 floats(got) == floats(inner) && floats(got).iter().all(Option::is_some)
             }
+            // The per-metric code tables (`array<u32, N>(…)`): the same items.
+            t if t.starts_with("array<u32") => {
+                value
+                    .split_once('(')
+                    .and_then(|(_, rest)| rest.strip_suffix(')'))
+                    == Some(got)
+            }
             _ => *got == value,
         };
         assert!(same, "{name}: WGSL {got}, Rust {value}");
@@ -259,7 +266,10 @@ fn loops_in_the_shaders_are_the_ones_the_budget_counts() {
         // the active-set iteration of the friction solve (one attempt)
         ("active_set", 1),
         // the wheel loop of the peaks
-        ("metrics_update", 1),
+        ("metrics_sample", 1),
+        // the finish over the metric table (once per variant, at most once
+        // per dispatch: LOOP_ITERATIONS_PER_DISPATCH)
+        ("metrics_finish", 1),
         // the patch scan
         ("surface_at", 1),
         // the step loop and the NaN fill at divergence

@@ -48,15 +48,17 @@ pub fn parameters_markdown() -> String {
     let _ = writeln!(
         s,
         "\n## Metrics\n\nOne value per variant; the column name carries the unit.\n\n\
-         | column | unit | reduction | meaning |\n|---|---|---|---|"
+         | column | unit | reduction | defined | goal | meaning |\n|---|---|---|---|---|---|"
     );
     for m in METRICS {
         let _ = writeln!(
             s,
-            "| `{}` | {} | {:?} | {} |",
+            "| `{}` | {} | {:?} | {} | {} | {} |",
             m.name,
             m.unit,
             m.reduction,
+            m.defined,
+            m.goal,
             m.doc.trim()
         );
     }

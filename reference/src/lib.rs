@@ -21,6 +21,7 @@
 // has no iterators), so the two can be read side by side.
 #![allow(clippy::needless_range_loop)]
 
+pub mod accumulate;
 pub mod batch;
 pub mod config;
 pub mod consistency;
@@ -53,7 +54,10 @@ pub use config::{
 };
 pub use cycle::{builtin_cycle, DriveCycle, BUILTIN_CYCLES};
 pub use files::{FileError, Source};
-pub use metrics::{Metric, MetricDef, Reduction, METRICS, N_METRICS};
+pub use metrics::{
+    Finish, Goal, Metric, MetricDef, NanRule, Reduction, Tolerance, ToleranceRule, KWH_PER_J,
+    METRICS, N_METRICS,
+};
 pub use params::{param_def, ParamDef, ParamError, Params, PARAMS};
 pub use presets::{load_vehicle, preset, preset_names, PRESETS};
 pub use real::Real;

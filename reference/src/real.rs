@@ -40,6 +40,22 @@ pub trait Real:
     fn is_finite(self) -> bool;
     /// Sign as in WGSL `sign`: -1, 0 or 1.
     fn sign(self) -> Self;
+    /// `*sum += x`, compensated where the type needs it (the metric sums of
+    /// `crate::accumulate`). The default, f32's, keeps a Kahan term in `comp` (the true sum
+    /// is `sum − comp`), exactly as the shaders' `kahan_add`
+    /// (shaders/shared/real.wgsl): its unit roundoff (6e-8) times 10⁴–10⁶
+    /// steps would otherwise reach the agreement tolerances. f64 adds
+    /// plainly and leaves `comp` at 0: its roundoff (1.1e-16) grows to at most
+    /// ~1e-10 relative over 10⁶ steps (typically √n·u ≈ 1e-13), far inside
+    /// every tolerance, and the oracle's figures stay bit for bit what they
+    /// were.
+    #[inline(always)]
+    fn compensated_add(sum: &mut Self, comp: &mut Self, x: Self) {
+        let y = x - *comp;
+        let t = *sum + y;
+        *comp = (t - *sum) - y;
+        *sum = t;
+    }
 
     #[inline(always)]
     fn zero() -> Self {
@@ -81,7 +97,7 @@ pub trait Real:
 }
 
 macro_rules! impl_real {
-    ($t:ty) => {
+    ($t:ty { $($own:tt)* }) => {
         impl Real for $t {
             #[inline(always)]
             fn from_f64(x: f64) -> Self {
@@ -131,6 +147,7 @@ macro_rules! impl_real {
             fn is_finite(self) -> bool {
                 <$t>::is_finite(self)
             }
+            $($own)*
             #[inline(always)]
             fn sign(self) -> Self {
                 if self > 0.0 {
@@ -145,5 +162,11 @@ macro_rules! impl_real {
     };
 }
 
-impl_real!(f64);
-impl_real!(f32);
+impl_real!(f64 {
+    /// Plain addition (see the trait method).
+    #[inline(always)]
+    fn compensated_add(sum: &mut Self, _comp: &mut Self, x: Self) {
+        *sum += x;
+    }
+});
+impl_real!(f32 {});

@@ -9,7 +9,6 @@ const N_METRICS: u32 = 47u;
 const STATUS_RUNNING: u32 = 0u;
 const STATUS_OK: u32 = 1u;
 const STATUS_DIVERGED: u32 = 2u;
-const NO_STEP: u32 = 4294967295u;
 const MAX_SPEED_MPS: f32 = 200.0;
 const MAX_WHEEL_SPEED_RADPS: f32 = 5000.0;
 const G_MPS2: f32 = 9.81;
@@ -25,7 +24,6 @@ const VISCOUS_SPEED_FLOOR_RADPS: f32 = 0.05;
 const ACTIVE_SET_ITERATIONS: u32 = 8u;
 const TORQUE_PASSES: u32 = 6u;
 const NEWTON_TOLERANCE: f32 = 1e-6;
-const KWH_PER_J: f32 = 2.777778e-7;
 const ROAD_UNIFORM: u32 = 0u;
 const ROAD_SPLIT: u32 = 1u;
 const ROAD_TRANSITION: u32 = 2u;
@@ -101,6 +99,30 @@ const M_FUEL_L_PER_100KM: u32 = 43u;
 const M_ENGINE_ON_TIME_S: u32 = 44u;
 const M_ENGINE_STARTS: u32 = 45u;
 const M_RMS_SPEED_ERROR_KMH: u32 = 46u;
+const REDUCTION_PEAK: u32 = 0u;
+const REDUCTION_FINAL: u32 = 1u;
+const REDUCTION_INTEGRAL: u32 = 2u;
+const REDUCTION_TIME_ABOVE: u32 = 3u;
+const REDUCTION_FIRST_TIME: u32 = 4u;
+const REDUCTION_FLAG: u32 = 5u;
+const REDUCTION_MIN: u32 = 6u;
+const REDUCTION_COUNT: u32 = 7u;
+const FINISH_KEEP: u32 = 0u;
+const FINISH_SQRT: u32 = 1u;
+const FINISH_SIDESLIP_DEG: u32 = 2u;
+const FINISH_PER_100KM: u32 = 3u;
+const FINISH_LITRES_PER_100KM: u32 = 4u;
+const FINISH_RMS_KMH: u32 = 5u;
+const NAN_RULE_ALWAYS: u32 = 0u;
+const NAN_RULE_BATTERY: u32 = 1u;
+const NAN_RULE_SERIES_HYBRID: u32 = 2u;
+const NAN_RULE_ENGINE: u32 = 3u;
+const NAN_RULE_DRIVE_CYCLE: u32 = 4u;
+const METRIC_REDUCTION: array<u32, 47> = array<u32, 47>(1u, 2u, 4u, 1u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 3u, 0u, 5u, 3u, 5u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 1u, 0u, 2u, 0u, 2u, 2u, 2u, 1u, 6u, 2u, 2u, 2u, 1u, 2u, 2u, 2u, 2u, 2u, 2u, 2u, 1u, 3u, 7u, 2u);
+const METRIC_FINISH: array<u32, 47> = array<u32, 47>(0u, 0u, 0u, 0u, 0u, 0u, 2u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 3u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 4u, 0u, 0u, 5u);
+const METRIC_OF: array<u32, 47> = array<u32, 47>(0u, 1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u, 9u, 10u, 11u, 12u, 13u, 14u, 15u, 16u, 17u, 18u, 19u, 20u, 21u, 22u, 23u, 24u, 25u, 26u, 27u, 28u, 29u, 30u, 31u, 32u, 33u, 34u, 28u, 36u, 37u, 38u, 39u, 40u, 41u, 42u, 42u, 44u, 45u, 46u);
+const METRIC_NAN_RULE: array<u32, 47> = array<u32, 47>(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 2u, 1u, 0u, 0u, 0u, 0u, 0u, 0u, 3u, 3u, 3u, 2u, 4u);
+const METRIC_STEP_SCALE: array<f32, 47> = array<f32, 47>(1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.777778e-7, 2.777778e-7, 1.0, 1.0, 2.777778e-7, 2.777778e-7, 2.777778e-7, 1.0, 2.777778e-7, 2.777778e-7, 2.777778e-7, 2.777778e-7, 2.777778e-7, 2.777778e-7, 1.0, 1.0, 1.0, 1.0, 1.0);
 
 // Magic-formula coefficients of one surface (reference `road::SurfaceCoef`).
 struct SurfaceCoef32 {
@@ -399,49 +421,16 @@ struct State {
     ky_comp: f32,
 }
 
-// Running metric reductions (reference `sim::Accumulator`), kept on the device across dispatches. Differences from the reference, for f32: the integrals carry a Kahan compensation term, and the time metrics are exact step counts converted at the end.
+// Running metric reductions (reference `accumulate::Accumulator`, in f32), kept on the device across dispatches: one slot per metric of `METRICS`, reduced as its row says (shaders/metrics.wgsl).
 struct Accumulator {
-    // Indexed by the M_* constants, as the reference's `m`.
+    // Each metric's reduced value, indexed by the M_* constants.
     m: array<f32, 47>,
-    // Kahan compensation of M_DISTANCE_M, M_MOTOR_WORK_J and M_COUPLING_DISSIPATION_J.
-    distance_comp: f32,
-    work_comp: f32,
-    dissipation_comp: f32,
-    // Kahan compensation of the energy integrals M_GEAR_LOSS_KWH, M_TIRE_SLIP_ENERGY_KWH, M_ROLLING_ENERGY_KWH, M_DRAG_ENERGY_KWH and M_GRADE_ENERGY_KWH.
-    gear_loss_comp: f32,
-    tire_slip_comp: f32,
-    rolling_comp: f32,
-    drag_comp: f32,
-    grade_comp: f32,
-    // Kahan compensation of M_BRAKE_ENERGY_KWH, M_BATTERY_ENERGY_KWH, M_BATTERY_LOSS_KWH, M_REGEN_ENERGY_KWH and M_MOTOR_LOSS_KWH.
-    brake_comp: f32,
-    battery_comp: f32,
-    battery_loss_comp: f32,
-    regen_comp: f32,
-    motor_loss_comp: f32,
-    // ∫ (v_ref − v_x)² dt (m²/s) and its compensation.
-    speed_err2: f32,
-    speed_err2_comp: f32,
-    // Kahan compensation of M_GENERATOR_ENERGY_KWH and M_FUEL_USED_KG.
-    generator_comp: f32,
-    fuel_comp: f32,
-    // Steps with the engine fuelled.
-    engine_on_steps: u32,
-    // Step at whose end the speed first reached the target (NO_STEP: never).
-    time_to_speed_step: u32,
-    // Steps with grip above the threshold, and with a lifted wheel.
-    grip_steps: u32,
-    lift_steps: u32,
-    // Largest |v_y|/v_x seen while v_x > 0 and faster than 1 m/s.
-    peak_slip_ratio: f32,
-    // Largest |β| seen while v_x ≤ 0.
+    // Kahan compensation of each sum (Integral and TimeAbove metrics; 0 elsewhere).
+    comp: array<f32, 47>,
+    // Largest |β| seen while v_x ≤ 0 (the peak sideslip's second part).
     peak_beta_backward: f32,
     // tan of the spin-out threshold (f32::MAX at or past 90°).
     tan_spin: f32,
-    peak_dev2: f32,
-    // Steer and lateral acceleration of the last step (for the Final metrics).
-    last_steer: f32,
-    last_ay: f32,
 }
 
 // What comes back per variant.

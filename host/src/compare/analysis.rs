@@ -14,69 +14,12 @@ use super::stats::{self, PMethod, Resampler, Statistic, TTest};
 use super::CompareArgs;
 use crate::reference::{closest, Reduction, METRICS};
 
-/// Which direction of a metric is better.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Goal {
-    Higher,
-    Lower,
-    /// Neither is better in general (depends on the maneuver): no "best" is marked.
-    None,
-}
+/// Which direction of a metric is better: the `goal` column of `METRICS`
+/// (serialised by its name: "higher", "lower", "none").
+pub use crate::reference::Goal;
 
-/// The better direction of each metric in `METRICS` (`None` for a name not in it).
-/// A test checks every metric has an entry, so a new metric must be classified here.
-pub fn goal_of(metric: &str) -> Option<Goal> {
-    use Goal::*;
-    Some(match metric {
-        "final_speed_mps"
-        | "distance_m"
-        | "avg_accel_mps2"
-        | "peak_long_accel_mps2"
-        | "peak_traction_n" => Higher,
-        "time_to_speed_s"
-        | "peak_sideslip_deg"
-        | "peak_yaw_accel_radps2"
-        | "peak_grip_utilization"
-        | "time_grip_above_threshold_s"
-        | "peak_wheel_slip"
-        | "lift_off"
-        | "lift_off_time_s"
-        | "spin_out"
-        | "max_path_deviation_m"
-        | "final_path_deviation_m"
-        | "battery_energy_kwh"
-        | "battery_loss_kwh"
-        | "motor_loss_kwh"
-        | "electric_kwh_per_100km"
-        | "brake_energy_kwh"
-        | "gear_loss_kwh"
-        | "tire_slip_energy_kwh"
-        | "rolling_energy_kwh"
-        | "drag_energy_kwh"
-        | "fuel_used_kg"
-        | "fuel_l_per_100km"
-        | "engine_on_time_s"
-        | "engine_starts"
-        | "rms_speed_error_kmh" => Lower,
-        "final_soc" | "min_soc" | "regen_energy_kwh" => Higher,
-        // Set by the thermostat and the route, not better or worse in themselves.
-        "generator_energy_kwh" | "grade_energy_kwh" => None,
-        "peak_yaw_rate_radps"
-        | "peak_lat_accel_mps2"
-        | "final_x_m"
-        | "final_y_m"
-        | "final_heading_rad"
-        | "final_yaw_rate_radps"
-        | "final_steer_rad"
-        | "final_lat_accel_mps2"
-        | "peak_steer_rad"
-        | "motor_work_j"
-        | "peak_motor_power_w"
-        // Dissipation is how a torque-sensing differential biases torque: neither good nor bad.
-        | "coupling_dissipation_j" => None,
-        _ => return Option::None,
-    })
+fn goal_name<S: serde::Serializer>(g: &Goal, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(g.name())
 }
 
 /// Validated options (from [`CompareArgs`] or built directly by a library user).
@@ -237,6 +180,7 @@ pub struct MetricResult {
     pub doc: String,
     /// "flag" (0/1) or "continuous".
     pub kind: &'static str,
+    #[serde(serialize_with = "goal_name")]
     pub goal: Goal,
     pub summaries: Vec<Summary>,
     /// The group with the best mean by the goal (None without a goal or data).
@@ -508,7 +452,7 @@ pub fn analyze(ds: &Dataset, opts: &Options) -> Result<Analysis> {
             c.p_holm = adjusted[k];
             k += 1;
             c.better = match goal {
-                Goal::None => None,
+                Goal::Neither => None,
                 _ if c.p_holm.is_nan() || c.p_holm >= alpha || c.mean_diff == 0.0 => None,
                 Goal::Higher if c.mean_diff > 0.0 => Some(c.a.clone()),
                 Goal::Lower if c.mean_diff < 0.0 => Some(c.a.clone()),
@@ -580,7 +524,7 @@ fn metric_result(
 ) -> MetricResult {
     let def = METRICS.iter().find(|m| m.name == name);
     let col = ds.metric(name).unwrap_or(&[]);
-    let goal = goal_of(name).unwrap_or(Goal::None);
+    let goal = def.map_or(Goal::Neither, |d| d.goal);
     let conf = opts.confidence;
     let mut summaries: Vec<Summary> = groups
         .iter()
@@ -612,7 +556,7 @@ fn metric_result(
         .collect();
 
     let best = match goal {
-        Goal::None => None,
+        Goal::Neither => None,
         _ => summaries
             .iter()
             .filter(|s| s.mean.is_finite())
@@ -626,7 +570,7 @@ fn metric_result(
             })
             .map(|s| s.group.clone()),
     };
-    if goal != Goal::None && groups.len() > 1 {
+    if goal != Goal::Neither && groups.len() > 1 {
         let p = p_best(col, opts, name, group_rows, all_paired, goal);
         for (s, p) in summaries.iter_mut().zip(p) {
             s.p_best = p;
@@ -888,17 +832,6 @@ fn failure_rates(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn every_metric_has_a_goal() {
-        for m in METRICS {
-            assert!(
-                goal_of(m.name).is_some(),
-                "metric `{}` has no entry in compare::analysis::goal_of",
-                m.name
-            );
-        }
-    }
 
     #[test]
     fn pairing_requires_one_to_one_keys() {

@@ -66,7 +66,7 @@ fn goal_text(g: Goal) -> &'static str {
     match g {
         Goal::Higher => "higher is better",
         Goal::Lower => "lower is better",
-        Goal::None => "no better direction",
+        Goal::Neither => "no better direction",
     }
 }
 

@@ -22,12 +22,13 @@
 
 use core::mem::{align_of, offset_of, size_of};
 
+use diffsweep_reference::accumulate::Accumulator as RefAccumulator;
 use diffsweep_reference::cycle::DriveCycle;
 use diffsweep_reference::driveline as dl;
 use diffsweep_reference::road::SurfaceCoef;
 use diffsweep_reference::{
-    ManeuverKind, Metric, Model as RefModel, Powertrain, SpeedControl, State as RefState,
-    MAX_PATCHES, METRICS, N_METRICS,
+    ManeuverKind, Model as RefModel, Powertrain, SpeedControl, State as RefState, MAX_PATCHES,
+    METRICS, N_METRICS,
 };
 
 /// A type that has a WGSL spelling with the same size and alignment.
@@ -429,55 +430,18 @@ gpu_structs! {
         ky_comp: f32,
     }
 
-    /// Running metric reductions (reference `sim::Accumulator`), kept on the
-    /// device across dispatches. Differences from the reference, for f32: the
-    /// integrals carry a Kahan compensation term, and the time metrics are
-    /// exact step counts converted at the end.
+    /// Running metric reductions (reference `accumulate::Accumulator`, in
+    /// f32), kept on the device across dispatches: one slot per metric of
+    /// `METRICS`, reduced as its row says (shaders/metrics.wgsl).
     struct Accumulator {
-        /// Indexed by the M_* constants, as the reference's `m`.
+        /// Each metric's reduced value, indexed by the M_* constants.
         m: [f32; N_METRICS],
-        /// Kahan compensation of M_DISTANCE_M, M_MOTOR_WORK_J and M_COUPLING_DISSIPATION_J.
-        distance_comp: f32,
-        work_comp: f32,
-        dissipation_comp: f32,
-        /// Kahan compensation of the energy integrals M_GEAR_LOSS_KWH,
-        /// M_TIRE_SLIP_ENERGY_KWH, M_ROLLING_ENERGY_KWH, M_DRAG_ENERGY_KWH and
-        /// M_GRADE_ENERGY_KWH.
-        gear_loss_comp: f32,
-        tire_slip_comp: f32,
-        rolling_comp: f32,
-        drag_comp: f32,
-        grade_comp: f32,
-        /// Kahan compensation of M_BRAKE_ENERGY_KWH, M_BATTERY_ENERGY_KWH,
-        /// M_BATTERY_LOSS_KWH, M_REGEN_ENERGY_KWH and M_MOTOR_LOSS_KWH.
-        brake_comp: f32,
-        battery_comp: f32,
-        battery_loss_comp: f32,
-        regen_comp: f32,
-        motor_loss_comp: f32,
-        /// ∫ (v_ref − v_x)² dt (m²/s) and its compensation.
-        speed_err2: f32,
-        speed_err2_comp: f32,
-        /// Kahan compensation of M_GENERATOR_ENERGY_KWH and M_FUEL_USED_KG.
-        generator_comp: f32,
-        fuel_comp: f32,
-        /// Steps with the engine fuelled.
-        engine_on_steps: u32,
-        /// Step at whose end the speed first reached the target (NO_STEP: never).
-        time_to_speed_step: u32,
-        /// Steps with grip above the threshold, and with a lifted wheel.
-        grip_steps: u32,
-        lift_steps: u32,
-        /// Largest |v_y|/v_x seen while v_x > 0 and faster than 1 m/s.
-        peak_slip_ratio: f32,
-        /// Largest |β| seen while v_x ≤ 0.
+        /// Kahan compensation of each sum (Integral and TimeAbove metrics; 0 elsewhere).
+        comp: [f32; N_METRICS],
+        /// Largest |β| seen while v_x ≤ 0 (the peak sideslip's second part).
         peak_beta_backward: f32,
         /// tan of the spin-out threshold (f32::MAX at or past 90°).
         tan_spin: f32,
-        peak_dev2: f32,
-        /// Steer and lateral acceleration of the last step (for the Final metrics).
-        last_steer: f32,
-        last_ay: f32,
     }
 
     /// What comes back per variant.
@@ -509,8 +473,6 @@ pub const WORKGROUP_SIZE: u32 = 64;
 pub const STATUS_RUNNING: u32 = 0;
 pub const STATUS_OK: u32 = 1;
 pub const STATUS_DIVERGED: u32 = 2;
-/// `Accumulator::time_to_speed_step` when the target speed was never reached.
-pub const NO_STEP: u32 = u32::MAX;
 /// Divergence bounds of the reference's `run` (sim.rs MAX_SPEED_MPS, MAX_WHEEL_SPEED_RADPS).
 pub const MAX_SPEED_MPS: f32 = 200.0;
 pub const MAX_WHEEL_SPEED_RADPS: f32 = 5000.0;
@@ -523,8 +485,6 @@ pub const ACTIVE_SET_ITERATIONS: u32 = 8;
 /// Fixed-point passes of the torque-dependent capacities per step (reference
 /// sim.rs `TORQUE_PASSES`, private there).
 pub const TORQUE_PASSES: u32 = 6;
-/// J → kWh (reference sim.rs `KWH`, private there).
-pub const KWH_PER_J: f64 = 1.0 / 3.6e6;
 /// Halvings of the drive-cycle segment search (cycle.wgsl `cycle_sample`):
 /// enough for [`MAX_CYCLE_SAMPLES`] samples.
 pub const CYCLE_SEARCH_STEPS: u32 = 16;
@@ -550,7 +510,6 @@ pub fn constants() -> Vec<(String, &'static str, String)> {
             "u32",
             format!("{STATUS_DIVERGED}u"),
         ),
-        ("NO_STEP".into(), "u32", format!("{NO_STEP}u")),
         ("MAX_SPEED_MPS".into(), "f32", f32_text(MAX_SPEED_MPS)),
         (
             "MAX_WHEEL_SPEED_RADPS".into(),
@@ -618,12 +577,6 @@ pub fn constants() -> Vec<(String, &'static str, String)> {
             "NEWTON_TOLERANCE".into(),
             "f32",
             f32_text(diffsweep_reference::sim::NEWTON_TOLERANCE as f32),
-        ),
-        (
-            "KWH_PER_J".into(),
-            "f32",
-            // reference/src/sim.rs KWH (private there), rounded once.
-            f32_text(KWH_PER_J as f32),
         ),
         (
             "ROAD_UNIFORM".into(),
@@ -700,9 +653,95 @@ pub fn constants() -> Vec<(String, &'static str, String)> {
             format!("{i}u"),
         ));
     }
+    c.extend(metric_constants());
+    c
+}
+
+/// WGSL types of the per-metric tables.
+static PER_METRIC_U32: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| format!("array<u32, {N_METRICS}>"));
+static PER_METRIC_F32: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| format!("array<f32, {N_METRICS}>"));
+
+/// The metric table for the shaders: each metric's index (M_*), the codes of
+/// the reductions, finishes and NaN rules (positions in their `ALL`), and per
+/// metric its reduction, per-step scale, finish, finish source and NaN rule.
+fn metric_constants() -> Vec<(String, &'static str, String)> {
+    use diffsweep_reference::{Finish, NanRule, Reduction};
+    let mut c: Vec<(String, &'static str, String)> = Vec::new();
     for (i, def) in METRICS.iter().enumerate() {
         c.push((metric_const(def.name), "u32", format!("{i}u")));
     }
+    let codes = |prefix: &str, names: Vec<&str>, c: &mut Vec<(String, &'static str, String)>| {
+        for (i, name) in names.iter().enumerate() {
+            c.push((
+                format!("{prefix}_{}", name.to_uppercase()),
+                "u32",
+                format!("{i}u"),
+            ));
+        }
+    };
+    codes(
+        "REDUCTION",
+        Reduction::ALL.iter().map(|x| x.1).collect(),
+        &mut c,
+    );
+    codes("FINISH", Finish::ALL.iter().map(|x| x.1).collect(), &mut c);
+    codes(
+        "NAN_RULE",
+        NanRule::ALL.iter().map(|x| x.1).collect(),
+        &mut c,
+    );
+    let position = |names: Vec<bool>| names.iter().position(|x| *x).expect("in ALL");
+    let per_metric = |f: &dyn Fn(usize) -> String| -> String {
+        let items: Vec<String> = (0..N_METRICS).map(f).collect();
+        format!("array<u32, {N_METRICS}>({})", items.join(", "))
+    };
+    let ty: &'static str = &PER_METRIC_U32;
+    c.push((
+        "METRIC_REDUCTION".into(),
+        ty,
+        per_metric(&|k| {
+            let r = METRICS[k].reduction;
+            format!(
+                "{}u",
+                position(Reduction::ALL.iter().map(|x| x.0 == r).collect())
+            )
+        }),
+    ));
+    c.push((
+        "METRIC_FINISH".into(),
+        ty,
+        per_metric(&|k| {
+            let f = METRICS[k].finish;
+            format!(
+                "{}u",
+                position(Finish::ALL.iter().map(|x| x.0 == f).collect())
+            )
+        }),
+    ));
+    c.push((
+        "METRIC_OF".into(),
+        ty,
+        per_metric(&|k| format!("{}u", METRICS[k].of.map_or(k, |src| src as usize))),
+    ));
+    c.push((
+        "METRIC_NAN_RULE".into(),
+        ty,
+        per_metric(&|k| {
+            let n = METRICS[k].defined;
+            format!(
+                "{}u",
+                position(NanRule::ALL.iter().map(|x| x.0 == n).collect())
+            )
+        }),
+    ));
+    let scales: Vec<f64> = METRICS.iter().map(|d| d.step_scale()).collect();
+    c.push((
+        "METRIC_STEP_SCALE".into(),
+        &PER_METRIC_F32,
+        f32_array(&scales),
+    ));
     c
 }
 
@@ -1064,47 +1103,15 @@ pub fn pack_state(m: &RefModel<f32>) -> State {
     }
 }
 
-/// The initial accumulator: the reference's `Accumulator::new`, in f32.
+/// The initial accumulator: the reference's `Accumulator::<f32>::new`
+/// (infinity, which WGSL may assume away, as f32::MAX).
 pub fn pack_accumulator(m: &RefModel<f32>) -> Accumulator {
-    let thr = f64::from(m.spin_out_sideslip);
-    let tan_spin = if thr < core::f64::consts::FRAC_PI_2 {
-        (thr.tan() as f32).min(f32::MAX)
-    } else {
-        f32::MAX
-    };
-    let mut a = [0.0f32; N_METRICS];
-    // The reference starts TimeToSpeed at NaN; here the step index carries it.
-    a[Metric::TimeToSpeed as usize] = 0.0;
-    a[Metric::MinSoc as usize] = m.pt.soc0;
+    let a = RefAccumulator::new(m);
     Accumulator {
-        m: a,
-        distance_comp: 0.0,
-        work_comp: 0.0,
-        dissipation_comp: 0.0,
-        gear_loss_comp: 0.0,
-        tire_slip_comp: 0.0,
-        rolling_comp: 0.0,
-        drag_comp: 0.0,
-        grade_comp: 0.0,
-        brake_comp: 0.0,
-        battery_comp: 0.0,
-        battery_loss_comp: 0.0,
-        regen_comp: 0.0,
-        motor_loss_comp: 0.0,
-        speed_err2: 0.0,
-        speed_err2_comp: 0.0,
-        generator_comp: 0.0,
-        fuel_comp: 0.0,
-        engine_on_steps: 0,
-        time_to_speed_step: NO_STEP,
-        grip_steps: 0,
-        lift_steps: 0,
-        peak_slip_ratio: 0.0,
-        peak_beta_backward: 0.0,
-        tan_spin,
-        peak_dev2: 0.0,
-        last_steer: 0.0,
-        last_ay: 0.0,
+        m: a.m,
+        comp: a.comp,
+        peak_beta_backward: a.peak_beta_backward,
+        tan_spin: a.tan_spin.min(f32::MAX),
     }
 }
 
