@@ -12,6 +12,18 @@
 // The sums (Integral, TimeAbove) go through `kahan_add` (shared/real.wgsl),
 // as the f32 reference's `Real::compensated_add` does.
 
+// The table's per-metric constants, read in place. Indexed by a function
+// parameter, a `const` array is copied whole at every access (naga spills
+// arrays held by value to a local variable), which made the shader slower to
+// compile and to run; a private copy, initialised once per invocation, is
+// read without a copy and folds to a constant once `metrics_reduce` is
+// inlined with a constant metric.
+var<private> metric_reduction: array<u32, N_METRICS> = METRIC_REDUCTION;
+var<private> metric_step_scale: array<f32, N_METRICS> = METRIC_STEP_SCALE;
+var<private> metric_finish: array<u32, N_METRICS> = METRIC_FINISH;
+var<private> metric_of: array<u32, N_METRICS> = METRIC_OF;
+var<private> metric_nan_rule: array<u32, N_METRICS> = METRIC_NAN_RULE;
+
 // (*a).m[k] += x with its compensation term.
 fn metrics_add(a: ptr<function, Accumulator>, k: u32, x: f32) {
     let c = kahan_add((*a).m[k], (*a).comp[k], x);
@@ -22,7 +34,7 @@ fn metrics_add(a: ptr<function, Accumulator>, k: u32, x: f32) {
 // Reduce one sample `v` of metric `k` by the table's reduction (the
 // reference's `Accumulator::reduce`); `t_end` is the time at the end of the step.
 fn metrics_reduce(a: ptr<function, Accumulator>, k: u32, v: f32, dt: f32, t_end: f32) {
-    switch METRIC_REDUCTION[k] {
+    switch metric_reduction[k] {
         case REDUCTION_PEAK: {
             if v > (*a).m[k] {
                 (*a).m[k] = v;
@@ -37,7 +49,7 @@ fn metrics_reduce(a: ptr<function, Accumulator>, k: u32, v: f32, dt: f32, t_end:
             (*a).m[k] = v;
         }
         case REDUCTION_INTEGRAL: {
-            metrics_add(a, k, v * (dt * METRIC_STEP_SCALE[k]));
+            metrics_add(a, k, v * (dt * metric_step_scale[k]));
         }
         case REDUCTION_TIME_ABOVE: {
             if v > 0.0 {
@@ -196,8 +208,8 @@ fn metrics_finish(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
     let km = (*a).m[M_DISTANCE_M] / 1000.0;
     for (var k = 0u; k < N_METRICS; k++) {
         var v = (*a).m[k];
-        let src = (*a).m[METRIC_OF[k]];
-        switch METRIC_FINISH[k] {
+        let src = (*a).m[metric_of[k]];
+        switch metric_finish[k] {
             case FINISH_SQRT: {
                 v = sqrt(v);
             }
@@ -215,8 +227,8 @@ fn metrics_finish(a: ptr<function, Accumulator>, m: ptr<function, Model>, s: ptr
             }
             default: {}
         }
-        let never = METRIC_REDUCTION[k] == REDUCTION_FIRST_TIME && v < 0.0;
-        r[k] = select(v, nan_f32(), never || !metric_defined(METRIC_NAN_RULE[k], m));
+        let never = metric_reduction[k] == REDUCTION_FIRST_TIME && v < 0.0;
+        r[k] = select(v, nan_f32(), never || !metric_defined(metric_nan_rule[k], m));
     }
     return Outcome(STATUS_OK, (*s).k, r);
 }

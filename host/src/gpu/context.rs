@@ -52,7 +52,8 @@ pub const fn loop_iterations_per_step(newton: u32, n_patches: u32, coupled: bool
 pub const MAX_NEWTON: u32 = 8;
 
 /// Loop iterations of the entry point outside the steps, at most once per
-/// dispatch: the NaN fill of a diverged variant's metrics.
+/// dispatch: the NaN fill of a diverged variant's metrics, or the finish over
+/// the metric table of one that finished (never both).
 pub const LOOP_ITERATIONS_PER_DISPATCH: u32 = diffsweep_reference::N_METRICS as u32 + 1;
 
 /// Steps per dispatch such that even the worst step of an all-open layout (8
