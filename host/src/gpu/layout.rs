@@ -27,8 +27,8 @@ use diffsweep_reference::cycle::DriveCycle;
 use diffsweep_reference::driveline as dl;
 use diffsweep_reference::road::SurfaceCoef;
 use diffsweep_reference::{
-    ManeuverKind, Model as RefModel, Powertrain, SpeedControl, State as RefState, MAX_PATCHES,
-    METRICS, N_METRICS,
+    ManeuverKind, Metric, MetricDef, Model as RefModel, Powertrain, SpeedControl,
+    State as RefState, MAX_PATCHES, METRICS, N_METRICS,
 };
 
 /// A type that has a WGSL spelling with the same size and alignment.
@@ -672,70 +672,31 @@ fn metric_constants() -> Vec<(String, &'static str, String)> {
     for (i, def) in METRICS.iter().enumerate() {
         c.push((metric_const(def.name), "u32", format!("{i}u")));
     }
-    let codes = |prefix: &str, names: Vec<&str>, c: &mut Vec<(String, &'static str, String)>| {
-        for (i, name) in names.iter().enumerate() {
-            c.push((
-                format!("{prefix}_{}", name.to_uppercase()),
-                "u32",
-                format!("{i}u"),
-            ));
-        }
-    };
-    codes(
-        "REDUCTION",
-        Reduction::ALL.iter().map(|x| x.1).collect(),
-        &mut c,
-    );
-    codes("FINISH", Finish::ALL.iter().map(|x| x.1).collect(), &mut c);
-    codes(
-        "NAN_RULE",
-        NanRule::ALL.iter().map(|x| x.1).collect(),
-        &mut c,
-    );
-    let position = |names: Vec<bool>| names.iter().position(|x| *x).expect("in ALL");
-    let per_metric = |f: &dyn Fn(usize) -> String| -> String {
-        let items: Vec<String> = (0..N_METRICS).map(f).collect();
+    vocabulary_codes("REDUCTION", Reduction::ALL, &mut c);
+    vocabulary_codes("FINISH", Finish::ALL, &mut c);
+    vocabulary_codes("NAN_RULE", NanRule::ALL, &mut c);
+    let per_metric = |code: &dyn Fn(&MetricDef) -> usize| -> String {
+        let items: Vec<String> = METRICS.iter().map(|d| format!("{}u", code(d))).collect();
         format!("array<u32, {N_METRICS}>({})", items.join(", "))
     };
     let ty: &'static str = &PER_METRIC_U32;
-    c.push((
-        "METRIC_REDUCTION".into(),
-        ty,
-        per_metric(&|k| {
-            let r = METRICS[k].reduction;
-            format!(
-                "{}u",
-                position(Reduction::ALL.iter().map(|x| x.0 == r).collect())
+    let tables: [(&str, &dyn Fn(&MetricDef) -> usize); 4] = [
+        ("METRIC_REDUCTION", &|d| {
+            code_of(Reduction::ALL, d.reduction)
+        }),
+        ("METRIC_FINISH", &|d| code_of(Finish::ALL, d.finish)),
+        // A metric without a source names itself (never read).
+        ("METRIC_OF", &|d| {
+            d.of.map_or_else(
+                || Metric::by_name(d.name).expect("in METRICS"),
+                |src| src as usize,
             )
         }),
-    ));
-    c.push((
-        "METRIC_FINISH".into(),
-        ty,
-        per_metric(&|k| {
-            let f = METRICS[k].finish;
-            format!(
-                "{}u",
-                position(Finish::ALL.iter().map(|x| x.0 == f).collect())
-            )
-        }),
-    ));
-    c.push((
-        "METRIC_OF".into(),
-        ty,
-        per_metric(&|k| format!("{}u", METRICS[k].of.map_or(k, |src| src as usize))),
-    ));
-    c.push((
-        "METRIC_NAN_RULE".into(),
-        ty,
-        per_metric(&|k| {
-            let n = METRICS[k].defined;
-            format!(
-                "{}u",
-                position(NanRule::ALL.iter().map(|x| x.0 == n).collect())
-            )
-        }),
-    ));
+        ("METRIC_NAN_RULE", &|d| code_of(NanRule::ALL, d.defined)),
+    ];
+    for (name, code) in tables {
+        c.push((name.into(), ty, per_metric(code)));
+    }
     let scales: Vec<f64> = METRICS.iter().map(|d| d.step_scale()).collect();
     c.push((
         "METRIC_STEP_SCALE".into(),
@@ -743,6 +704,28 @@ fn metric_constants() -> Vec<(String, &'static str, String)> {
         f32_array(&scales),
     ));
     c
+}
+
+/// A vocabulary's codes as WGSL constants: `PREFIX_NAME` = its position in `ALL`.
+fn vocabulary_codes<V>(
+    prefix: &str,
+    all: &[(V, &str, &str)],
+    c: &mut Vec<(String, &'static str, String)>,
+) {
+    for (i, (_, name, _)) in all.iter().enumerate() {
+        c.push((
+            format!("{prefix}_{}", name.to_uppercase()),
+            "u32",
+            format!("{i}u"),
+        ));
+    }
+}
+
+/// The code of a vocabulary value: its position in `ALL`.
+fn code_of<V: PartialEq>(all: &[(V, &str, &str)], v: V) -> usize {
+    all.iter()
+        .position(|x| x.0 == v)
+        .expect("every value is in ALL")
 }
 
 /// Name of a metric's index constant in WGSL: `M_` + the column name in capitals.
