@@ -680,7 +680,8 @@ fn metric_constants() -> Vec<(String, &'static str, String)> {
         format!("array<u32, {N_METRICS}>({})", items.join(", "))
     };
     let ty: &'static str = &PER_METRIC_U32;
-    let tables: [(&str, &dyn Fn(&MetricDef) -> usize); 4] = [
+    type Code<'a> = &'a dyn Fn(&MetricDef) -> usize;
+    let tables: [(&str, Code); 4] = [
         ("METRIC_REDUCTION", &|d| {
             code_of(Reduction::ALL, d.reduction)
         }),
