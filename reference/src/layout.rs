@@ -25,6 +25,7 @@
 pub use bytemuck;
 
 use crate::config::{DiffKind, ManeuverKind, Powertrain, RoadKind, SpeedControl};
+use crate::metrics::{Finish, NanRule, Reduction};
 
 /// One member of a struct shared with the shaders, as the Rust compiler laid
 /// it out (offset and size are 0 for the structs of private memory).
@@ -168,6 +169,9 @@ codes! {
     ManeuverKind => "MANEUVER",
     SpeedControl => "SPEED_CONTROL",
     Powertrain => "POWERTRAIN",
+    Reduction => "REDUCTION",
+    Finish => "FINISH",
+    NanRule => "NAN_RULE",
 }
 
 /// The WGSL constants of a code: `PREFIX_NAME` (the name in capitals) = its

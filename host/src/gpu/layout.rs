@@ -26,13 +26,14 @@
 
 use core::mem::{align_of, offset_of, size_of};
 
+use diffsweep_reference::accumulate::Accumulator as RefAccumulator;
 use diffsweep_reference::cycle::DriveCycle;
 use diffsweep_reference::driveline::{self as dl, gpu::CouplingModelGpu, gpu::DrivelineModelGpu};
 use diffsweep_reference::driver::{
     self as dr,
     gpu::{DriverModelGpu, DriverStateGpu},
 };
-use diffsweep_reference::layout::code_constants;
+use diffsweep_reference::layout::{code_constants, Code};
 pub use diffsweep_reference::layout::{Member, StructInfo, Wgsl as WgslType};
 use diffsweep_reference::powertrain::{
     self as pt,
@@ -46,8 +47,8 @@ use diffsweep_reference::sim::{
 };
 use diffsweep_reference::tire::{self, TireOut};
 use diffsweep_reference::{
-    DiffKind, ManeuverKind, Metric, Model as RefModel, Powertrain, RoadKind, SpeedControl,
-    State as RefState, StepOut, MAX_PATCHES, METRICS, N_METRICS,
+    DiffKind, Finish, ManeuverKind, Metric, MetricDef, Model as RefModel, NanRule, Powertrain,
+    Reduction, RoadKind, SpeedControl, State as RefState, StepOut, MAX_PATCHES, METRICS, N_METRICS,
 };
 
 /// Everything the step reads, one per variant (the reference's `Model<f32>`).
@@ -100,55 +101,18 @@ macro_rules! gpu_structs {
 }
 
 gpu_structs! {
-    /// Running metric reductions (reference `sim::Accumulator`), kept on the
-    /// device across dispatches. Differences from the reference, for f32: the
-    /// integrals carry a Kahan compensation term, and the time metrics are
-    /// exact step counts converted at the end.
+    /// Running metric reductions (reference `accumulate::Accumulator`, in
+    /// f32), kept on the device across dispatches: one slot per metric of
+    /// `METRICS`, reduced as its row says (shaders/metrics.wgsl).
     struct Accumulator {
-        /// Indexed by the M_* constants, as the reference's `m`.
+        /// Each metric's reduced value, indexed by the M_* constants.
         m: [f32; N_METRICS],
-        /// Kahan compensation of M_DISTANCE_M, M_MOTOR_WORK_J and M_COUPLING_DISSIPATION_J.
-        distance_comp: f32,
-        work_comp: f32,
-        dissipation_comp: f32,
-        /// Kahan compensation of the energy integrals M_GEAR_LOSS_KWH,
-        /// M_TIRE_SLIP_ENERGY_KWH, M_ROLLING_ENERGY_KWH, M_DRAG_ENERGY_KWH and
-        /// M_GRADE_ENERGY_KWH.
-        gear_loss_comp: f32,
-        tire_slip_comp: f32,
-        rolling_comp: f32,
-        drag_comp: f32,
-        grade_comp: f32,
-        /// Kahan compensation of M_BRAKE_ENERGY_KWH, M_BATTERY_ENERGY_KWH,
-        /// M_BATTERY_LOSS_KWH, M_REGEN_ENERGY_KWH and M_MOTOR_LOSS_KWH.
-        brake_comp: f32,
-        battery_comp: f32,
-        battery_loss_comp: f32,
-        regen_comp: f32,
-        motor_loss_comp: f32,
-        /// ∫ (v_ref − v_x)² dt (m²/s) and its compensation.
-        speed_err2: f32,
-        speed_err2_comp: f32,
-        /// Kahan compensation of M_GENERATOR_ENERGY_KWH and M_FUEL_USED_KG.
-        generator_comp: f32,
-        fuel_comp: f32,
-        /// Steps with the engine fuelled.
-        engine_on_steps: u32,
-        /// Step at whose end the speed first reached the target (NO_STEP: never).
-        time_to_speed_step: u32,
-        /// Steps with grip above the threshold, and with a lifted wheel.
-        grip_steps: u32,
-        lift_steps: u32,
-        /// Largest |v_y|/v_x seen while v_x > 0 and faster than 1 m/s.
-        peak_slip_ratio: f32,
-        /// Largest |β| seen while v_x ≤ 0.
+        /// Kahan compensation of each sum (Integral and TimeAbove metrics; 0 elsewhere).
+        comp: [f32; N_METRICS],
+        /// Largest |β| seen while v_x ≤ 0 (the peak sideslip's second part).
         peak_beta_backward: f32,
         /// tan of the spin-out threshold (f32::MAX at or past 90°).
         tan_spin: f32,
-        peak_dev2: f32,
-        /// Steer and lateral acceleration of the last step (for the Final metrics).
-        last_steer: f32,
-        last_ay: f32,
     }
 
     /// What comes back per variant.
@@ -209,8 +173,6 @@ pub const WORKGROUP_SIZE: u32 = 64;
 pub const STATUS_RUNNING: u32 = 0;
 pub const STATUS_OK: u32 = 1;
 pub const STATUS_DIVERGED: u32 = 2;
-/// `Accumulator::time_to_speed_step` when the target speed was never reached.
-pub const NO_STEP: u32 = u32::MAX;
 /// The reference's iteration counts, as the loop-budget arithmetic reads them.
 pub const ACTIVE_SET_ITERATIONS: u32 = dl::ACTIVE_SET_ITERATIONS as u32;
 pub const TORQUE_PASSES: u32 = sim::TORQUE_PASSES as u32;
@@ -257,7 +219,6 @@ pub fn constants() -> Vec<Constant> {
         u32_const("STATUS_RUNNING", STATUS_RUNNING),
         u32_const("STATUS_OK", STATUS_OK),
         u32_const("STATUS_DIVERGED", STATUS_DIVERGED),
-        u32_const("NO_STEP", NO_STEP),
         u32_const("CYCLE_SEARCH_STEPS", CYCLE_SEARCH_STEPS),
         f32_const("MAX_SPEED_MPS", sim::MAX_SPEED_MPS),
         f32_const("MAX_WHEEL_SPEED_RADPS", sim::MAX_WHEEL_SPEED_RADPS),
@@ -271,7 +232,6 @@ pub fn constants() -> Vec<Constant> {
         u32_const("ACTIVE_SET_ITERATIONS", ACTIVE_SET_ITERATIONS),
         u32_const("TORQUE_PASSES", TORQUE_PASSES),
         f32_const("NEWTON_TOLERANCE", sim::NEWTON_TOLERANCE),
-        f32_const("KWH", sim::KWH),
         f32_const("SOC_TAPER", pt::SOC_TAPER),
         f32_const("ENGINE_TAPER", pt::ENGINE_TAPER),
         f32_const("TORQUE_SCALE_FLOOR_NM", pt::TORQUE_SCALE_FLOOR_NM),
@@ -309,11 +269,60 @@ pub fn constants() -> Vec<Constant> {
     c.extend(code_constants::<Powertrain>());
     c.extend(code_constants::<ManeuverKind>());
     c.extend(code_constants::<SpeedControl>());
-    for (i, def) in METRICS.iter().enumerate() {
-        c.push(u32_const(&metric_const(def.name), i as u32));
-    }
+    c.extend(metric_constants());
     c
 }
+
+/// The metric table for the shaders: each metric's index (M_*), the codes of
+/// the reductions, finishes and NaN rules, and per metric its reduction,
+/// per-step scale, finish, finish source and NaN rule.
+fn metric_constants() -> Vec<Constant> {
+    let mut c: Vec<Constant> = METRICS
+        .iter()
+        .enumerate()
+        .map(|(i, def)| u32_const(&metric_const(def.name), i as u32))
+        .collect();
+    c.extend(code_constants::<Reduction>());
+    c.extend(code_constants::<Finish>());
+    c.extend(code_constants::<NanRule>());
+    type CodeOf<'a> = &'a dyn Fn(&MetricDef) -> u32;
+    let tables: [(&str, CodeOf); 4] = [
+        ("METRIC_REDUCTION", &|d| d.reduction.code()),
+        ("METRIC_FINISH", &|d| d.finish.code()),
+        // A metric without a source names itself (never read).
+        ("METRIC_OF", &|d| {
+            d.of.map_or_else(
+                || Metric::by_name(d.name).expect("in METRICS") as u32,
+                |src| src as u32,
+            )
+        }),
+        ("METRIC_NAN_RULE", &|d| d.defined.code()),
+    ];
+    for (name, code) in tables {
+        let items: Vec<String> = METRICS.iter().map(|d| format!("{}u", code(d))).collect();
+        c.push((
+            name.into(),
+            &PER_METRIC_U32,
+            format!("array<u32, {N_METRICS}>({})", items.join(", ")),
+        ));
+    }
+    let scales: Vec<String> = METRICS
+        .iter()
+        .map(|d| f32_text(d.step_scale() as f32))
+        .collect();
+    c.push((
+        "METRIC_STEP_SCALE".into(),
+        &PER_METRIC_F32,
+        format!("array<f32, {N_METRICS}>({})", scales.join(", ")),
+    ));
+    c
+}
+
+/// WGSL types of the per-metric tables.
+static PER_METRIC_U32: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| format!("array<u32, {N_METRICS}>"));
+static PER_METRIC_F32: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| format!("array<f32, {N_METRICS}>"));
 
 /// Name of a metric's index constant in WGSL: `M_` + the column name in capitals.
 pub fn metric_const(column: &str) -> String {
@@ -425,47 +434,15 @@ pub fn pack_state(m: &RefModel<f32>) -> State {
     }
 }
 
-/// The initial accumulator: the reference's `Accumulator::new`, in f32.
+/// The initial accumulator: the reference's `Accumulator::<f32>::new`
+/// (infinity, which WGSL may assume away, as f32::MAX).
 pub fn pack_accumulator(m: &RefModel<f32>) -> Accumulator {
-    let thr = f64::from(m.spin_out_sideslip);
-    let tan_spin = if thr < core::f64::consts::FRAC_PI_2 {
-        (thr.tan() as f32).min(f32::MAX)
-    } else {
-        f32::MAX
-    };
-    let mut a = [0.0f32; N_METRICS];
-    // The reference starts TimeToSpeed at NaN; here the step index carries it.
-    a[Metric::TimeToSpeed as usize] = 0.0;
-    a[Metric::MinSoc as usize] = m.pt.soc0;
+    let a = RefAccumulator::new(m);
     Accumulator {
-        m: a,
-        distance_comp: 0.0,
-        work_comp: 0.0,
-        dissipation_comp: 0.0,
-        gear_loss_comp: 0.0,
-        tire_slip_comp: 0.0,
-        rolling_comp: 0.0,
-        drag_comp: 0.0,
-        grade_comp: 0.0,
-        brake_comp: 0.0,
-        battery_comp: 0.0,
-        battery_loss_comp: 0.0,
-        regen_comp: 0.0,
-        motor_loss_comp: 0.0,
-        speed_err2: 0.0,
-        speed_err2_comp: 0.0,
-        generator_comp: 0.0,
-        fuel_comp: 0.0,
-        engine_on_steps: 0,
-        time_to_speed_step: NO_STEP,
-        grip_steps: 0,
-        lift_steps: 0,
-        peak_slip_ratio: 0.0,
-        peak_beta_backward: 0.0,
-        tan_spin,
-        peak_dev2: 0.0,
-        last_steer: 0.0,
-        last_ay: 0.0,
+        m: a.m,
+        comp: a.comp,
+        peak_beta_backward: a.peak_beta_backward,
+        tan_spin: a.tan_spin.min(f32::MAX),
     }
 }
 
