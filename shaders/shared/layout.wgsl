@@ -1,4 +1,5 @@
-// GENERATED from host/src/gpu/layout.rs: do not edit. Regenerate with
+// GENERATED from the reference's model_structs! declarations and
+// constants by host/src/gpu/layout.rs: do not edit. Regenerate with
 // DIFFSWEEP_BLESS=1 cargo test --release --test gpu_layout
 // (tests/gpu_layout.rs checks that this file is current and that naga
 // lays every member out where Rust does).
@@ -9,33 +10,56 @@ const N_METRICS: u32 = 47u;
 const STATUS_RUNNING: u32 = 0u;
 const STATUS_OK: u32 = 1u;
 const STATUS_DIVERGED: u32 = 2u;
+const CYCLE_SEARCH_STEPS: u32 = 16u;
 const MAX_SPEED_MPS: f32 = 200.0;
 const MAX_WHEEL_SPEED_RADPS: f32 = 5000.0;
 const G_MPS2: f32 = 9.81;
+const TWO_PI: f32 = 6.2831855;
+const DEG_PER_RAD: f32 = 57.29578;
 const FZ_FLOOR_N: f32 = 1.0;
-const COUPLING_NONE: u32 = 0u;
-const COUPLING_LOCKED: u32 = 1u;
-const COUPLING_VISCOUS: u32 = 2u;
-const COUPLING_TORSEN: u32 = 3u;
-const COUPLING_CLUTCH: u32 = 4u;
-const COUPLING_ACTIVE: u32 = 5u;
 const LOCKED_CAPACITY_NM: f32 = 1000000000000.0;
 const VISCOUS_SPEED_FLOOR_RADPS: f32 = 0.05;
 const ACTIVE_SET_ITERATIONS: u32 = 8u;
 const TORQUE_PASSES: u32 = 6u;
 const NEWTON_TOLERANCE: f32 = 1e-6;
+const SOC_TAPER: f32 = 0.05;
+const ENGINE_TAPER: f32 = 0.05;
+const TORQUE_SCALE_FLOOR_NM: f32 = 1e-9;
+const ELECTRIC_SPEED_FLOOR_RADPS: f32 = 0.001;
+const R_INT_FLOOR_OHM: f32 = 1e-9;
+const MATCHED_POWER_SHARE: f32 = 0.95;
+const ENGINE_TORQUE_FLOOR_NM: f32 = 1e-6;
+const ENGINE_FRICTION_SPEED_RADPS: f32 = 10.0;
+const MU_FZ_FLOOR_N: f32 = 1e-9;
+const MU_FLOOR: f32 = 1e-6;
+const TANH_ARG_LIMIT: f32 = 60.0;
+const R_BX1: f32 = 13.0;
+const R_BX2: f32 = 10.0;
+const R_BY1: f32 = 10.6;
+const R_BY2: f32 = 7.8;
+const SINE_DWELL_SECOND_PEAK: f32 = 0.75;
+const PEDAL_RISE_FLOOR_S: f32 = 1e-9;
+const MOTOR_SPEED_FLOOR_RADPS: f32 = 1e-6;
+const MOTOR_TAPER: f32 = 0.05;
+const TC_SLIP_RATE_FLOOR: f32 = 1e-12;
+const TORQUE_PASS_TOLERANCE: f32 = 1e-7;
+const DEMAND_DIVISOR_FLOOR: f32 = 1e-6;
+const MOTOR_MAP_TORQUE: array<f32, 6> = array<f32, 6>(0.05, 0.1, 0.25, 0.5, 0.75, 1.0);
+const MOTOR_MAP_SPEED: array<f32, 7> = array<f32, 7>(0.02, 0.1, 0.25, 0.4, 0.6, 0.8, 1.0);
+const OCV_SOC: array<f32, 11> = array<f32, 11>(0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0);
+const OCV_CURVE: array<f32, 11> = array<f32, 11>(0.811, 0.932, 0.959, 0.978, 0.992, 1.005, 1.022, 1.041, 1.062, 1.089, 1.13);
+const BSFC_TORQUE: array<f32, 6> = array<f32, 6>(0.05, 0.1, 0.25, 0.5, 0.75, 1.0);
+const BSFC_SPEED: array<f32, 7> = array<f32, 7>(0.15, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3);
+const COUPLING_OPEN: u32 = 0u;
+const COUPLING_LOCKED: u32 = 1u;
+const COUPLING_VISCOUS: u32 = 2u;
+const COUPLING_TORSEN: u32 = 3u;
+const COUPLING_CLUTCH_LSD: u32 = 4u;
+const COUPLING_ACTIVE: u32 = 5u;
 const ROAD_UNIFORM: u32 = 0u;
 const ROAD_SPLIT: u32 = 1u;
 const ROAD_TRANSITION: u32 = 2u;
 const ROAD_PATCHES: u32 = 3u;
-const CYCLE_SEARCH_STEPS: u32 = 16u;
-const SOC_TAPER: f32 = 0.05;
-const MOTOR_MAP_TORQUE: array<f32, 6> = array<f32, 6>(0.05, 0.1, 0.25, 0.5, 0.75, 1.0);
-const MOTOR_MAP_SPEED: array<f32, 7> = array<f32, 7>(0.02, 0.1, 0.25, 0.4, 0.6, 0.8, 1.0);
-const OCV_SOC: array<f32, 11> = array<f32, 11>(0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0);
-const BSFC_TORQUE: array<f32, 6> = array<f32, 6>(0.05, 0.1, 0.25, 0.5, 0.75, 1.0);
-const BSFC_SPEED: array<f32, 7> = array<f32, 7>(0.15, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3);
-const OCV_CURVE: array<f32, 11> = array<f32, 11>(0.811, 0.932, 0.959, 0.978, 0.992, 1.005, 1.022, 1.041, 1.062, 1.089, 1.13);
 const POWERTRAIN_IDEAL: u32 = 0u;
 const POWERTRAIN_ELECTRIC: u32 = 1u;
 const POWERTRAIN_SERIES_HYBRID: u32 = 2u;
@@ -124,102 +148,135 @@ const METRIC_OF: array<u32, 47> = array<u32, 47>(0u, 1u, 2u, 3u, 4u, 5u, 6u, 7u,
 const METRIC_NAN_RULE: array<u32, 47> = array<u32, 47>(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 1u, 1u, 1u, 1u, 1u, 1u, 2u, 1u, 0u, 0u, 0u, 0u, 0u, 0u, 3u, 3u, 3u, 2u, 4u);
 const METRIC_STEP_SCALE: array<f32, 47> = array<f32, 47>(1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.777778e-7, 2.777778e-7, 1.0, 1.0, 2.777778e-7, 2.777778e-7, 2.777778e-7, 1.0, 2.777778e-7, 2.777778e-7, 2.777778e-7, 2.777778e-7, 2.777778e-7, 2.777778e-7, 1.0, 1.0, 1.0, 1.0, 1.0);
 
-// Magic-formula coefficients of one surface (reference `road::SurfaceCoef`).
-struct SurfaceCoef32 {
-    // Stiffness factor B.
+// Magic-formula coefficients of one surface (dimensionless).
+struct SurfaceCoef {
+    // Stiffness factor B (−).
     b: f32,
-    // Shape factor C.
+    // Shape factor C (−).
     c: f32,
-    // Peak factor D (peak friction coefficient).
+    // Peak factor D: the peak friction coefficient μ_p (−).
     d: f32,
-    // Curvature factor E.
+    // Curvature factor E (−).
     e: f32,
 }
 
-// The driveline (reference `driveline::DrivelineModel`).
+// The coupling element across the outputs of one differential.
+struct CouplingModel {
+    // The differential's kind (COUPLING_* on the device; `Open`: no element).
+    kind: u32,
+    // Δω = gᵀ ω: speed of output a minus speed of output b (rad/s), at the
+    // differential's outputs (before the final drives for the center);
+    // g is dimensionless.
+    g: array<f32, 4>,
+    // Viscous law T = C sgn(Δω)|Δω|ⁿ: C (N·m·(s/rad)ⁿ) and n (−).
+    visc_c: f32,
+    visc_n: f32,
+    // Torque-sensing bound factors: T ∈ [−k_a|T_in|, k_b|T_in|] (−;
+    // derived from u and TBR).
+    bias_ka: f32,
+    bias_kb: f32,
+    // Clutch-pack LSD: capacity = preload (N·m) + ramp (−)·|T_in|.
+    preload: f32,
+    ramp: f32,
+    // Active clutch: commanded capacity gain·|Δω| (N·m per rad/s),
+    // first-order lag (s), limit (N·m).
+    active_gain: f32,
+    active_lag: f32,
+    active_max: f32,
+}
+
+// The driveline in the form the step reads.
 struct DrivelineModel {
-    // Kinematic coefficients: ω_m = Σ c_i ω_i; wheel i receives c_i·T_shaft.
+    // Kinematic coefficients (−): ω_m = Σ c_i ω_i, and wheel i receives c_i·T_shaft.
     c: array<f32, 4>,
     // Motor inertia J_m (kg·m²).
     jm: f32,
-    // Gearing efficiency η_tr.
+    // Gearing efficiency η_tr (−).
     eta: f32,
-    // Peak motor torque (N·m).
+    // Motor envelope: peak torque (N·m), peak power (W), largest speed (rad/s).
     peak_torque: f32,
-    // Peak motor power (W).
     peak_power: f32,
-    // Maximum motor speed (rad/s).
     max_speed: f32,
-    // Final drives front and rear (for the center's input torque).
+    // Final drives front and rear (−; for the center's input torque).
     final_front: f32,
     final_rear: f32,
-    // 1 where any place has a coupling element (reference `has_couplings`).
+    // Coupling element at each place ([`FRONT`], [`CENTER`], [`REAR`]).
+    coupling: array<CouplingModel, 3>,
+    // Whether any place has a coupling element (otherwise the cheaper open solve runs).
     has_couplings: u32,
-    // 1 where a capacity depends on the input torque (reference `torque_dependent`).
+    // Whether any coupling's capacity depends on the input torque (torque-sensing, clutch ramp).
     torque_dependent: u32,
-    // COUPLING_* code of the element at each place (front, center, rear).
-    coupling_kind: array<u32, 3>,
-    // Δω = gᵀ ω of each place's outputs (reference `CouplingModel::g`).
-    coupling_g: array<array<f32, 4>, 3>,
-    // The rest of `CouplingModel`, per place: viscous law C and n, torque-sensing bound factors k_a and k_b, clutch preload and ramp, active-clutch gain, lag and limit.
-    visc_c: array<f32, 3>,
-    visc_n: array<f32, 3>,
-    bias_ka: array<f32, 3>,
-    bias_kb: array<f32, 3>,
-    preload: array<f32, 3>,
-    ramp: array<f32, 3>,
-    active_gain: array<f32, 3>,
-    active_lag: array<f32, 3>,
-    active_max: array<f32, 3>,
 }
 
-// The road (reference `road::RoadModel`).
+// The road in the form the step reads.
 struct RoadModel {
-    // ROAD_UNIFORM, ROAD_SPLIT, ROAD_TRANSITION or ROAD_PATCHES.
+    // Road kind (ROAD_* on the device).
     kind: u32,
-    // Number of patches in use (≤ MAX_PATCHES).
+    // Uniform: [s, s]; split: [left, right]; transition: [first, then];
+    // patches: [base, base].
+    surf: array<SurfaceCoef, 2>,
+    // Patches in use (≤ MAX_PATCHES; 0 unless patches).
     n_patches: u32,
-    // Uniform: [s, s]; split: [left, right]; transition: [first, then]; patches: [base, base].
-    surf: array<SurfaceCoef32, 2>,
     // Patch rectangles [x_min, x_max, y_min, y_max] (m).
     patch_rect: array<array<f32, 4>, 8>,
     // Surface inside each patch.
-    patch_surf: array<SurfaceCoef32, 8>,
+    patch_surf: array<SurfaceCoef, 8>,
+    // Friction scale of the left and right side (−).
     mu_scale_left: f32,
     mu_scale_right: f32,
+    // Split road: lateral position Y of the split line (m).
     split_y: f32,
+    // Transition road: distance X where the second surface starts (m).
     transition_x: f32,
+    // Height profile amplitude (m).
     wave_amplitude: f32,
     // 2π / wavelength (rad/m).
     wave_number: f32,
 }
 
-// Maneuver inputs (reference `driver::DriverModel`).
+// Maneuver inputs in the model's number type.
 struct DriverModel {
-    // MANEUVER_* code.
+    // The maneuver (MANEUVER_* on the device).
     kind: u32,
-    // SPEED_CONTROL_* code.
+    // How the speed is held (SPEED_CONTROL_* on the device).
     speed_control: u32,
+    // Speed to hold (m/s).
     v_hold: f32,
+    // Throttle of the throttle maneuvers (−, fraction of the envelope).
     throttle: f32,
+    // Time the pedal takes to reach the throttle (s).
     pedal_rise: f32,
+    // Steer amplitude (rad) and ramp rate (rad/s).
     amplitude: f32,
     rate: f32,
+    // Steer start (s) and dwell (s).
     t0: f32,
     dwell: f32,
+    // Sine-with-dwell frequency (Hz).
     freq: f32,
+    // Steady-turn radius (m).
     radius: f32,
+    // Speed-hold PI gains on the speed error, giving the command:
+    // proportional (s/m) and integral (1/m).
     speed_kp: f32,
     speed_ki: f32,
+    // Yaw-rate PI gains of the steady turn, giving the steer angle:
+    // proportional (s) and integral (−).
     yaw_kp: f32,
     yaw_ki: f32,
+    // Wheelbase (m; for the steady-turn feed-forward L/R).
     wheelbase: f32,
-    // Drive cycle: the driver's PI(D) gains and feed-forward factor.
+    // Drive cycle: the driver's PID gains on the speed error, giving the
+    // demanded acceleration: proportional (1/s), integral (1/s²) and
+    // derivative (−), and the feed-forward factor on the schedule's
+    // acceleration (−).
     cycle_kp: f32,
     cycle_ki: f32,
     cycle_kd: f32,
     cycle_ff: f32,
-    // What the driver knows of the vehicle for the feed-forward: total mass, ½ρc_xA, rolling force f·m·g·cos α, grade force m·g·sin α, and the rolling-sign speed floor.
+    // What the driver knows of the vehicle for the feed-forward: total mass
+    // (kg), ½ρc_xA (kg/m), rolling force f·m·g·cos α (N), grade force m·g·sin α
+    // (N), and the rolling-sign speed floor (m/s).
     mass: f32,
     drag_k: f32,
     roll_force: f32,
@@ -227,23 +284,29 @@ struct DriverModel {
     v_roll_floor: f32,
 }
 
-// Battery, motor map, brakes, engine, genset and gearbox (reference `powertrain::PowertrainModel`).
+// Powertrain data in the model's number type.
 struct PowertrainModel {
-    // POWERTRAIN_* code.
+    // The powertrain (POWERTRAIN_* on the device).
     kind: u32,
-    // 1 for the powertrains with a traction battery.
+    // Whether it has a traction battery.
     has_battery: u32,
-    // Motor efficiency map (absolute: the relative map times the peak efficiency).
+    // Motor efficiency map (−; absolute: the relative map times the peak
+    // efficiency), rows MOTOR_MAP_TORQUE, columns MOTOR_MAP_SPEED.
     motor_eff: array<array<f32, 7>, 6>,
+    // Motor peak torque (N·m) and largest speed (rad/s), the map's scales.
     motor_peak_torque: f32,
     motor_max_speed: f32,
     // Battery capacity (A·s).
     capacity_as: f32,
+    // Battery nominal voltage (V) and internal resistance (Ω).
     v_nom: f32,
     r_int: f32,
+    // Battery's largest discharge and charge power (W).
     p_discharge: f32,
     p_charge: f32,
+    // Coulombic efficiency of charging (−).
     eta_coulomb: f32,
+    // Initial, lowest and highest state of charge (−).
     soc0: f32,
     // Accessory load (W; 0 without a battery).
     aux: f32,
@@ -251,10 +314,13 @@ struct PowertrainModel {
     soc_max: f32,
     // Largest friction-brake torque of all wheels together (N·m).
     brake_max: f32,
-    // Friction-brake share of each wheel (sums to 1).
+    // Friction-brake share of each wheel (−, sums to 1).
     brake_share: array<f32, 4>,
+    // Speed below which regeneration fades out (m/s).
     regen_fade: f32,
-    // Engine: largest power, speed at it, largest and stall speeds, idle speed, inertia, friction torque.
+    // Engine: largest power (W), speed at it (rad/s), largest and stall
+    // speeds (rad/s), idle speed (rad/s), inertia (kg·m²), friction
+    // torque (N·m).
     e_pmax: f32,
     e_wp: f32,
     e_wmax: f32,
@@ -262,153 +328,226 @@ struct PowertrainModel {
     e_idle: f32,
     e_inertia: f32,
     e_friction: f32,
-    // Lowest BSFC (kg/J) and the relative BSFC map.
+    // Lowest BSFC (kg/J), and the relative BSFC map (−; rows BSFC_TORQUE,
+    // columns BSFC_SPEED).
     bsfc_min: f32,
     bsfc: array<array<f32, 7>, 6>,
-    // Idle fuel flow (kg/s) and fuel density (kg/L).
+    // Idle fuel flow (kg/s).
     idle_fuel: f32,
+    // Fuel density (kg/L).
     fuel_density: f32,
-    // Genset: electrical power, set speed, efficiency, crank torque, PI gains.
+    // Genset: electrical power (W), set speed (rad/s), efficiency (−),
+    // crank torque (N·m), PI gains on the speed error giving the
+    // throttle: proportional (s/rad) and integral (1/rad).
     g_power: f32,
     g_speed: f32,
     g_eff: f32,
     g_crank: f32,
     g_kp: f32,
     g_ki: f32,
-    // Gearbox: ratios (0 = unused), gears in use, shift speeds, shortest time in gear, efficiency.
+    // Gearbox ratios (−; 0 = unused).
     gears: array<f32, 6>,
+    // Gears in use.
     n_gears: u32,
+    // Shift speeds of the engine: full-load and light-load upshift,
+    // downshift (rad/s).
     upshift: f32,
     light_upshift: f32,
     downshift: f32,
+    // Shortest time in gear (s).
     min_gear_time: f32,
+    // Gearbox efficiency (−).
     gb_eff: f32,
 }
 
-// Everything the step reads (reference `sim::Model<f32>`), one per variant.
+// Everything the step reads, in the model's number type: derived once per
+// variant from [`Params`] and [`Config`].
 struct Model {
+    // Total mass, the traction battery included (kg).
     mass: f32,
+    // Yaw moment of inertia (kg·m²).
     yaw_inertia: f32,
+    // Distances of the CG to the front and rear axle (m).
     a: f32,
     b: f32,
+    // Wheelbase a + b (m).
     wheelbase: f32,
+    // CG height (m).
     cg_height: f32,
+    // Load-transfer filter factor dt / (τ + dt) (−; 1 = no filter).
     transfer_alpha: f32,
+    // Half tracks, front and rear (m).
     half_track: array<f32, 2>,
+    // Wheel positions relative to the CG in body axes (m).
     wx: array<f32, 4>,
     wy: array<f32, 4>,
+    // ½ ρ c_x A_f (kg/m).
     drag_k: f32,
+    // Height of the drag force's line of action (m).
     drag_height: f32,
+    // Rolling-resistance coefficient f (−).
     f_roll: f32,
+    // sin and cos of the road grade (−).
     sin_grade: f32,
     cos_grade: f32,
+    // Wheel spin inertia (kg·m²).
     jw: f32,
+    // Unloaded tire radius (m).
     r0: f32,
+    // Rolling-radius stiffness c_z = a_1 + a_2 p_w (N/m).
     c_z: f32,
+    // Cornering stiffness (N/rad).
     c_alpha: f32,
+    // Shape A of the exponential tire law (−).
     exp_shape: f32,
-    // 1 = exponential tire law, 0 = magic formula.
+    // Exponential tire law (else the magic formula).
     tire_exponential: u32,
-    // 1 = quarter-car vertical dynamics, 0 = static.
+    // Quarter-car vertical dynamics (else static).
     quarter_car: u32,
+    // Static corner loads on level ground (N), for the quarter-car sprung masses.
     fz_static: array<f32, 4>,
+    // Sprung mass of each corner (kg).
     m_sprung: array<f32, 4>,
+    // Unsprung mass of a corner (kg).
     m_unsprung: f32,
+    // Suspension spring (N/m) and damper (N·s/m); tire vertical
+    // stiffness (N/m) and damping (N·s/m).
     k_s: f32,
     c_s: f32,
     k_t: f32,
     c_t: f32,
+    // Motor, differentials and couplings.
     driveline: DrivelineModel,
+    // Surfaces and height profile.
     road: RoadModel,
+    // Maneuver inputs.
     driver: DriverModel,
+    // Time step (s).
     dt: f32,
-    // Steps to integrate (the reference's u64, checked to fit on the host).
-    n_steps: u32,
+    // Newton iterations of the wheel-spin update after the linearised one.
     newton_iterations: u32,
+    // Traction-control slip limit (−; 0 = off).
     slip_limit: f32,
+    // Rate at which the traction control may restore shaft torque (N·m/s).
     tc_rate: f32,
+    // Speed floor of the slip denominators (m/s).
     v_floor: f32,
+    // Speed floor of the rolling-resistance sign (m/s).
     v_roll_floor: f32,
+    // Initial speed (m/s).
     v0: f32,
+    // Target speed of `time_to_speed_s` (m/s).
     v_target: f32,
+    // Simulated time n_steps·dt (s).
     duration: f32,
+    // Sideslip beyond which the run counts as a spin-out (rad).
     spin_out_sideslip: f32,
+    // Grip utilisation above which `time_grip_above_threshold_s` counts (−).
     grip_threshold: f32,
-    // Battery, motor map and brakes.
+    // Battery, motor map, brakes, engine and gearbox.
     pt: PowertrainModel,
-    // Σ c_i: total wheel torque per unit shaft torque.
+    // Σ c_i: total wheel torque per unit shaft torque (−).
     sum_c: f32,
     // Speed below which a friction brake's torque is regularised (rad/s).
     brake_floor: f32,
-    // 1 where the maneuver follows a drive cycle.
+    // Whether the maneuver follows a drive cycle.
     drive_cycle: u32,
-    // The cycle's samples in the chunk's cycle buffer: first sample and count (set per chunk by the host; 0, 0 without a cycle).
+    // Steps to integrate (the CPU's u64, checked to fit by the host).
+    n_steps: u32,
+    // The drive cycle's samples in the chunk's cycle buffer: first
+    // sample and count (set per chunk by the host; 0, 0 without a cycle).
     cycle_offset: u32,
     cycle_len: u32,
 }
 
-// Controller states (reference `driver::DriverState`; its `cycle_cursor` is not carried: the device finds the segment by a search of fixed length, see cycle.wgsl).
+// Controller states carried between steps.
 struct DriverState {
+    // Integral of the speed error (m).
     speed_int: f32,
+    // Integral of the yaw-rate error (rad).
     yaw_int: f32,
-    // Drive cycle: the previous speed error (m/s), and 1 where the last demand saturated (the integral then holds).
+    // Drive cycle: previous speed error (m/s).
     cycle_err_prev: f32,
+    // Drive cycle: whether the last demand saturated (set by the step;
+    // the integral then holds: anti-windup).
     saturated: u32,
 }
 
-// The integrated state of one variant (reference `sim::State<f32>`), kept on the device across dispatches.
+// Energy states carried between steps.
+struct PowertrainState {
+    // Battery state of charge (−).
+    soc: f32,
+    // Engine speed (rad/s): the genset's, or the combustion engine's.
+    engine_speed: f32,
+    // Thermostat state E (series hybrid) / engine fuelled.
+    engine_on: u32,
+    // Integral of the genset's engine-speed error (rad).
+    speed_int: f32,
+    // Generator electrical power of the last step (W, + charging).
+    p_gen: f32,
+    // Engaged gear, 1-based (combustion).
+    gear: u32,
+    // Kahan compensation of `soc` (−; an f32 adaptation, docs/gpu.md).
+    soc_comp: f32,
+    // Steps since the last shift (the CPU's `gear_time` is this times
+    // dt; counted exactly, as the time metrics are).
+    gear_steps: u32,
+}
+
+// The integrated state of one variant.
 struct State {
-    // Step counter.
-    k: u32,
-    // STATUS_RUNNING, STATUS_OK or STATUS_DIVERGED.
-    status: u32,
+    // Body-frame velocities of the CG (m/s) and yaw rate (rad/s).
     vx: f32,
     vy: f32,
     yaw_rate: f32,
+    // Global pose of the CG: position (m) and heading (rad).
     x: f32,
     y: f32,
     heading: f32,
+    // sin and cos of the heading (−; carried so each step evaluates them once).
     sin_heading: f32,
     cos_heading: f32,
+    // Kinematic (no-slip) path, UAB (37)–(39): position (m), heading (rad).
     kx: f32,
     ky: f32,
     kheading: f32,
+    // Wheel spins (rad/s).
     omega: array<f32, 4>,
+    // Time derivatives of v_x, v_y (m/s²) and ω_z (rad/s²) in the previous
+    // step: the predictor of the end-of-step wheel-centre speeds used in the slips.
     dvx: f32,
     dvy: f32,
     dyaw: f32,
+    // CG accelerations in body axes, low-passed over the load-transfer lag (m/s²).
     ax: f32,
     ay: f32,
+    // Quarter-car states per corner: sprung and unsprung displacement (m) and velocity (m/s).
     zs: array<f32, 4>,
     vzs: array<f32, 4>,
     zu: array<f32, 4>,
     vzu: array<f32, 4>,
+    // The driver's controller states.
     drv: DriverState,
+    // Shaft torque the traction control allowed in the previous step (N·m).
     tc_torque: f32,
-    // 1 where the friction coupling at that place was stuck at the end of the previous step (the warm start of the active-set solve).
+    // Which friction couplings were stuck at the end of the previous step (the
+    // warm start of the active-set solve).
     stick: array<u32, 3>,
     // Active-clutch capacity at each place (the hydraulic lag's state), N·m.
     clutch_cap: array<f32, 3>,
-    // Input torque of each differential in the previous step (N·m).
+    // Input torque of each differential in the previous step (N·m), for the
+    // torque-sensing and ramp capacities.
     diff_input: array<f32, 3>,
-    // The same one step earlier (for the extrapolated prediction).
+    // The same one step earlier (N·m; for the extrapolated prediction).
     diff_input_prev: array<f32, 3>,
-    // Battery state of charge, with its Kahan compensation term.
-    soc: f32,
-    soc_comp: f32,
-    // Generator electrical power of the last step (W, + charging).
-    p_gen: f32,
-    // Engine speed (rad/s): the genset's, or the combustion engine's.
-    engine_speed: f32,
-    // Thermostat state (series hybrid): 1 = on.
-    engine_on: u32,
-    // Integral of the genset's engine-speed error (rad).
-    genset_int: f32,
-    // Engaged gear, 1-based (combustion).
-    gear: u32,
-    // Steps since the last shift (the reference's `gear_time` is this times dt; counted exactly, as the time metrics are).
-    gear_steps: u32,
-    // Kahan compensation terms of the body's velocities, heading and position (an f32 adaptation: see docs/gpu.md).
+    // SOC, engine, gear.
+    pt: PowertrainState,
+    // Step counter.
+    k: u32,
+    // STATUS_RUNNING, STATUS_OK or STATUS_DIVERGED.
+    status: u32,
+    // Kahan compensation terms of the body's velocities (m/s, rad/s),
+    // heading (rad) and position (m): an f32 adaptation, docs/gpu.md.
     vx_comp: f32,
     vy_comp: f32,
     yaw_rate_comp: f32,
@@ -452,4 +591,103 @@ struct Dispatch {
     // Always 0: a zero the shader compiler cannot see, which keeps the Kahan compensations from being folded away (real.wgsl `opaque`).
     zero: u32,
     pad1: u32,
+}
+
+// What one step computes: in private memory, not shared with the host.
+
+// Combined-slip forces of one tire in the wheel frame.
+struct TireOut {
+    // Pure-slip lateral force F_y0 before combination (N), kept so the
+    // longitudinal force can be re-evaluated at a new slip (Newton iteration).
+    fy0: f32,
+    // Longitudinal (circumferential) force R_x (N).
+    fx: f32,
+    // Lateral force R_y (N).
+    fy: f32,
+    // ∂F_x/∂κ at the current point, for the implicit wheel-spin update (N).
+    dfx_dkappa: f32,
+    // Gripping utilisation factor K = √(F_x² + F_y²)/(μ_p F_z), UAB (43) (−).
+    grip: f32,
+}
+
+// What the powertrain did in one step (for metrics and traces).
+struct PowertrainOut {
+    // Motor electrical input power (W; negative when regenerating).
+    p_motor_elec: f32,
+    // Battery terminal power (W, + discharge).
+    p_battery: f32,
+    // Battery current (A, + discharge).
+    i_battery: f32,
+    // The battery's I²R loss (W).
+    p_battery_loss: f32,
+    // Generator electrical output (W, + charging; negative while cranking).
+    p_gen: f32,
+    // Friction-brake dissipation (W).
+    p_brake: f32,
+    // Fuel mass flow (kg/s).
+    fuel_rate: f32,
+    // Engine speed (rad/s; combustion).
+    engine_speed: f32,
+    // Engaged gear (combustion).
+    gear: u32,
+    // Whether the engine is fuelled this step.
+    engine_on: bool,
+    // Whether the engine was started this step.
+    engine_start: bool,
+    // Gear and clutch losses of the combustion path (W).
+    p_clutch_loss: f32,
+}
+
+// What one step computed (the forces of the state it started from).
+struct StepOut {
+    // Time at the start of the step (s).
+    t: f32,
+    // Average road-wheel steer angle δ (rad).
+    steer: f32,
+    // Tire forces of each wheel.
+    tire: array<TireOut, 4>,
+    // Longitudinal tire force applied to wheel and body alike: the linearised
+    // end-of-step value of the implicit update (N).
+    fx: array<f32, 4>,
+    // Normal loads (N).
+    fz: array<f32, 4>,
+    // Longitudinal slips κ (−) and slip angles α (rad).
+    kappa: array<f32, 4>,
+    alpha: array<f32, 4>,
+    // Friction scale under each wheel (−).
+    mu: array<f32, 4>,
+    // Motor torque (N·m), shaft torque into the driveline (N·m), motor
+    // (or engine) speed (rad/s).
+    motor_torque: f32,
+    shaft_torque: f32,
+    motor_speed: f32,
+    // Driveline torque delivered to each wheel, recovered from its spin equation (N·m).
+    drive_torque: array<f32, 4>,
+    // Coupling torque at each differential (front, center, rear), N·m.
+    coupling_torque: array<f32, 3>,
+    // Output speed difference of each differential at the end of the step, rad/s.
+    coupling_slip: array<f32, 3>,
+    // Capacity bounds [lo, hi] of each friction coupling this step, N·m.
+    coupling_lo: array<f32, 3>,
+    coupling_hi: array<f32, 3>,
+    // CG accelerations in body axes (m/s²) and yaw acceleration (rad/s²).
+    ax: f32,
+    ay: f32,
+    yaw_accel: f32,
+    // Whether a wheel left the ground.
+    lifted: bool,
+    // Drive cycle: the schedule's speed (m/s).
+    v_ref: f32,
+    // Friction-brake torque demanded of all wheels together (N·m).
+    brake_torque: f32,
+    // Energy flows of the step (W): gear loss between prime mover and
+    // driveline, tire slip (longitudinal and lateral), rolling resistance,
+    // drag, grade.
+    p_gear_loss: f32,
+    p_tire_slip: f32,
+    p_rolling: f32,
+    p_drag: f32,
+    p_grade: f32,
+    // What the powertrain did.
+    pt: PowertrainOut,
 }
