@@ -1,0 +1,425 @@
+//! Grouping, per-group summaries, failure rates and pairwise comparisons.
+//!
+//! Everything [`analyze`] returns is plain data (serialised as the JSON
+//! output); the terminal table, report and plots are drawn from it.
+
+//!
+//! [`groups`] groups the rows and pairs them, [`metric`] computes one
+//! metric's summaries and comparisons, [`failures`] the failure rates.
+
+mod failures;
+mod groups;
+mod metric;
+
+use std::collections::BTreeMap;
+
+use anyhow::{bail, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::data::Dataset;
+use super::stats::{PMethod, TTest};
+use super::CompareArgs;
+use crate::reference::METRICS;
+pub use failures::drop_failed_metrics;
+use groups::{hint, Groups, Pairing};
+
+/// Which direction of a metric is better.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Goal {
+    Higher,
+    Lower,
+    /// Neither is better in general (depends on the maneuver): no "best" is marked.
+    None,
+}
+
+/// The better direction of each metric in `METRICS` (`None` for a name not in it).
+/// A test checks every metric has an entry, so a new metric must be classified here.
+pub fn goal_of(metric: &str) -> Option<Goal> {
+    use Goal::*;
+    Some(match metric {
+        "final_speed_mps"
+        | "distance_m"
+        | "avg_accel_mps2"
+        | "peak_long_accel_mps2"
+        | "peak_traction_n" => Higher,
+        "time_to_speed_s"
+        | "peak_sideslip_deg"
+        | "peak_yaw_accel_radps2"
+        | "peak_grip_utilization"
+        | "time_grip_above_threshold_s"
+        | "peak_wheel_slip"
+        | "lift_off"
+        | "lift_off_time_s"
+        | "spin_out"
+        | "max_path_deviation_m"
+        | "final_path_deviation_m"
+        | "battery_energy_kwh"
+        | "battery_loss_kwh"
+        | "motor_loss_kwh"
+        | "electric_kwh_per_100km"
+        | "brake_energy_kwh"
+        | "gear_loss_kwh"
+        | "tire_slip_energy_kwh"
+        | "rolling_energy_kwh"
+        | "drag_energy_kwh"
+        | "fuel_used_kg"
+        | "fuel_l_per_100km"
+        | "engine_on_time_s"
+        | "engine_starts"
+        | "rms_speed_error_kmh" => Lower,
+        "final_soc" | "min_soc" | "regen_energy_kwh" => Higher,
+        // Set by the thermostat and the route, not better or worse in themselves.
+        "generator_energy_kwh" | "grade_energy_kwh" => None,
+        "peak_yaw_rate_radps"
+        | "peak_lat_accel_mps2"
+        | "final_x_m"
+        | "final_y_m"
+        | "final_heading_rad"
+        | "final_yaw_rate_radps"
+        | "final_steer_rad"
+        | "final_lat_accel_mps2"
+        | "peak_steer_rad"
+        | "motor_work_j"
+        | "peak_motor_power_w"
+        // Dissipation is how a torque-sensing differential biases torque: neither good nor bad.
+        | "coupling_dissipation_j" => None,
+        _ => return Option::None,
+    })
+}
+
+/// Validated options (from [`CompareArgs`] or built directly by a library user).
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub by: String,
+    /// Metrics to compare; empty means every metric in the data.
+    pub metrics: Vec<String>,
+    pub baseline: Option<String>,
+    pub resamples: usize,
+    pub seed: u64,
+    pub confidence: f64,
+    pub grip_threshold: f64,
+    /// Parameters to plot metrics against; empty means every varied one.
+    pub x_params: Vec<String>,
+    pub trace_max: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            by: "layout".into(),
+            metrics: Vec::new(),
+            baseline: None,
+            resamples: 2000,
+            seed: 7,
+            confidence: 0.95,
+            grip_threshold: 0.5,
+            x_params: Vec::new(),
+            trace_max: 6,
+        }
+    }
+}
+
+impl Options {
+    /// Check the command-line options that need no data.
+    pub fn from_args(a: &CompareArgs) -> Result<Self> {
+        if !(a.confidence > 0.0 && a.confidence < 1.0) {
+            bail!(
+                "--confidence must be strictly between 0 and 1 (found {}); e.g. 0.95",
+                a.confidence
+            );
+        }
+        if a.resamples < 100 {
+            bail!(
+                "--resamples must be at least 100 (found {}); bootstrap intervals from fewer resamples are noise",
+                a.resamples
+            );
+        }
+        if !a.grip_threshold.is_finite() {
+            bail!("--grip-threshold must be a finite number");
+        }
+        let mut metrics: Vec<String> = Vec::new();
+        for m in &a.metrics {
+            let m = m.trim();
+            if !m.is_empty() && !metrics.iter().any(|x| x == m) {
+                metrics.push(m.to_string());
+            }
+        }
+        Ok(Options {
+            by: a.by.clone(),
+            metrics,
+            baseline: a.baseline.clone(),
+            resamples: a.resamples,
+            seed: a.seed,
+            confidence: a.confidence,
+            grip_threshold: a.grip_threshold,
+            x_params: a.x_params.clone(),
+            trace_max: a.trace_max,
+        })
+    }
+}
+
+/// Summary of one metric in one group.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub group: String,
+    /// Finite values used.
+    pub n: usize,
+    /// Rows without a finite value (failed variants, or "never" for first-time metrics).
+    pub missing: usize,
+    pub mean: f64,
+    pub sd: f64,
+    pub median: f64,
+    pub p05: f64,
+    pub p95: f64,
+    pub min: f64,
+    pub max: f64,
+    /// Percentile-bootstrap interval of the mean.
+    pub mean_ci: [f64; 2],
+    /// Percentile-bootstrap interval of the median.
+    pub median_ci: [f64; 2],
+    /// Bootstrap probability that this group has the best mean (None when the metric has no goal).
+    pub p_best: Option<f64>,
+}
+
+/// One pairwise comparison of group `a` against group `b` on one metric.
+#[derive(Clone, Debug, Serialize)]
+pub struct Comparison {
+    pub metric: String,
+    pub a: String,
+    pub b: String,
+    /// Whether rows were paired (same `sample` and parameters across groups: common random numbers).
+    pub paired: bool,
+    /// Pairs used (paired), or values of a and b (unpaired).
+    pub n_a: usize,
+    pub n_b: usize,
+    pub mean_a: f64,
+    pub mean_b: f64,
+    /// mean(a) − mean(b) (for paired data, the mean of the paired differences).
+    pub mean_diff: f64,
+    /// `mean_diff` relative to |mean(b)|: the size of the difference, whatever its p-value.
+    pub rel_diff: f64,
+    /// Percentile-bootstrap interval of `mean_diff` (pairs resampled together when paired).
+    pub diff_ci: [f64; 2],
+    /// t interval and test of `mean_diff`: the paired t test (paired) or Welch's t (unpaired).
+    pub t_test: Option<TTest>,
+    /// The test used for the family: "wilcoxon_signed_rank" or "mann_whitney_u".
+    pub test: &'static str,
+    pub statistic: f64,
+    pub p_value: f64,
+    pub p_method: Option<PMethod>,
+    /// Holm-adjusted p-value over every comparison of this run (all metrics and pairs).
+    pub p_holm: f64,
+    /// Cliff's delta of a against b: P(A > B) − P(A < B), in [−1, 1].
+    pub cliffs_delta: f64,
+    /// Which group is better by the metric's goal, where the Holm-adjusted p is
+    /// below 1 − confidence.
+    pub better: Option<String>,
+}
+
+/// One failure state's rate in one group.
+#[derive(Clone, Debug, Serialize)]
+pub struct Rate {
+    pub state: String,
+    /// What counts, in words.
+    pub definition: String,
+    pub count: usize,
+    pub total: usize,
+    pub rate: f64,
+    /// Wilson score interval.
+    pub ci: [f64; 2],
+}
+
+/// Failure rates of one group.
+#[derive(Clone, Debug, Serialize)]
+pub struct GroupRates {
+    pub group: String,
+    pub rows: usize,
+    pub rates: Vec<Rate>,
+}
+
+/// The results for one metric.
+#[derive(Clone, Debug, Serialize)]
+pub struct MetricResult {
+    pub name: String,
+    pub unit: String,
+    pub doc: String,
+    /// "flag" (0/1) or "continuous".
+    pub kind: &'static str,
+    pub goal: Goal,
+    pub summaries: Vec<Summary>,
+    /// The group with the best mean by the goal (None without a goal or data).
+    pub best: Option<String>,
+    pub comparisons: Vec<Comparison>,
+}
+
+/// Settings the numbers depend on, recorded with them.
+#[derive(Clone, Debug, Serialize)]
+pub struct Settings {
+    pub by: String,
+    pub baseline: Option<String>,
+    pub resamples: usize,
+    pub seed: u64,
+    pub confidence: f64,
+    pub grip_threshold: f64,
+    pub quantile_definition: &'static str,
+    pub bootstrap: &'static str,
+    /// Number of tests in the Holm family.
+    pub holm_family: usize,
+}
+
+/// The whole comparison.
+#[derive(Clone, Debug, Serialize)]
+pub struct Analysis {
+    pub sources: Vec<String>,
+    pub metadata: BTreeMap<String, String>,
+    pub rows: usize,
+    pub groups: Vec<String>,
+    pub settings: Settings,
+    /// Groups between which rows pair one to one (common random numbers), as [a, b].
+    pub paired_groups: Vec<[String; 2]>,
+    pub metrics: Vec<MetricResult>,
+    pub failures: Vec<GroupRates>,
+    /// Row indices of each group (not serialised; the plots use them).
+    #[serde(skip)]
+    pub group_rows: Vec<Vec<usize>>,
+}
+
+impl Analysis {
+    /// The result for `metric`.
+    pub fn metric(&self, name: &str) -> Option<&MetricResult> {
+        self.metrics.iter().find(|m| m.name == name)
+    }
+}
+
+const QUANTILE_DEF: &str = "Hyndman & Fan type 7 (linear interpolation, numpy's default)";
+const BOOTSTRAP_DEF: &str =
+    "percentile bootstrap, ChaCha8 seeded by (seed, what is resampled); paired data resampled by pair";
+
+/// Group the rows and compute every statistic.
+pub fn analyze(ds: &Dataset, opts: &Options) -> Result<Analysis> {
+    let groups = Groups::of(ds, &opts.by)?;
+    if groups.names.len() < 2 {
+        eprintln!(
+            "note: only one group (`{}` = {}); there is nothing to compare it with, so only its summary is shown",
+            opts.by,
+            groups.names.first().map(String::as_str).unwrap_or("?")
+        );
+    }
+    if let Some(b) = &opts.baseline {
+        if !groups.names.contains(b) {
+            bail!(
+                "baseline `{b}` is not a value of `{}`{}; groups: {}",
+                opts.by,
+                hint(b, &groups.names),
+                groups.names.join(", ")
+            );
+        }
+    }
+    let metrics = chosen_metrics(ds, opts)?;
+    check_x_params(ds, opts)?;
+
+    let pairing = Pairing::new(ds, opts, &groups);
+    let mut results: Vec<MetricResult> = metrics
+        .par_iter()
+        .map(|name| metric::metric_result(ds, opts, name, &groups, &pairing))
+        .collect();
+    let family = metric::apply_holm(&mut results, opts.confidence);
+    let failures = failures::failure_rates(ds, opts, &groups.names, &groups.rows);
+    Ok(Analysis {
+        sources: ds.sources.iter().map(|p| p.display().to_string()).collect(),
+        metadata: ds.metadata.clone(),
+        rows: ds.len(),
+        paired_groups: pairing.paired_groups(&groups.names),
+        groups: groups.names,
+        settings: Settings {
+            by: opts.by.clone(),
+            baseline: opts.baseline.clone(),
+            resamples: opts.resamples,
+            seed: opts.seed,
+            confidence: opts.confidence,
+            grip_threshold: opts.grip_threshold,
+            quantile_definition: QUANTILE_DEF,
+            bootstrap: BOOTSTRAP_DEF,
+            holm_family: family,
+        },
+        metrics: results,
+        failures,
+        group_rows: groups.rows,
+    })
+}
+
+/// The metrics to compare: `--metric`'s (each must be in the data), or every
+/// metric of the data in `METRICS` order.
+fn chosen_metrics(ds: &Dataset, opts: &Options) -> Result<Vec<String>> {
+    let available: Vec<String> = METRICS
+        .iter()
+        .filter(|m| ds.metric(m.name).is_some())
+        .map(|m| m.name.to_string())
+        .collect();
+    let metrics: Vec<String> = if opts.metrics.is_empty() {
+        available.clone()
+    } else {
+        for m in &opts.metrics {
+            if !available.contains(m) {
+                bail!(
+                    "unknown metric `{m}`{}; the results have: {}",
+                    hint(m, &available),
+                    available.join(", ")
+                );
+            }
+        }
+        opts.metrics.clone()
+    };
+    if metrics.is_empty() {
+        bail!("the results have no metric columns (expected names from the metric table, e.g. `final_speed_mps`)");
+    }
+    Ok(metrics)
+}
+
+/// Every `--x-param` must be a parameter column of the results.
+fn check_x_params(ds: &Dataset, opts: &Options) -> Result<()> {
+    for p in &opts.x_params {
+        if ds.param(p).is_none() {
+            let names: Vec<String> = ds.params.iter().map(|c| c.name.clone()).collect();
+            bail!(
+                "--x-param `{p}` is not a parameter column of the results{}; they have: {}",
+                hint(p, &names),
+                if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(", ")
+                }
+            );
+        }
+    }
+    Ok(())
+}
+#[cfg(test)]
+mod tests {
+    use super::groups::pair_rows;
+    use super::*;
+
+    #[test]
+    fn every_metric_has_a_goal() {
+        for m in METRICS {
+            assert!(
+                goal_of(m.name).is_some(),
+                "metric `{}` has no entry in compare::analysis::goal_of",
+                m.name
+            );
+        }
+    }
+
+    #[test]
+    fn pairing_requires_one_to_one_keys() {
+        let keys = vec![vec![0], vec![1], vec![0], vec![1], vec![1]];
+        assert_eq!(
+            pair_rows(&keys, &[0, 1], &[3, 2]),
+            Some(vec![(0, 2), (1, 3)])
+        );
+        assert_eq!(pair_rows(&keys, &[0, 1], &[3, 4]), None);
+        assert_eq!(pair_rows(&keys, &[0, 1], &[2]), None);
+    }
+}
