@@ -360,6 +360,13 @@ fn stale_partial_notes(targets: &output::Targets) -> Vec<String> {
 
 /// The pipeline over the ids not yet in the checkpoint: a planner thread,
 /// the backend on this thread, a Parquet writer thread.
+///
+/// The three stages run one chunk apart: a planner samples chunk k + 2
+/// while the backend computes chunk k + 1 and a writer encodes and writes
+/// chunk k (Parquet encoding and zstd are a real share of a run with short
+/// maneuvers on a GPU, and so is the sampling when the device computes the
+/// chunk in less time than one core plans it). Each channel holds one chunk,
+/// so memory stays bounded by about five chunks.
 fn compute(
     plan: &Plan,
     backend: &mut dyn Backend,
@@ -368,151 +375,22 @@ fn compute(
     md: &Metadata,
     trace_md: Option<&Metadata>,
 ) -> Result<RunSummary> {
-    let s = &plan.sweep;
     let first = cp.first_id_to_run();
     let resumed = first - cfg.ids.start;
-    let total = cfg.ids.end - cfg.ids.start;
-    let bar = if cfg.progress && std::io::stderr().is_terminal() {
-        let b = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-        b.set_style(
-            ProgressStyle::with_template(
-                "{elapsed_precise} [{wide_bar}] {human_pos}/{human_len} variants  {per_sec}  ETA {eta}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        b.set_position(resumed);
-        interrupt::lock().set_bar(Some(b.clone()));
-        b
-    } else {
-        ProgressBar::hidden()
-    };
-
-    let params: Vec<(String, String)> = s
-        .vary
-        .iter()
-        .map(|v| (v.path.clone(), v.def.unit.to_string()))
-        .collect();
-    let parts = PartWriter::new(
-        cp,
-        results_schema(&params),
-        params.len(),
-        properties(md, output::ROW_GROUP_ROWS)?,
-        match trace_md {
-            Some(t) => Some((
-                traces_schema(),
-                properties(t, output::parquet::TRACE_ROW_GROUP_ROWS)?,
-            )),
-            None => None,
-        },
-    );
-
+    let bar = progress_bar(cfg, resumed);
+    let parts = part_writer(plan, cp, md, trace_md)?;
     let chunk = cfg
         .chunk
         .unwrap_or_else(|| backend.preferred_chunk())
         .max(1) as u64;
-    let trace_opts = |id: u64| RunOptions {
-        trace_decimation: cfg.trace_ids.contains(&id).then_some(cfg.trace_every),
-    };
-    // Three stages, each on its own thread, one chunk apart: a planner
-    // samples chunk k + 2 while the backend computes chunk k + 1 and a writer
-    // encodes and writes chunk k (Parquet encoding and zstd are a real share
-    // of a run with short maneuvers on a GPU, and so is the sampling when
-    // the device computes the chunk in less time than one core plans it).
-    // Each channel holds one chunk, so memory stays bounded by about five
-    // chunks. Chunks smaller than a checkpoint part end at part boundaries,
-    // so a resumed run cuts each part into the same chunks as an
-    // uninterrupted one (larger ones, e.g. a GPU's, are left whole; the
-    // writer splits them into parts).
-    let layouts = &s.layouts;
-    type Planned = (Vec<VariantSpec>, Vec<Variant>);
     let (plan_tx, plan_rx) = std::sync::mpsc::sync_channel::<Planned>(1);
-    let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<VariantSpec>, Vec<VariantResult>)>(1);
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Computed>(1);
     let writer_bar = bar.clone();
     let (computed, written) = std::thread::scope(|scope| {
         let ids = first..cfg.ids.end;
-        let trace_opts = &trace_opts;
-        scope.spawn(move || {
-            let mut at = ids.start;
-            while at < ids.end {
-                let mut end = ids.end.min(at.saturating_add(chunk));
-                if chunk <= cp.rows_per_part() {
-                    end = end.min(cp.part_ids(cp.part_of(at)).end);
-                }
-                let mut specs = plan.variants(at..end, trace_opts);
-                specs.truncate(trace_cut(&specs));
-                at += specs.len() as u64;
-                let variants: Vec<Variant> = specs.iter().map(|v| v.variant.clone()).collect();
-                if plan_tx.send((specs, variants)).is_err() {
-                    // The run stopped on an error; it is reported there.
-                    break;
-                }
-            }
-        });
-        let writer = scope.spawn(move || -> Result<_> {
-            let mut parts = parts;
-            let mut sum = RunSummary::default();
-            for (specs, out) in rx {
-                let rows: Vec<ResultRow<'_>> = specs
-                    .iter()
-                    .zip(&out)
-                    .map(|(v, r)| ResultRow {
-                        id: v.id,
-                        layout: &layouts[v.layout].name,
-                        sample: v.sample,
-                        values: &v.values,
-                        result: r,
-                    })
-                    .collect();
-                parts.write(&rows)?;
-                for (v, r) in specs.iter().zip(&out) {
-                    sum.variants += 1;
-                    sum.steps += r.steps;
-                    let msg = || r.message.clone().unwrap_or_default();
-                    match r.status {
-                        Status::Ok => sum.ok += 1,
-                        Status::Diverged => {
-                            sum.diverged += 1;
-                            sum.first_diverged.get_or_insert_with(|| (v.id, msg()));
-                        }
-                        Status::Invalid => {
-                            sum.invalid += 1;
-                            sum.first_invalid.get_or_insert_with(|| (v.id, msg()));
-                        }
-                        Status::Implausible => {
-                            sum.implausible += 1;
-                            sum.first_implausible.get_or_insert_with(|| (v.id, msg()));
-                        }
-                    }
-                    if let Some(tr) = r.trace.as_ref() {
-                        sum.trace_rows += tr.rows() as u64;
-                    }
-                }
-                writer_bar.inc(specs.len() as u64);
-            }
-            parts.close()?;
-            Ok(sum)
-        });
-        let computed = (|| -> Result<()> {
-            for (specs, variants) in plan_rx.iter() {
-                let (at, end) = (specs[0].id, specs[specs.len() - 1].id + 1);
-                let out = backend.run(&variants).with_context(|| {
-                    format!("backend {} failed on variants {at}..{end}", backend.name())
-                })?;
-                anyhow::ensure!(
-                    out.len() == specs.len(),
-                    "backend {} returned {} results for {} variants",
-                    backend.name(),
-                    out.len(),
-                    specs.len()
-                );
-                if tx.send((specs, out)).is_err() {
-                    // The writer stopped on an error; it reports it below.
-                    break;
-                }
-            }
-            Ok(())
-        })();
+        scope.spawn(move || plan_chunks(plan, cfg, cp, ids, chunk, plan_tx));
+        let writer = scope.spawn(move || write_chunks(plan, parts, rx, &writer_bar));
+        let computed = run_chunks(backend, &plan_rx, &tx);
         // Stop the planner (if the run stopped early) before waiting for it.
         drop(plan_rx);
         drop(tx);
@@ -526,4 +404,175 @@ fn compute(
     sum.resumed = resumed;
     sum.trace_rows += cp.resumed_trace_rows();
     Ok(sum)
+}
+
+/// A chunk as planned: the specs and the variants the backend runs.
+type Planned = (Vec<VariantSpec>, Vec<Variant>);
+/// A chunk as computed: the specs and their results.
+type Computed = (Vec<VariantSpec>, Vec<VariantResult>);
+
+/// The progress bar over `cfg.ids` (hidden unless asked for and stderr is a
+/// terminal), starting at the `resumed` variants already done.
+fn progress_bar(cfg: &RunConfig, resumed: u64) -> ProgressBar {
+    if !(cfg.progress && std::io::stderr().is_terminal()) {
+        return ProgressBar::hidden();
+    }
+    let total = cfg.ids.end - cfg.ids.start;
+    let b = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+    b.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{wide_bar}] {human_pos}/{human_len} variants  {per_sec}  ETA {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    b.set_position(resumed);
+    interrupt::lock().set_bar(Some(b.clone()));
+    b
+}
+
+/// The writer of the checkpoint's parts: the results (one column per varied
+/// parameter) and, with `trace_md`, the traces.
+fn part_writer<'c>(
+    plan: &Plan,
+    cp: &'c Checkpoint,
+    md: &Metadata,
+    trace_md: Option<&Metadata>,
+) -> Result<PartWriter<'c>> {
+    let params: Vec<(String, String)> = plan
+        .sweep
+        .vary
+        .iter()
+        .map(|v| (v.path.clone(), v.def.unit.to_string()))
+        .collect();
+    Ok(PartWriter::new(
+        cp,
+        results_schema(&params),
+        params.len(),
+        properties(md, output::ROW_GROUP_ROWS)?,
+        match trace_md {
+            Some(t) => Some((
+                traces_schema(),
+                properties(t, output::parquet::TRACE_ROW_GROUP_ROWS)?,
+            )),
+            None => None,
+        },
+    ))
+}
+
+/// The planner stage: sample the chunks of `ids` and send them on. Chunks
+/// smaller than a checkpoint part end at part boundaries, so a resumed run
+/// cuts each part into the same chunks as an uninterrupted one (larger
+/// ones, e.g. a GPU's, are left whole; the writer splits them into parts).
+fn plan_chunks(
+    plan: &Plan,
+    cfg: &RunConfig,
+    cp: &Checkpoint,
+    ids: Range<u64>,
+    chunk: u64,
+    plan_tx: std::sync::mpsc::SyncSender<Planned>,
+) {
+    let trace_opts = |id: u64| RunOptions {
+        trace_decimation: cfg.trace_ids.contains(&id).then_some(cfg.trace_every),
+    };
+    let mut at = ids.start;
+    while at < ids.end {
+        let mut end = ids.end.min(at.saturating_add(chunk));
+        if chunk <= cp.rows_per_part() {
+            end = end.min(cp.part_ids(cp.part_of(at)).end);
+        }
+        let mut specs = plan.variants(at..end, &trace_opts);
+        specs.truncate(trace_cut(&specs));
+        at += specs.len() as u64;
+        let variants: Vec<Variant> = specs.iter().map(|v| v.variant.clone()).collect();
+        if plan_tx.send((specs, variants)).is_err() {
+            // The run stopped on an error; it is reported there.
+            break;
+        }
+    }
+}
+
+/// The backend stage: run each planned chunk and send its results on.
+fn run_chunks(
+    backend: &mut dyn Backend,
+    plan_rx: &std::sync::mpsc::Receiver<Planned>,
+    tx: &std::sync::mpsc::SyncSender<Computed>,
+) -> Result<()> {
+    for (specs, variants) in plan_rx.iter() {
+        let (at, end) = (specs[0].id, specs[specs.len() - 1].id + 1);
+        let out = backend.run(&variants).with_context(|| {
+            format!("backend {} failed on variants {at}..{end}", backend.name())
+        })?;
+        anyhow::ensure!(
+            out.len() == specs.len(),
+            "backend {} returned {} results for {} variants",
+            backend.name(),
+            out.len(),
+            specs.len()
+        );
+        if tx.send((specs, out)).is_err() {
+            // The writer stopped on an error; it reports it below.
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// The writer stage: write each computed chunk's rows to the parts and
+/// count them in the summary.
+fn write_chunks(
+    plan: &Plan,
+    mut parts: PartWriter<'_>,
+    rx: std::sync::mpsc::Receiver<Computed>,
+    bar: &ProgressBar,
+) -> Result<RunSummary> {
+    let layouts = &plan.sweep.layouts;
+    let mut sum = RunSummary::default();
+    for (specs, out) in rx {
+        let rows: Vec<ResultRow<'_>> = specs
+            .iter()
+            .zip(&out)
+            .map(|(v, r)| ResultRow {
+                id: v.id,
+                layout: &layouts[v.layout].name,
+                sample: v.sample,
+                values: &v.values,
+                result: r,
+            })
+            .collect();
+        parts.write(&rows)?;
+        for (v, r) in specs.iter().zip(&out) {
+            sum.count(v.id, r);
+        }
+        bar.inc(specs.len() as u64);
+    }
+    parts.close()?;
+    Ok(sum)
+}
+
+impl RunSummary {
+    /// Count variant `id`'s result `r`.
+    fn count(&mut self, id: u64, r: &VariantResult) {
+        self.variants += 1;
+        self.steps += r.steps;
+        let msg = || r.message.clone().unwrap_or_default();
+        match r.status {
+            Status::Ok => self.ok += 1,
+            Status::Diverged => {
+                self.diverged += 1;
+                self.first_diverged.get_or_insert_with(|| (id, msg()));
+            }
+            Status::Invalid => {
+                self.invalid += 1;
+                self.first_invalid.get_or_insert_with(|| (id, msg()));
+            }
+            Status::Implausible => {
+                self.implausible += 1;
+                self.first_implausible.get_or_insert_with(|| (id, msg()));
+            }
+        }
+        if let Some(tr) = r.trace.as_ref() {
+            self.trace_rows += tr.rows() as u64;
+        }
+    }
 }

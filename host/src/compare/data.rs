@@ -14,8 +14,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Context, Result};
 use arrow_array::cast::AsArray;
-use arrow_array::types::{Float64Type, UInt64Type};
-use arrow_array::{Array, RecordBatch};
+use arrow_array::types::{ArrowPrimitiveType, Float64Type, UInt64Type};
+use arrow_array::{Array, ArrayRef, PrimitiveArray, RecordBatch};
 use arrow_schema::DataType;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
@@ -303,15 +303,31 @@ fn read_parquet(path: &Path) -> Result<ParquetFile> {
     })
 }
 
+/// Column `name` of batch `b`.
+fn column_of<'b>(b: &'b RecordBatch, name: &str) -> Result<&'b ArrayRef> {
+    b.column_by_name(name)
+        .ok_or_else(|| anyhow!("no column `{name}`"))
+}
+
+/// Column `name` of batch `b` as primitive type `T` (named `expected` in the error).
+fn primitive_of<'b, T: ArrowPrimitiveType>(
+    b: &'b RecordBatch,
+    name: &str,
+    expected: &str,
+) -> Result<&'b PrimitiveArray<T>> {
+    let col = column_of(b, name)?;
+    col.as_primitive_opt::<T>().ok_or_else(|| {
+        anyhow!(
+            "column `{name}` is {}, expected {expected}",
+            col.data_type()
+        )
+    })
+}
+
 fn column_f64(batches: &[RecordBatch], name: &str) -> Result<Vec<f64>> {
     let mut out = Vec::new();
     for b in batches {
-        let col = b
-            .column_by_name(name)
-            .ok_or_else(|| anyhow!("no column `{name}`"))?;
-        let a = col
-            .as_primitive_opt::<Float64Type>()
-            .ok_or_else(|| anyhow!("column `{name}` is {}, expected Float64", col.data_type()))?;
+        let a = primitive_of::<Float64Type>(b, name, "Float64")?;
         out.extend((0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) }));
     }
     Ok(out)
@@ -320,12 +336,7 @@ fn column_f64(batches: &[RecordBatch], name: &str) -> Result<Vec<f64>> {
 fn column_u64(batches: &[RecordBatch], name: &str) -> Result<Vec<u64>> {
     let mut out = Vec::new();
     for b in batches {
-        let col = b
-            .column_by_name(name)
-            .ok_or_else(|| anyhow!("no column `{name}`"))?;
-        let a = col
-            .as_primitive_opt::<UInt64Type>()
-            .ok_or_else(|| anyhow!("column `{name}` is {}, expected UInt64", col.data_type()))?;
+        let a = primitive_of::<UInt64Type>(b, name, "UInt64")?;
         if a.null_count() > 0 {
             bail!("column `{name}` has nulls");
         }
@@ -337,9 +348,7 @@ fn column_u64(batches: &[RecordBatch], name: &str) -> Result<Vec<u64>> {
 fn column_text(batches: &[RecordBatch], name: &str) -> Result<Vec<String>> {
     let mut out = Vec::new();
     for b in batches {
-        let col = b
-            .column_by_name(name)
-            .ok_or_else(|| anyhow!("no column `{name}`"))?;
+        let col = column_of(b, name)?;
         let get = |i: usize| -> Option<String> {
             if col.is_null(i) {
                 return Some(String::new());
