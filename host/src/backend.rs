@@ -76,17 +76,10 @@ impl Backend for CpuBackend {
     }
 }
 
-/// The error of a backend that cannot be had on this machine (no adapter).
-#[derive(Debug)]
-pub struct BackendUnavailable(pub String);
-
-impl std::fmt::Display for BackendUnavailable {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for BackendUnavailable {}
+crate::message_error!(
+    /// The error of a backend that cannot be had on this machine (no adapter).
+    BackendUnavailable
+);
 
 /// The backend for a `--backend` choice, with a note for the user when
 /// `auto` had to pick.

@@ -20,17 +20,30 @@ use crate::output::{OutputExists, OutputRefused};
 use crate::runner::{self, CheckpointOptions, RunConfig};
 use crate::sweep::{self, dist, Plan, SamplerKind, Sweep};
 
-/// Bad usage: exit code 2.
-#[derive(Debug)]
-pub struct UsageError(pub String);
+/// Declares a public error type that is one message, shown as it is
+/// (`main` tells them apart by type to choose the exit code).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! message_error {
+    ($(#[$doc:meta])* $name:ident) => {
+        $(#[$doc])*
+        #[derive(Debug)]
+        pub struct $name(pub String);
 
-impl std::fmt::Display for UsageError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(&self.0)
+            }
+        }
+
+        impl std::error::Error for $name {}
+    };
 }
 
-impl std::error::Error for UsageError {}
+message_error!(
+    /// Bad usage: exit code 2.
+    UsageError
+);
 
 fn usage(msg: impl Into<String>) -> anyhow::Error {
     UsageError(msg.into()).into()
@@ -434,49 +447,13 @@ pub fn plan_text(plan: &Plan) -> String {
         let _ = writeln!(o, "         {d}");
     }
     let _ = writeln!(o, "vehicle  {}", s.vehicle);
-    match s.config.cycle {
-        Some(c) => {
-            let _ = writeln!(
-                o,
-                "maneuver drive_cycle {} ({:.0} s, {:.2} km) × {}, {} s at dt {} s",
-                c.name,
-                c.duration_s(),
-                c.distance_m() / 1000.0,
-                p.maneuver.cycle_repeats.round(),
-                diffsweep_reference::run_duration_s(p, &s.config),
-                p.sim.dt_s
-            );
-        }
-        None => {
-            let _ = writeln!(
-                o,
-                "maneuver {} (speed control {}), {} s at dt {} s",
-                s.config.maneuver, s.config.speed_control, p.maneuver.duration_s, p.sim.dt_s
-            );
-        }
-    }
-    let road = match &s.config.road {
-        diffsweep_reference::RoadSpec::Uniform { surface } => format!("uniform {surface}"),
-        diffsweep_reference::RoadSpec::Split { left, right } => {
-            format!(
-                "split: left {left}, right {right} (split line y = {} m)",
-                p.road.split_y_m
-            )
-        }
-        diffsweep_reference::RoadSpec::Transition { first, then } => {
-            format!(
-                "transition: {first}, then {then} beyond x = {} m",
-                p.road.transition_x_m
-            )
-        }
-        diffsweep_reference::RoadSpec::Patches { base, patches } => {
-            format!("patches: base {base}, {} patches", patches.len())
-        }
-    };
+    maneuver_line(&mut o, s);
     let _ = writeln!(
         o,
-        "road     {road}; friction scale left {} right {}",
-        p.road.mu_scale_left, p.road.mu_scale_right
+        "road     {}; friction scale left {} right {}",
+        road_text(s),
+        p.road.mu_scale_left,
+        p.road.mu_scale_right
     );
     let _ = writeln!(
         o,
@@ -500,6 +477,66 @@ pub fn plan_text(plan: &Plan) -> String {
         plan.n_variants(),
         s.samples
     );
+    layout_lines(&mut o, s);
+    vary_lines(&mut o, s);
+    let steps = plan.estimated_steps();
+    let _ = writeln!(o, "work     {steps:.4e} variant-steps (estimated)");
+    o
+}
+
+/// The `maneuver` line of [`plan_text`].
+fn maneuver_line(o: &mut String, s: &Sweep) {
+    use std::fmt::Write;
+    let p = &s.base;
+    match s.config.cycle {
+        Some(c) => {
+            let _ = writeln!(
+                o,
+                "maneuver drive_cycle {} ({:.0} s, {:.2} km) × {}, {} s at dt {} s",
+                c.name,
+                c.duration_s(),
+                c.distance_m() / 1000.0,
+                p.maneuver.cycle_repeats.round(),
+                diffsweep_reference::run_duration_s(p, &s.config),
+                p.sim.dt_s
+            );
+        }
+        None => {
+            let _ = writeln!(
+                o,
+                "maneuver {} (speed control {}), {} s at dt {} s",
+                s.config.maneuver, s.config.speed_control, p.maneuver.duration_s, p.sim.dt_s
+            );
+        }
+    }
+}
+
+/// The road of [`plan_text`], in words.
+fn road_text(s: &Sweep) -> String {
+    let p = &s.base;
+    match &s.config.road {
+        diffsweep_reference::RoadSpec::Uniform { surface } => format!("uniform {surface}"),
+        diffsweep_reference::RoadSpec::Split { left, right } => {
+            format!(
+                "split: left {left}, right {right} (split line y = {} m)",
+                p.road.split_y_m
+            )
+        }
+        diffsweep_reference::RoadSpec::Transition { first, then } => {
+            format!(
+                "transition: {first}, then {then} beyond x = {} m",
+                p.road.transition_x_m
+            )
+        }
+        diffsweep_reference::RoadSpec::Patches { base, patches } => {
+            format!("patches: base {base}, {} patches", patches.len())
+        }
+    }
+}
+
+/// The `layouts` lines of [`plan_text`].
+fn layout_lines(o: &mut String, s: &Sweep) {
+    use std::fmt::Write;
     let _ = writeln!(o, "layouts");
     for (i, l) in s.layouts.iter().enumerate() {
         let _ = write!(
@@ -512,6 +549,11 @@ pub fn plan_text(plan: &Plan) -> String {
         }
         let _ = writeln!(o);
     }
+}
+
+/// The `varied` lines of [`plan_text`].
+fn vary_lines(o: &mut String, s: &Sweep) {
+    use std::fmt::Write;
     if s.vary.is_empty() {
         let _ = writeln!(o, "varied   nothing (every sample is the same variant)");
     } else {
@@ -534,9 +576,6 @@ pub fn plan_text(plan: &Plan) -> String {
             );
         }
     }
-    let steps = plan.estimated_steps();
-    let _ = writeln!(o, "work     {steps:.4e} variant-steps (estimated)");
-    o
 }
 
 fn vocab<T>(o: &mut String, title: &str, all: &[(T, &str, &str)]) {

@@ -82,6 +82,13 @@ pub struct TraceFingerprint {
     pub every_steps: u32,
 }
 
+/// "`what` `then`, now `now`" when they differ.
+fn was_now(d: &mut Vec<String>, what: &str, then: &u64, now: &u64) {
+    if then != now {
+        d.push(format!("{what} {then}, now {now}"));
+    }
+}
+
 impl Fingerprint {
     /// Variant ids per part (at least 1, whatever a manifest says).
     fn rows_per_part(&self) -> u64 {
@@ -115,15 +122,8 @@ impl Fingerprint {
         if self.model_xxh64 != now.model_xxh64 {
             d.push("the model inputs changed (the vehicle or drive-cycle file)".into());
         }
-        if self.seed != now.seed {
-            d.push(format!("the seed was {}, now {}", self.seed, now.seed));
-        }
-        if self.samples != now.samples {
-            d.push(format!(
-                "the samples were {}, now {}",
-                self.samples, now.samples
-            ));
-        }
+        was_now(&mut d, "the seed was", &self.seed, &now.seed);
+        was_now(&mut d, "the samples were", &self.samples, &now.samples);
         if self.ids != now.ids {
             d.push(format!(
                 "the ids were {}..{}, now {}..{}",
@@ -139,12 +139,12 @@ impl Fingerprint {
                 self.backend, now.backend
             ));
         }
-        if self.checkpoint_rows != now.checkpoint_rows {
-            d.push(format!(
-                "--checkpoint-rows was {}, now {}",
-                self.checkpoint_rows, now.checkpoint_rows
-            ));
-        }
+        was_now(
+            &mut d,
+            "--checkpoint-rows was",
+            &self.checkpoint_rows,
+            &now.checkpoint_rows,
+        );
         d
     }
 }
@@ -198,6 +198,60 @@ fn ago(unix_s: u64) -> String {
 fn sync_dir(dir: &Path) {
     if let Ok(d) = File::open(dir) {
         let _ = d.sync_all();
+    }
+}
+
+/// A checkpoint directory and the output it belongs to, for the decisions
+/// (and messages) about a manifest found there.
+struct At<'a> {
+    dir: &'a Path,
+    out: &'a str,
+}
+
+impl At<'_> {
+    /// An unfinished run's checkpoint without `--resume`: refused, or with
+    /// `force` discarded (no part kept).
+    fn discard_unfinished(&self, m: &Manifest, force: bool) -> Result<(u64, Option<String>)> {
+        let (dir, out) = (self.dir, self.out);
+        let done = Checkpoint::complete_parts(dir, &m.fingerprint);
+        let n = m.fingerprint.n_parts();
+        if !force {
+            return Err(refused(format!(
+                "`{out}` has the checkpoint of an unfinished run in `{}` ({done} of {n} parts done; process {}, started {}); continue it with --resume or discard it with --force",
+                dir.display(),
+                m.pid,
+                ago(m.started_unix_s)
+            )));
+        }
+        Ok((
+            0,
+            Some(format!(
+                "--force: discarded the checkpoint of an unfinished run ({done} of {n} parts done)"
+            )),
+        ))
+    }
+
+    /// `--resume` of the run `m` describes: refused unless its fingerprint
+    /// equals `fp`; keeps its leading complete parts.
+    fn resume(&self, m: &Manifest, fp: &Fingerprint) -> Result<(u64, Option<String>)> {
+        let (dir, out) = (self.dir, self.out);
+        let diffs = m.fingerprint.differences(fp);
+        if !diffs.is_empty() {
+            return Err(refused(format!(
+                "cannot resume `{out}`: its checkpoint `{}` belongs to another run: {}; run without --resume (and with --force to discard the checkpoint) to start over",
+                dir.display(),
+                diffs.join("; ")
+            )));
+        }
+        let done = Checkpoint::complete_parts(dir, fp);
+        let n = fp.n_parts();
+        let kept_rows = (done * fp.checkpoint_rows).min(fp.ids.end - fp.ids.start);
+        Ok((
+            done,
+            Some(format!(
+                "resuming `{out}`: {done} of {n} parts ({kept_rows} variants) kept from the checkpoint"
+            )),
+        ))
     }
 }
 
@@ -293,7 +347,7 @@ impl Checkpoint {
         resume: bool,
         force: bool,
     ) -> Result<(File, u64, Option<String>)> {
-        let out = target.given.display();
+        let out = target.given.display().to_string();
         let io_ctx = || format!("cannot write `{out}`: checkpoint `{}`", dir.display());
         if !fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) {
             return Err(refused(format!(
@@ -301,6 +355,57 @@ impl Checkpoint {
                 dir.display()
             )));
         }
+        let lock = Self::lock(dir, &out, io_ctx)?;
+        let manifest = match fs::read(dir.join(MANIFEST)) {
+            Ok(bytes) => Some(serde_json::from_slice::<Manifest>(&bytes)),
+            Err(e) if e.kind() == ErrorKind::NotFound => None,
+            Err(e) => return Err(e).with_context(io_ctx),
+        };
+        fp.checkpoint_rows = rows.unwrap_or(super::ROW_GROUP_ROWS as u64);
+        let at = At { dir, out: &out };
+        let (kept, note) = match manifest {
+            // Nothing to keep: a fresh run, or one killed before its
+            // manifest was written.
+            None => {
+                let note = resume
+                    .then(|| format!("--resume: `{out}` has no checkpoint; running every variant"));
+                (0, note)
+            }
+            Some(Err(e)) if !force => {
+                return Err(refused(format!(
+                    "the checkpoint `{}` of `{out}` is unreadable ({e}); discard it with --force",
+                    dir.display()
+                )))
+            }
+            Some(Err(_)) => (
+                0,
+                Some(format!(
+                    "discarded the unreadable checkpoint `{}`",
+                    dir.display()
+                )),
+            ),
+            Some(Ok(m)) if !resume => at.discard_unfinished(&m, force)?,
+            Some(Ok(m)) => {
+                fp.checkpoint_rows = rows.unwrap_or(m.fingerprint.checkpoint_rows);
+                at.resume(&m, fp)?
+            }
+        };
+        Self::remove_all_but(dir, fp, kept).with_context(io_ctx)?;
+        let manifest = Manifest {
+            format: FORMAT,
+            fingerprint: fp.clone(),
+            started_unix_s: now_unix_s(),
+            pid: std::process::id(),
+        };
+        let bytes = serde_json::to_vec_pretty(&manifest)?;
+        write_atomic(&dir.join(MANIFEST), &bytes).with_context(io_ctx)?;
+        Ok((lock, kept, note))
+    }
+
+    /// Lock the checkpoint `dir` of output `out` and write this process's id
+    /// into the lock file; refused when another run holds the lock (an I/O
+    /// error has the context `io_ctx()`).
+    fn lock(dir: &Path, out: &str, io_ctx: impl Fn() -> String + Copy) -> Result<File> {
         let mut lock = OpenOptions::new()
             .read(true)
             .write(true)
@@ -324,83 +429,7 @@ impl Checkpoint {
         lock.set_len(0).with_context(io_ctx)?;
         lock.write_all(std::process::id().to_string().as_bytes())
             .with_context(io_ctx)?;
-
-        let manifest = match fs::read(dir.join(MANIFEST)) {
-            Ok(bytes) => Some(serde_json::from_slice::<Manifest>(&bytes)),
-            Err(e) if e.kind() == ErrorKind::NotFound => None,
-            Err(e) => return Err(e).with_context(io_ctx),
-        };
-        fp.checkpoint_rows = rows.unwrap_or(super::ROW_GROUP_ROWS as u64);
-        let (kept, note) = match manifest {
-            // Nothing to keep: a fresh run, or one killed before its
-            // manifest was written.
-            None => {
-                let note = resume
-                    .then(|| format!("--resume: `{out}` has no checkpoint; running every variant"));
-                (0, note)
-            }
-            Some(Err(e)) if !force => {
-                return Err(refused(format!(
-                    "the checkpoint `{}` of `{out}` is unreadable ({e}); discard it with --force",
-                    dir.display()
-                )))
-            }
-            Some(Err(_)) => (
-                0,
-                Some(format!(
-                    "discarded the unreadable checkpoint `{}`",
-                    dir.display()
-                )),
-            ),
-            Some(Ok(m)) if !resume => {
-                let done = Self::complete_parts(dir, &m.fingerprint);
-                let n = m.fingerprint.n_parts();
-                if !force {
-                    return Err(refused(format!(
-                        "`{out}` has the checkpoint of an unfinished run in `{}` ({done} of {n} parts done; process {}, started {}); continue it with --resume or discard it with --force",
-                        dir.display(),
-                        m.pid,
-                        ago(m.started_unix_s)
-                    )));
-                }
-                (
-                    0,
-                    Some(format!(
-                        "--force: discarded the checkpoint of an unfinished run ({done} of {n} parts done)"
-                    )),
-                )
-            }
-            Some(Ok(m)) => {
-                fp.checkpoint_rows = rows.unwrap_or(m.fingerprint.checkpoint_rows);
-                let diffs = m.fingerprint.differences(fp);
-                if !diffs.is_empty() {
-                    return Err(refused(format!(
-                        "cannot resume `{out}`: its checkpoint `{}` belongs to another run: {}; run without --resume (and with --force to discard the checkpoint) to start over",
-                        dir.display(),
-                        diffs.join("; ")
-                    )));
-                }
-                let done = Self::complete_parts(dir, fp);
-                let n = fp.n_parts();
-                let kept_rows = (done * fp.checkpoint_rows).min(fp.ids.end - fp.ids.start);
-                (
-                    done,
-                    Some(format!(
-                        "resuming `{out}`: {done} of {n} parts ({kept_rows} variants) kept from the checkpoint"
-                    )),
-                )
-            }
-        };
-        Self::remove_all_but(dir, fp, kept).with_context(io_ctx)?;
-        let manifest = Manifest {
-            format: FORMAT,
-            fingerprint: fp.clone(),
-            started_unix_s: now_unix_s(),
-            pid: std::process::id(),
-        };
-        let bytes = serde_json::to_vec_pretty(&manifest)?;
-        write_atomic(&dir.join(MANIFEST), &bytes).with_context(io_ctx)?;
-        Ok((lock, kept, note))
+        Ok(lock)
     }
 
     /// How many leading parts of `fp`'s run are complete in `dir`: each a

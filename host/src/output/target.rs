@@ -37,19 +37,12 @@ impl std::fmt::Display for OutputExists {
 
 impl std::error::Error for OutputExists {}
 
-/// An output that may not be written as asked: not a regular file, an
-/// input of the run, the other output, a checkpoint that is in the way or
-/// does not match (exit 2; nothing was written).
-#[derive(Debug)]
-pub struct OutputRefused(pub String);
-
-impl std::fmt::Display for OutputRefused {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for OutputRefused {}
+crate::message_error!(
+    /// An output that may not be written as asked: not a regular file, an
+    /// input of the run, the other output, a checkpoint that is in the way or
+    /// does not match (exit 2; nothing was written).
+    OutputRefused
+);
 
 pub(crate) fn refused(msg: impl Into<String>) -> anyhow::Error {
     OutputRefused(msg.into()).into()
