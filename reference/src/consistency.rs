@@ -60,7 +60,7 @@ pub static RULES: &[Rule] = &[
             let mu = p.suspension.unsprung_mass_kg;
             if mu > 0.5 * corner {
                 return fail(
-                                        "suspension.unsprung_mass_kg",
+                    "suspension.unsprung_mass_kg",
                     mu,
                     format!(
                         "at most the sprung mass of the lightest corner, {:.1} kg (half its static mass {:.1} kg, from {:.0} kg in all)",
@@ -88,7 +88,7 @@ pub static RULES: &[Rule] = &[
                     -(v.cg_to_front_m / v.cg_height_m).atan()
                 };
                 return fail(
-                                        "road.grade_rad",
+                    "road.grade_rad",
                     p.road.grade_rad,
                     format!(
                         "a grade the vehicle stands on: within atan(a/h_g) and atan(b/h_g) of level, here {limit:.3} rad with cg_height_m = {}",
@@ -108,7 +108,7 @@ pub static RULES: &[Rule] = &[
             let r = p.tire.unloaded_radius_m;
             if l <= 2.0 * r {
                 return fail(
-                                        "tire.unloaded_radius_m",
+                    "tire.unloaded_radius_m",
                     r,
                     format!("below half the wheelbase a + b = {l} m (front and rear wheels overlap)"),
                 );
@@ -128,7 +128,7 @@ pub static RULES: &[Rule] = &[
                 / (v.cg_to_front_m + v.cg_to_rear_m);
             if max_static / c_z > 0.5 * t.unloaded_radius_m {
                 return fail(
-                                        "tire.radius_stiffness_base_npm",
+                    "tire.radius_stiffness_base_npm",
                     t.radius_stiffness_base_npm,
                     format!(
                         "a rolling-radius stiffness a_1 + a_2·p_w above {:.0} N/m, so the static axle load compresses the radius by less than half",
@@ -149,7 +149,7 @@ pub static RULES: &[Rule] = &[
                 && m.peak_power_w / m.peak_torque_nm > m.max_speed_radps
             {
                 return fail(
-                                        "motor.max_speed_radps",
+                    "motor.max_speed_radps",
                     m.max_speed_radps,
                     format!(
                         "at least the base speed peak_power_w / peak_torque_nm = {:.1} rad/s",
@@ -172,7 +172,7 @@ pub static RULES: &[Rule] = &[
                     "maneuver.duration_s"
                 };
                 return fail(
-                                        "sim.dt_s",
+                    "sim.dt_s",
                     p.sim.dt_s,
                     format!("a step no longer than {what} = {run} s"),
                 );
@@ -187,7 +187,7 @@ pub static RULES: &[Rule] = &[
             let b = &p.battery;
             if cfg.powertrain == Powertrain::SeriesHybrid && b.soc_min >= b.soc_max {
                 return fail(
-                                        "battery.soc_min",
+                    "battery.soc_min",
                     b.soc_min,
                     format!("below battery.soc_max = {}", b.soc_max),
                 );
@@ -206,7 +206,7 @@ pub static RULES: &[Rule] = &[
             if !(e.stall_speed_radps < e.idle_speed_radps && e.idle_speed_radps < e.max_speed_radps)
             {
                 return fail(
-                                        "engine.idle_speed_radps",
+                    "engine.idle_speed_radps",
                     e.idle_speed_radps,
                     format!(
                         "between engine.stall_speed_radps = {} and engine.max_speed_radps = {}",
@@ -216,7 +216,7 @@ pub static RULES: &[Rule] = &[
             }
             if e.speed_at_max_power_radps > e.max_speed_radps {
                 return fail(
-                                        "engine.speed_at_max_power_radps",
+                    "engine.speed_at_max_power_radps",
                     e.speed_at_max_power_radps,
                     format!("at most engine.max_speed_radps = {}", e.max_speed_radps),
                 );
@@ -233,7 +233,7 @@ pub static RULES: &[Rule] = &[
                 && !(gs.speed_radps > e.idle_speed_radps && gs.speed_radps <= e.max_speed_radps)
             {
                 return fail(
-                                        "genset.speed_radps",
+                    "genset.speed_radps",
                     gs.speed_radps,
                     format!(
                         "above engine.idle_speed_radps = {} and at most engine.max_speed_radps = {}",

@@ -7,6 +7,8 @@
 //! the oracle the WGSL shaders are checked against. It has no GPU dependency.
 //!
 //! The equations, units, step order and sources are in `docs/model.md`.
+//! Reading files (TOML, CSV) and writing the documentation tables live apart
+//! from the physics, in [`io`].
 //!
 //! ```
 //! use diffsweep_reference::*;
@@ -25,10 +27,9 @@ pub mod batch;
 pub mod config;
 pub mod consistency;
 pub mod cycle;
-pub mod doc_tables;
 pub mod driveline;
 pub mod driver;
-pub mod files;
+pub mod io;
 pub mod metrics;
 pub mod params;
 pub mod plausibility;
@@ -52,10 +53,13 @@ pub use config::{
     LAYOUT_PRESETS, MAX_PATCHES,
 };
 pub use cycle::{builtin_cycle, DriveCycle, BUILTIN_CYCLES};
-pub use files::{FileError, Source};
+pub use io::files::{FileError, Source};
+pub use io::vehicle::load_vehicle;
+/// The file readers under their earlier paths (`files::Source`, ...).
+pub use io::{doc_tables, files};
 pub use metrics::{Metric, MetricDef, Reduction, METRICS, N_METRICS};
 pub use params::{param_def, ParamDef, ParamError, Params, PARAMS};
-pub use presets::{load_vehicle, preset, preset_names, PRESETS};
+pub use presets::{preset, preset_names, PRESETS};
 pub use real::Real;
 pub use sim::{
     run, run_duration_s, run_steps, simulate, step, Model, RunOptions, State, Status, StepOut,

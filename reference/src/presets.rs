@@ -1,11 +1,7 @@
-//! Vehicle presets: vehicle files shipped inside the crate (`reference/presets/`).
-//!
-//! A vehicle file is TOML with optional `name`, `description` and `base` (a
-//! preset to start from) and one table per parameter group, keys as in
-//! [`crate::PARAMS`]. Anything not given keeps the base's value (or the
-//! documented default).
+//! Vehicle presets: vehicle files shipped inside the crate (`reference/presets/`),
+//! read by [`crate::io::vehicle`].
 
-use crate::files::{apply_param_tables, FileError, Source};
+use crate::io::vehicle::load_vehicle;
 use crate::params::Params;
 
 /// A named vehicle.
@@ -49,47 +45,13 @@ pub fn preset(name: &str) -> Result<Params, String> {
             load_vehicle(&format!("<preset {}>", p.name), p.text, 0).map_err(|e| e.to_string())
         }
         None => {
-            let hint = crate::util::closest(name, PRESETS.iter().map(|p| p.name))
-                .map(|c| format!(" (did you mean `{c}`?)"))
-                .unwrap_or_default();
+            let hint = crate::io::files::did_you_mean(name, PRESETS.iter().map(|p| p.name));
             Err(format!(
                 "unknown vehicle preset `{name}`{hint}; expected one of: {}",
                 preset_names().join(", ")
             ))
         }
     }
-}
-
-/// Read a vehicle file. `depth` guards against `base` cycles.
-pub fn load_vehicle(file: &str, text: &str, depth: usize) -> Result<Params, FileError> {
-    let src = Source { name: file, text };
-    let doc = src.parse()?;
-    let table = doc.get_ref();
-    let mut params = Params::default();
-    for key in ["name", "description"] {
-        if let Some(v) = table.get(key) {
-            src.string(key, v)?;
-        }
-    }
-    if let Some(b) = table.get("base") {
-        let base = src.string("base", b)?;
-        if depth > 4 {
-            return Err(src.error(b.span(), "`base` chain too deep (a cycle?)"));
-        }
-        let p = PRESETS
-            .iter()
-            .find(|p| p.name == base)
-            .ok_or_else(|| src.error(b.span(), preset(base).err().unwrap_or_default()))?;
-        params = load_vehicle(&format!("<preset {}>", p.name), p.text, depth + 1)?;
-    }
-    apply_param_tables(&src, table, &mut params, &["name", "description", "base"])?;
-    params.validate().map_err(|e| FileError {
-        file: file.to_string(),
-        line: 0,
-        column: 0,
-        message: e.to_string(),
-    })?;
-    Ok(params)
 }
 
 #[cfg(test)]

@@ -134,16 +134,7 @@ fn metric_figures(
     if m.kind == "flag" {
         return Ok(()); // 0/1: shown as rates in the failure plot, not as distributions.
     }
-    let data: Vec<Vec<f64>> = an
-        .group_rows
-        .iter()
-        .map(|rows| {
-            rows.iter()
-                .map(|&i| col[i])
-                .filter(|v| v.is_finite())
-                .collect()
-        })
-        .collect();
+    let data: Vec<Vec<f64>> = per_group(an, |i| Some(col[i]).filter(|v| v.is_finite()));
     if data.iter().all(Vec::is_empty) {
         return Ok(());
     }
@@ -179,16 +170,9 @@ fn metric_figures(
     )?);
     for p in params {
         let Some(pc) = ds.param(p) else { continue };
-        let points: Vec<Vec<(f64, f64)>> = an
-            .group_rows
-            .iter()
-            .map(|rows| {
-                rows.iter()
-                    .map(|&i| (pc[i], col[i]))
-                    .filter(|(x, y)| x.is_finite() && y.is_finite())
-                    .collect()
-            })
-            .collect();
+        let points: Vec<Vec<(f64, f64)>> = per_group(an, |i| {
+            Some((pc[i], col[i])).filter(|(x, y)| x.is_finite() && y.is_finite())
+        });
         let spec = Spec::Scatter {
             metric: m,
             param: p,
@@ -199,6 +183,14 @@ fn metric_figures(
         figs.push(render(spec, dir, meta, groups)?);
     }
     Ok(())
+}
+
+/// For each group, `value(row)` of its rows where that is `Some`.
+fn per_group<T>(an: &Analysis, value: impl Fn(usize) -> Option<T>) -> Vec<Vec<T>> {
+    an.group_rows
+        .iter()
+        .map(|rows| rows.iter().filter_map(|&i| value(i)).collect())
+        .collect()
 }
 
 /// One trace plot: the channel it shows, its figure kind, and the x and y

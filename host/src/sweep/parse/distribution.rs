@@ -400,15 +400,9 @@ fn parse_normal(
     } else {
         "{ lognormal = { median = 1.0, sigma = 0.1 } } (or mu = ln median; optionally min, max)"
     };
-    let Some(t) = dv.get_ref().as_table() else {
-        return Err(rd.err(
-            dv.span(),
-            format!(
-                "`{path}`: {kind} takes a table such as {example}, found {}",
-                dv.get_ref().type_str()
-            ),
-        ));
-    };
+    let t = rd.table_or(dv, |found| {
+        format!("`{path}`: {kind} takes a table such as {example}, found {found}")
+    })?;
     rd.only_keys(t, keys, |key, h| {
         format!(
             "`{path}`: unknown key `{key}` in {kind}{h}; expected: {}",

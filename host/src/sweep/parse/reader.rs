@@ -150,20 +150,37 @@ impl<'a> Reader<'a> {
         Surface::parse(s).map_err(|e| self.err(v.span(), format!("`{what}`: {e}")))
     }
 
+    /// `v` as a table, or the error `message(found)` at `v` (`found` is the
+    /// type `v` has).
+    pub(super) fn table_or<'t, 'b>(
+        &self,
+        v: &'t Spanned<DeValue<'b>>,
+        message: impl FnOnce(&str) -> String,
+    ) -> Result<&'t DeTable<'b>, FileError> {
+        v.get_ref()
+            .as_table()
+            .ok_or_else(|| self.err(v.span(), message(v.get_ref().type_str())))
+    }
+
+    /// `v` as an array, or the error `message(found)` at `v`.
+    pub(super) fn array_or<'t, 'b>(
+        &self,
+        v: &'t Spanned<DeValue<'b>>,
+        message: impl FnOnce(&str) -> String,
+    ) -> Result<&'t toml::de::DeArray<'b>, FileError> {
+        v.get_ref()
+            .as_array()
+            .ok_or_else(|| self.err(v.span(), message(v.get_ref().type_str())))
+    }
+
     /// A value that must be a table (`[key]`).
     pub(super) fn table<'t, 'b>(
         &self,
         key: &str,
         v: &'t Spanned<DeValue<'b>>,
     ) -> Result<&'t DeTable<'b>, FileError> {
-        v.get_ref().as_table().ok_or_else(|| {
-            self.err(
-                v.span(),
-                format!(
-                    "`{key}` must be a table ([{key}]), found {}",
-                    v.get_ref().type_str()
-                ),
-            )
+        self.table_or(v, |found| {
+            format!("`{key}` must be a table ([{key}]), found {found}")
         })
     }
 
@@ -173,15 +190,9 @@ impl<'a> Reader<'a> {
         key: &str,
         v: &Spanned<DeValue<'_>>,
     ) -> Result<Vec<f64>, FileError> {
-        let Some(arr) = v.get_ref().as_array() else {
-            return Err(self.err(
-                v.span(),
-                format!(
-                    "`{key}` must be an array of numbers, found {}",
-                    v.get_ref().type_str()
-                ),
-            ));
-        };
+        let arr = self.array_or(v, |found| {
+            format!("`{key}` must be an array of numbers, found {found}")
+        })?;
         arr.iter().map(|x| self.src.number(key, x)).collect()
     }
 

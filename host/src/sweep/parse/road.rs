@@ -113,15 +113,9 @@ fn parse_patches(
             "a road of kind \"patches\" needs `patches = [{ x_m = [x0, x1], y_m = [y0, y1], surface = \"ice\" }, ...]`",
         ));
     };
-    let Some(arr) = pv.get_ref().as_array() else {
-        return Err(rd.err(
-            pv.span(),
-            format!(
-                "`patches` must be an array of tables, found {}",
-                pv.get_ref().type_str()
-            ),
-        ));
-    };
+    let arr = rd.array_or(pv, |found| {
+        format!("`patches` must be an array of tables, found {found}")
+    })?;
     if arr.is_empty() || arr.len() > MAX_PATCHES {
         return Err(rd.err(
             pv.span(),
@@ -136,15 +130,9 @@ fn parse_patches(
 
 fn parse_patch(rd: &Reader<'_>, p: &Spanned<DeValue<'_>>) -> Result<Patch, FileError> {
     const KEYS: &[&str] = &["x_m", "y_m", "surface"];
-    let Some(t) = p.get_ref().as_table() else {
-        return Err(rd.err(
-            p.span(),
-            format!(
-                "a patch must be a table {{ x_m = [x0, x1], y_m = [y0, y1], surface = \"ice\" }}, found {}",
-                p.get_ref().type_str()
-            ),
-        ));
-    };
+    let t = rd.table_or(p, |found| {
+        format!("a patch must be a table {{ x_m = [x0, x1], y_m = [y0, y1], surface = \"ice\" }}, found {found}")
+    })?;
     rd.only_keys(t, KEYS, |key, h| {
         format!(
             "unknown key `{key}` in a patch{h}; expected one of: {}",

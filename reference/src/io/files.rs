@@ -1,7 +1,7 @@
 //! Reading TOML with locations: every error names the file, line and column
-//! and says what was expected. Vehicle files (and the presets, which are
-//! vehicle files shipped in the crate) are read here; the sweep-file reader in
-//! host/ builds on the same helpers.
+//! and says what was expected. Vehicle files ([`super::vehicle`]) and the
+//! layouts of a sweep file ([`parse_layout`]) are read with these helpers, and
+//! so is the sweep file itself in host/.
 
 use std::fmt;
 use std::ops::Range;
@@ -103,6 +103,16 @@ pub fn strip_bom(text: &str) -> &str {
     text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 
+/// " (did you mean `c`?)" for the candidate closest to `word`, or nothing.
+pub(crate) fn did_you_mean<'c>(
+    word: &str,
+    candidates: impl IntoIterator<Item = &'c str>,
+) -> String {
+    crate::util::closest(word, candidates)
+        .map(|c| format!(" (did you mean `{c}`?)"))
+        .unwrap_or_default()
+}
+
 /// The numeric value of a TOML integer or float.
 pub fn number_of(v: &DeValue<'_>) -> Option<f64> {
     match v {
@@ -155,10 +165,7 @@ pub fn apply_param_tables(
             continue;
         }
         let Some(group) = value.get_ref().as_table() else {
-            let hint =
-                crate::util::closest(k, groups.iter().copied().chain(skip_keys.iter().copied()))
-                    .map(|c| format!(" (did you mean `{c}`?)"))
-                    .unwrap_or_default();
+            let hint = did_you_mean(k, groups.iter().copied().chain(skip_keys.iter().copied()));
             return Err(src.error(
                 key.span(),
                 format!(
@@ -169,9 +176,7 @@ pub fn apply_param_tables(
             ));
         };
         if !groups.contains(&k) {
-            let hint = crate::util::closest(k, groups.iter().copied())
-                .map(|c| format!(" (did you mean `{c}`?)"))
-                .unwrap_or_default();
+            let hint = did_you_mean(k, groups.iter().copied());
             return Err(src.error(
                 key.span(),
                 format!(
@@ -209,7 +214,7 @@ pub fn parse_layout(
     name: &str,
     value: &Spanned<DeValue<'_>>,
 ) -> Result<(crate::config::Layout, Vec<(String, f64)>), FileError> {
-    use crate::config::{layout_preset, DiffKind, Drive, Layout};
+    use crate::config::{layout_preset, Drive, Layout};
     if let Some(preset) = value.get_ref().as_str() {
         let p = layout_preset(preset)
             .map_err(|e| src.error(value.span(), format!("layout `{name}`: {e}")))?;
@@ -234,61 +239,7 @@ pub fn parse_layout(
         let k = key.get_ref().as_ref();
         match k {
             "front" | "center" | "rear" => {
-                let kind = match v.get_ref() {
-                    DeValue::String(s) => DiffKind::parse(s)
-                        .map_err(|e| src.error(v.span(), format!("layout `{name}`, `{k}`: {e}")))?,
-                    DeValue::Table(t) => {
-                        let mut it = t.iter();
-                        let (Some((kind_key, params)), None) = (it.next(), it.next()) else {
-                            return Err(src.error(
-                                v.span(),
-                                format!("layout `{name}`, `{k}`: expected exactly one differential, e.g. {{ torsen = {{ tbr = 3.0 }} }}"),
-                            ));
-                        };
-                        let kind = DiffKind::parse(kind_key.get_ref())
-                            .map_err(|e| src.error(kind_key.span(), format!("layout `{name}`, `{k}`: {e}")))?;
-                        let allowed = kind.parameter_keys();
-                        let Some(ptable) = params.get_ref().as_table() else {
-                            return Err(src.error(
-                                params.span(),
-                                format!("layout `{name}`, `{k}`: the parameters of `{}` must be a table", kind.name()),
-                            ));
-                        };
-                        for (pk, pv) in ptable.iter() {
-                            let pkey = pk.get_ref().as_ref();
-                            let Some((_, field)) = allowed.iter().find(|(key, _)| *key == pkey) else {
-                                let names: Vec<&str> = allowed.iter().map(|(key, _)| *key).collect();
-                                let hint = crate::util::closest(pkey, names.iter().copied())
-                                    .map(|c| format!(" (did you mean `{c}`?)"))
-                                    .unwrap_or_default();
-                                let expected = if names.is_empty() {
-                                    "it takes no parameters".to_string()
-                                } else {
-                                    format!("expected one of: {}", names.join(", "))
-                                };
-                                return Err(src.error(
-                                    pk.span(),
-                                    format!("layout `{name}`, `{k}`: unknown parameter `{pkey}` of `{}`{hint}; {expected}", kind.name()),
-                                ));
-                            };
-                            let path = format!("diff.{k}_{field}");
-                            let x = src.number(&path, pv)?;
-                            let def = param_def(&path).expect("every differential parameter is in the table");
-                            def.check(x).map_err(|e| src.error(pv.span(), format!("layout `{name}`: {e}")))?;
-                            sets.push((path, x));
-                        }
-                        kind
-                    }
-                    other => {
-                        return Err(src.error(
-                            v.span(),
-                            format!(
-                                "layout `{name}`, `{k}` must be a differential name (string) or a table {{ KIND = {{ ... }} }}, found {}",
-                                other.type_str()
-                            ),
-                        ))
-                    }
-                };
+                let kind = layout_diff(src, name, k, v, &mut sets)?;
                 match k {
                     "front" => layout.front = kind,
                     "center" => layout.center = kind,
@@ -301,9 +252,7 @@ pub fn parse_layout(
                     .map_err(|e| src.error(v.span(), format!("layout `{name}`: {e}")))?;
             }
             _ => {
-                let hint = crate::util::closest(k, KEYS)
-                    .map(|c| format!(" (did you mean `{c}`?)"))
-                    .unwrap_or_default();
+                let hint = did_you_mean(k, KEYS);
                 return Err(src.error(
                     key.span(),
                     format!(
@@ -315,4 +264,86 @@ pub fn parse_layout(
         }
     }
     Ok((layout, sets))
+}
+
+/// The differential at place `k` (`front`, `center` or `rear`) of layout
+/// `name`: a kind's name, or `{ KIND = { parameters } }` whose parameters
+/// are pushed onto `sets` as `diff.<place>_<field>`.
+fn layout_diff(
+    src: &Source<'_>,
+    name: &str,
+    k: &str,
+    v: &Spanned<DeValue<'_>>,
+    sets: &mut Vec<(String, f64)>,
+) -> Result<crate::config::DiffKind, FileError> {
+    use crate::config::DiffKind;
+    match v.get_ref() {
+        DeValue::String(s) => DiffKind::parse(s)
+            .map_err(|e| src.error(v.span(), format!("layout `{name}`, `{k}`: {e}"))),
+        DeValue::Table(t) => {
+            let mut it = t.iter();
+            let (Some((kind_key, params)), None) = (it.next(), it.next()) else {
+                return Err(src.error(
+                    v.span(),
+                    format!("layout `{name}`, `{k}`: expected exactly one differential, e.g. {{ torsen = {{ tbr = 3.0 }} }}"),
+                ));
+            };
+            let kind = DiffKind::parse(kind_key.get_ref())
+                .map_err(|e| src.error(kind_key.span(), format!("layout `{name}`, `{k}`: {e}")))?;
+            let Some(ptable) = params.get_ref().as_table() else {
+                return Err(src.error(
+                    params.span(),
+                    format!("layout `{name}`, `{k}`: the parameters of `{}` must be a table", kind.name()),
+                ));
+            };
+            diff_params(src, name, k, kind, ptable, sets)?;
+            Ok(kind)
+        }
+        other => Err(src.error(
+            v.span(),
+            format!(
+                "layout `{name}`, `{k}` must be a differential name (string) or a table {{ KIND = {{ ... }} }}, found {}",
+                other.type_str()
+            ),
+        )),
+    }
+}
+
+/// The parameters `ptable` of differential `kind` at place `k` of layout
+/// `name`, each checked and pushed onto `sets`.
+fn diff_params(
+    src: &Source<'_>,
+    name: &str,
+    k: &str,
+    kind: crate::config::DiffKind,
+    ptable: &DeTable<'_>,
+    sets: &mut Vec<(String, f64)>,
+) -> Result<(), FileError> {
+    let allowed = kind.parameter_keys();
+    for (pk, pv) in ptable.iter() {
+        let pkey = pk.get_ref().as_ref();
+        let Some((_, field)) = allowed.iter().find(|(key, _)| *key == pkey) else {
+            let names: Vec<&str> = allowed.iter().map(|(key, _)| *key).collect();
+            let hint = did_you_mean(pkey, names.iter().copied());
+            let expected = if names.is_empty() {
+                "it takes no parameters".to_string()
+            } else {
+                format!("expected one of: {}", names.join(", "))
+            };
+            return Err(src.error(
+                pk.span(),
+                format!(
+                    "layout `{name}`, `{k}`: unknown parameter `{pkey}` of `{}`{hint}; {expected}",
+                    kind.name()
+                ),
+            ));
+        };
+        let path = format!("diff.{k}_{field}");
+        let x = src.number(&path, pv)?;
+        let def = param_def(&path).expect("every differential parameter is in the table");
+        def.check(x)
+            .map_err(|e| src.error(pv.span(), format!("layout `{name}`: {e}")))?;
+        sets.push((path, x));
+    }
+    Ok(())
 }
