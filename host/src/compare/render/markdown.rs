@@ -7,7 +7,10 @@ use std::path::{Path, PathBuf};
 
 use super::super::analysis::{Analysis, Comparison, MetricResult};
 use super::super::plots::Figure;
-use super::{goal_text, interval, num, p_best_text, pair_list, pval, rate_text, rel, unit_suffix};
+use super::{
+    goal_text, interval, num, p_best_text, pair_list, pval, rate_text, rel, summary_stats,
+    unit_suffix,
+};
 
 /// `target` relative to directory `base` (both made absolute first); the
 /// absolute path where there is no common prefix.
@@ -248,17 +251,11 @@ fn metric_section(out: &mut String, an: &Analysis, m: &MetricResult, pct: f64) {
         };
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} |",
             md_escape(&g),
             s.n,
             s.missing,
-            num(s.mean),
-            interval(s.mean_ci),
-            num(s.sd),
-            num(s.median),
-            interval(s.median_ci),
-            num(s.p05),
-            num(s.p95),
+            summary_stats(s).join(" | "),
             p_best_text(s.p_best)
         );
     }

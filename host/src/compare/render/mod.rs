@@ -7,7 +7,7 @@ mod terminal;
 
 use std::path::{Path, PathBuf};
 
-use super::analysis::{Analysis, Goal, MetricResult, Rate};
+use super::analysis::{Analysis, Goal, MetricResult, Rate, Summary};
 pub use markdown::markdown;
 pub use terminal::terminal;
 
@@ -94,6 +94,20 @@ pub(super) fn rate_text(r: &Rate, sep: &str) -> String {
         100.0 * r.ci[0],
         100.0 * r.ci[1]
     )
+}
+
+/// A summary's statistics as the tables show them: mean, its interval, sd,
+/// median, its interval, p5, p95.
+pub(super) fn summary_stats(s: &Summary) -> [String; 7] {
+    [
+        num(s.mean),
+        interval(s.mean_ci),
+        num(s.sd),
+        num(s.median),
+        interval(s.median_ci),
+        num(s.p05),
+        num(s.p95),
+    ]
 }
 
 /// A P(best), or "–" where there is none.

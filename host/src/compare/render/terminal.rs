@@ -4,7 +4,10 @@
 use std::fmt::Write as _;
 
 use super::super::analysis::{Analysis, Comparison, MetricResult};
-use super::{goal_text, interval, num, p_best_text, pair_list, pval, rate_text, rel, unit_suffix};
+use super::{
+    goal_text, interval, num, p_best_text, pair_list, pval, rate_text, rel, summary_stats,
+    unit_suffix,
+};
 
 /// Rows padded to aligned columns (right-aligned where `right` says, and
 /// past its end), each line indented by two spaces.
@@ -136,19 +139,10 @@ fn metric_block(out: &mut String, an: &Analysis, m: &MetricResult, pct: f64) {
         } else {
             s.n.to_string()
         };
-        rows.push(vec![
-            mark.into(),
-            s.group.clone(),
-            n,
-            num(s.mean),
-            interval(s.mean_ci),
-            num(s.sd),
-            num(s.median),
-            interval(s.median_ci),
-            num(s.p05),
-            num(s.p95),
-            p_best_text(s.p_best),
-        ]);
+        let mut row = vec![mark.into(), s.group.clone(), n];
+        row.extend(summary_stats(s));
+        row.push(p_best_text(s.p_best));
+        rows.push(row);
     }
     let right = [
         false, false, true, true, true, true, true, true, true, true, true,
