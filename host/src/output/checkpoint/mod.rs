@@ -34,14 +34,15 @@ use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, Result};
-use arrow_schema::SchemaRef;
 use parquet::file::metadata::ParquetMetaDataReader;
-use parquet::file::properties::WriterProperties;
 use serde::{Deserialize, Serialize};
 
+mod part_writer;
+
 use super::interrupt;
-use super::parquet::{concat, results_batch, trace_batch, ParquetFile, ResultRow};
+use super::parquet::concat;
 use super::target::{refused, OutputExists, OutputTarget, Targets};
+pub use part_writer::PartWriter;
 
 /// The suffix of a checkpoint directory's name (`.OUT` + this).
 pub const CHECKPOINT_SUFFIX: &str = ".diffsweep-checkpoint";
@@ -82,6 +83,13 @@ pub struct TraceFingerprint {
     pub every_steps: u32,
 }
 
+/// "`what` `then`, now `now`" when they differ.
+fn was_now(d: &mut Vec<String>, what: &str, then: &u64, now: &u64) {
+    if then != now {
+        d.push(format!("{what} {then}, now {now}"));
+    }
+}
+
 impl Fingerprint {
     /// Variant ids per part (at least 1, whatever a manifest says).
     fn rows_per_part(&self) -> u64 {
@@ -115,15 +123,8 @@ impl Fingerprint {
         if self.model_xxh64 != now.model_xxh64 {
             d.push("the model inputs changed (the vehicle or drive-cycle file)".into());
         }
-        if self.seed != now.seed {
-            d.push(format!("the seed was {}, now {}", self.seed, now.seed));
-        }
-        if self.samples != now.samples {
-            d.push(format!(
-                "the samples were {}, now {}",
-                self.samples, now.samples
-            ));
-        }
+        was_now(&mut d, "the seed was", &self.seed, &now.seed);
+        was_now(&mut d, "the samples were", &self.samples, &now.samples);
         if self.ids != now.ids {
             d.push(format!(
                 "the ids were {}..{}, now {}..{}",
@@ -139,12 +140,12 @@ impl Fingerprint {
                 self.backend, now.backend
             ));
         }
-        if self.checkpoint_rows != now.checkpoint_rows {
-            d.push(format!(
-                "--checkpoint-rows was {}, now {}",
-                self.checkpoint_rows, now.checkpoint_rows
-            ));
-        }
+        was_now(
+            &mut d,
+            "--checkpoint-rows was",
+            &self.checkpoint_rows,
+            &now.checkpoint_rows,
+        );
         d
     }
 }
@@ -198,6 +199,60 @@ fn ago(unix_s: u64) -> String {
 fn sync_dir(dir: &Path) {
     if let Ok(d) = File::open(dir) {
         let _ = d.sync_all();
+    }
+}
+
+/// A checkpoint directory and the output it belongs to, for the decisions
+/// (and messages) about a manifest found there.
+struct At<'a> {
+    dir: &'a Path,
+    out: &'a str,
+}
+
+impl At<'_> {
+    /// An unfinished run's checkpoint without `--resume`: refused, or with
+    /// `force` discarded (no part kept).
+    fn discard_unfinished(&self, m: &Manifest, force: bool) -> Result<(u64, Option<String>)> {
+        let (dir, out) = (self.dir, self.out);
+        let done = Checkpoint::complete_parts(dir, &m.fingerprint);
+        let n = m.fingerprint.n_parts();
+        if !force {
+            return Err(refused(format!(
+                "`{out}` has the checkpoint of an unfinished run in `{}` ({done} of {n} parts done; process {}, started {}); continue it with --resume or discard it with --force",
+                dir.display(),
+                m.pid,
+                ago(m.started_unix_s)
+            )));
+        }
+        Ok((
+            0,
+            Some(format!(
+                "--force: discarded the checkpoint of an unfinished run ({done} of {n} parts done)"
+            )),
+        ))
+    }
+
+    /// `--resume` of the run `m` describes: refused unless its fingerprint
+    /// equals `fp`; keeps its leading complete parts.
+    fn resume(&self, m: &Manifest, fp: &Fingerprint) -> Result<(u64, Option<String>)> {
+        let (dir, out) = (self.dir, self.out);
+        let diffs = m.fingerprint.differences(fp);
+        if !diffs.is_empty() {
+            return Err(refused(format!(
+                "cannot resume `{out}`: its checkpoint `{}` belongs to another run: {}; run without --resume (and with --force to discard the checkpoint) to start over",
+                dir.display(),
+                diffs.join("; ")
+            )));
+        }
+        let done = Checkpoint::complete_parts(dir, fp);
+        let n = fp.n_parts();
+        let kept_rows = (done * fp.checkpoint_rows).min(fp.ids.end - fp.ids.start);
+        Ok((
+            done,
+            Some(format!(
+                "resuming `{out}`: {done} of {n} parts ({kept_rows} variants) kept from the checkpoint"
+            )),
+        ))
     }
 }
 
@@ -293,7 +348,7 @@ impl Checkpoint {
         resume: bool,
         force: bool,
     ) -> Result<(File, u64, Option<String>)> {
-        let out = target.given.display();
+        let out = target.given.display().to_string();
         let io_ctx = || format!("cannot write `{out}`: checkpoint `{}`", dir.display());
         if !fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) {
             return Err(refused(format!(
@@ -301,6 +356,57 @@ impl Checkpoint {
                 dir.display()
             )));
         }
+        let lock = Self::lock(dir, &out, io_ctx)?;
+        let manifest = match fs::read(dir.join(MANIFEST)) {
+            Ok(bytes) => Some(serde_json::from_slice::<Manifest>(&bytes)),
+            Err(e) if e.kind() == ErrorKind::NotFound => None,
+            Err(e) => return Err(e).with_context(io_ctx),
+        };
+        fp.checkpoint_rows = rows.unwrap_or(super::ROW_GROUP_ROWS as u64);
+        let at = At { dir, out: &out };
+        let (kept, note) = match manifest {
+            // Nothing to keep: a fresh run, or one killed before its
+            // manifest was written.
+            None => {
+                let note = resume
+                    .then(|| format!("--resume: `{out}` has no checkpoint; running every variant"));
+                (0, note)
+            }
+            Some(Err(e)) if !force => {
+                return Err(refused(format!(
+                    "the checkpoint `{}` of `{out}` is unreadable ({e}); discard it with --force",
+                    dir.display()
+                )))
+            }
+            Some(Err(_)) => (
+                0,
+                Some(format!(
+                    "discarded the unreadable checkpoint `{}`",
+                    dir.display()
+                )),
+            ),
+            Some(Ok(m)) if !resume => at.discard_unfinished(&m, force)?,
+            Some(Ok(m)) => {
+                fp.checkpoint_rows = rows.unwrap_or(m.fingerprint.checkpoint_rows);
+                at.resume(&m, fp)?
+            }
+        };
+        Self::remove_all_but(dir, fp, kept).with_context(io_ctx)?;
+        let manifest = Manifest {
+            format: FORMAT,
+            fingerprint: fp.clone(),
+            started_unix_s: now_unix_s(),
+            pid: std::process::id(),
+        };
+        let bytes = serde_json::to_vec_pretty(&manifest)?;
+        write_atomic(&dir.join(MANIFEST), &bytes).with_context(io_ctx)?;
+        Ok((lock, kept, note))
+    }
+
+    /// Lock the checkpoint `dir` of output `out` and write this process's id
+    /// into the lock file; refused when another run holds the lock (an I/O
+    /// error has the context `io_ctx()`).
+    fn lock(dir: &Path, out: &str, io_ctx: impl Fn() -> String + Copy) -> Result<File> {
         let mut lock = OpenOptions::new()
             .read(true)
             .write(true)
@@ -324,83 +430,7 @@ impl Checkpoint {
         lock.set_len(0).with_context(io_ctx)?;
         lock.write_all(std::process::id().to_string().as_bytes())
             .with_context(io_ctx)?;
-
-        let manifest = match fs::read(dir.join(MANIFEST)) {
-            Ok(bytes) => Some(serde_json::from_slice::<Manifest>(&bytes)),
-            Err(e) if e.kind() == ErrorKind::NotFound => None,
-            Err(e) => return Err(e).with_context(io_ctx),
-        };
-        fp.checkpoint_rows = rows.unwrap_or(super::ROW_GROUP_ROWS as u64);
-        let (kept, note) = match manifest {
-            // Nothing to keep: a fresh run, or one killed before its
-            // manifest was written.
-            None => {
-                let note = resume
-                    .then(|| format!("--resume: `{out}` has no checkpoint; running every variant"));
-                (0, note)
-            }
-            Some(Err(e)) if !force => {
-                return Err(refused(format!(
-                    "the checkpoint `{}` of `{out}` is unreadable ({e}); discard it with --force",
-                    dir.display()
-                )))
-            }
-            Some(Err(_)) => (
-                0,
-                Some(format!(
-                    "discarded the unreadable checkpoint `{}`",
-                    dir.display()
-                )),
-            ),
-            Some(Ok(m)) if !resume => {
-                let done = Self::complete_parts(dir, &m.fingerprint);
-                let n = m.fingerprint.n_parts();
-                if !force {
-                    return Err(refused(format!(
-                        "`{out}` has the checkpoint of an unfinished run in `{}` ({done} of {n} parts done; process {}, started {}); continue it with --resume or discard it with --force",
-                        dir.display(),
-                        m.pid,
-                        ago(m.started_unix_s)
-                    )));
-                }
-                (
-                    0,
-                    Some(format!(
-                        "--force: discarded the checkpoint of an unfinished run ({done} of {n} parts done)"
-                    )),
-                )
-            }
-            Some(Ok(m)) => {
-                fp.checkpoint_rows = rows.unwrap_or(m.fingerprint.checkpoint_rows);
-                let diffs = m.fingerprint.differences(fp);
-                if !diffs.is_empty() {
-                    return Err(refused(format!(
-                        "cannot resume `{out}`: its checkpoint `{}` belongs to another run: {}; run without --resume (and with --force to discard the checkpoint) to start over",
-                        dir.display(),
-                        diffs.join("; ")
-                    )));
-                }
-                let done = Self::complete_parts(dir, fp);
-                let n = fp.n_parts();
-                let kept_rows = (done * fp.checkpoint_rows).min(fp.ids.end - fp.ids.start);
-                (
-                    done,
-                    Some(format!(
-                        "resuming `{out}`: {done} of {n} parts ({kept_rows} variants) kept from the checkpoint"
-                    )),
-                )
-            }
-        };
-        Self::remove_all_but(dir, fp, kept).with_context(io_ctx)?;
-        let manifest = Manifest {
-            format: FORMAT,
-            fingerprint: fp.clone(),
-            started_unix_s: now_unix_s(),
-            pid: std::process::id(),
-        };
-        let bytes = serde_json::to_vec_pretty(&manifest)?;
-        write_atomic(&dir.join(MANIFEST), &bytes).with_context(io_ctx)?;
-        Ok((lock, kept, note))
+        Ok(lock)
     }
 
     /// How many leading parts of `fp`'s run are complete in `dir`: each a
@@ -685,106 +715,5 @@ fn persist(tmp: tempfile::NamedTempFile, t: &OutputTarget, force: bool) -> Resul
                 t.given.display()
             )
         }),
-    }
-}
-
-/// Writes the parts of a run as its rows arrive (in id order).
-pub struct PartWriter<'c> {
-    cp: &'c Checkpoint,
-    results_schema: SchemaRef,
-    n_params: usize,
-    results_props: WriterProperties,
-    traces: Option<(SchemaRef, WriterProperties)>,
-    /// The part being written, with its files.
-    open: Option<(u64, ParquetFile, Option<ParquetFile>)>,
-}
-
-impl<'c> PartWriter<'c> {
-    pub fn new(
-        cp: &'c Checkpoint,
-        results_schema: SchemaRef,
-        n_params: usize,
-        results_props: WriterProperties,
-        traces: Option<(SchemaRef, WriterProperties)>,
-    ) -> Self {
-        PartWriter {
-            cp,
-            results_schema,
-            n_params,
-            results_props,
-            traces,
-            open: None,
-        }
-    }
-
-    /// Write `rows` (consecutive ids) and their traces; every part completed
-    /// by them is committed.
-    pub fn write(&mut self, rows: &[ResultRow<'_>]) -> Result<()> {
-        let mut rest = rows;
-        while let Some(first) = rest.first() {
-            let k = self.cp.part_of(first.id);
-            let end = self.cp.part_ids(k).end;
-            let n = rest.iter().take_while(|r| r.id < end).count();
-            let (seg, tail) = rest.split_at(n);
-            let (out, dir) = (self.cp.out.display(), self.cp.dir.display());
-            let ctx = || format!("cannot write `{out}` (checkpoint part {k} in `{dir}`)");
-            self.write_segment(k, seg).with_context(ctx)?;
-            if seg[seg.len() - 1].id + 1 == end {
-                self.finish_part().with_context(ctx)?;
-            }
-            rest = tail;
-        }
-        Ok(())
-    }
-
-    fn write_segment(&mut self, k: u64, seg: &[ResultRow<'_>]) -> Result<()> {
-        if self.open.as_ref().is_none_or(|(open_k, ..)| *open_k != k) {
-            anyhow::ensure!(self.open.is_none(), "part {k} began before the last ended");
-            let _c = interrupt::lock();
-            let results = ParquetFile::create(
-                &self.cp.tmp(&results_name(k)),
-                self.results_schema.clone(),
-                self.results_props.clone(),
-            )?;
-            let traces = match &self.traces {
-                Some((schema, props)) => Some(ParquetFile::create(
-                    &self.cp.tmp(&traces_name(k)),
-                    schema.clone(),
-                    props.clone(),
-                )?),
-                None => None,
-            };
-            self.open = Some((k, results, traces));
-        }
-        let (_, results, traces) = self.open.as_mut().expect("opened above");
-        results.write(&results_batch(&self.results_schema, self.n_params, seg)?)?;
-        if let (Some(tw), Some((schema, _))) = (traces.as_mut(), &self.traces) {
-            for r in seg {
-                if let Some(tr) = &r.result.trace {
-                    if let Some(b) = trace_batch(schema, r.id, &tr.data)? {
-                        tw.write(&b)?;
-                    }
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn finish_part(&mut self) -> Result<()> {
-        let (k, results, traces) = self.open.take().expect("a part is open");
-        if let Some(t) = traces {
-            t.finish()?;
-        }
-        results.finish()?;
-        self.cp.commit_part(k)?;
-        Ok(())
-    }
-
-    /// Every row has been written: no part may be left open.
-    pub fn close(self) -> Result<()> {
-        match self.open {
-            None => Ok(()),
-            Some((k, ..)) => anyhow::bail!("checkpoint part {k} was left incomplete"),
-        }
     }
 }
