@@ -340,10 +340,10 @@ fn check_x_params(ds: &Dataset, opts: &Options) -> Result<()> {
     }
     Ok(())
 }
+
 #[cfg(test)]
 mod tests {
     use super::groups::pair_rows;
-    use super::*;
 
     #[test]
     fn pairing_requires_one_to_one_keys() {
