@@ -21,7 +21,7 @@
 //! crank, start and stop). The pack's mass is taken out of the drawn vehicle
 //! mass, so that the total mass stays in the range of the ideal variants:
 //! heavier vehicles expose two outliers of the vehicle dynamics that are not
-//! the powertrain's (docs/gpu.md). Drive-cycle variants run on left-right
+//! the powertrain's (CHANGELOG.md). Drive-cycle variants run on left-right
 //! symmetric roads (uniform or a transition, equal μ scales): the drive-cycle
 //! driver does not steer, so on split μ or patches the vehicle yaws away under
 //! braking and the lateral metrics of a 20–60 s run are ill-conditioned (the
@@ -81,8 +81,8 @@
 //! `summary.txt` and `summary_coupled.txt`, so the two tests, which run in
 //! parallel, do not overwrite each other's).
 //!
-//! `coupling_agreement_on_random_variants` (docs/gpu.md, "Coupling elements on
-//! the device") runs the same variants with a differential kind drawn at every
+//! `coupling_agreement_on_random_variants` (docs/gpu.md, "Tolerances and
+//! agreement") runs the same variants with a differential kind drawn at every
 //! place (a third all open; every kind at every place at least 50 times;
 //! random viscous C and n, torque bias ratio, clutch preload and ramp, active
 //! gain, lag and limit, drawn from a generator of their own so the rest of
@@ -245,23 +245,23 @@ fn agreement_on_random_variants() {
 }
 
 /// The same set with the combustion powertrain drawn for a fifth of the
-/// variants: 2562/2562 (docs/gpu.md, "The combustion powertrain").
+/// variants: 2562/2562 (docs/gpu.md, "Tolerances and agreement").
 #[test]
 fn combustion_agreement_on_random_variants() {
     check_agreement(false, true);
 }
 
 /// A coupling element together with a battery or engine powertrain or a
-/// drive cycle on the device: 2559/2562 (99.883 %), 3 outliers, all chaotic (docs/gpu.md,
-/// "Coupling elements with a battery or engine powertrain").
+/// drive cycle on the device: 2559/2562 (99.883 %), 3 outliers, all chaotic
+/// (docs/gpu.md, "Tolerances and agreement").
 #[test]
 fn coupled_powertrain_agreement_on_random_variants() {
     check_agreement_with(true, false, true);
 }
 
 /// The same with every differential kind at every place on the device, the
-/// coupled layouts with the ideal powertrain (docs/gpu.md, "Coupling elements
-/// on the device").
+/// coupled layouts with the ideal powertrain (docs/gpu.md, "Tolerances and
+/// agreement").
 #[test]
 fn coupling_agreement_on_random_variants() {
     check_agreement(true, false);

@@ -111,11 +111,17 @@ fn layout_check_catches_a_swapped_member() {
 #[test]
 fn layout_check_catches_a_vec3_and_its_padding() {
     let problems = check_edited(|w| {
-        w.replacen(
-            "    vx: f32,\n    vy: f32,\n    yaw_rate: f32,",
-            "    vx: vec3<f32>,",
-            1,
-        )
+        // State's vx, vy and yaw_rate (each with its trailing doc comment)
+        // become one vec3.
+        let mut lines: Vec<String> = w.lines().map(str::to_string).collect();
+        let at = lines
+            .iter()
+            .position(|l| l.starts_with("    vx: f32,"))
+            .expect("State.vx");
+        assert!(lines[at + 1].starts_with("    vy: f32,"));
+        assert!(lines[at + 2].starts_with("    yaw_rate: f32,"));
+        lines.splice(at..at + 3, ["    vx: vec3<f32>,".to_string()]);
+        lines.join("\n")
     });
     assert!(
         problems.iter().any(|p| p.contains("vec3")),

@@ -150,134 +150,80 @@ const METRIC_STEP_SCALE: array<f32, 47> = array<f32, 47>(1.0, 1.0, 1.0, 1.0, 1.0
 
 // Magic-formula coefficients of one surface (dimensionless).
 struct SurfaceCoef {
-    // Stiffness factor B (−).
-    b: f32,
-    // Shape factor C (−).
-    c: f32,
-    // Peak factor D: the peak friction coefficient μ_p (−).
-    d: f32,
-    // Curvature factor E (−).
-    e: f32,
+    b: f32, // Stiffness factor B (−).
+    c: f32, // Shape factor C (−).
+    d: f32, // Peak factor D: the peak friction coefficient μ_p (−).
+    e: f32, // Curvature factor E (−).
 }
 
 // The coupling element across the outputs of one differential.
 struct CouplingModel {
-    // The differential's kind (COUPLING_* on the device; `Open`: no element).
-    kind: u32,
-    // Δω = gᵀ ω: speed of output a minus speed of output b (rad/s), at the
-    // differential's outputs (before the final drives for the center);
-    // g is dimensionless.
-    g: array<f32, 4>,
-    // Viscous law T = C sgn(Δω)|Δω|ⁿ: C (N·m·(s/rad)ⁿ) and n (−).
-    visc_c: f32,
+    kind: u32, // The differential's kind (COUPLING_* on the device; `Open`: no element).
+    g: array<f32, 4>, // Δω = gᵀ ω: speed of output a minus speed of output b (rad/s), at the differential's outputs (before the final drives for the center); g is dimensionless.
+    visc_c: f32, // Viscous law T = C sgn(Δω)|Δω|ⁿ: C (N·m·(s/rad)ⁿ) and n (−).
     visc_n: f32,
-    // Torque-sensing bound factors: T ∈ [−k_a|T_in|, k_b|T_in|] (−;
-    // derived from u and TBR).
-    bias_ka: f32,
+    bias_ka: f32, // Torque-sensing bound factors: T ∈ [−k_a|T_in|, k_b|T_in|] (−; derived from u and TBR).
     bias_kb: f32,
-    // Clutch-pack LSD: capacity = preload (N·m) + ramp (−)·|T_in|.
-    preload: f32,
+    preload: f32, // Clutch-pack LSD: capacity = preload (N·m) + ramp (−)·|T_in|.
     ramp: f32,
-    // Active clutch: commanded capacity gain·|Δω| (N·m per rad/s),
-    // first-order lag (s), limit (N·m).
-    active_gain: f32,
+    active_gain: f32, // Active clutch: commanded capacity gain·|Δω| (N·m per rad/s), first-order lag (s), limit (N·m).
     active_lag: f32,
     active_max: f32,
 }
 
 // The driveline in the form the step reads.
 struct DrivelineModel {
-    // Kinematic coefficients (−): ω_m = Σ c_i ω_i, and wheel i receives c_i·T_shaft.
-    c: array<f32, 4>,
-    // Motor inertia J_m (kg·m²).
-    jm: f32,
-    // Gearing efficiency η_tr (−).
-    eta: f32,
-    // Motor envelope: peak torque (N·m), peak power (W), largest speed (rad/s).
-    peak_torque: f32,
+    c: array<f32, 4>, // Kinematic coefficients (−): ω_m = Σ c_i ω_i, and wheel i receives c_i·T_shaft.
+    jm: f32, // Motor inertia J_m (kg·m²).
+    eta: f32, // Gearing efficiency η_tr (−).
+    peak_torque: f32, // Motor envelope: peak torque (N·m), peak power (W), largest speed (rad/s).
     peak_power: f32,
     max_speed: f32,
-    // Final drives front and rear (−; for the center's input torque).
-    final_front: f32,
+    final_front: f32, // Final drives front and rear (−; for the center's input torque).
     final_rear: f32,
-    // Coupling element at each place ([`FRONT`], [`CENTER`], [`REAR`]).
-    coupling: array<CouplingModel, 3>,
-    // Whether any place has a coupling element (otherwise the cheaper open solve runs).
-    has_couplings: u32,
-    // Whether any coupling's capacity depends on the input torque (torque-sensing, clutch ramp).
-    torque_dependent: u32,
+    coupling: array<CouplingModel, 3>, // Coupling element at each place ([`FRONT`], [`CENTER`], [`REAR`]).
+    has_couplings: u32, // Whether any place has a coupling element (otherwise the cheaper open solve runs).
+    torque_dependent: u32, // Whether any coupling's capacity depends on the input torque (torque-sensing, clutch ramp).
 }
 
 // The road in the form the step reads.
 struct RoadModel {
-    // Road kind (ROAD_* on the device).
-    kind: u32,
-    // Uniform: [s, s]; split: [left, right]; transition: [first, then];
-    // patches: [base, base].
-    surf: array<SurfaceCoef, 2>,
-    // Patches in use (≤ MAX_PATCHES; 0 unless patches).
-    n_patches: u32,
-    // Patch rectangles [x_min, x_max, y_min, y_max] (m).
-    patch_rect: array<array<f32, 4>, 8>,
-    // Surface inside each patch.
-    patch_surf: array<SurfaceCoef, 8>,
-    // Friction scale of the left and right side (−).
-    mu_scale_left: f32,
+    kind: u32, // Road kind (ROAD_* on the device).
+    surf: array<SurfaceCoef, 2>, // Uniform: [s, s]; split: [left, right]; transition: [first, then]; patches: [base, base].
+    n_patches: u32, // Patches in use (≤ MAX_PATCHES; 0 unless patches).
+    patch_rect: array<array<f32, 4>, 8>, // Patch rectangles [x_min, x_max, y_min, y_max] (m).
+    patch_surf: array<SurfaceCoef, 8>, // Surface inside each patch.
+    mu_scale_left: f32, // Friction scale of the left and right side (−).
     mu_scale_right: f32,
-    // Split road: lateral position Y of the split line (m).
-    split_y: f32,
-    // Transition road: distance X where the second surface starts (m).
-    transition_x: f32,
-    // Height profile amplitude (m).
-    wave_amplitude: f32,
-    // 2π / wavelength (rad/m).
-    wave_number: f32,
+    split_y: f32, // Split road: lateral position Y of the split line (m).
+    transition_x: f32, // Transition road: distance X where the second surface starts (m).
+    wave_amplitude: f32, // Height profile amplitude (m).
+    wave_number: f32, // 2π / wavelength (rad/m).
 }
 
 // Maneuver inputs in the model's number type.
 struct DriverModel {
-    // The maneuver (MANEUVER_* on the device).
-    kind: u32,
-    // How the speed is held (SPEED_CONTROL_* on the device).
-    speed_control: u32,
-    // Speed to hold (m/s).
-    v_hold: f32,
-    // Throttle of the throttle maneuvers (−, fraction of the envelope).
-    throttle: f32,
-    // Time the pedal takes to reach the throttle (s).
-    pedal_rise: f32,
-    // Steer amplitude (rad) and ramp rate (rad/s).
-    amplitude: f32,
+    kind: u32, // The maneuver (MANEUVER_* on the device).
+    speed_control: u32, // How the speed is held (SPEED_CONTROL_* on the device).
+    v_hold: f32, // Speed to hold (m/s).
+    throttle: f32, // Throttle of the throttle maneuvers (−, fraction of the envelope).
+    pedal_rise: f32, // Time the pedal takes to reach the throttle (s).
+    amplitude: f32, // Steer amplitude (rad) and ramp rate (rad/s).
     rate: f32,
-    // Steer start (s) and dwell (s).
-    t0: f32,
+    t0: f32, // Steer start (s) and dwell (s).
     dwell: f32,
-    // Sine-with-dwell frequency (Hz).
-    freq: f32,
-    // Steady-turn radius (m).
-    radius: f32,
-    // Speed-hold PI gains on the speed error, giving the command:
-    // proportional (s/m) and integral (1/m).
-    speed_kp: f32,
+    freq: f32, // Sine-with-dwell frequency (Hz).
+    radius: f32, // Steady-turn radius (m).
+    speed_kp: f32, // Speed-hold PI gains on the speed error, giving the command: proportional (s/m) and integral (1/m).
     speed_ki: f32,
-    // Yaw-rate PI gains of the steady turn, giving the steer angle:
-    // proportional (s) and integral (−).
-    yaw_kp: f32,
+    yaw_kp: f32, // Yaw-rate PI gains of the steady turn, giving the steer angle: proportional (s) and integral (−).
     yaw_ki: f32,
-    // Wheelbase (m; for the steady-turn feed-forward L/R).
-    wheelbase: f32,
-    // Drive cycle: the driver's PID gains on the speed error, giving the
-    // demanded acceleration: proportional (1/s), integral (1/s²) and
-    // derivative (−), and the feed-forward factor on the schedule's
-    // acceleration (−).
-    cycle_kp: f32,
+    wheelbase: f32, // Wheelbase (m; for the steady-turn feed-forward L/R).
+    cycle_kp: f32, // Drive cycle: the driver's PID gains on the speed error, giving the demanded acceleration: proportional (1/s), integral (1/s²) and derivative (−), and the feed-forward factor on the schedule's acceleration (−).
     cycle_ki: f32,
     cycle_kd: f32,
     cycle_ff: f32,
-    // What the driver knows of the vehicle for the feed-forward: total mass
-    // (kg), ½ρc_xA (kg/m), rolling force f·m·g·cos α (N), grade force m·g·sin α
-    // (N), and the rolling-sign speed floor (m/s).
-    mass: f32,
+    mass: f32, // What the driver knows of the vehicle for the feed-forward: total mass (kg), ½ρc_xA (kg/m), rolling force f·m·g·cos α (N), grade force m·g·sin α (N), and the rolling-sign speed floor (m/s).
     drag_k: f32,
     roll_force: f32,
     grade_force: f32,
@@ -286,310 +232,188 @@ struct DriverModel {
 
 // Powertrain data in the model's number type.
 struct PowertrainModel {
-    // The powertrain (POWERTRAIN_* on the device).
-    kind: u32,
-    // Whether it has a traction battery.
-    has_battery: u32,
-    // Motor efficiency map (−; absolute: the relative map times the peak
-    // efficiency), rows MOTOR_MAP_TORQUE, columns MOTOR_MAP_SPEED.
-    motor_eff: array<array<f32, 7>, 6>,
-    // Motor peak torque (N·m) and largest speed (rad/s), the map's scales.
-    motor_peak_torque: f32,
+    kind: u32, // The powertrain (POWERTRAIN_* on the device).
+    has_battery: u32, // Whether it has a traction battery.
+    motor_eff: array<array<f32, 7>, 6>, // Motor efficiency map (−; absolute: the relative map times the peak efficiency), rows MOTOR_MAP_TORQUE, columns MOTOR_MAP_SPEED.
+    motor_peak_torque: f32, // Motor peak torque (N·m) and largest speed (rad/s), the map's scales.
     motor_max_speed: f32,
-    // Battery capacity (A·s).
-    capacity_as: f32,
-    // Battery nominal voltage (V) and internal resistance (Ω).
-    v_nom: f32,
+    capacity_as: f32, // Battery capacity (A·s).
+    v_nom: f32, // Battery nominal voltage (V) and internal resistance (Ω).
     r_int: f32,
-    // Battery's largest discharge and charge power (W).
-    p_discharge: f32,
+    p_discharge: f32, // Battery's largest discharge and charge power (W).
     p_charge: f32,
-    // Coulombic efficiency of charging (−).
-    eta_coulomb: f32,
-    // Initial, lowest and highest state of charge (−).
-    soc0: f32,
-    // Accessory load (W; 0 without a battery).
-    aux: f32,
+    eta_coulomb: f32, // Coulombic efficiency of charging (−).
+    soc0: f32, // Initial, lowest and highest state of charge (−).
+    aux: f32, // Accessory load (W; 0 without a battery).
     soc_min: f32,
     soc_max: f32,
-    // Largest friction-brake torque of all wheels together (N·m).
-    brake_max: f32,
-    // Friction-brake share of each wheel (−, sums to 1).
-    brake_share: array<f32, 4>,
-    // Speed below which regeneration fades out (m/s).
-    regen_fade: f32,
-    // Engine: largest power (W), speed at it (rad/s), largest and stall
-    // speeds (rad/s), idle speed (rad/s), inertia (kg·m²), friction
-    // torque (N·m).
-    e_pmax: f32,
+    brake_max: f32, // Largest friction-brake torque of all wheels together (N·m).
+    brake_share: array<f32, 4>, // Friction-brake share of each wheel (−, sums to 1).
+    regen_fade: f32, // Speed below which regeneration fades out (m/s).
+    e_pmax: f32, // Engine: largest power (W), speed at it (rad/s), largest and stall speeds (rad/s), idle speed (rad/s), inertia (kg·m²), friction torque (N·m).
     e_wp: f32,
     e_wmax: f32,
     e_stall: f32,
     e_idle: f32,
     e_inertia: f32,
     e_friction: f32,
-    // Lowest BSFC (kg/J), and the relative BSFC map (−; rows BSFC_TORQUE,
-    // columns BSFC_SPEED).
-    bsfc_min: f32,
+    bsfc_min: f32, // Lowest BSFC (kg/J), and the relative BSFC map (−; rows BSFC_TORQUE, columns BSFC_SPEED).
     bsfc: array<array<f32, 7>, 6>,
-    // Idle fuel flow (kg/s).
-    idle_fuel: f32,
-    // Fuel density (kg/L).
-    fuel_density: f32,
-    // Genset: electrical power (W), set speed (rad/s), efficiency (−),
-    // crank torque (N·m), PI gains on the speed error giving the
-    // throttle: proportional (s/rad) and integral (1/rad).
-    g_power: f32,
+    idle_fuel: f32, // Idle fuel flow (kg/s).
+    fuel_density: f32, // Fuel density (kg/L).
+    g_power: f32, // Genset: electrical power (W), set speed (rad/s), efficiency (−), crank torque (N·m), PI gains on the speed error giving the throttle: proportional (s/rad) and integral (1/rad).
     g_speed: f32,
     g_eff: f32,
     g_crank: f32,
     g_kp: f32,
     g_ki: f32,
-    // Gearbox ratios (−; 0 = unused).
-    gears: array<f32, 6>,
-    // Gears in use.
-    n_gears: u32,
-    // Shift speeds of the engine: full-load and light-load upshift,
-    // downshift (rad/s).
-    upshift: f32,
+    gears: array<f32, 6>, // Gearbox ratios (−; 0 = unused).
+    n_gears: u32, // Gears in use.
+    upshift: f32, // Shift speeds of the engine: full-load and light-load upshift, downshift (rad/s).
     light_upshift: f32,
     downshift: f32,
-    // Shortest time in gear (s).
-    min_gear_time: f32,
-    // Gearbox efficiency (−).
-    gb_eff: f32,
+    min_gear_time: f32, // Shortest time in gear (s).
+    gb_eff: f32, // Gearbox efficiency (−).
 }
 
 // Everything the step reads, in the model's number type: derived once per
 // variant from [`Params`] and [`Config`].
 struct Model {
-    // Total mass, the traction battery included (kg).
-    mass: f32,
-    // Yaw moment of inertia (kg·m²).
-    yaw_inertia: f32,
-    // Distances of the CG to the front and rear axle (m).
-    a: f32,
+    mass: f32, // Total mass, the traction battery included (kg).
+    yaw_inertia: f32, // Yaw moment of inertia (kg·m²).
+    a: f32, // Distances of the CG to the front and rear axle (m).
     b: f32,
-    // Wheelbase a + b (m).
-    wheelbase: f32,
-    // CG height (m).
-    cg_height: f32,
-    // Load-transfer filter factor dt / (τ + dt) (−; 1 = no filter).
-    transfer_alpha: f32,
-    // Half tracks, front and rear (m).
-    half_track: array<f32, 2>,
-    // Wheel positions relative to the CG in body axes (m).
-    wx: array<f32, 4>,
+    wheelbase: f32, // Wheelbase a + b (m).
+    cg_height: f32, // CG height (m).
+    transfer_alpha: f32, // Load-transfer filter factor dt / (τ + dt) (−; 1 = no filter).
+    half_track: array<f32, 2>, // Half tracks, front and rear (m).
+    wx: array<f32, 4>, // Wheel positions relative to the CG in body axes (m).
     wy: array<f32, 4>,
-    // ½ ρ c_x A_f (kg/m).
-    drag_k: f32,
-    // Height of the drag force's line of action (m).
-    drag_height: f32,
-    // Rolling-resistance coefficient f (−).
-    f_roll: f32,
-    // sin and cos of the road grade (−).
-    sin_grade: f32,
+    drag_k: f32, // ½ ρ c_x A_f (kg/m).
+    drag_height: f32, // Height of the drag force's line of action (m).
+    f_roll: f32, // Rolling-resistance coefficient f (−).
+    sin_grade: f32, // sin and cos of the road grade (−).
     cos_grade: f32,
-    // Wheel spin inertia (kg·m²).
-    jw: f32,
-    // Unloaded tire radius (m).
-    r0: f32,
-    // Rolling-radius stiffness c_z = a_1 + a_2 p_w (N/m).
-    c_z: f32,
-    // Cornering stiffness (N/rad).
-    c_alpha: f32,
-    // Shape A of the exponential tire law (−).
-    exp_shape: f32,
-    // Exponential tire law (else the magic formula).
-    tire_exponential: u32,
-    // Quarter-car vertical dynamics (else static).
-    quarter_car: u32,
-    // Static corner loads on level ground (N), for the quarter-car sprung masses.
-    fz_static: array<f32, 4>,
-    // Sprung mass of each corner (kg).
-    m_sprung: array<f32, 4>,
-    // Unsprung mass of a corner (kg).
-    m_unsprung: f32,
-    // Suspension spring (N/m) and damper (N·s/m); tire vertical
-    // stiffness (N/m) and damping (N·s/m).
-    k_s: f32,
+    jw: f32, // Wheel spin inertia (kg·m²).
+    r0: f32, // Unloaded tire radius (m).
+    c_z: f32, // Rolling-radius stiffness c_z = a_1 + a_2 p_w (N/m).
+    c_alpha: f32, // Cornering stiffness (N/rad).
+    exp_shape: f32, // Shape A of the exponential tire law (−).
+    tire_exponential: u32, // Exponential tire law (else the magic formula).
+    quarter_car: u32, // Quarter-car vertical dynamics (else static).
+    fz_static: array<f32, 4>, // Static corner loads on level ground (N), for the quarter-car sprung masses.
+    m_sprung: array<f32, 4>, // Sprung mass of each corner (kg).
+    m_unsprung: f32, // Unsprung mass of a corner (kg).
+    k_s: f32, // Suspension spring (N/m) and damper (N·s/m); tire vertical stiffness (N/m) and damping (N·s/m).
     c_s: f32,
     k_t: f32,
     c_t: f32,
-    // Motor, differentials and couplings.
-    driveline: DrivelineModel,
-    // Surfaces and height profile.
-    road: RoadModel,
-    // Maneuver inputs.
-    driver: DriverModel,
-    // Time step (s).
-    dt: f32,
-    // Newton iterations of the wheel-spin update after the linearised one.
-    newton_iterations: u32,
-    // Traction-control slip limit (−; 0 = off).
-    slip_limit: f32,
-    // Rate at which the traction control may restore shaft torque (N·m/s).
-    tc_rate: f32,
-    // Speed floor of the slip denominators (m/s).
-    v_floor: f32,
-    // Speed floor of the rolling-resistance sign (m/s).
-    v_roll_floor: f32,
-    // Initial speed (m/s).
-    v0: f32,
-    // Target speed of `time_to_speed_s` (m/s).
-    v_target: f32,
-    // Simulated time n_steps·dt (s).
-    duration: f32,
-    // Sideslip beyond which the run counts as a spin-out (rad).
-    spin_out_sideslip: f32,
-    // Grip utilisation above which `time_grip_above_threshold_s` counts (−).
-    grip_threshold: f32,
-    // Battery, motor map, brakes, engine and gearbox.
-    pt: PowertrainModel,
-    // Σ c_i: total wheel torque per unit shaft torque (−).
-    sum_c: f32,
-    // Speed below which a friction brake's torque is regularised (rad/s).
-    brake_floor: f32,
-    // Whether the maneuver follows a drive cycle.
-    drive_cycle: u32,
-    // Steps to integrate (the CPU's u64, checked to fit by the host).
-    n_steps: u32,
-    // The drive cycle's samples in the chunk's cycle buffer: first
-    // sample and count (set per chunk by the host; 0, 0 without a cycle).
-    cycle_offset: u32,
+    driveline: DrivelineModel, // Motor, differentials and couplings.
+    road: RoadModel, // Surfaces and height profile.
+    driver: DriverModel, // Maneuver inputs.
+    dt: f32, // Time step (s).
+    newton_iterations: u32, // Newton iterations of the wheel-spin update after the linearised one.
+    slip_limit: f32, // Traction-control slip limit (−; 0 = off).
+    tc_rate: f32, // Rate at which the traction control may restore shaft torque (N·m/s).
+    v_floor: f32, // Speed floor of the slip denominators (m/s).
+    v_roll_floor: f32, // Speed floor of the rolling-resistance sign (m/s).
+    v0: f32, // Initial speed (m/s).
+    v_target: f32, // Target speed of `time_to_speed_s` (m/s).
+    duration: f32, // Simulated time n_steps·dt (s).
+    spin_out_sideslip: f32, // Sideslip beyond which the run counts as a spin-out (rad).
+    grip_threshold: f32, // Grip utilisation above which `time_grip_above_threshold_s` counts (−).
+    pt: PowertrainModel, // Battery, motor map, brakes, engine and gearbox.
+    sum_c: f32, // Σ c_i: total wheel torque per unit shaft torque (−).
+    brake_floor: f32, // Speed below which a friction brake's torque is regularised (rad/s).
+    drive_cycle: u32, // Whether the maneuver follows a drive cycle.
+    n_steps: u32, // Steps to integrate (the CPU's u64, checked to fit by the host).
+    cycle_offset: u32, // The drive cycle's samples in the chunk's cycle buffer: first sample and count (set per chunk by the host; 0, 0 without a cycle).
     cycle_len: u32,
 }
 
 // Controller states carried between steps.
 struct DriverState {
-    // Integral of the speed error (m).
-    speed_int: f32,
-    // Integral of the yaw-rate error (rad).
-    yaw_int: f32,
-    // Drive cycle: previous speed error (m/s).
-    cycle_err_prev: f32,
-    // Drive cycle: whether the last demand saturated (set by the step;
-    // the integral then holds: anti-windup).
-    saturated: u32,
+    speed_int: f32, // Integral of the speed error (m).
+    yaw_int: f32, // Integral of the yaw-rate error (rad).
+    cycle_err_prev: f32, // Drive cycle: previous speed error (m/s).
+    saturated: u32, // Drive cycle: whether the last demand saturated (set by the step; the integral then holds: anti-windup).
 }
 
 // Energy states carried between steps.
 struct PowertrainState {
-    // Battery state of charge (−).
-    soc: f32,
-    // Engine speed (rad/s): the genset's, or the combustion engine's.
-    engine_speed: f32,
-    // Thermostat state E (series hybrid) / engine fuelled.
-    engine_on: u32,
-    // Integral of the genset's engine-speed error (rad).
-    speed_int: f32,
-    // Generator electrical power of the last step (W, + charging).
-    p_gen: f32,
-    // Engaged gear, 1-based (combustion).
-    gear: u32,
-    // Kahan compensation of `soc` (−; an f32 adaptation, docs/gpu.md).
-    soc_comp: f32,
-    // Steps since the last shift (the CPU's `gear_time` is this times
-    // dt; counted exactly, as the time metrics are).
-    gear_steps: u32,
+    soc: f32, // Battery state of charge (−).
+    engine_speed: f32, // Engine speed (rad/s): the genset's, or the combustion engine's.
+    engine_on: u32, // Thermostat state E (series hybrid) / engine fuelled.
+    speed_int: f32, // Integral of the genset's engine-speed error (rad).
+    p_gen: f32, // Generator electrical power of the last step (W, + charging).
+    gear: u32, // Engaged gear, 1-based (combustion).
+    soc_comp: f32, // Kahan compensation of `soc` (−; an f32 adaptation, docs/gpu.md).
+    gear_steps: u32, // Steps since the last shift (the CPU's `gear_time` is this times dt; counted exactly, as the time metrics are).
 }
 
 // The integrated state of one variant.
 struct State {
-    // Body-frame velocities of the CG (m/s) and yaw rate (rad/s).
-    vx: f32,
+    vx: f32, // Body-frame velocities of the CG (m/s) and yaw rate (rad/s).
     vy: f32,
     yaw_rate: f32,
-    // Global pose of the CG: position (m) and heading (rad).
-    x: f32,
+    x: f32, // Global pose of the CG: position (m) and heading (rad).
     y: f32,
     heading: f32,
-    // sin and cos of the heading (−; carried so each step evaluates them once).
-    sin_heading: f32,
+    sin_heading: f32, // sin and cos of the heading (−; carried so each step evaluates them once).
     cos_heading: f32,
-    // Kinematic (no-slip) path, UAB (37)–(39): position (m), heading (rad).
-    kx: f32,
+    kx: f32, // Kinematic (no-slip) path, UAB (37)–(39): position (m), heading (rad).
     ky: f32,
     kheading: f32,
-    // Wheel spins (rad/s).
-    omega: array<f32, 4>,
-    // Time derivatives of v_x, v_y (m/s²) and ω_z (rad/s²) in the previous
-    // step: the predictor of the end-of-step wheel-centre speeds used in the slips.
-    dvx: f32,
+    omega: array<f32, 4>, // Wheel spins (rad/s).
+    dvx: f32, // Time derivatives of v_x, v_y (m/s²) and ω_z (rad/s²) in the previous step: the predictor of the end-of-step wheel-centre speeds used in the slips.
     dvy: f32,
     dyaw: f32,
-    // CG accelerations in body axes, low-passed over the load-transfer lag (m/s²).
-    ax: f32,
+    ax: f32, // CG accelerations in body axes, low-passed over the load-transfer lag (m/s²).
     ay: f32,
-    // Quarter-car states per corner: sprung and unsprung displacement (m) and velocity (m/s).
-    zs: array<f32, 4>,
+    zs: array<f32, 4>, // Quarter-car states per corner: sprung and unsprung displacement (m) and velocity (m/s).
     vzs: array<f32, 4>,
     zu: array<f32, 4>,
     vzu: array<f32, 4>,
-    // The driver's controller states.
-    drv: DriverState,
-    // Shaft torque the traction control allowed in the previous step (N·m).
-    tc_torque: f32,
-    // Which friction couplings were stuck at the end of the previous step (the
-    // warm start of the active-set solve).
-    stick: array<u32, 3>,
-    // Active-clutch capacity at each place (the hydraulic lag's state), N·m.
-    clutch_cap: array<f32, 3>,
-    // Input torque of each differential in the previous step (N·m), for the
-    // torque-sensing and ramp capacities.
-    diff_input: array<f32, 3>,
-    // The same one step earlier (N·m; for the extrapolated prediction).
-    diff_input_prev: array<f32, 3>,
-    // SOC, engine, gear.
-    pt: PowertrainState,
-    // Step counter.
-    k: u32,
-    // STATUS_RUNNING, STATUS_OK or STATUS_DIVERGED.
-    status: u32,
-    // Kahan compensation terms of the body's velocities (m/s, rad/s),
-    // heading (rad) and position (m): an f32 adaptation, docs/gpu.md.
-    vx_comp: f32,
+    drv: DriverState, // The driver's controller states.
+    tc_torque: f32, // Shaft torque the traction control allowed in the previous step (N·m).
+    stick: array<u32, 3>, // Which friction couplings were stuck at the end of the previous step (the warm start of the active-set solve).
+    clutch_cap: array<f32, 3>, // Active-clutch capacity at each place (the hydraulic lag's state), N·m.
+    diff_input: array<f32, 3>, // Input torque of each differential in the previous step (N·m), for the torque-sensing and ramp capacities.
+    diff_input_prev: array<f32, 3>, // The same one step earlier (N·m; for the extrapolated prediction).
+    pt: PowertrainState, // SOC, engine, gear.
+    k: u32, // Step counter.
+    status: u32, // STATUS_RUNNING, STATUS_OK or STATUS_DIVERGED.
+    vx_comp: f32, // Kahan compensation terms of the body's velocities (m/s, rad/s), heading (rad) and position (m): an f32 adaptation, docs/gpu.md.
     vy_comp: f32,
     yaw_rate_comp: f32,
     heading_comp: f32,
     x_comp: f32,
     y_comp: f32,
-    // The same for the kinematic path.
-    kheading_comp: f32,
+    kheading_comp: f32, // The same for the kinematic path.
     kx_comp: f32,
     ky_comp: f32,
 }
 
 // Running metric reductions (reference `accumulate::Accumulator`, in f32), kept on the device across dispatches: one slot per metric of `METRICS`, reduced as its row says (shaders/metrics.wgsl).
 struct Accumulator {
-    // Each metric's reduced value, indexed by the M_* constants.
-    m: array<f32, 47>,
-    // Kahan compensation of each sum (Integral and TimeAbove metrics; 0 elsewhere).
-    comp: array<f32, 47>,
-    // Largest |β| seen while v_x ≤ 0 (the peak sideslip's second part).
-    peak_beta_backward: f32,
-    // tan of the spin-out threshold (f32::MAX at or past 90°).
-    tan_spin: f32,
+    m: array<f32, 47>, // Each metric's reduced value, indexed by the M_* constants.
+    comp: array<f32, 47>, // Kahan compensation of each sum (Integral and TimeAbove metrics; 0 elsewhere).
+    peak_beta_backward: f32, // Largest |β| seen while v_x ≤ 0 (the peak sideslip's second part).
+    tan_spin: f32, // tan of the spin-out threshold (f32::MAX at or past 90°).
 }
 
 // What comes back per variant.
 struct Outcome {
-    // STATUS_OK or STATUS_DIVERGED when finished; STATUS_RUNNING otherwise.
-    status: u32,
-    // Steps integrated.
-    steps: u32,
-    // METRICS order; NaN where the reference gives NaN.
-    metrics: array<f32, 47>,
+    status: u32, // STATUS_OK or STATUS_DIVERGED when finished; STATUS_RUNNING otherwise.
+    steps: u32, // Steps integrated.
+    metrics: array<f32, 47>, // METRICS order; NaN where the reference gives NaN.
 }
 
 // Per-dispatch parameters (uniform buffer; four u32 keep it 16 bytes).
 struct Dispatch {
-    // Variants in this chunk.
-    count: u32,
-    // Steps each unfinished variant advances in this dispatch.
-    steps: u32,
-    // Always 0: a zero the shader compiler cannot see, which keeps the Kahan compensations from being folded away (real.wgsl `opaque`).
-    zero: u32,
+    count: u32, // Variants in this chunk.
+    steps: u32, // Steps each unfinished variant advances in this dispatch.
+    zero: u32, // Always 0: a zero the shader compiler cannot see, which keeps the Kahan compensations from being folded away (real.wgsl `opaque`).
     pad1: u32,
 }
 
@@ -597,97 +421,57 @@ struct Dispatch {
 
 // Combined-slip forces of one tire in the wheel frame.
 struct TireOut {
-    // Pure-slip lateral force F_y0 before combination (N), kept so the
-    // longitudinal force can be re-evaluated at a new slip (Newton iteration).
-    fy0: f32,
-    // Longitudinal (circumferential) force R_x (N).
-    fx: f32,
-    // Lateral force R_y (N).
-    fy: f32,
-    // ∂F_x/∂κ at the current point, for the implicit wheel-spin update (N).
-    dfx_dkappa: f32,
-    // Gripping utilisation factor K = √(F_x² + F_y²)/(μ_p F_z), UAB (43) (−).
-    grip: f32,
+    fy0: f32, // Pure-slip lateral force F_y0 before combination (N), kept so the longitudinal force can be re-evaluated at a new slip (Newton iteration).
+    fx: f32, // Longitudinal (circumferential) force R_x (N).
+    fy: f32, // Lateral force R_y (N).
+    dfx_dkappa: f32, // ∂F_x/∂κ at the current point, for the implicit wheel-spin update (N).
+    grip: f32, // Gripping utilisation factor K = √(F_x² + F_y²)/(μ_p F_z), UAB (43) (−).
 }
 
 // What the powertrain did in one step (for metrics and traces).
 struct PowertrainOut {
-    // Motor electrical input power (W; negative when regenerating).
-    p_motor_elec: f32,
-    // Battery terminal power (W, + discharge).
-    p_battery: f32,
-    // Battery current (A, + discharge).
-    i_battery: f32,
-    // The battery's I²R loss (W).
-    p_battery_loss: f32,
-    // Generator electrical output (W, + charging; negative while cranking).
-    p_gen: f32,
-    // Friction-brake dissipation (W).
-    p_brake: f32,
-    // Fuel mass flow (kg/s).
-    fuel_rate: f32,
-    // Engine speed (rad/s; combustion).
-    engine_speed: f32,
-    // Engaged gear (combustion).
-    gear: u32,
-    // Whether the engine is fuelled this step.
-    engine_on: bool,
-    // Whether the engine was started this step.
-    engine_start: bool,
-    // Gear and clutch losses of the combustion path (W).
-    p_clutch_loss: f32,
+    p_motor_elec: f32, // Motor electrical input power (W; negative when regenerating).
+    p_battery: f32, // Battery terminal power (W, + discharge).
+    i_battery: f32, // Battery current (A, + discharge).
+    p_battery_loss: f32, // The battery's I²R loss (W).
+    p_gen: f32, // Generator electrical output (W, + charging; negative while cranking).
+    p_brake: f32, // Friction-brake dissipation (W).
+    fuel_rate: f32, // Fuel mass flow (kg/s).
+    engine_speed: f32, // Engine speed (rad/s; combustion).
+    gear: u32, // Engaged gear (combustion).
+    engine_on: bool, // Whether the engine is fuelled this step.
+    engine_start: bool, // Whether the engine was started this step.
+    p_clutch_loss: f32, // Gear and clutch losses of the combustion path (W).
 }
 
 // What one step computed (the forces of the state it started from).
 struct StepOut {
-    // Time at the start of the step (s).
-    t: f32,
-    // Average road-wheel steer angle δ (rad).
-    steer: f32,
-    // Tire forces of each wheel.
-    tire: array<TireOut, 4>,
-    // Longitudinal tire force applied to wheel and body alike: the linearised
-    // end-of-step value of the implicit update (N).
-    fx: array<f32, 4>,
-    // Normal loads (N).
-    fz: array<f32, 4>,
-    // Longitudinal slips κ (−) and slip angles α (rad).
-    kappa: array<f32, 4>,
+    t: f32, // Time at the start of the step (s).
+    steer: f32, // Average road-wheel steer angle δ (rad).
+    tire: array<TireOut, 4>, // Tire forces of each wheel.
+    fx: array<f32, 4>, // Longitudinal tire force applied to wheel and body alike: the linearised end-of-step value of the implicit update (N).
+    fz: array<f32, 4>, // Normal loads (N).
+    kappa: array<f32, 4>, // Longitudinal slips κ (−) and slip angles α (rad).
     alpha: array<f32, 4>,
-    // Friction scale under each wheel (−).
-    mu: array<f32, 4>,
-    // Motor torque (N·m), shaft torque into the driveline (N·m), motor
-    // (or engine) speed (rad/s).
-    motor_torque: f32,
+    mu: array<f32, 4>, // Friction scale under each wheel (−).
+    motor_torque: f32, // Motor torque (N·m), shaft torque into the driveline (N·m), motor (or engine) speed (rad/s).
     shaft_torque: f32,
     motor_speed: f32,
-    // Driveline torque delivered to each wheel, recovered from its spin equation (N·m).
-    drive_torque: array<f32, 4>,
-    // Coupling torque at each differential (front, center, rear), N·m.
-    coupling_torque: array<f32, 3>,
-    // Output speed difference of each differential at the end of the step, rad/s.
-    coupling_slip: array<f32, 3>,
-    // Capacity bounds [lo, hi] of each friction coupling this step, N·m.
-    coupling_lo: array<f32, 3>,
+    drive_torque: array<f32, 4>, // Driveline torque delivered to each wheel, recovered from its spin equation (N·m).
+    coupling_torque: array<f32, 3>, // Coupling torque at each differential (front, center, rear), N·m.
+    coupling_slip: array<f32, 3>, // Output speed difference of each differential at the end of the step, rad/s.
+    coupling_lo: array<f32, 3>, // Capacity bounds [lo, hi] of each friction coupling this step, N·m.
     coupling_hi: array<f32, 3>,
-    // CG accelerations in body axes (m/s²) and yaw acceleration (rad/s²).
-    ax: f32,
+    ax: f32, // CG accelerations in body axes (m/s²) and yaw acceleration (rad/s²).
     ay: f32,
     yaw_accel: f32,
-    // Whether a wheel left the ground.
-    lifted: bool,
-    // Drive cycle: the schedule's speed (m/s).
-    v_ref: f32,
-    // Friction-brake torque demanded of all wheels together (N·m).
-    brake_torque: f32,
-    // Energy flows of the step (W): gear loss between prime mover and
-    // driveline, tire slip (longitudinal and lateral), rolling resistance,
-    // drag, grade.
-    p_gear_loss: f32,
+    lifted: bool, // Whether a wheel left the ground.
+    v_ref: f32, // Drive cycle: the schedule's speed (m/s).
+    brake_torque: f32, // Friction-brake torque demanded of all wheels together (N·m).
+    p_gear_loss: f32, // Energy flows of the step (W): gear loss between prime mover and driveline, tire slip (longitudinal and lateral), rolling resistance, drag, grade.
     p_tire_slip: f32,
     p_rolling: f32,
     p_drag: f32,
     p_grade: f32,
-    // What the powertrain did.
-    pt: PowertrainOut,
+    pt: PowertrainOut, // What the powertrain did.
 }

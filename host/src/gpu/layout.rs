@@ -347,10 +347,15 @@ fn wgsl_struct(w: &mut String, s: &StructInfo) {
     }
     w.push_str(&format!("struct {} {{\n", s.name));
     for m in &s.members {
-        for line in m.doc.lines() {
-            w.push_str(&format!("    //{line}\n"));
+        // The member's doc as one trailing comment: the declaration reads
+        // one member per line.
+        let doc: Vec<&str> = m.doc.lines().map(str::trim).collect();
+        let doc = doc.join(" ");
+        if doc.is_empty() {
+            w.push_str(&format!("    {}: {},\n", m.name, m.wgsl));
+        } else {
+            w.push_str(&format!("    {}: {}, // {doc}\n", m.name, m.wgsl));
         }
-        w.push_str(&format!("    {}: {},\n", m.name, m.wgsl));
     }
     w.push_str("}\n");
 }

@@ -18,15 +18,11 @@
 //! # Ok::<(), diffsweep::gpu::GpuError>(())
 //! ```
 //!
-//! Traces are CPU-only: a variant that asks for one (`RunOptions::trace_decimation`)
-//! is simulated by the f64 reference, as are, where
-//! [`GpuOptions::combustion_on_gpu`] is cleared, variants with the combustion
-//! powertrain, variants with a drive cycle of more samples than the
-//! device's segment search covers, variants with
-//! more steps than the device's u32 step counter holds, layouts with a
-//! coupling element where [`GpuOptions::couplings_on_gpu`] is cleared, and,
-//! where [`GpuOptions::coupled_powertrains_on_gpu`] is cleared, such layouts
-//! with a battery or engine powertrain or a drive cycle. See docs/gpu.md.
+//! Every layout, maneuver and powertrain runs on the device. Traces are
+//! CPU-only: a variant that asks for one (`RunOptions::trace_decimation`) is
+//! simulated by the f64 reference, as are variants with a drive cycle of more
+//! samples than the device's segment search covers and variants with more
+//! steps than the device's u32 step counter holds. See docs/gpu.md.
 
 mod context;
 pub mod layout;
