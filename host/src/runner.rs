@@ -479,6 +479,15 @@ fn progress_bar(cfg: &RunConfig, resumed: u64) -> ProgressBar {
     b
 }
 
+/// The results' parameter columns: each varied parameter's path and unit.
+fn param_columns(plan: &Plan) -> Vec<(String, String)> {
+    plan.sweep
+        .vary
+        .iter()
+        .map(|v| (v.path.clone(), v.def.unit.to_string()))
+        .collect()
+}
+
 /// The writer of the checkpoint's parts: the results (one column per varied
 /// parameter) and, with `trace_md`, the traces.
 fn part_writer<'c>(
@@ -487,12 +496,7 @@ fn part_writer<'c>(
     md: &Metadata,
     trace_md: Option<&Metadata>,
 ) -> Result<PartWriter<'c>> {
-    let params: Vec<(String, String)> = plan
-        .sweep
-        .vary
-        .iter()
-        .map(|v| (v.path.clone(), v.def.unit.to_string()))
-        .collect();
+    let params = param_columns(plan);
     Ok(PartWriter::new(
         cp,
         results_schema(&params),

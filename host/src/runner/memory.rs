@@ -15,7 +15,7 @@ use anyhow::Result;
 use arrow_array::RecordBatch;
 use arrow_schema::{Schema, SchemaRef};
 
-use super::{chunk_size, metadata, pipeline, Chunking, Computed, RunSummary};
+use super::{chunk_size, metadata, param_columns, pipeline, Chunking, Computed, RunSummary};
 use crate::backend::Backend;
 use crate::output::parquet::results_batch;
 use crate::output::results_schema;
@@ -59,12 +59,7 @@ pub fn results_schema_with_metadata(
     backend: &dyn Backend,
     ids: &Range<u64>,
 ) -> SchemaRef {
-    let params: Vec<(String, String)> = plan
-        .sweep
-        .vary
-        .iter()
-        .map(|v| (v.path.clone(), v.def.unit.to_string()))
-        .collect();
+    let params = param_columns(plan);
     let md: HashMap<String, String> = metadata(plan, backend, ids).into_iter().collect();
     let schema = results_schema(&params);
     Arc::new(Schema::new_with_metadata(schema.fields().clone(), md))
