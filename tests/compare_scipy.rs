@@ -4,15 +4,12 @@
 //! The reference values come from `tests/py/compare_scipy.py`. Without
 //! python3 + scipy the test fails when `CI` is set and skips loudly otherwise.
 
-use std::path::PathBuf;
-use std::process::Command;
-
 use diffsweep::compare::stats::{self, PMethod};
 use serde_json::{json, Value};
 
 mod common;
 mod compare_common;
-use common::python_or_skip;
+use common::{python_or_skip, python_reference};
 use compare_common::Gen;
 
 fn close(what: &str, ours: f64, reference: f64) {
@@ -186,27 +183,7 @@ fn statistics_match_scipy() {
     let input = dir.join("cases.json");
     let output = dir.join("reference.json");
     std::fs::write(&input, serde_json::to_string(&cases).unwrap()).unwrap();
-    let script: PathBuf = [
-        env!("CARGO_MANIFEST_DIR"),
-        "tests",
-        "py",
-        "compare_scipy.py",
-    ]
-    .iter()
-    .collect();
-    let run = Command::new(&python)
-        .arg(&script)
-        .arg(&input)
-        .arg(&output)
-        .output()
-        .expect("running the scipy reference script");
-    assert!(
-        run.status.success(),
-        "{} failed:\n{}",
-        script.display(),
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let r: Value = serde_json::from_str(&std::fs::read_to_string(&output).unwrap()).unwrap();
+    let r = python_reference(&python, "compare_scipy.py", &[&input, &output]);
     eprintln!(
         "reference: scipy {} numpy {}",
         r["scipy_version"], r["numpy_version"]

@@ -126,6 +126,32 @@ pub fn python_or_skip(test: &str, modules: &str, what: &str, pip: &str) -> Optio
     py
 }
 
+/// Run the reference script `tests/py/SCRIPT` with `python` and `args`, the
+/// last of which is the file it writes its JSON to; that JSON. Panics with the
+/// script's standard error where it fails.
+pub fn python_reference<S: AsRef<OsStr>>(
+    python: &str,
+    script: &str,
+    args: &[S],
+) -> serde_json::Value {
+    let path: PathBuf = [env!("CARGO_MANIFEST_DIR"), "tests", "py", script]
+        .iter()
+        .collect();
+    let run = Command::new(python)
+        .arg(&path)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("running the reference script {}: {e}", path.display()));
+    assert!(
+        run.status.success(),
+        "{} failed:\n{}",
+        path.display(),
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let output = args.last().expect("the output file is the last argument");
+    serde_json::from_str(&std::fs::read_to_string(output.as_ref()).unwrap()).unwrap()
+}
+
 /// Wait for `child`, sampling its peak resident memory (VmHWM, kB) from
 /// /proc every `poll` until it exits: its output and that peak (0 where
 /// /proc cannot be read).
