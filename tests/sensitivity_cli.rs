@@ -14,34 +14,7 @@ mod common;
 use common::{diffsweep, diffsweep_ok, run_sweep_ok, stderr, Dir};
 
 /// 128 base samples × (3 + 2) rows × 2 layouts = 1280 variants of 400 steps.
-const SWEEP: &str = r#"
-name = "split-mu launch: which uncertainty decides the speed"
-seed = 17
-samples = 128
-sampler = "saltelli"
-vehicle = "suv"
-
-[maneuver]
-kind = "launch"
-duration_s = 2.0
-
-[sim]
-dt_s = 0.005
-
-[road]
-kind = "split"
-left = "ice"
-right = "dry"
-
-[layouts]
-open = "open"
-locked = "locked"
-
-[vary]
-"road.mu_scale_left" = { uniform = [0.5, 1.5] }
-"vehicle.mass_kg" = { uniform = [2000.0, 2100.0] }
-"road.transition_x_m" = { uniform = [0.0, 10.0] }
-"#;
+const SWEEP: &str = include_str!("data/sensitivity_cli.toml");
 
 const VARIANTS: u64 = 1280;
 

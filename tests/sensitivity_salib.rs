@@ -7,46 +7,15 @@
 //! (SALib's order). Without python3 + SALib the test fails when `CI` is set
 //! and skips loudly otherwise.
 
-use std::path::PathBuf;
-use std::process::Command;
+use std::ffi::OsStr;
 
 use serde_json::Value;
 
 mod common;
-use common::{diffsweep, python_or_skip, run_sweep_ok, stderr, Dir};
+use common::{diffsweep, python_or_skip, python_reference, run_sweep_ok, stderr, Dir};
 
 /// 64 base samples × (2·3 + 2) rows × 2 layouts = 1024 variants of 300 steps.
-const SWEEP: &str = r#"
-name = "split-mu launch, Saltelli design with second-order rows"
-seed = 5
-samples = 64
-sampler = "saltelli"
-vehicle = "suv"
-
-[maneuver]
-kind = "launch"
-duration_s = 1.5
-
-[sim]
-dt_s = 0.005
-
-[road]
-kind = "split"
-left = "ice"
-right = "dry"
-
-[layouts]
-open = "open"
-locked = "locked"
-
-[vary]
-"road.mu_scale_left" = { uniform = [0.5, 1.5] }
-"vehicle.mass_kg" = { uniform = [1800.0, 2300.0] }
-"road.mu_scale_right" = { uniform = [0.8, 1.1] }
-
-[sensitivity]
-second_order = true
-"#;
+const SWEEP: &str = include_str!("data/sensitivity_salib.toml");
 
 const METRICS: &str = "final_speed_mps,peak_traction_n,peak_long_accel_mps2";
 
@@ -88,29 +57,16 @@ fn point_estimates_match_salib() {
     assert!(o.status.success(), "{}", stderr(&o));
     let ours: Value = serde_json::from_slice(&o.stdout).unwrap();
 
-    let script: PathBuf = [
-        env!("CARGO_MANIFEST_DIR"),
-        "tests",
-        "py",
-        "sensitivity_salib.py",
-    ]
-    .iter()
-    .collect();
     let reference = dir.0.join("salib.json");
-    let run = Command::new(&python)
-        .arg(&script)
-        .arg(&results)
-        .arg(METRICS)
-        .arg(&reference)
-        .output()
-        .expect("running the SALib reference script");
-    assert!(
-        run.status.success(),
-        "{} failed:\n{}",
-        script.display(),
-        String::from_utf8_lossy(&run.stderr)
+    let salib = python_reference(
+        &python,
+        "sensitivity_salib.py",
+        &[
+            results.as_os_str(),
+            OsStr::new(METRICS),
+            reference.as_os_str(),
+        ],
     );
-    let salib: Value = serde_json::from_str(&std::fs::read_to_string(&reference).unwrap()).unwrap();
     let names: Vec<&str> = salib["parameters"]
         .as_array()
         .unwrap()
