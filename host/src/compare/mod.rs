@@ -14,12 +14,14 @@ use std::path::PathBuf;
 
 pub mod analysis;
 pub mod data;
+pub mod outputs;
 pub mod plots;
 pub mod render;
 pub mod stats;
 
 pub use analysis::{analyze, Analysis, Options};
 pub use data::{load, Dataset};
+pub use outputs::OutputArgs;
 
 /// Options of `diffsweep compare` (the CLI wires these names as they are).
 #[derive(clap::Args, Debug, Clone)]
@@ -58,18 +60,8 @@ pub struct CompareArgs {
     #[arg(long, value_name = "LAYOUT")]
     pub baseline: Option<String>,
 
-    /// Write a Markdown report here, with the plots embedded (plots go to
-    /// `--plots`, or to `<report stem>_plots/` beside the report).
-    #[arg(long, value_name = "FILE")]
-    pub report: Option<PathBuf>,
-
-    /// Write the full comparison as JSON here (`-` for standard output).
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-
-    /// Write PNG and SVG plots into this directory.
-    #[arg(long, value_name = "DIR")]
-    pub plots: Option<PathBuf>,
+    #[command(flatten)]
+    pub output: OutputArgs,
 
     /// A trace file (long form: `variant_id` then one column per channel) for the
     /// speed, yaw-rate and sideslip against time plots and the X–Y path.
@@ -144,11 +136,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     if !args.quiet {
         crate::cli::print_stdout(&render::terminal(&an))?;
     }
-    let plot_dir = match (&args.plots, &args.report) {
-        (Some(d), _) => Some(d.clone()),
-        (None, Some(r)) => Some(render::default_plot_dir(r)),
-        (None, None) => None,
-    };
+    let plot_dir = args.output.plot_dir();
     let mut figures = Vec::new();
     if let Some(dir) = &plot_dir {
         let trace = match &args.trace {
@@ -161,16 +149,10 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         };
         figures = plots::draw_all(&ds, &an, trace.as_ref(), dir, &opts)?;
     }
-    if let Some(path) = &args.json {
-        let text = render::json(&an)?;
-        if path.as_os_str() == "-" {
-            crate::cli::print_stdout(&(text + "\n"))?;
-        } else {
-            std::fs::write(path, text + "\n")
-                .with_context(|| format!("writing JSON to {}", path.display()))?;
-        }
+    if args.output.json.is_some() {
+        args.output.write_json(render::json(&an)?)?;
     }
-    if let Some(path) = &args.report {
+    if let Some(path) = &args.output.report {
         let text = render::markdown(&an, &figures, path);
         std::fs::write(path, text)
             .with_context(|| format!("writing the report to {}", path.display()))?;

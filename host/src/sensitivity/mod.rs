@@ -12,7 +12,9 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context};
+use anyhow::bail;
+
+use crate::compare::outputs::{write_text, OutputArgs};
 
 pub mod analysis;
 pub mod design;
@@ -41,18 +43,8 @@ pub struct SensitivityArgs {
     #[arg(long)]
     pub second_order: bool,
 
-    /// Write a Markdown report here, with the plots embedded (plots go to
-    /// `--plots`, or to `<report stem>_plots/` beside the report).
-    #[arg(long, value_name = "FILE")]
-    pub report: Option<PathBuf>,
-
-    /// Write the indices as JSON here (`-` for standard output).
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-
-    /// Write the tornado charts (PNG and SVG) into this directory.
-    #[arg(long, value_name = "DIR")]
-    pub plots: Option<PathBuf>,
+    #[command(flatten)]
+    pub output: OutputArgs,
 
     /// Bootstrap resamples (of the base samples) for the intervals.
     #[arg(long, value_name = "N", default_value_t = 1000)]
@@ -111,14 +103,6 @@ fn bad_input(e: anyhow::Error) -> anyhow::Error {
     crate::cli::UsageError(format!("{e:#}")).into()
 }
 
-/// Write `text` to `path`, or to standard output for `-`.
-fn write_text(path: &std::path::Path, text: &str, what: &str) -> anyhow::Result<()> {
-    if path.as_os_str() == "-" {
-        return crate::cli::print_stdout(text);
-    }
-    std::fs::write(path, text).with_context(|| format!("writing {what} to {}", path.display()))
-}
-
 /// Run `diffsweep sensitivity`.
 pub fn run(args: &SensitivityArgs) -> anyhow::Result<()> {
     let opts = Options::from_args(args).map_err(bad_input)?;
@@ -127,19 +111,15 @@ pub fn run(args: &SensitivityArgs) -> anyhow::Result<()> {
     if !args.quiet {
         crate::cli::print_stdout(&render::terminal(&report))?;
     }
-    let plot_dir = match (&args.plots, &args.report) {
-        (Some(d), _) => Some(d.clone()),
-        (None, Some(r)) => Some(crate::compare::render::default_plot_dir(r)),
-        (None, None) => None,
-    };
+    let plot_dir = args.output.plot_dir();
     let figures = match &plot_dir {
         Some(dir) => plots::draw_all(&report, dir)?,
         None => Vec::new(),
     };
-    if let Some(path) = &args.json {
-        write_text(path, &(render::json(&report)? + "\n"), "JSON")?;
+    if args.output.json.is_some() {
+        args.output.write_json(render::json(&report)?)?;
     }
-    if let Some(path) = &args.report {
+    if let Some(path) = &args.output.report {
         write_text(
             path,
             &render::markdown(&report, &figures, path),
