@@ -12,7 +12,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::bail;
+use anyhow::ensure;
 
 use crate::compare::outputs::{write_text, OutputArgs};
 
@@ -70,21 +70,18 @@ pub struct SensitivityArgs {
 impl Options {
     /// Validate the command-line options.
     pub fn from_args(a: &SensitivityArgs) -> anyhow::Result<Self> {
-        if !(a.confidence > 0.0 && a.confidence < 1.0) {
-            bail!(
-                "--confidence {}: must be strictly between 0 and 1",
-                a.confidence
-            );
-        }
-        if a.resamples < 2 {
-            bail!(
-                "--resamples {}: at least 2 are needed for an interval",
-                a.resamples
-            );
-        }
-        if a.max_width.is_nan() || a.max_width <= 0.0 {
-            bail!("--max-width {}: must be positive", a.max_width);
-        }
+        let c = a.confidence;
+        ensure!(
+            c > 0.0 && c < 1.0,
+            "--confidence {c}: must be strictly between 0 and 1"
+        );
+        let n = a.resamples;
+        ensure!(
+            n >= 2,
+            "--resamples {n}: at least 2 are needed for an interval"
+        );
+        let w = a.max_width;
+        ensure!(w > 0.0, "--max-width {w}: must be positive");
         Ok(Options {
             metrics: a.metrics.clone(),
             boot: estimate::Bootstrap {
