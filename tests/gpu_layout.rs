@@ -91,6 +91,14 @@ fn check_edited(edit: impl Fn(&str) -> String) -> Vec<String> {
     shaders::check_layout(&module)
 }
 
+/// Assert that one of `problems` mentions `needle`; `what` says what went unseen.
+fn assert_reported(problems: &[String], needle: &str, what: &str) {
+    assert!(
+        problems.iter().any(|p| p.contains(needle)),
+        "{what} went unseen: {problems:?}"
+    );
+}
+
 #[test]
 fn layout_check_catches_a_swapped_member() {
     let problems = check_edited(|w| {
@@ -102,10 +110,7 @@ fn layout_check_catches_a_swapped_member() {
             .replacen("    @@: f32,", "    yaw_inertia: f32,", 1);
         format!("{head}{model}")
     });
-    assert!(
-        problems.iter().any(|p| p.contains("Model.mass")),
-        "a swapped member went unseen: {problems:?}"
-    );
+    assert_reported(&problems, "Model.mass", "a swapped member");
 }
 
 #[test]
@@ -123,14 +128,8 @@ fn layout_check_catches_a_vec3_and_its_padding() {
         lines.splice(at..at + 3, ["    vx: vec3<f32>,".to_string()]);
         lines.join("\n")
     });
-    assert!(
-        problems.iter().any(|p| p.contains("vec3")),
-        "a vec3 went unseen: {problems:?}"
-    );
-    assert!(
-        problems.iter().any(|p| p.contains("offset")),
-        "the shifted members went unseen: {problems:?}"
-    );
+    assert_reported(&problems, "vec3", "a vec3");
+    assert_reported(&problems, "offset", "the shifted members");
 }
 
 #[test]
