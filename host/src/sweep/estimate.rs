@@ -166,10 +166,15 @@ mod tests {
 
     #[test]
     fn durations_read_naturally() {
-        assert_eq!(human_duration(45.2), "45 s");
-        assert_eq!(human_duration(725.0), "12 min 5 s");
-        assert_eq!(human_duration(12_000.0), "3 h 20 min");
-        assert_eq!(human_duration(4.2 * 86_400.0), "4.2 days");
-        assert_eq!(human_duration(f64::INFINITY), "forever");
+        let cases = [
+            (45.2, "45 s"),
+            (725.0, "12 min 5 s"),
+            (12_000.0, "3 h 20 min"),
+            (4.2 * 86_400.0, "4.2 days"),
+            (f64::INFINITY, "forever"),
+        ];
+        for (seconds, text) in cases {
+            assert_eq!(human_duration(seconds), text, "{seconds} s");
+        }
     }
 }
