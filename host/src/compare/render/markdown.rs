@@ -256,16 +256,11 @@ fn summary_section(out: &mut String, an: &Analysis) {
 /// comparisons table (the figures follow it).
 fn metric_section(out: &mut String, an: &Analysis, m: &MetricResult, pct: f64) {
     let unit = unit_suffix(m);
-    let _ = writeln!(
-        out,
-        "\n## `{}`{}\n",
-        m.name,
-        if unit.is_empty() {
-            String::new()
-        } else {
-            format!(" ({})", unit.trim())
-        }
-    );
+    let heading_unit = match unit.trim() {
+        "" => String::new(),
+        u => format!(" ({u})"),
+    };
+    let _ = writeln!(out, "\n## `{}`{heading_unit}\n", m.name);
     let _ = writeln!(
         out,
         "{} ({}; {}).\n",
