@@ -202,21 +202,7 @@ fn toml_key(k: &str) -> String {
 
 /// A TOML basic string.
 fn toml_string(s: &str) -> String {
-    let mut o = String::with_capacity(s.len() + 2);
-    o.push('"');
-    for c in s.chars() {
-        match c {
-            '"' => o.push_str("\\\""),
-            '\\' => o.push_str("\\\\"),
-            '\n' => o.push_str("\\n"),
-            '\t' => o.push_str("\\t"),
-            '\r' => o.push_str("\\r"),
-            c if c.is_control() => o.push_str(&format!("\\u{:04X}", c as u32)),
-            c => o.push(c),
-        }
-    }
-    o.push('"');
-    o
+    diffsweep::output::quoted(s, char::is_control, true)
 }
 
 /// A string as Python writes it in an index (`"vehicle.mass_kg"`).

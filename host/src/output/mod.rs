@@ -29,6 +29,14 @@ pub use target::{check_targets, OutputExists, OutputRefused, OutputTarget, Targe
 
 /// A JSON string literal.
 pub fn json_string(s: &str) -> String {
+    quoted(s, |c| (c as u32) < 0x20, false)
+}
+
+/// `s` in double quotes with `"`, `\`, newline, carriage return and tab
+/// escaped as `\"`, `\\`, `\n`, `\r`, `\t`, and every other character that
+/// `escaped` picks as `\uXXXX` (hex digits in upper case with `upper_hex`):
+/// a JSON string, or a TOML basic string.
+pub fn quoted(s: &str, escaped: fn(char) -> bool, upper_hex: bool) -> String {
     let mut out = String::with_capacity(s.len() + 2);
     out.push('"');
     for c in s.chars() {
@@ -38,7 +46,8 @@ pub fn json_string(s: &str) -> String {
             '\n' => out.push_str("\\n"),
             '\r' => out.push_str("\\r"),
             '\t' => out.push_str("\\t"),
-            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
+            c if escaped(c) && upper_hex => out.push_str(&format!("\\u{:04X}", c as u32)),
+            c if escaped(c) => out.push_str(&format!("\\u{:04x}", c as u32)),
             c => out.push(c),
         }
     }
