@@ -251,9 +251,9 @@ fn torque_sensing_bias_never_exceeds_tbr_while_differentiating() {
 fn stiff_couplings_are_stable_with_light_wheels() {
     let mut p = preset("suv").unwrap();
     p.tire.wheel_inertia_kgm2 = 0.5;
-    p.diff.front_viscous_c = 1.0e4;
-    p.diff.center_viscous_c = 1.0e4;
-    p.diff.rear_viscous_c = 1.0e4;
+    let stiff = 1.0e4; // N·m·(s/rad)^n: every viscous coupling
+    let d = &mut p.diff;
+    (d.front_viscous_c, d.center_viscous_c, d.rear_viscous_c) = (stiff, stiff, stiff);
     p.maneuver.duration_s = 4.0;
     p.maneuver.slip_limit = 0.0;
     for kind in [DiffKind::Locked, DiffKind::Viscous] {
