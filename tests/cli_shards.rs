@@ -79,18 +79,8 @@ fn shard_processes_give_the_rows_of_one_full_run() {
         assert!(out.contains(&format!("complete  {n} of {n}")), "{out}");
         assert_eq!(compare_json(&d.0, &ds), full_compare, "compare {ds}");
         if let Some(py) = &py {
-            let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/check_dataset.py");
-            let o = Command::new(py)
-                .arg(&script)
-                .arg(&dir)
-                .arg(&full)
-                .output()
-                .unwrap();
-            let (out, err) = out_err(&o);
-            assert!(
-                o.status.success(),
-                "{n} shards, Python readers:\n{out}\n{err}"
-            );
+            let what = format!("{n} shards, Python readers");
+            let out = python_check(py, "check_dataset.py", &[&dir, &full], &what);
             for reader in [
                 "pyarrow.dataset",
                 "polars.scan_parquet",
@@ -116,9 +106,7 @@ fn run_printed_command(dir: &Path, status_out: &str, label: &str) {
 
 #[test]
 fn status_and_compare_report_missing_stale_and_stray_parts() {
-    let d = Dir::new("shards-status");
-    d.file("s.toml", SWEEP);
-    let want = parquet_rows(&full_run(&d.0));
+    let (d, want) = sweep_and_full_rows("shards-status");
     run_shards(&d.0, "ds", 3, &[]);
     let part = |k: u64| format!("part-{k:05}-of-00003.parquet");
     let ds = d.0.join("ds");
@@ -234,9 +222,7 @@ fn status_and_compare_report_missing_stale_and_stray_parts() {
 
 #[test]
 fn the_shard_comes_from_slurm_and_kubernetes_variables() {
-    let d = Dir::new("shards-env");
-    d.file("s.toml", SWEEP);
-    let want = parquet_rows(&full_run(&d.0));
+    let (d, want) = sweep_and_full_rows("shards-env");
     let args = |spec: &'static str| -> Vec<&'static str> {
         vec![
             "run",

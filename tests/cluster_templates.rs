@@ -53,17 +53,9 @@ fn the_cluster_page_shows_each_template_as_it_is() {
 
 /// The Job's validation and what the test needs of it.
 fn validated_job(py: &str) -> serde_json::Value {
-    let o = Command::new(py)
-        .arg(repo("tests/py/check_k8s_job.py"))
-        .arg(repo("docs/cluster/job.yaml"))
-        .output()
-        .unwrap();
-    let (out, err) = out_err(&o);
-    assert!(
-        o.status.success(),
-        "docs/cluster/job.yaml is not a valid Job:\n{out}{err}"
-    );
-    serde_json::from_str(&out).unwrap()
+    let job = repo("docs/cluster/job.yaml");
+    let what = "docs/cluster/job.yaml is not a valid Job";
+    serde_json::from_str(&python_check(py, "check_k8s_job.py", &[job], what)).unwrap()
 }
 
 #[test]
@@ -94,9 +86,7 @@ fn the_indexed_job_is_a_valid_job_whose_pods_build_the_dataset() {
         "N must equal the completions"
     );
     // Each pod's arguments, with this test's sweep and folder for the volume's.
-    let d = Dir::new("k8s-job");
-    d.file("s.toml", SWEEP);
-    let want = parquet_rows(&full_run(&d.0));
+    let (d, want) = sweep_and_full_rows("k8s-job");
     assert_eq!(args[0], "run");
     args[1] = "s.toml".into();
     let out = at(&args, "--out");
@@ -150,9 +140,7 @@ fn run_array(dir: &Path, script: &str, n: u64, extra: &[&str]) {
 
 #[test]
 fn the_slurm_scripts_build_the_dataset_of_a_full_run() {
-    let d = Dir::new("slurm-scripts");
-    d.file("s.toml", SWEEP);
-    let want = parquet_rows(&full_run(&d.0));
+    let (d, want) = sweep_and_full_rows("slurm-scripts");
     run_array(
         &d.0,
         "docs/cluster/slurm-cpu.sbatch",

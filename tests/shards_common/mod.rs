@@ -6,7 +6,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 
-use crate::common::parquet_rows;
+use std::ffi::OsStr;
+
+use crate::common::{parquet_rows, Dir};
 
 /// The `diffsweep` binary under test.
 pub const BIN: &str = env!("CARGO_BIN_EXE_diffsweep");
@@ -127,6 +129,32 @@ pub fn full_run(dir: &Path) -> PathBuf {
         &[],
     );
     dir.join("r.parquet")
+}
+
+/// A fresh folder (tagged `tag`) holding [`SWEEP`] as `s.toml`, and the rows
+/// of its [`full_run`].
+pub fn sweep_and_full_rows(tag: &str) -> (Dir, Vec<Vec<String>>) {
+    let d = Dir::new(tag);
+    d.file("s.toml", SWEEP);
+    let rows = parquet_rows(&full_run(&d.0));
+    (d, rows)
+}
+
+/// Run the check script `tests/py/SCRIPT` with `py` and `args`; its standard
+/// output. Fails with `what`, its output and its errors where it fails.
+pub fn python_check<S: AsRef<OsStr>>(py: &str, script: &str, args: &[S], what: &str) -> String {
+    let o = Command::new(py)
+        .arg(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/py")
+                .join(script),
+        )
+        .args(args)
+        .output()
+        .unwrap();
+    let (out, err) = out_err(&o);
+    assert!(o.status.success(), "{what}:\n{out}\n{err}");
+    out
 }
 
 /// The part files of the dataset folder `ds`, sorted by name.
