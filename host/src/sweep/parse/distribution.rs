@@ -400,7 +400,7 @@ fn parse_normal(
     } else {
         "{ lognormal = { median = 1.0, sigma = 0.1 } } (or mu = ln median; optionally min, max)"
     };
-    let t = rd.table_or(dv, |found| {
+    let t = rd.typed(dv, DeValue::as_table, |found| {
         format!("`{path}`: {kind} takes a table such as {example}, found {found}")
     })?;
     rd.only_keys(t, keys, |key, h| {

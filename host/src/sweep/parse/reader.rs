@@ -150,27 +150,15 @@ impl<'a> Reader<'a> {
         Surface::parse(s).map_err(|e| self.err(v.span(), format!("`{what}`: {e}")))
     }
 
-    /// `v` as a table, or the error `message(found)` at `v` (`found` is the
-    /// type `v` has).
-    pub(super) fn table_or<'t, 'b>(
+    /// `v` as the type `as_type` takes it to (e.g. `DeValue::as_table`), or
+    /// the error `message(found)` at `v` (`found` is the type `v` has).
+    pub(super) fn typed<'t, 'b, T: ?Sized>(
         &self,
         v: &'t Spanned<DeValue<'b>>,
+        as_type: impl FnOnce(&'t DeValue<'b>) -> Option<&'t T>,
         message: impl FnOnce(&str) -> String,
-    ) -> Result<&'t DeTable<'b>, FileError> {
-        v.get_ref()
-            .as_table()
-            .ok_or_else(|| self.err(v.span(), message(v.get_ref().type_str())))
-    }
-
-    /// `v` as an array, or the error `message(found)` at `v`.
-    pub(super) fn array_or<'t, 'b>(
-        &self,
-        v: &'t Spanned<DeValue<'b>>,
-        message: impl FnOnce(&str) -> String,
-    ) -> Result<&'t toml::de::DeArray<'b>, FileError> {
-        v.get_ref()
-            .as_array()
-            .ok_or_else(|| self.err(v.span(), message(v.get_ref().type_str())))
+    ) -> Result<&'t T, FileError> {
+        as_type(v.get_ref()).ok_or_else(|| self.err(v.span(), message(v.get_ref().type_str())))
     }
 
     /// A value that must be a table (`[key]`).
@@ -179,7 +167,7 @@ impl<'a> Reader<'a> {
         key: &str,
         v: &'t Spanned<DeValue<'b>>,
     ) -> Result<&'t DeTable<'b>, FileError> {
-        self.table_or(v, |found| {
+        self.typed(v, DeValue::as_table, |found| {
             format!("`{key}` must be a table ([{key}]), found {found}")
         })
     }
@@ -190,7 +178,7 @@ impl<'a> Reader<'a> {
         key: &str,
         v: &Spanned<DeValue<'_>>,
     ) -> Result<Vec<f64>, FileError> {
-        let arr = self.array_or(v, |found| {
+        let arr = self.typed(v, DeValue::as_array, |found| {
             format!("`{key}` must be an array of numbers, found {found}")
         })?;
         arr.iter().map(|x| self.src.number(key, x)).collect()

@@ -124,7 +124,7 @@ fn parse_patches(
             "a road of kind \"patches\" needs `patches = [{ x_m = [x0, x1], y_m = [y0, y1], surface = \"ice\" }, ...]`",
         ));
     };
-    let arr = rd.array_or(pv, |found| {
+    let arr = rd.typed(pv, DeValue::as_array, |found| {
         format!("`patches` must be an array of tables, found {found}")
     })?;
     if arr.is_empty() || arr.len() > MAX_PATCHES {
@@ -141,7 +141,7 @@ fn parse_patches(
 
 fn parse_patch(rd: &Reader<'_>, p: &Spanned<DeValue<'_>>) -> Result<Patch, FileError> {
     const KEYS: &[&str] = &["x_m", "y_m", "surface"];
-    let t = rd.table_or(p, |found| {
+    let t = rd.typed(p, DeValue::as_table, |found| {
         format!("a patch must be a table {{ x_m = [x0, x1], y_m = [y0, y1], surface = \"ice\" }}, found {found}")
     })?;
     rd.only_keys(t, KEYS, |key, h| {
