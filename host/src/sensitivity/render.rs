@@ -46,9 +46,9 @@ fn header(r: &Report) -> String {
         d.parameters.len(),
         if d.second_order { " (with second-order rows)" } else { "" },
         r.layouts.join(", "),
-        (r.confidence * 100.0).round(),
-        r.resamples,
-        r.seed
+        (r.boot.confidence * 100.0).round(),
+        r.boot.resamples,
+        r.boot.seed
     )
 }
 
@@ -103,14 +103,15 @@ pub fn terminal(r: &Report) -> String {
         }
         out.push('\n');
     }
-    if !r.undefined_metrics.is_empty() {
-        let _ = writeln!(
-            out,
-            "not analysed (NaN in every row): {}",
-            r.undefined_metrics.join(", ")
-        );
+    if let Some(list) = undefined_list(r) {
+        let _ = writeln!(out, "not analysed (NaN in every row): {list}");
     }
     out
+}
+
+/// The metrics left out (NaN in every row), comma-separated; None if none.
+fn undefined_list(r: &Report) -> Option<String> {
+    (!r.undefined_metrics.is_empty()).then(|| r.undefined_metrics.join(", "))
 }
 
 /// The JSON document (NaN as null).
@@ -126,28 +127,20 @@ fn markdown_table(out: &mut String, t: &Target, pct: f64) {
     );
     let _ = writeln!(out, "|---|---:|---|---:|---|");
     for p in &t.parameters {
+        let (st, st_ci) = (index(p.total), index_ci(p.total_ci));
+        let (s1, s1_ci) = (index(p.first), index_ci(p.first_ci));
         let _ = writeln!(
             out,
-            "| `{}` | {} | {} | {} | {} |",
-            p.parameter,
-            index(p.total),
-            index_ci(p.total_ci),
-            index(p.first),
-            index_ci(p.first_ci)
+            "| `{}` | {st} | {st_ci} | {s1} | {s1_ci} |",
+            p.parameter
         );
     }
     if !t.second_order.is_empty() {
         let _ = writeln!(out, "\n| pair | second order S2 | {pct}% interval |");
         let _ = writeln!(out, "|---|---:|---|");
         for s in &t.second_order {
-            let _ = writeln!(
-                out,
-                "| `{}` × `{}` | {} | {} |",
-                s.a,
-                s.b,
-                index(s.second),
-                index_ci(s.ci)
-            );
+            let (s2, ci) = (index(s.second), index_ci(s.ci));
+            let _ = writeln!(out, "| `{}` × `{}` | {s2} | {ci} |", s.a, s.b);
         }
     }
     out.push('\n');
@@ -159,7 +152,7 @@ pub fn markdown(r: &Report, figures: &[Figure], report_path: &Path) -> String {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let pct = (r.confidence * 100.0).round();
+    let pct = (r.boot.confidence * 100.0).round();
     let mut out = String::from("# diffsweep sensitivity\n\n");
     let _ = writeln!(out, "{}.\n", header(r));
     for s in &r.sources {
@@ -201,12 +194,8 @@ pub fn markdown(r: &Report, figures: &[Figure], report_path: &Path) -> String {
             );
         }
     }
-    if !r.undefined_metrics.is_empty() {
-        let _ = writeln!(
-            out,
-            "Not analysed (NaN in every row): {}.",
-            r.undefined_metrics.join(", ")
-        );
+    if let Some(list) = undefined_list(r) {
+        let _ = writeln!(out, "Not analysed (NaN in every row): {list}.");
     }
     out
 }
