@@ -98,9 +98,9 @@ pub struct Report {
     pub sources: Vec<String>,
     pub design: DesignInfo,
     pub layouts: Vec<String>,
-    pub resamples: usize,
-    pub confidence: f64,
-    pub seed: u64,
+    /// The bootstrap's settings (`resamples`, `confidence`, `seed` in the JSON).
+    #[serde(flatten)]
+    pub boot: Bootstrap,
     pub max_width: f64,
     pub results: Vec<Target>,
     /// Metrics left out because they are NaN in every row.
@@ -400,9 +400,7 @@ pub fn analyze(ds: &Dataset, opts: &Options) -> Result<Report> {
         sources: ds.sources.iter().map(|p| p.display().to_string()).collect(),
         design,
         layouts,
-        resamples: opts.boot.resamples,
-        confidence: opts.boot.confidence,
-        seed: opts.boot.seed,
+        boot: opts.boot,
         max_width: opts.max_width,
         results,
         undefined_metrics,

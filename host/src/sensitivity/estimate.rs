@@ -134,7 +134,7 @@ pub struct Estimate {
 }
 
 /// Bootstrap settings.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct Bootstrap {
     pub resamples: usize,
     pub confidence: f64,
