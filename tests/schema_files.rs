@@ -198,6 +198,32 @@ fn validate(py: &str, schema: &Path, files: &[PathBuf]) -> BTreeMap<PathBuf, Opt
         .collect()
 }
 
+/// Each `(tag, text)` written to `d` as `tag.toml`; their paths.
+fn write_cases<'a>(d: &Dir, cases: impl IntoIterator<Item = (&'a str, &'a str)>) -> Vec<PathBuf> {
+    cases
+        .into_iter()
+        .map(|(tag, text)| d.file(&format!("{tag}.toml"), text))
+        .collect()
+}
+
+/// Assert that `schema` accepts every one of `files`.
+fn assert_all_valid(py: &str, schema: &Path, files: &[PathBuf]) {
+    for (file, error) in validate(py, schema, files) {
+        assert_eq!(error, None, "{} is refused by the schema", file.display());
+    }
+}
+
+/// The `.toml` files of the repository folder `folder`, sorted.
+fn toml_files_in(folder: &str) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(repo(folder))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
 /// Every bad sweep text of the corpus: (tag, text).
 fn corpus() -> Vec<(String, String)> {
     let mut v: Vec<(String, String)> = ALL
@@ -226,17 +252,10 @@ fn the_schema_accepts_every_shipped_sweep_and_the_good_one() {
     };
     let d = Dir::new("schema-good");
     let schema = schema_file(&d, "sweep.schema.json", &[]);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(repo("sweeps"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
+    let mut files = toml_files_in("sweeps");
     assert!(files.len() >= 10, "{files:?}");
     files.push(d.file("good.toml", GOOD));
-    for (file, error) in validate(&py, &schema, &files) {
-        assert_eq!(error, None, "{} is refused by the schema", file.display());
-    }
+    assert_all_valid(&py, &schema, &files);
 }
 
 #[test]
@@ -247,17 +266,12 @@ fn the_schema_accepts_every_form_the_reader_takes() {
     let d = Dir::new("schema-forms");
     d.file("veh.toml", "base = \"suv\"\n[vehicle]\nmass_kg = 2000.0\n");
     let schema = schema_file(&d, "sweep.schema.json", &[]);
-    let files: Vec<PathBuf> = ACCEPTED
-        .iter()
-        .map(|(tag, text)| d.file(&format!("{tag}.toml"), text))
-        .collect();
+    let files = write_cases(&d, ACCEPTED.iter().copied());
     for f in &files {
         let o = diffsweep(&["check", f.to_str().unwrap(), "--no-estimate"]);
         assert_eq!(o.status.code(), Some(0), "{}: {}", f.display(), stderr(&o));
     }
-    for (file, error) in validate(&py, &schema, &files) {
-        assert_eq!(error, None, "{} is refused by the schema", file.display());
-    }
+    assert_all_valid(&py, &schema, &files);
 }
 
 #[test]
@@ -268,10 +282,7 @@ fn the_schema_rejects_the_bad_sweeps_it_can_catch() {
     let d = Dir::new("schema-bad");
     let schema = schema_file(&d, "sweep.schema.json", &[]);
     let cases = corpus();
-    let files: Vec<PathBuf> = cases
-        .iter()
-        .map(|(tag, text)| d.file(&format!("{tag}.toml"), text))
-        .collect();
+    let files = write_cases(&d, cases.iter().map(|(t, s)| (t.as_str(), s.as_str())));
     let results = validate(&py, &schema, &files);
     let mut wrong = Vec::new();
     for ((tag, _), file) in cases.iter().zip(&files) {
@@ -303,12 +314,7 @@ fn the_vehicle_schema_accepts_the_presets_and_rejects_a_misspelt_key() {
     };
     let d = Dir::new("schema-vehicle");
     let schema = schema_file(&d, "vehicle.schema.json", &["--vehicle"]);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(repo("reference/presets"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
+    let mut files = toml_files_in("reference/presets");
     assert!(!files.is_empty());
     let bad = d.file("car.toml", MISSPELT_VEHICLE);
     files.push(bad.clone());
