@@ -96,6 +96,19 @@ pub trait Real:
     }
 }
 
+/// `Real` methods `f(self, args: Self) -> Self` that are the type's own
+/// method of that name.
+macro_rules! forward_to_inherent {
+    ($t:ty; $($f:ident($($arg:ident),*)),* $(,)?) => {
+        $(
+            #[inline(always)]
+            fn $f(self, $($arg: Self),*) -> Self {
+                <$t>::$f(self, $($arg),*)
+            }
+        )*
+    };
+}
+
 macro_rules! impl_real {
     ($t:ty { $($own:tt)* }) => {
         impl Real for $t {
@@ -107,42 +120,9 @@ macro_rules! impl_real {
             fn to_f64(self) -> f64 {
                 self as f64
             }
-            #[inline(always)]
-            fn sin(self) -> Self {
-                <$t>::sin(self)
-            }
-            #[inline(always)]
-            fn cos(self) -> Self {
-                <$t>::cos(self)
-            }
-            #[inline(always)]
-            fn tan(self) -> Self {
-                <$t>::tan(self)
-            }
-            #[inline(always)]
-            fn atan(self) -> Self {
-                <$t>::atan(self)
-            }
-            #[inline(always)]
-            fn atan2(self, x: Self) -> Self {
-                <$t>::atan2(self, x)
-            }
-            #[inline(always)]
-            fn exp(self) -> Self {
-                <$t>::exp(self)
-            }
-            #[inline(always)]
-            fn sqrt(self) -> Self {
-                <$t>::sqrt(self)
-            }
-            #[inline(always)]
-            fn abs(self) -> Self {
-                <$t>::abs(self)
-            }
-            #[inline(always)]
-            fn powf(self, e: Self) -> Self {
-                <$t>::powf(self, e)
-            }
+            forward_to_inherent!($t;
+                sin(), cos(), tan(), atan(), atan2(x), exp(), sqrt(), abs(), powf(e)
+            );
             #[inline(always)]
             fn is_finite(self) -> bool {
                 <$t>::is_finite(self)
