@@ -656,15 +656,44 @@ fn assert_identical(a: &[VariantResult], b: &[VariantResult], what: &str) {
     for i in 0..a.len() {
         assert_eq!(a[i].status, b[i].status, "{what}: variant {i}");
         assert_eq!(a[i].steps, b[i].steps, "{what}: variant {i}");
-        for m in 0..N_METRICS {
+        let pairs = a[i].metrics.iter().zip(&b[i].metrics);
+        for (def, (x, y)) in METRICS.iter().zip(pairs) {
             assert_eq!(
-                a[i].metrics[m].to_bits(),
-                b[i].metrics[m].to_bits(),
+                x.to_bits(),
+                y.to_bits(),
                 "{what}: variant {i} metric {}",
-                METRICS[m].name
+                def.name
             );
         }
     }
+}
+
+/// 500 random variants (from `SEED ^ salt`), their run on an undisturbed
+/// device in chunks of 100 (the other options from `base`) and their run on
+/// a device lost after two chunks ([`losing_device`]); None without a device.
+fn device_loss_runs(
+    salt: u64,
+    base: GpuOptions,
+    no_fresh_device: bool,
+) -> Option<(Vec<Variant>, DeviceRun, DeviceRun)> {
+    let mut rng = Rng(SEED ^ salt);
+    let variants: Vec<Variant> = (0..500).map(|i| random_variant(&mut rng, i)).collect();
+    let clean_opts = GpuOptions {
+        max_chunk: 100,
+        ..base
+    };
+    let clean = run_on_device(clean_opts, &variants)?;
+    let lossy = run_on_device(losing_device(no_fresh_device), &variants)?;
+    Some((variants, clean, lossy))
+}
+
+/// Assert that one of `run`'s warnings mentions `needle`; `what` says why.
+fn assert_warned(run: &DeviceRun, needle: &str, what: &str) {
+    assert!(
+        run.warnings.iter().any(|w| w.contains(needle)),
+        "{what}: {:?}",
+        run.warnings
+    );
 }
 
 /// A device lost in the middle of a sweep: the finished chunks are kept, the
@@ -672,27 +701,14 @@ fn assert_identical(a: &[VariantResult], b: &[VariantResult], what: &str) {
 /// are those of an undisturbed run.
 #[test]
 fn device_loss_mid_sweep_reruns_the_rest_on_a_fresh_device() {
-    let mut rng = Rng(SEED ^ 3);
-    let variants: Vec<Variant> = (0..500).map(|i| random_variant(&mut rng, i)).collect();
-    let clean_opts = GpuOptions {
-        max_chunk: 100,
-        ..GpuOptions::default()
-    };
-    let Some(clean) = run_on_device(clean_opts, &variants) else {
-        return;
-    };
-    let Some(lossy) = run_on_device(losing_device(false), &variants) else {
+    let Some((_, clean, lossy)) = device_loss_runs(3, GpuOptions::default(), false) else {
         return;
     };
     let report = &lossy.report;
     assert_eq!(report.device_resets, 1, "{report:?}");
     assert_eq!(report.on_gpu, 500, "{report:?}");
     assert_eq!(report.fallback, 0, "{report:?}");
-    assert!(
-        lossy.warnings.iter().any(|w| w.contains("GPU failed")),
-        "the loss must be reported: {:?}",
-        lossy.warnings
-    );
+    assert_warned(&lossy, "GPU failed", "the loss must be reported");
     assert_identical(&lossy.got, &clean.got, "after a device loss");
 }
 
@@ -700,28 +716,15 @@ fn device_loss_mid_sweep_reruns_the_rest_on_a_fresh_device() {
 /// (f64), with a warning; the finished GPU chunks are kept as they were.
 #[test]
 fn device_loss_without_a_fresh_device_falls_back_to_the_cpu() {
-    let mut rng = Rng(SEED ^ 4);
-    let variants: Vec<Variant> = (0..500).map(|i| random_variant(&mut rng, i)).collect();
-    let clean_opts = GpuOptions {
-        max_chunk: 100,
-        ..quiet()
-    };
-    let Some(clean) = run_on_device(clean_opts, &variants) else {
+    let Some((variants, clean, lossy)) = device_loss_runs(4, quiet(), true) else {
         return;
     };
     let expected_cpu = simulate_batch(&variants);
-    let Some(lossy) = run_on_device(losing_device(true), &variants) else {
-        return;
-    };
     let (got, report) = (&lossy.got, &lossy.report);
     assert_eq!(report.on_gpu, 200, "{report:?}");
     assert_eq!(report.fallback, 300, "{report:?}");
     assert_eq!(report.on_cpu, 300, "{report:?}");
-    assert!(
-        lossy.warnings.iter().any(|w| w.contains("CPU reference")),
-        "the fallback must be reported: {:?}",
-        lossy.warnings
-    );
+    assert_warned(&lossy, "CPU reference", "the fallback must be reported");
     assert_identical(&got[..200], &clean.got[..200], "finished GPU chunks");
     assert_identical(&got[200..], &expected_cpu[200..], "CPU fallback");
     // CPU results are the reference's, messages included.
