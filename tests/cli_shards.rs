@@ -9,12 +9,11 @@
 #![cfg(unix)]
 
 use std::path::Path;
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 mod common;
 mod shards_common;
-use common::{parquet_rows, Dir};
+use common::{assert_has, parquet_rows, Dir};
 use shards_common::*;
 
 /// The python3 that has pyarrow, polars and duckdb (see `python_or_skip`).
@@ -27,24 +26,28 @@ fn python() -> Option<String> {
     )
 }
 
+/// `ARGS` (e.g. `status ds`) run in `dir`, which must exit with `code`: its
+/// standard output and error.
+fn run_expecting(dir: &Path, args: &[&str], code: i32) -> (String, String) {
+    let o = run(dir, args, &[]);
+    let (out, err) = out_err(&o);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: {out}{err}");
+    (out, err)
+}
+
 /// Comparison JSON without what names the inputs (the files read and
 /// their merged metadata).
 fn compare_json(dir: &Path, input: &str) -> serde_json::Value {
-    let o = run(
-        dir,
-        &[
-            "compare",
-            input,
-            "--json",
-            "-",
-            "--quiet",
-            "--resamples",
-            "200",
-        ],
-        &[],
-    );
-    let (out, err) = out_err(&o);
-    assert!(o.status.success(), "compare {input}: {err}");
+    let args = [
+        "compare",
+        input,
+        "--json",
+        "-",
+        "--quiet",
+        "--resamples",
+        "200",
+    ];
+    let (out, _) = run_expecting(dir, &args, 0);
     let mut v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let obj = v.as_object_mut().unwrap();
     obj.remove("sources");
@@ -76,7 +79,7 @@ fn shard_processes_give_the_rows_of_one_full_run() {
         let o = run(&d.0, &["status", &ds], &[]);
         let (out, err) = out_err(&o);
         assert!(o.status.success(), "status {ds}: {out}{err}");
-        assert!(out.contains(&format!("complete  {n} of {n}")), "{out}");
+        assert_has(&out, &format!("complete  {n} of {n}"));
         assert_eq!(compare_json(&d.0, &ds), full_compare, "compare {ds}");
         if let Some(py) = &py {
             let what = format!("{n} shards, Python readers");
@@ -86,7 +89,7 @@ fn shard_processes_give_the_rows_of_one_full_run() {
                 "polars.scan_parquet",
                 "duckdb.read_parquet",
             ] {
-                assert!(out.contains(&format!("{reader}: 100 rows")), "{out}");
+                assert_has(&out, &format!("{reader}: 100 rows"));
             }
         }
     }
@@ -113,30 +116,14 @@ fn status_and_compare_report_missing_stale_and_stray_parts() {
 
     // A missing shard: status says which and how to rerun it; compare refuses.
     std::fs::remove_file(ds.join(part(1))).unwrap();
-    let o = run(&d.0, &["status", "ds"], &[]);
-    let (out, err) = out_err(&o);
-    assert_eq!(o.status.code(), Some(1), "{out}{err}");
-    assert!(out.contains("complete  2 of 3: 0,2"), "{out}");
-    assert!(out.contains("missing   1: 1"), "{out}");
-    assert!(
-        out.contains("diffsweep run s.toml --out ds --shard 1/3 --resume"),
-        "{out}"
-    );
-    assert!(
-        out.contains("sbatch --array=1 --export=ALL,SHARDS=3"),
-        "{out}"
-    );
-    assert!(
-        err.contains("`ds` is incomplete: shard 1 of 3 missing"),
-        "{err}"
-    );
-    let o = run(&d.0, &["compare", "ds"], &[]);
-    let (_, cerr) = out_err(&o);
-    assert_eq!(o.status.code(), Some(2), "{cerr}");
-    assert!(
-        cerr.contains("incomplete dataset: shard 1 of 3 missing"),
-        "{cerr}"
-    );
+    let (out, err) = run_expecting(&d.0, &["status", "ds"], 1);
+    assert_has(&out, "complete  2 of 3: 0,2");
+    assert_has(&out, "missing   1: 1");
+    assert_has(&out, "diffsweep run s.toml --out ds --shard 1/3 --resume");
+    assert_has(&out, "sbatch --array=1 --export=ALL,SHARDS=3");
+    assert_has(&err, "`ds` is incomplete: shard 1 of 3 missing");
+    let (_, cerr) = run_expecting(&d.0, &["compare", "ds"], 2);
+    assert_has(&cerr, "incomplete dataset: shard 1 of 3 missing");
     let o = run(
         &d.0,
         &["compare", "ds", "--allow-partial", "--resamples", "100"],
@@ -144,11 +131,11 @@ fn status_and_compare_report_missing_stale_and_stray_parts() {
     );
     let (cout, cerr) = out_err(&o);
     assert!(o.status.success(), "{cerr}");
-    assert!(
-        cerr.contains("comparing the 2 complete shards only (67 of 100 variants)"),
-        "{cerr}"
+    assert_has(
+        &cerr,
+        "comparing the 2 complete shards only (67 of 100 variants)",
     );
-    assert!(cout.contains("67 rows"), "{cout}");
+    assert_has(&cout, "67 rows");
     run_printed_command(&d.0, &out, "1/3");
     assert!(dataset_rows(&ds) == want);
 
@@ -163,22 +150,12 @@ fn status_and_compare_report_missing_stale_and_stray_parts() {
         ds.join("part-00000-of-00002.parquet"),
     )
     .unwrap();
-    let o = run(&d.0, &["status", "ds"], &[]);
-    let (out, _) = out_err(&o);
-    assert_eq!(o.status.code(), Some(1), "{out}");
-    assert!(
-        out.contains("stale     shard 2: its seed is 4, the dataset's 3"),
-        "{out}"
-    );
-    assert!(
-        out.contains("stray     ds/part-00000-of-00002.parquet"),
-        "{out}"
-    );
-    assert!(out.contains("rm ds/part-00002-of-00003.parquet"), "{out}");
-    let o = run(&d.0, &["compare", "ds"], &[]);
-    let (_, cerr) = out_err(&o);
-    assert_eq!(o.status.code(), Some(2), "{cerr}");
-    assert!(cerr.contains("shard 2 of 3 stale; 1 stray entry"), "{cerr}");
+    let (out, _) = run_expecting(&d.0, &["status", "ds"], 1);
+    assert_has(&out, "stale     shard 2: its seed is 4, the dataset's 3");
+    assert_has(&out, "stray     ds/part-00000-of-00002.parquet");
+    assert_has(&out, "rm ds/part-00002-of-00003.parquet");
+    let (_, cerr) = run_expecting(&d.0, &["compare", "ds"], 2);
+    assert_has(&cerr, "shard 2 of 3 stale; 1 stray entry");
     // A stale part is not resumed over; --force replaces it.
     let rerun = [
         "run", "s.toml", "--out", "ds", "--shard", "2/3", "--resume", "--quiet",
@@ -186,7 +163,7 @@ fn status_and_compare_report_missing_stale_and_stray_parts() {
     let o = run(&d.0, &rerun, &[]);
     let (_, rerr) = out_err(&o);
     assert_eq!(o.status.code(), Some(2), "{rerr}");
-    assert!(rerr.contains("is stale (its seed is 4"), "{rerr}");
+    assert_has(&rerr, "is stale (its seed is 4");
     let mut forced = rerun.to_vec();
     forced.push("--force");
     run_ok(&d.0, &forced, &[]);
@@ -204,9 +181,9 @@ fn status_and_compare_report_missing_stale_and_stray_parts() {
     );
     let (_, err) = out_err(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("holds a dataset of other rows (the seed was 3, now 4)"),
-        "{err}"
+    assert_has(
+        &err,
+        "holds a dataset of other rows (the seed was 3, now 4)",
     );
     let o = run(
         &d.0,
@@ -246,9 +223,9 @@ fn the_shard_comes_from_slurm_and_kubernetes_variables() {
             ("SLURM_ARRAY_TASK_MAX", "2"),
         ],
     );
-    assert!(
-        err.contains("shard 1/3 from SLURM_ARRAY_TASK_ID=1, N from SLURM_ARRAY_TASK_COUNT=3: variant ids 33..66"),
-        "{err}"
+    assert_has(
+        &err,
+        "shard 1/3 from SLURM_ARRAY_TASK_ID=1, N from SLURM_ARRAY_TASK_COUNT=3: variant ids 33..66",
     );
     let err = run_ok(
         &d.0,
@@ -259,15 +236,15 @@ fn the_shard_comes_from_slurm_and_kubernetes_variables() {
             ("SLURM_ARRAY_TASK_MAX", "2"),
         ],
     );
-    assert!(
-        err.contains("shard 0/3 from SLURM_ARRAY_TASK_ID=0, N from SLURM_ARRAY_TASK_MAX=2"),
-        "{err}"
+    assert_has(
+        &err,
+        "shard 0/3 from SLURM_ARRAY_TASK_ID=0, N from SLURM_ARRAY_TASK_MAX=2",
     );
     // Kubernetes: the index from JOB_COMPLETION_INDEX, the count given.
     let err = run_ok(&d.0, &args("auto/3"), &[("JOB_COMPLETION_INDEX", "2")]);
-    assert!(
-        err.contains("shard 2/3 from JOB_COMPLETION_INDEX=2, N from --shard auto/3"),
-        "{err}"
+    assert_has(
+        &err,
+        "shard 2/3 from JOB_COMPLETION_INDEX=2, N from --shard auto/3",
     );
     assert!(dataset_rows(&d.0.join("ds")) == want);
 
@@ -317,7 +294,7 @@ fn the_shard_comes_from_slurm_and_kubernetes_variables() {
     // The rerun with the count resumes nothing and rewrites nothing: the part is complete.
     let before = std::fs::read(d.0.join("ds/part-00001-of-00003.parquet")).unwrap();
     let err = run_ok(&d.0, &[&args("auto/3")[..], &["--resume"]].concat(), &rerun);
-    assert!(err.contains("shard 1/3 is complete already"), "{err}");
+    assert_has(&err, "shard 1/3 is complete already");
     assert_eq!(
         std::fs::read(d.0.join("ds/part-00001-of-00003.parquet")).unwrap(),
         before
@@ -328,10 +305,7 @@ fn the_shard_comes_from_slurm_and_kubernetes_variables() {
         &["run", "s.toml", "--out", "all.parquet", "--backend", "cpu"],
         &[("SLURM_ARRAY_TASK_ID", "1")],
     );
-    assert!(
-        err.contains("without --shard this run computes every variant"),
-        "{err}"
-    );
+    assert_has(&err, "without --shard this run computes every variant");
     assert!(parquet_rows(&d.0.join("all.parquet")) == want);
 }
 
@@ -403,20 +377,17 @@ fn a_shard_killed_midway_resumes_to_the_uninterrupted_part() {
         !d.0.join(part).exists(),
         "killed after the part was complete"
     );
-    let o = run(&d.0, &["status", "ds"], &[]);
-    let (out, _) = out_err(&o);
-    assert_eq!(o.status.code(), Some(1), "{out}");
-    assert!(
-        out.contains("started   shard 1: running, or killed (its checkpoint holds"),
-        "{out}"
+    let (out, _) = run_expecting(&d.0, &["status", "ds"], 1);
+    assert_has(
+        &out,
+        "started   shard 1: running, or killed (its checkpoint holds",
     );
-    assert!(out.contains("of 20 parts"), "{out}");
-    assert!(out.contains("--shard 1/3 --resume"), "{out}");
-    let o = run(&d.0, &["compare", "ds"], &[]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_has(&out, "of 20 parts");
+    assert_has(&out, "--shard 1/3 --resume");
+    run_expecting(&d.0, &["compare", "ds"], 2);
 
     let err = run_ok(&d.0, &[&LONG_SHARD[..12], &["--resume"]].concat(), &[]);
-    assert!(err.contains("resuming"), "{err}");
+    assert_has(&err, "resuming");
     assert!(
         std::fs::read(d.0.join(part)).unwrap() == want,
         "the resumed part differs from the uninterrupted one"
@@ -431,26 +402,18 @@ fn a_shard_killed_midway_resumes_to_the_uninterrupted_part() {
 fn check_prints_the_shard_plan() {
     let d = Dir::new("shards-check");
     d.file("s.toml", SWEEP);
-    let o = run(
-        &d.0,
-        &[
-            "check",
-            "s.toml",
-            "--shards",
-            "7",
-            "--backend",
-            "cpu",
-            "--threads",
-            "1",
-        ],
-        &[],
-    );
-    let (out, err) = out_err(&o);
-    assert!(o.status.success(), "{err}");
-    assert!(
-        out.contains("shards   7 shards of 14 or 15 variants each"),
-        "{out}"
-    );
+    let args = [
+        "check",
+        "s.toml",
+        "--shards",
+        "7",
+        "--backend",
+        "cpu",
+        "--threads",
+        "1",
+    ];
+    let (out, _) = run_expecting(&d.0, &args, 0);
+    assert_has(&out, "shards   7 shards of 14 or 15 variants each");
     let lines: Vec<&str> = out
         .lines()
         .skip_while(|l| !l.starts_with("shards"))

@@ -163,19 +163,10 @@ fn the_slurm_scripts_build_the_dataset_of_a_full_run() {
     // The GPU script on lavapipe: its shards are the rows of a full GPU run.
     let g = Dir::new("slurm-gpu");
     g.file("s.toml", SWEEP);
-    let gpu_run = [
-        "run",
-        "s.toml",
-        "--out",
-        "r.parquet",
-        "--backend",
-        "gpu",
-        "--quiet",
-    ];
-    run_ok(&g.0, &gpu_run, &[("XDG_RUNTIME_DIR", &xdg())]);
+    let full_gpu = full_run_on(&g.0, "gpu", &[("XDG_RUNTIME_DIR", &xdg())]);
     run_array(&g.0, "docs/cluster/slurm-gpu.sbatch", 3, &[]);
     assert!(
-        dataset_rows(&g.0.join("ds")) == parquet_rows(&g.0.join("r.parquet")),
+        dataset_rows(&g.0.join("ds")) == parquet_rows(&full_gpu),
         "slurm-gpu.sbatch: the shards differ from a full GPU run"
     );
 }

@@ -126,6 +126,12 @@ pub fn python_or_skip(test: &str, modules: &str, what: &str, pip: &str) -> Optio
     py
 }
 
+/// Assert that `text` contains `part`, showing both where it does not.
+#[track_caller]
+pub fn assert_has(text: &str, part: &str) {
+    assert!(text.contains(part), "{part:?} is not in:\n{text}");
+}
+
 /// Run the reference script `tests/py/SCRIPT` with `python` and `args`, the
 /// last of which is the file it writes its JSON to; that JSON. Panics with the
 /// script's standard error where it fails.

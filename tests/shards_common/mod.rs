@@ -113,21 +113,24 @@ pub fn run_shards(dir: &Path, out: &str, n: u64, extra: &[&str]) {
     }
 }
 
-/// A full run of `s.toml` in `dir` into `r.parquet`; its path.
+/// A full run of `s.toml` in `dir` into `r.parquet` on the CPU; its path.
 pub fn full_run(dir: &Path) -> PathBuf {
-    run_ok(
-        dir,
-        &[
-            "run",
-            "s.toml",
-            "--out",
-            "r.parquet",
-            "--backend",
-            "cpu",
-            "--quiet",
-        ],
-        &[],
-    );
+    full_run_on(dir, "cpu", &[])
+}
+
+/// A full run of `s.toml` in `dir` into `r.parquet` on `backend`, with the
+/// variables `env`; its path.
+pub fn full_run_on(dir: &Path, backend: &str, env: &[(&str, &str)]) -> PathBuf {
+    let args = [
+        "run",
+        "s.toml",
+        "--out",
+        "r.parquet",
+        "--backend",
+        backend,
+        "--quiet",
+    ];
+    run_ok(dir, &args, env);
     dir.join("r.parquet")
 }
 
