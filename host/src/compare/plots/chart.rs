@@ -219,11 +219,7 @@ fn draw_box<DB: DrawingBackend>(
         .label_style((FONT, 15))
         .draw()
         .plt()?;
-    for (i, x) in data.iter().enumerate() {
-        if x.is_empty() {
-            continue;
-        }
-        let s = stats::sorted(x);
+    for (i, s) in sorted_groups(data) {
         let q = |p| stats::quantile_sorted(&s, p);
         let (p05, q1, med, q3, p95) = (q(0.05), q(0.25), q(0.5), q(0.75), q(0.95));
         let c = colour(i);
@@ -252,7 +248,7 @@ fn draw_box<DB: DrawingBackend>(
                     .map(|&v| Circle::new((xc, v), 3, c.filled())),
             )
             .plt()?;
-        let mean = stats::mean(x);
+        let mean = stats::mean(&data[i]);
         chart
             .draw_series([Cross::new((xc, mean), 6, BLACK.stroke_width(2))])
             .plt()?;
@@ -277,11 +273,7 @@ fn draw_ecdf<DB: DrawingBackend>(
         .label_style((FONT, 15))
         .draw()
         .plt()?;
-    for (i, x) in data.iter().enumerate() {
-        if x.is_empty() {
-            continue;
-        }
-        let s = stats::sorted(x);
+    for (i, s) in sorted_groups(data) {
         let n = s.len() as f64;
         let mut pts = vec![(xlo, 0.0)];
         for (k, &v) in s.iter().enumerate() {
@@ -296,8 +288,7 @@ fn draw_ecdf<DB: DrawingBackend>(
             .label(format!("{} (n {})", groups[i], s.len()))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
     }
-    legend(&mut chart, SeriesLabelPosition::LowerRight)?;
-    Ok(())
+    legend(&mut chart, SeriesLabelPosition::LowerRight)
 }
 
 /// The metric against a parameter, coloured by group.
@@ -334,8 +325,7 @@ fn draw_scatter<DB: DrawingBackend>(
             .label(groups[i].clone())
             .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
     }
-    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-    Ok(())
+    legend(&mut chart, SeriesLabelPosition::UpperRight)
 }
 
 /// The failure rates as bars per state and group, with Wilson intervals.
@@ -407,8 +397,7 @@ fn draw_rates<DB: DrawingBackend>(
             .collect();
         chart.draw_series(whiskers).plt()?;
     }
-    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-    Ok(())
+    legend(&mut chart, SeriesLabelPosition::UpperRight)
 }
 
 /// One line per traced variant, coloured by group (each group in the legend once).
@@ -449,8 +438,15 @@ fn draw_lines<DB: DrawingBackend>(
             });
         }
     }
-    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-    Ok(())
+    legend(&mut chart, SeriesLabelPosition::UpperRight)
+}
+
+/// Each group's values sorted, with the group's index; empty groups left out.
+fn sorted_groups(data: &[Vec<f64>]) -> impl Iterator<Item = (usize, Vec<f64>)> + '_ {
+    data.iter()
+        .enumerate()
+        .filter(|(_, x)| !x.is_empty())
+        .map(|(i, x)| (i, stats::sorted(x)))
 }
 
 fn legend<'a, DB: DrawingBackend + 'a, X: Ranged, Y: Ranged>(
