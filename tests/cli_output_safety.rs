@@ -325,3 +325,66 @@ fn stale_partial_files_are_reported() {
     );
     assert!(is_parquet(&d.0.join("r.parquet")));
 }
+
+/// `compare`'s report, JSON and plots follow the same rules as `run`'s
+/// outputs: an existing file is kept without `--force` (exit 2, nothing
+/// written, checked before the results are read), only a regular file is
+/// replaced, an input is never an output, the report and the JSON are
+/// different files, and a plot directory that holds files needs `--force`.
+#[test]
+fn compare_outputs_are_never_overwritten_without_force() {
+    let d = Dir::new("compare_outputs");
+    d.file("s.toml", SWEEP);
+    let o = run_in(&d.0, &["run", "s.toml", "--out", "r.parquet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let compare = |extra: &[&str]| {
+        let args = [
+            &["compare", "r.parquet", "--quiet", "--resamples", "200"],
+            extra,
+        ]
+        .concat();
+        diffsweep_in(&d.0, &args)
+    };
+    d.file("old.md", "mine\n");
+    d.file("old.json", "mine\n");
+    for (flag, path) in [("--report", "old.md"), ("--json", "old.json")] {
+        let o = compare(&[flag, path]);
+        assert_refused(&o, &format!("`{path}` already exists; pass --force"));
+        assert_eq!(std::fs::read_to_string(d.0.join(path)).unwrap(), "mine\n");
+    }
+    assert!(!d.0.join("old_plots").exists(), "nothing was drawn");
+    // The results file itself, however spelled, is never an output.
+    for spelled in ["r.parquet", "./r.parquet"] {
+        let o = compare(&["--json", spelled, "--force"]);
+        assert_refused(&o, "is an input of this run");
+        assert!(is_parquet(&d.0.join("r.parquet")));
+    }
+    let o = compare(&["--report", "same", "--json", "./same", "--plots", "p"]);
+    assert_refused(&o, "are the same file");
+    std::fs::create_dir(d.0.join("adir")).unwrap();
+    assert_refused(
+        &compare(&["--json", "adir", "--force"]),
+        "not a regular file",
+    );
+    // A plot directory that already holds files.
+    std::fs::create_dir(d.0.join("plots")).unwrap();
+    d.file("plots/keep.txt", "mine\n");
+    assert_refused(&compare(&["--plots", "plots"]), "`plots` already exists");
+    let before = names(&d.0);
+    let o = compare(&[
+        "--report", "old.md", "--json", "old.json", "--plots", "plots", "--force",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(d.0.join("old.md"))
+        .unwrap()
+        .starts_with('#'));
+    assert!(std::fs::read_to_string(d.0.join("old.json"))
+        .unwrap()
+        .starts_with('{'));
+    assert!(std::fs::read_dir(d.0.join("plots")).unwrap().count() > 1);
+    assert_eq!(
+        names(&d.0),
+        before,
+        "no temporary file is left beside the outputs"
+    );
+}

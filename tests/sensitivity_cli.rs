@@ -149,6 +149,27 @@ fn ice_friction_dominates_and_shards_give_the_same_indices() {
             );
         }
     }
+
+    // A second report onto the first is refused without --force, before
+    // anything is read, and the first report is kept.
+    let again = [
+        "sensitivity",
+        full.to_str().unwrap(),
+        "--metric",
+        "final_speed_mps",
+        "--report",
+        report.to_str().unwrap(),
+        "--quiet",
+    ];
+    let o = diffsweep(&again);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("already exists; pass --force"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read_to_string(&report).unwrap(), md);
+    diffsweep_ok(&[&again[..], &["--force"]].concat());
 }
 
 #[test]

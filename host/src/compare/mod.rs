@@ -126,6 +126,8 @@ pub fn load_dataset(args: &CompareArgs) -> anyhow::Result<Dataset> {
 pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     use anyhow::Context;
     let opts = Options::from_args(args).map_err(bad_input)?;
+    let inputs: Vec<PathBuf> = args.results.iter().chain(&args.trace).cloned().collect();
+    args.output.check_writable(&inputs)?;
     let load = data::LoadOptions {
         by_file: opts.by == "file",
         allow_partial: args.allow_partial,
@@ -153,9 +155,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         args.output.write_json(render::json(&an)?)?;
     }
     if let Some(path) = &args.output.report {
-        let text = render::markdown(&an, &figures, path);
-        std::fs::write(path, text)
-            .with_context(|| format!("writing the report to {}", path.display()))?;
+        outputs::write_text(path, &render::markdown(&an, &figures, path), "the report")?;
     }
     Ok(())
 }

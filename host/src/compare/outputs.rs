@@ -1,9 +1,16 @@
 //! The output options `compare` and `sensitivity` share: the Markdown
-//! report, the JSON document and the plot directory.
+//! report, the JSON document and the plot directory, and the rules they are
+//! written by (those of `run`'s outputs, docs/cli.md): an existing file is
+//! replaced only with `--force`, and only a regular file; never an input of
+//! the command; each file appears whole (written beside its target, then
+//! renamed onto it) or not at all.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+
+use crate::output::{OutputExists, OutputTarget};
 
 /// Where `compare` and `sensitivity` write their report, JSON and plots
 /// (flattened into each command's options).
@@ -21,6 +28,11 @@ pub struct OutputArgs {
     /// Write the plots (PNG and SVG) into this directory.
     #[arg(long, value_name = "DIR")]
     pub plots: Option<PathBuf>,
+
+    /// Replace an existing report or JSON file, and plot files in a plot
+    /// directory that already holds files.
+    #[arg(long)]
+    pub force: bool,
 }
 
 impl OutputArgs {
@@ -34,6 +46,36 @@ impl OutputArgs {
         }
     }
 
+    /// Refuse, before anything is read or written, an output that may not be
+    /// written as asked (exit 2): a report or JSON file that exists (without
+    /// `--force`) or is not a regular file, one that is one of `inputs`, the
+    /// report and the JSON naming the same file, or a plot directory that
+    /// already holds files (without `--force`).
+    pub fn check_writable(&self, inputs: &[PathBuf]) -> anyhow::Result<()> {
+        let mut targets: Vec<OutputTarget> = Vec::new();
+        for path in [&self.report, &self.json].into_iter().flatten() {
+            if path.as_os_str() == "-" {
+                continue;
+            }
+            let t = OutputTarget::resolve(path)?;
+            t.check_not_input(inputs)?;
+            t.check_replaceable(self.force)?;
+            if let Some(other) = targets.iter().find(|o| o.path == t.path) {
+                return Err(crate::output::OutputRefused(format!(
+                    "`{}` and `{}` are the same file; give the report and the JSON different paths",
+                    other.given.display(),
+                    t.given.display()
+                ))
+                .into());
+            }
+            targets.push(t);
+        }
+        match self.plot_dir() {
+            Some(dir) if !self.force && holds_files(&dir) => Err(OutputExists(dir).into()),
+            _ => Ok(()),
+        }
+    }
+
     /// Write `json` (a newline is added) to `--json`, if given.
     pub fn write_json(&self, json: String) -> anyhow::Result<()> {
         match &self.json {
@@ -43,11 +85,29 @@ impl OutputArgs {
     }
 }
 
+/// Whether `dir` is a directory with at least one entry.
+fn holds_files(dir: &Path) -> bool {
+    std::fs::read_dir(dir).is_ok_and(|mut entries| entries.next().is_some())
+}
+
 /// Write `text` to `path`, or to standard output for `-`; `what` names it in
-/// the error.
+/// the error. The file is written beside `path` under a hidden name and
+/// renamed onto it, so `path` holds the old file or the whole new one (its
+/// replacement was allowed by [`OutputArgs::check_writable`]).
 pub fn write_text(path: &Path, text: &str, what: &str) -> anyhow::Result<()> {
     if path.as_os_str() == "-" {
         return crate::cli::print_stdout(text);
     }
-    std::fs::write(path, text).with_context(|| format!("writing {what} to {}", path.display()))
+    let context = || format!("writing {what} to {}", path.display());
+    let target = OutputTarget::resolve(path).with_context(context)?;
+    let mut tmp = tempfile::Builder::new()
+        .prefix(&target.hidden_name("."))
+        .suffix(".partial")
+        .tempfile_in(target.dir())
+        .with_context(context)?;
+    tmp.write_all(text.as_bytes()).with_context(context)?;
+    tmp.persist(&target.path)
+        .map_err(|e| e.error)
+        .with_context(context)?;
+    Ok(())
 }
