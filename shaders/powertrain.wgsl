@@ -57,8 +57,71 @@ fn bilinear67(rows: array<f32, 6>, cols: array<f32, 7>, table: array<array<f32, 
     return a * (1.0 - wx) + b * wx;
 }
 
+// User tables (reference/src/maps.rs): every distinct table of the chunk lies
+// once in `tables` (host/src/gpu/tables.rs), a model's at the offset its
+// `motor_table`/`fuel_table`/`soc_table` names, 0 points meaning the built-in
+// shape. A 2-D map is its torque axis, its speed axis, then its values
+// row-major; a SOC table its SOC axis, OCV and resistance.
+@group(0) @binding(6) var<storage, read> tables: array<f32>;
+
+// One halving of the axis search: (base, len) with the answer in
+// [base, base + len) and base = 0 or g[base] < x.
+fn table_halve(b: vec2<u32>, at: u32, x: f32) -> vec2<u32> {
+    let half = b.y / 2u;
+    let mid = b.x + half;
+    return vec2<u32>(select(b.x, mid, tables[at + mid] < x), b.y - half);
+}
+
+// Index i and weight w of x on the axis of n points at `at` (clamped): the
+// reference's `locate_in` (the count of interior points below x), found by
+// MAP_SEARCH_STEPS = 6 halvings written out (up to 65 points; no loop).
+fn table_locate(at: u32, n: u32, x: f32) -> Locate {
+    var b = vec2<u32>(0u, n - 1u);
+    b = table_halve(b, at, x);
+    b = table_halve(b, at, x);
+    b = table_halve(b, at, x);
+    b = table_halve(b, at, x);
+    b = table_halve(b, at, x);
+    b = table_halve(b, at, x);
+    let i = b.x;
+    let g0 = tables[at + i];
+    let g1 = tables[at + i + 1u];
+    return Locate(i, clamp((x - g0) / (g1 - g0), 0.0, 1.0));
+}
+
+// Bilinear interpolation in the user map `d` = (offset, torque points, speed
+// points) at torque coordinate x, speed coordinate y (reference `bilinear_in`).
+fn table_bilinear(d: vec3<u32>, x: f32, y: f32) -> f32 {
+    let lx = table_locate(d.x, d.y, x);
+    let ly = table_locate(d.x + d.y, d.z, y);
+    let v = d.x + d.y + d.z + lx.i * d.z + ly.i;
+    let wx = lx.w;
+    let wy = ly.w;
+    let a = tables[v] * (1.0 - wy) + tables[v + 1u] * wy;
+    let b = tables[v + d.z] * (1.0 - wy) + tables[v + d.z + 1u] * wy;
+    return a * (1.0 - wx) + b * wx;
+}
+
+// Linear interpolation of the SOC table's column `col` (1 OCV, 2
+// resistance) at x (reference `linear_in`).
+fn table_linear(offset: u32, n: u32, col: u32, x: f32) -> f32 {
+    let l = table_locate(offset, n, x);
+    let v = offset + col * n + l.i;
+    return tables[v] * (1.0 - l.w) + tables[v + 1u] * l.w;
+}
+
+fn motor_table(m: ptr<function, Model>) -> vec3<u32> {
+    let d = (*m).pt.motor_table;
+    return vec3<u32>(d[0], d[1], d[2]);
+}
+
 // Motor efficiency η_m(T, ω) from the map (bilinear, clamped at its edges).
 fn motor_efficiency(m: ptr<function, Model>, torque: f32, speed: f32) -> f32 {
+    let d = motor_table(m);
+    if d.y > 0u {
+        let sc = (*m).pt.motor_map_scale;
+        return table_bilinear(d, abs(torque) / sc[0], abs(speed) / sc[1]) * sc[2];
+    }
     return bilinear67(
         MOTOR_MAP_TORQUE,
         MOTOR_MAP_SPEED,
@@ -80,16 +143,29 @@ fn electric_power(p_out: f32, eta: f32) -> f32 {
 
 // Open-circuit voltage V_oc(SOC) (V), linear between the table's points.
 fn open_circuit_voltage(m: ptr<function, Model>, soc: f32) -> f32 {
+    let d = (*m).pt.soc_table;
+    if d[1] > 0u && d[2] != 0u {
+        return table_linear(d[0], d[1], 1u, soc) * (*m).pt.soc_table_scale[0];
+    }
     let l = locate_ocv(soc);
     var c = OCV_CURVE;
     let v = c[l.i] * (1.0 - l.w) + c[l.i + 1u] * l.w;
     return v * (*m).pt.v_nom;
 }
 
+// Internal resistance R(SOC) (Ω): the user table's, else r_int.
+fn internal_resistance(m: ptr<function, Model>, soc: f32) -> f32 {
+    let d = (*m).pt.soc_table;
+    if d[1] > 0u && d[3] != 0u {
+        return table_linear(d[0], d[1], 2u, soc) * (*m).pt.soc_table_scale[1];
+    }
+    return (*m).pt.r_int;
+}
+
 // Largest terminal power the battery may deliver at this SOC (W).
 fn discharge_limit(m: ptr<function, Model>, soc: f32) -> f32 {
     let voc = open_circuit_voltage(m, soc);
-    let matched = voc * voc / (4.0 * max((*m).pt.r_int, R_INT_FLOOR_OHM));
+    let matched = voc * voc / (4.0 * max(internal_resistance(m, soc), R_INT_FLOOR_OHM));
     let taper = clamp(soc / SOC_TAPER, 0.0, 1.0);
     return min((*m).pt.p_discharge, MATCHED_POWER_SHARE * matched) * taper;
 }
@@ -101,9 +177,10 @@ fn charge_limit(m: ptr<function, Model>, soc: f32) -> f32 {
 }
 
 // Battery current for a terminal power P (+ discharge): the root of
-// P = V_oc I − R I² that tends to P/V_oc as R → 0 (A).
-fn battery_current(m: ptr<function, Model>, voc: f32, p: f32) -> f32 {
-    let disc = max(voc * voc - 4.0 * (*m).pt.r_int * p, 0.0);
+// P = V_oc I − R I² that tends to P/V_oc as R → 0 (A), R the internal
+// resistance at this SOC.
+fn battery_current(voc: f32, r: f32, p: f32) -> f32 {
+    let disc = max(voc * voc - 4.0 * r * p, 0.0);
     return (p + p) / (voc + sqrt(disc));
 }
 
@@ -137,10 +214,11 @@ struct BatteryStep {
 // compensation term, like the metric integrals (docs/gpu.md).
 fn battery_step(m: ptr<function, Model>, soc: f32, soc_comp: f32, p: f32, dt: f32) -> BatteryStep {
     let voc = open_circuit_voltage(m, soc);
-    let i = battery_current(m, voc, p);
+    let r = internal_resistance(m, soc);
+    let i = battery_current(voc, r, p);
     let eta = select(1.0, (*m).pt.eta_coulomb, i < 0.0);
     let k = kahan_add(soc, soc_comp, -(eta * i * dt / (*m).pt.capacity_as));
-    return BatteryStep(i, i * i * (*m).pt.r_int, k.sum, k.comp);
+    return BatteryStep(i, i * i * r, k.sum, k.comp);
 }
 
 // The generic engine's power curve g(x) = x + x² − x³ at x = Ω/Ω_p as the
@@ -165,8 +243,22 @@ fn engine_torque(m: ptr<function, Model>, throttle: f32, w: f32, locked: bool) -
 fn fuel_rate(m: ptr<function, Model>, torque: f32, w: f32) -> f32 {
     let tmax = max(engine_max_torque(m, w), ENGINE_TORQUE_FLOOR_NM);
     let tf = max(torque / tmax, 0.0);
+    let d = (*m).pt.fuel_table;
+    if d[1] > 0u {
+        return user_fuel_rate(m, vec3<u32>(d[0], d[1], d[2]), torque, w, tf);
+    }
     let rel = bilinear67(BSFC_TORQUE, BSFC_SPEED, (*m).pt.bsfc, tf, w / (*m).pt.e_wp);
     return rel * (*m).pt.bsfc_min * max(torque * w, 0.0) + (*m).pt.idle_fuel * w / (*m).pt.e_idle;
+}
+
+// Fuel flow (kg/s) from the user fuel map (reference `user_fuel_rate`).
+fn user_fuel_rate(m: ptr<function, Model>, d: vec3<u32>, torque: f32, w: f32, tf: f32) -> f32 {
+    let x = select(max(torque, 0.0), tf, (*m).pt.fuel_map_torque_relative != 0u);
+    let v = table_bilinear(d, x, w / (*m).pt.fuel_map_scale[0]) * (*m).pt.fuel_map_scale[1];
+    if (*m).pt.fuel_map_flow != 0u {
+        return max(v, 0.0);
+    }
+    return v * max(torque * w, 0.0) + (*m).pt.idle_fuel * w / (*m).pt.e_idle;
 }
 
 // What the genset did in one step.

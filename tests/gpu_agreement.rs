@@ -883,3 +883,196 @@ fn invalid_and_traced_variants() {
     );
     assert!(gpu.take_warnings().iter().any(|w| w.contains("trace")));
 }
+
+// ------------------------------------------------ user component tables
+
+/// User tables for variant `i` (reference/src/maps.rs): a motor map of its
+/// own shape (absolute N·m × rad/s for even i, fractions with relative
+/// values for odd i), an engine fuel map (fuel flow in kg/s, or relative BSFC
+/// on fraction axes) and a SOC table (absolute or relative OCV and R).
+fn user_tables(i: usize) -> diffsweep::reference::maps::ComponentMaps {
+    use diffsweep::reference::maps::*;
+    let even = i.is_multiple_of(2);
+    let shape = |rows: usize, cols: usize, lo: f64, hi: f64| -> Vec<f64> {
+        (0..rows * cols)
+            .map(|k| {
+                let (r, c) = (
+                    (k / cols) as f64 / (rows - 1) as f64,
+                    (k % cols) as f64 / (cols - 1) as f64,
+                );
+                lo + (hi - lo) * (1.0 - (r - 0.5).powi(2) - (c - 0.4).powi(2)).clamp(0.0, 1.0)
+            })
+            .collect()
+    };
+    let motor = if even {
+        Map2 {
+            torque: vec![0.0, 40.0, 120.0, 300.0, 600.0, 1200.0],
+            torque_relative: false,
+            speed: vec![0.0, 50.0, 150.0, 400.0, 800.0, 1200.0, 2000.0],
+            speed_relative: false,
+            values: shape(6, 7, 0.55, 0.96),
+            value: MapValue::Efficiency,
+            origin: "gpu-test motor".into(),
+        }
+    } else {
+        Map2 {
+            torque: vec![0.02, 0.2, 0.5, 1.0],
+            torque_relative: true,
+            speed: (0..12).map(|k| 0.01 + 0.09 * k as f64).collect(),
+            speed_relative: true,
+            values: shape(4, 12, 0.6, 1.0),
+            value: MapValue::EfficiencyRelative,
+            origin: "gpu-test motor".into(),
+        }
+    };
+    let fuel = if even {
+        Map2 {
+            torque: vec![0.0, 50.0, 150.0, 300.0],
+            torque_relative: false,
+            speed: vec![50.0, 200.0, 400.0, 700.0],
+            speed_relative: false,
+            values: shape(4, 4, 0.2e-3, 9e-3),
+            value: MapValue::FuelFlow,
+            origin: "gpu-test fuel".into(),
+        }
+    } else {
+        Map2 {
+            torque: vec![0.05, 0.3, 0.6, 1.0],
+            torque_relative: true,
+            speed: vec![0.1, 0.5, 0.9, 1.4],
+            speed_relative: true,
+            values: shape(4, 4, 2.0, 1.0),
+            value: MapValue::BsfcRelative,
+            origin: "gpu-test fuel".into(),
+        }
+    };
+    let soc = SocTable {
+        soc: vec![0.0, 0.15, 0.5, 0.85, 1.0],
+        ocv: Some(if even {
+            vec![300.0, 345.0, 365.0, 385.0, 410.0]
+        } else {
+            vec![0.8, 0.93, 0.99, 1.05, 1.12]
+        }),
+        ocv_relative: !even,
+        resistance: Some(if even {
+            vec![0.12, 0.08, 0.06, 0.07, 0.09]
+        } else {
+            vec![2.0, 1.3, 1.0, 1.1, 1.5]
+        }),
+        resistance_relative: !even,
+        origin: "gpu-test soc".into(),
+    };
+    ComponentMaps {
+        motor: Some(intern_map(motor)),
+        fuel: Some(intern_map(fuel)),
+        battery: Some(intern_soc_table(soc)),
+    }
+}
+
+/// Drive-cycle variants with user tables agree with the f64 reference
+/// within the metric table's tolerances, like the built-in shapes; a
+/// metric out of tolerance must be one the f32 reference moves out too
+/// (ill-conditioned, not a table bug). A table with an axis longer than the
+/// device takes is refused by `--backend gpu`'s run.
+#[test]
+fn user_tables_agree_with_the_reference() {
+    let Some(mut gpu) = backend(quiet()) else {
+        return;
+    };
+    let mut rng = Rng(SEED ^ 18);
+    let mut variants: Vec<Variant> = (0..48)
+        .map(|i| {
+            let mut v = random_cycle_variant(&mut rng, i, i % 3 == 0);
+            v.params.maps = user_tables(i);
+            v
+        })
+        .collect();
+    let per_powertrain =
+        |p: Powertrain| variants.iter().filter(|v| v.config.powertrain == p).count();
+    for p in [
+        Powertrain::Electric,
+        Powertrain::SeriesHybrid,
+        Powertrain::Combustion,
+    ] {
+        assert!(per_powertrain(p) >= 3, "{p}: {}", per_powertrain(p));
+    }
+    let got = gpu.simulate(&variants);
+    assert_eq!(
+        gpu.last_report().on_gpu,
+        variants.len(),
+        "{:?}",
+        gpu.last_report()
+    );
+    let want = simulate_batch(&variants);
+    let mut within = 0;
+    for (i, v) in variants.iter().enumerate() {
+        assert_eq!(
+            got[i].status, want[i].status,
+            "variant {i}: {:?}",
+            want[i].message
+        );
+        let dt = v.params.sim.dt_s;
+        let bad = out_of_tolerance(&got[i], &want[i], dt);
+        if bad.is_empty() {
+            within += 1;
+            continue;
+        }
+        let r32 = simulate::<f32>(&v.params, &v.config, &v.options);
+        let sensitive: Vec<usize> = out_of_tolerance(&r32, &want[i], dt)
+            .iter()
+            .map(|b| b.0)
+            .collect();
+        let unexplained: Vec<&str> = bad
+            .iter()
+            .filter(|b| !sensitive.contains(&b.0))
+            .map(|b| METRICS[b.0].name)
+            .collect();
+        assert!(
+            unexplained.is_empty(),
+            "variant {i} ({}): {unexplained:?} out of tolerance",
+            v.config.powertrain
+        );
+    }
+    eprintln!(
+        "user tables: {within}/{} variants within tolerance",
+        variants.len()
+    );
+    assert!(
+        within * 10 >= variants.len() * 9,
+        "{within}/{}",
+        variants.len()
+    );
+    // The table lookups matter: the same variants without tables differ.
+    let builtin: Vec<Variant> = variants
+        .iter()
+        .map(|v| {
+            let mut b = v.clone();
+            b.params.maps = Default::default();
+            b
+        })
+        .collect();
+    let plain = simulate_batch(&builtin[..12]);
+    let electric = (0..12)
+        .find(|&i| variants[i].config.powertrain == Powertrain::Electric)
+        .expect("an electric variant among the first 12");
+    let loss = |r: &VariantResult| r.get(Metric::MotorLoss);
+    assert!(
+        loss(&plain[electric]) != loss(&want[electric]),
+        "{}",
+        loss(&want[electric])
+    );
+
+    // An axis of 66 points is refused, naming the table.
+    let mut long = (*user_tables(0).motor.unwrap()).clone();
+    long.speed = (0..66).map(|k| 30.0 * k as f64).collect();
+    long.values = vec![0.9; long.torque.len() * 66];
+    long.origin = "long.csv".into();
+    variants[0].params.maps.motor = Some(diffsweep::reference::maps::intern_map(long));
+    let err = diffsweep::backend::Backend::run(&mut gpu, &variants[..1])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("long.csv") && err.contains("66 points") && err.contains("at most 65"),
+        "{err}"
+    );
+}

@@ -32,6 +32,7 @@ pub mod driveline;
 pub mod driver;
 pub mod io;
 pub mod layout;
+pub mod maps;
 pub mod metrics;
 pub mod params;
 pub mod plausibility;
@@ -57,7 +58,7 @@ pub use config::{
 };
 pub use cycle::{builtin_cycle, DriveCycle, BUILTIN_CYCLES};
 pub use io::files::{FileError, Source};
-pub use io::vehicle::load_vehicle;
+pub use io::vehicle::{load_vehicle, load_vehicle_with_inputs};
 /// The file readers under their earlier paths (`files::Source`, ...).
 pub use io::{doc_tables, files};
 pub use metrics::{

@@ -68,6 +68,9 @@ macro_rules! params {
         #[derive(Clone, Copy, Debug, PartialEq, Default)]
         pub struct Params {
             $( $(#[doc = $gdoc])* pub $group: $gty, )*
+            /// The vehicle file's user tables (motor map, fuel map, battery
+            /// curves; `crate::maps`), none by default: the built-in shapes.
+            pub maps: crate::maps::ComponentMaps,
         }
 
         /// The parameter table, in a fixed order (the GPU packs parameters in this order).
@@ -179,7 +182,8 @@ params! {
         max_speed_radps: "rad/s" = 1600.0, [1.0, 1.0e5];
         /// Rotor inertia, plus reduction-gear inertia referred to the motor shaft (J_m).
         rotor_inertia_kgm2: "kg·m²" = 0.06, [0.0, 100.0];
-        /// Peak efficiency of the motor with its inverter; the built-in map (docs/model.md §7) is scaled to it.
+        /// Peak efficiency of the motor with its inverter; the built-in map (docs/model.md §10) is scaled to it, and
+        /// so is a user map of `efficiency_relative` values (no effect on one of absolute `efficiency` values).
         peak_efficiency: "-" = 0.95, [0.5, 1.0];
     }
     /// Friction brakes and their blending with regeneration (powertrains with a battery regenerate first).
@@ -195,9 +199,11 @@ params! {
     battery: Battery {
         /// Capacity C_Ah. Pack mass C_Ah·V_nom / specific energy is added to `vehicle.mass_kg`.
         capacity_ah: "A·h" = 200.0, [1.0, 5000.0];
-        /// Nominal pack voltage V_nom: the built-in open-circuit-voltage curve V_oc(SOC) is scaled to it.
+        /// Nominal pack voltage V_nom: the built-in open-circuit-voltage curve V_oc(SOC) is scaled to it, and so is a
+        /// user `soc_table`'s `ocv_relative` (not its `ocv_v`); it always sets the pack mass.
         nominal_voltage_v: "V" = 380.0, [12.0, 2000.0];
-        /// Internal resistance of the pack.
+        /// Internal resistance of the pack (a user `soc_table`'s `resistance_relative` is scaled to it; its
+        /// `resistance_ohm` replaces it).
         internal_resistance_ohm: "Ω" = 0.06, [0.0, 10.0];
         /// Largest discharge power at the terminals.
         max_discharge_power_w: "W" = 300000.0, [0.0, 1.0e7];
@@ -233,7 +239,8 @@ params! {
         inertia_kgm2: "kg·m²" = 0.2, [0.001, 100.0];
         /// Friction (closed-throttle) torque of the engine, opposing its rotation.
         friction_torque_nm: "N·m" = 15.0, [0.0, 1.0e4];
-        /// Lowest brake-specific fuel consumption; the built-in BSFC map is scaled to it.
+        /// Lowest brake-specific fuel consumption; the built-in BSFC map is scaled to it, and so is a user
+        /// `fuel_map` of `bsfc_relative` values (no effect on `bsfc_gpkwh` or `fuel_gps` maps).
         min_bsfc_gpkwh: "g/(kW·h)" = 240.0, [100.0, 1000.0];
         /// Fuel flow at idle with no load.
         idle_fuel_gps: "g/s" = 0.17, [0.0, 100.0];

@@ -8,6 +8,7 @@
 //! Equations, units and sources: docs/model.md §10.
 
 use crate::config::Powertrain;
+use crate::maps::{bilinear_in, linear_in, ComponentMaps, MapValue};
 use crate::params::Params;
 use crate::real::Real;
 
@@ -141,10 +142,40 @@ crate::model_structs! {
         min_gear_time: T,
         /// Gearbox efficiency (−).
         gb_eff: T,
+        /// User motor map (`motor.efficiency_map`): what its torque and speed
+        /// coordinates are divided by (N·m and rad/s: the peak torque and
+        /// largest speed for fraction axes, else 1) and what its values are
+        /// multiplied by (`motor.peak_efficiency` for relative values, else 1).
+        motor_map_scale: [T; 3],
+        /// User fuel map (`engine.fuel_map`): what its speed coordinate is
+        /// divided by (rad/s: Ω_p for a fraction axis, else 1) and what its
+        /// values are multiplied by (kg/J: the lowest BSFC for relative
+        /// values, else 1).
+        fuel_map_scale: [T; 2],
+        /// Whether the fuel map's torque axis is a fraction of T_max(Ω).
+        fuel_map_torque_relative: bool,
+        /// Whether the fuel map gives the fuel flow (kg/s) rather than BSFC.
+        fuel_map_flow: bool,
+        /// User SOC table (`battery.soc_table`): what its OCV (V) and
+        /// resistance (Ω) are multiplied by (the nominal voltage and internal
+        /// resistance for relative columns, else 1).
+        soc_table_scale: [T; 2],
     }
     cpu {
         /// Pack mass added to the vehicle (kg; in Model::mass).
         pack_mass: T,
+        /// The user tables (None: the built-in shapes).
+        maps: ComponentMaps,
+    }
+    gpu {
+        /// Where the user motor map lies in the chunk's table buffer: offset,
+        /// torque points, speed points (0 points: the built-in map; set by the host).
+        motor_table: [u32; 3],
+        /// The same for the fuel map.
+        fuel_table: [u32; 3],
+        /// The SOC table: offset, SOC points (0: built-in curves), whether it
+        /// has an OCV column, whether it has a resistance column.
+        soc_table: [u32; 4],
     }
 
     /// Energy states carried between steps.
@@ -273,6 +304,12 @@ impl<T: Real> PowertrainModel<T> {
             downshift: t(gb.downshift_speed_radps),
             min_gear_time: t(gb.min_gear_time_s),
             gb_eff: t(gb.efficiency),
+            motor_map_scale: motor_map_scale(p).map(t),
+            fuel_map_scale: fuel_map_scale(p).map(t),
+            fuel_map_torque_relative: p.maps.fuel.is_some_and(|m| m.torque_relative),
+            fuel_map_flow: p.maps.fuel.is_some_and(|m| m.value == MapValue::FuelFlow),
+            soc_table_scale: soc_table_scale(p).map(t),
+            maps: p.maps,
         }
     }
 
@@ -288,6 +325,71 @@ impl<T: Real> PowertrainModel<T> {
             gear_time: T::zero(),
         }
     }
+}
+
+/// The user motor map's scales (torque N·m, speed rad/s, value −), see
+/// `PowertrainModel::motor_map_scale`; 1s without a map.
+fn motor_map_scale(p: &Params) -> [f64; 3] {
+    let Some(m) = p.maps.motor else {
+        return [1.0; 3];
+    };
+    let m0 = &p.motor;
+    [
+        if m.torque_relative {
+            m0.peak_torque_nm.max(TORQUE_SCALE_FLOOR_NM)
+        } else {
+            1.0
+        },
+        if m.speed_relative {
+            m0.max_speed_radps
+        } else {
+            1.0
+        },
+        if m.value.is_relative() {
+            m0.peak_efficiency
+        } else {
+            1.0
+        },
+    ]
+}
+
+/// The user fuel map's scales (speed rad/s, value kg/J or 1).
+fn fuel_map_scale(p: &Params) -> [f64; 2] {
+    let Some(m) = p.maps.fuel else {
+        return [1.0; 2];
+    };
+    let e = &p.engine;
+    [
+        if m.speed_relative {
+            e.speed_at_max_power_radps
+        } else {
+            1.0
+        },
+        if m.value.is_relative() {
+            e.min_bsfc_gpkwh / 3.6e9
+        } else {
+            1.0
+        },
+    ]
+}
+
+/// The user SOC table's scales (OCV V, resistance Ω or 1).
+fn soc_table_scale(p: &Params) -> [f64; 2] {
+    let Some(b) = p.maps.battery else {
+        return [1.0; 2];
+    };
+    [
+        if b.ocv_relative {
+            p.battery.nominal_voltage_v
+        } else {
+            1.0
+        },
+        if b.resistance_relative {
+            p.battery.internal_resistance_ohm
+        } else {
+            1.0
+        },
+    ]
 }
 
 /// Index i and weight w of x on a grid (clamped at both ends).
@@ -321,6 +423,10 @@ fn bilinear<T: Real, const R: usize, const C: usize>(
 /// Motor efficiency η_m(T, ω) from the map (bilinear, clamped at its edges).
 #[inline(always)]
 pub fn motor_efficiency<T: Real>(pm: &PowertrainModel<T>, torque: T, speed: T) -> T {
+    if let Some(map) = pm.maps.motor {
+        let [ts, ss, vs] = pm.motor_map_scale;
+        return bilinear_in(map, torque.abs() / ts, speed.abs() / ss) * vs;
+    }
     bilinear(
         &MOTOR_MAP_TORQUE,
         &MOTOR_MAP_SPEED,
@@ -372,9 +478,25 @@ pub fn limit_by_battery<T: Real>(
 /// Open-circuit voltage V_oc(SOC) (V), linear between the table's points.
 #[inline(always)]
 pub fn open_circuit_voltage<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
+    if let Some((b, ocv)) = pm.maps.battery.and_then(|b| b.ocv.as_ref().map(|o| (b, o))) {
+        return linear_in(&b.soc, ocv, soc) * pm.soc_table_scale[0];
+    }
     let (i, w) = locate(&OCV_SOC, soc);
     let v = T::from_f64(OCV_CURVE[i]) * (T::one() - w) + T::from_f64(OCV_CURVE[i + 1]) * w;
     v * pm.v_nom
+}
+
+/// Internal resistance R(SOC) (Ω): the user table's, else `r_int`.
+#[inline(always)]
+pub fn internal_resistance<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
+    match pm
+        .maps
+        .battery
+        .and_then(|b| b.resistance.as_ref().map(|r| (b, r)))
+    {
+        Some((b, r)) => linear_in(&b.soc, r, soc) * pm.soc_table_scale[1],
+        None => pm.r_int,
+    }
 }
 
 /// Largest terminal power the battery may deliver at this SOC (W): the rated
@@ -382,7 +504,8 @@ pub fn open_circuit_voltage<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
 #[inline(always)]
 pub fn discharge_limit<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
     let voc = open_circuit_voltage(pm, soc);
-    let matched = voc * voc / (T::from_f64(4.0) * pm.r_int.max(T::from_f64(R_INT_FLOOR_OHM)));
+    let r = internal_resistance(pm, soc);
+    let matched = voc * voc / (T::from_f64(4.0) * r.max(T::from_f64(R_INT_FLOOR_OHM)));
     let taper = (soc / T::from_f64(SOC_TAPER)).clamp(T::zero(), T::one());
     pm.p_discharge
         .min(T::from_f64(MATCHED_POWER_SHARE) * matched)
@@ -399,11 +522,12 @@ pub fn charge_limit<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
 
 /// Battery current for a terminal power P (+ discharge): P = V_oc I − R I², the
 /// root that tends to P/V_oc as R → 0 (A). Beyond V_oc²/4R (never reached
-/// inside [`discharge_limit`]) it returns the matched-load current.
+/// inside [`discharge_limit`]) it returns the matched-load current. `r` is
+/// the internal resistance at this SOC ([`internal_resistance`]).
 #[inline(always)]
-pub fn battery_current<T: Real>(pm: &PowertrainModel<T>, voc: T, p: T) -> T {
+pub fn battery_current<T: Real>(voc: T, r: T, p: T) -> T {
     let four = T::from_f64(4.0);
-    let disc = (voc * voc - four * pm.r_int * p).max(T::zero());
+    let disc = (voc * voc - four * r * p).max(T::zero());
     // 2P / (V + √disc) is the same root as (V − √disc)/2R without cancellation.
     (p + p) / (voc + disc.sqrt())
 }
@@ -418,10 +542,11 @@ pub fn battery_step<T: Real>(
     dt: T,
 ) -> (T, T) {
     let voc = open_circuit_voltage(pm, s.soc);
-    let i = battery_current(pm, voc, p);
+    let r = internal_resistance(pm, s.soc);
+    let i = battery_current(voc, r, p);
     let eta = T::select(i < T::zero(), pm.eta_coulomb, T::one());
     s.soc -= eta * i * dt / pm.capacity_as;
-    (i, i * i * pm.r_int)
+    (i, i * i * r)
 }
 
 /// Fraction of the largest engine speed over which the full-load torque tapers
@@ -465,8 +590,30 @@ pub fn initial_gear<T: Real>(pm: &PowertrainModel<T>, omega_m: T) -> u32 {
 pub fn fuel_rate<T: Real>(pm: &PowertrainModel<T>, torque: T, w: T) -> T {
     let tmax = engine_max_torque(pm, w).max(T::from_f64(ENGINE_TORQUE_FLOOR_NM));
     let tf = (torque / tmax).max(T::zero());
+    if let Some(map) = pm.maps.fuel {
+        return user_fuel_rate(pm, map, torque, w, tf);
+    }
     let rel = bilinear(&BSFC_TORQUE, &BSFC_SPEED, &pm.bsfc, tf, w / pm.e_wp);
     rel * pm.bsfc_min * (torque * w).max(T::zero()) + pm.idle_fuel * w / pm.e_idle
+}
+
+/// Fuel flow (kg/s) from the user fuel map at torque T, speed Ω (`tf` =
+/// T/T_max(Ω), clamped at 0): a fuel-flow map as given; a BSFC map times the
+/// delivered power, plus the idle flow as for the built-in map.
+#[inline(always)]
+fn user_fuel_rate<T: Real>(
+    pm: &PowertrainModel<T>,
+    map: &crate::maps::Map2,
+    torque: T,
+    w: T,
+    tf: T,
+) -> T {
+    let x = T::select(pm.fuel_map_torque_relative, tf, torque.max(T::zero()));
+    let v = bilinear_in(map, x, w / pm.fuel_map_scale[0]) * pm.fuel_map_scale[1];
+    if pm.fuel_map_flow {
+        return v.max(T::zero());
+    }
+    v * (torque * w).max(T::zero()) + pm.idle_fuel * w / pm.e_idle
 }
 
 /// Series hybrid: thermostat (UAB; on below SOC_min, off above SOC_max, hold
@@ -590,7 +737,7 @@ mod tests {
         let pm = model(Powertrain::Electric);
         for p in [-80e3, -1e3, 0.0, 5e3, 150e3] {
             let voc = open_circuit_voltage(&pm, 0.5);
-            let i = battery_current(&pm, voc, p);
+            let i = battery_current(voc, pm.r_int, p);
             let back = voc * i - pm.r_int * i * i;
             assert!((back - p).abs() < 1e-6 * p.abs().max(1.0), "{p}: {back}");
         }

@@ -320,6 +320,14 @@ struct PowertrainModel {
     downshift: f32,
     min_gear_time: f32, // Shortest time in gear (s).
     gb_eff: f32, // Gearbox efficiency (−).
+    motor_map_scale: array<f32, 3>, // User motor map (`motor.efficiency_map`): what its torque and speed coordinates are divided by (N·m and rad/s: the peak torque and largest speed for fraction axes, else 1) and what its values are multiplied by (`motor.peak_efficiency` for relative values, else 1).
+    fuel_map_scale: array<f32, 2>, // User fuel map (`engine.fuel_map`): what its speed coordinate is divided by (rad/s: Ω_p for a fraction axis, else 1) and what its values are multiplied by (kg/J: the lowest BSFC for relative values, else 1).
+    fuel_map_torque_relative: u32, // Whether the fuel map's torque axis is a fraction of T_max(Ω).
+    fuel_map_flow: u32, // Whether the fuel map gives the fuel flow (kg/s) rather than BSFC.
+    soc_table_scale: array<f32, 2>, // User SOC table (`battery.soc_table`): what its OCV (V) and resistance (Ω) are multiplied by (the nominal voltage and internal resistance for relative columns, else 1).
+    motor_table: array<u32, 3>, // Where the user motor map lies in the chunk's table buffer: offset, torque points, speed points (0 points: the built-in map; set by the host).
+    fuel_table: array<u32, 3>, // The same for the fuel map.
+    soc_table: array<u32, 4>, // The SOC table: offset, SOC points (0: built-in curves), whether it has an OCV column, whether it has a resistance column.
 }
 
 // Everything the step reads, in the model's number type: derived once per

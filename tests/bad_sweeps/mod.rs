@@ -429,3 +429,98 @@ pub const REGRESSIONS: &[(&str, &str)] = &[
 
 /// A vehicle file with a misspelt parameter (tests/cli_errors.rs).
 pub const MISSPELT_VEHICLE: &str = "base = \"suv\"\n[vehicle]\nmass_kgg = 1500\n";
+
+/// A bad user table of a vehicle file (tests/component_maps.rs): the vehicle
+/// file `car.toml`'s text, the table file `table.csv` it may name, where the
+/// error points (`file:line:column`) and what it says.
+pub struct BadTable {
+    pub tag: &'static str,
+    pub vehicle: &'static str,
+    pub csv: &'static str,
+    pub at: &'static str,
+    pub says: &'static [&'static str],
+}
+
+/// A vehicle file naming `table.csv` as its motor map.
+pub const MOTOR_CSV_VEHICLE: &str = "base = \"suv\"\n[motor]\nefficiency_map = \"table.csv\"\n";
+
+/// Bad user tables, each with file:line:column.
+pub const BAD_TABLES: &[BadTable] = &[
+    BadTable {
+        tag: "map-nonmonotone",
+        vehicle: MOTOR_CSV_VEHICLE,
+        csv: "efficiency @ torque_nm x speed_rpm,0,3000,2000\n0,0.5,0.6,0.7\n300,0.8,0.9,0.9\n",
+        at: "table.csv:1:43:",
+        says: &["`motor.efficiency_map`", "must increase strictly: 2000 after 3000"],
+    },
+    BadTable {
+        tag: "map-nan",
+        vehicle: MOTOR_CSV_VEHICLE,
+        csv: "# a comment\nefficiency @ torque_nm x speed_rpm,0,1000,2000\n0,0.5,0.6,0.7\n300,0.8,NaN,0.9\n",
+        at: "table.csv:4:9:",
+        says: &["value NaN must be finite and in (0, 1]"],
+    },
+    BadTable {
+        tag: "map-unit",
+        vehicle: MOTOR_CSV_VEHICLE,
+        csv: "efficiency @ torque_lbft x speed_rpm,0,1000\n0,0.5,0.6\n300,0.8,0.9\n",
+        at: "table.csv:1:1:",
+        says: &["unknown torque axis `torque_lbft`", "torque_nm, torque_fraction"],
+    },
+    BadTable {
+        tag: "map-header",
+        vehicle: MOTOR_CSV_VEHICLE,
+        csv: "torque,1000,2000\n0,0.5,0.6\n",
+        at: "table.csv:1:1:",
+        says: &["header cell `torque`", "VALUE @ TORQUE_AXIS x SPEED_AXIS"],
+    },
+    BadTable {
+        tag: "map-missing",
+        vehicle: "base = \"suv\"\n[motor]\nefficiency_map = \"nothere.csv\"\n",
+        csv: "",
+        at: "car.toml:3:18:",
+        says: &["`motor.efficiency_map`", "cannot read the table file", "nothere.csv"],
+    },
+    BadTable {
+        tag: "map-ragged",
+        vehicle: MOTOR_CSV_VEHICLE,
+        csv: "efficiency @ torque_nm x speed_rpm,0,1000,2000\n0,0.5,0.6,0.7\n300,0.8,0.9\n",
+        at: "table.csv:3:1:",
+        says: &["this row has 2 values; the speed axis has 3 points"],
+    },
+    BadTable {
+        tag: "map-efficiency-above-1",
+        vehicle: MOTOR_CSV_VEHICLE,
+        csv: "efficiency @ torque_nm x speed_rpm,0,1000\n0,0.5,0.6\n300,0.8,1.2\n",
+        at: "table.csv:3:9:",
+        says: &["value 1.2 must be finite and in (0, 1]"],
+    },
+    BadTable {
+        tag: "map-inline-nonmonotone",
+        vehicle: "base = \"suv\"\n[motor.efficiency_map]\ntorque_nm = [0, 300, 200]\nspeed_rpm = [0, 1000]\nefficiency = [[0.5, 0.6], [0.8, 0.9], [0.8, 0.9]]\n",
+        csv: "",
+        at: "car.toml:3:22:",
+        says: &["`motor.efficiency_map`", "torque axis must increase strictly: 200 after 300"],
+    },
+    BadTable {
+        tag: "fuel-unit",
+        vehicle: "base = \"suv\"\n[engine]\nfuel_map = \"table.csv\"\n",
+        csv: "efficiency @ torque_nm x speed_rpm,1000,2000\n0,0.5,0.6\n300,0.8,0.9\n",
+        at: "table.csv:1:1:",
+        says: &["`engine.fuel_map`", "unknown value `efficiency`", "bsfc_gpkwh, bsfc_relative, fuel_gps"],
+    },
+    BadTable {
+        tag: "soc-range",
+        vehicle: "base = \"suv\"\n[battery]\nsoc_table = \"table.csv\"\n",
+        csv: "soc,ocv_v\n0,300\n0.5,360\n1.2,400\n",
+        at: "table.csv:4:1:",
+        says: &["`battery.soc_table`", "SOC axis value 1.2 is outside [0, 1]"],
+    },
+    BadTable {
+        tag: "soc-ragged",
+        vehicle: "base = \"suv\"\n[battery]\nsoc_table = \"table.csv\"\n",
+        csv: "soc,ocv_v,resistance_ohm\n0,300,0.1\n0.5,360\n1,400,0.1\n",
+        at: "table.csv:3:1:",
+        says: &["this row has 2 values; the header has 3 columns"],
+    },
+];

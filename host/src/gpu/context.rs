@@ -129,6 +129,9 @@ struct Buffers {
     /// Drive-cycle samples of the chunk, and how many f32 the buffer holds.
     cycles: wgpu::Buffer,
     cycle_capacity: usize,
+    /// User tables of the chunk (tables.rs), and how many f32 the buffer holds.
+    tables: wgpu::Buffer,
+    table_capacity: usize,
     bind_group: wgpu::BindGroup,
 }
 
@@ -211,13 +214,14 @@ fn layout_entry(b: &shaders::Binding) -> wgpu::BindGroupLayoutEntry {
 
 /// The names of the buffers the host binds, each to the WGSL variable of the
 /// same name (`Context::buffers` matches them).
-pub const BUFFER_NAMES: [&str; 6] = [
+pub const BUFFER_NAMES: [&str; 7] = [
     "models",
     "states",
     "accumulators",
     "outcomes",
     "dispatch",
     "cycles",
+    "tables",
 ];
 
 /// Check the shader's bindings against the host's buffers: every binding
@@ -403,16 +407,16 @@ impl Context {
         })
     }
 
-    fn buffers(&mut self, n: usize, cycle_floats: usize) {
-        let need = self
-            .buffers
-            .as_ref()
-            .is_none_or(|b| b.capacity < n || b.cycle_capacity < cycle_floats);
+    fn buffers(&mut self, n: usize, cycle_floats: usize, table_floats: usize) {
+        let need = self.buffers.as_ref().is_none_or(|b| {
+            b.capacity < n || b.cycle_capacity < cycle_floats || b.table_capacity < table_floats
+        });
         if need {
             // Grow to the chunk capacity at once: chunks after the first reuse it.
             let capacity = n.max(self.capacity.min(n.next_power_of_two()));
             // At least one pair: a binding may not be empty.
             let cycle_capacity = cycle_floats.max(2).next_power_of_two();
+            let table_capacity = table_floats.max(2).next_power_of_two();
             let d = &self.device;
             let storage = |label: &str, size: usize, extra: wgpu::BufferUsages| {
                 d.create_buffer(&wgpu::BufferDescriptor {
@@ -452,6 +456,12 @@ impl Context {
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
+            let tables = d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("user tables"),
+                size: (size_of::<f32>() * table_capacity) as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
             let by_name = |name: &str| match name {
                 "models" => &models,
                 "states" => &states,
@@ -459,6 +469,7 @@ impl Context {
                 "outcomes" => &outcomes,
                 "dispatch" => &dispatch,
                 "cycles" => &cycles,
+                "tables" => &tables,
                 other => unreachable!("`{other}` passed check_bindings without a buffer"),
             };
             let entries: Vec<wgpu::BindGroupEntry> = self
@@ -484,6 +495,8 @@ impl Context {
                 dispatch,
                 cycles,
                 cycle_capacity,
+                tables,
+                table_capacity,
                 bind_group,
             });
         }
@@ -508,13 +521,15 @@ impl Context {
 
     /// Run one chunk to its end; returns one outcome per model, in order.
     /// `cycles` holds the drive-cycle samples of the chunk ((time, speed)
-    /// pairs) that the models' `cycle_offset`/`cycle_len` point into.
+    /// pairs) that the models' `cycle_offset`/`cycle_len` point into;
+    /// `tables` the user tables their `pt.*_table` descriptors point into.
     pub fn run_chunk(
         &mut self,
         models: &[Model],
         states: &[State],
         accumulators: &[Accumulator],
         cycles: &[f32],
+        tables: &[f32],
     ) -> Result<(Vec<Outcome>, ChunkStats), GpuError> {
         let t_chunk = Instant::now();
         let n = models.len();
@@ -532,7 +547,7 @@ impl Context {
             MAX_STEPS_PER_DISPATCH
         };
         self.pacer.start_chunk(n);
-        self.upload(models, states, accumulators, cycles);
+        self.upload(models, states, accumulators, cycles, tables);
         self.dispatch_to_end(n, max_steps, loop_cap, &mut stats)?;
         stats.compute = t_chunk.elapsed();
         let t_readback = Instant::now();
@@ -556,9 +571,14 @@ impl Context {
         states: &[State],
         accumulators: &[Accumulator],
         cycles: &[f32],
+        tables: &[f32],
     ) {
-        self.buffers(models.len(), cycles.len());
+        self.buffers(models.len(), cycles.len(), tables.len());
         let b = self.buffers.as_ref().expect("buffers exist");
+        if !tables.is_empty() {
+            self.queue
+                .write_buffer(&b.tables, 0, bytemuck::cast_slice(tables));
+        }
         if !cycles.is_empty() {
             self.queue
                 .write_buffer(&b.cycles, 0, bytemuck::cast_slice(cycles));

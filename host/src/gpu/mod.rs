@@ -27,6 +27,7 @@
 mod context;
 pub mod layout;
 pub mod shaders;
+mod tables;
 
 use std::fmt;
 use std::time::{Duration, Instant};
@@ -294,6 +295,7 @@ type GpuPlan = (
     layout::State,
     layout::Accumulator,
     Option<&'static DriveCycle>,
+    diffsweep_reference::maps::ComponentMaps,
 );
 
 /// The models of a chunk with their `cycle_offset` set, and the chunk's
@@ -457,10 +459,12 @@ impl GpuBackend {
             let ctx = self.ctx.as_mut().expect("context exists");
             let end = (start + ctx.capacity).min(gpu_idx.len());
             let chunk = &packed[start..end];
-            let (models, cycles) = chunk_cycles(chunk);
+            let (mut models, cycles) = chunk_cycles(chunk);
+            let maps: Vec<_> = chunk.iter().map(|p| p.4).collect();
+            let user_tables = tables::chunk_tables(&mut models, &maps);
             let states: Vec<layout::State> = chunk.iter().map(|p| p.1).collect();
             let accs: Vec<layout::Accumulator> = chunk.iter().map(|p| p.2).collect();
-            match ctx.run_chunk(&models, &states, &accs, &cycles) {
+            match ctx.run_chunk(&models, &states, &accs, &cycles, &user_tables) {
                 Ok((outcomes, stats)) => {
                     let t_finish = Instant::now();
                     let idx = &gpu_idx[start..end];
@@ -663,6 +667,7 @@ fn plan(v: &Variant) -> Plan {
             layout::pack_state(&m),
             layout::pack_accumulator(&m),
             if m.drive_cycle { m.driver.cycle } else { None },
+            m.pt.maps,
         ))),
         Err(layout::PackError::TooManySteps(_)) => {
             Plan::Cpu("more steps than the device's u32 step counter")
@@ -706,6 +711,7 @@ impl crate::backend::Backend for GpuBackend {
     }
 
     fn run(&mut self, variants: &[Variant]) -> anyhow::Result<Vec<VariantResult>> {
+        tables::check_limits(variants)?;
         Ok(self.simulate(variants))
     }
 

@@ -151,6 +151,18 @@ pub fn apply_param_tables(
     params: &mut Params,
     skip_keys: &[&str],
 ) -> Result<(), FileError> {
+    apply_param_tables_except(src, table, params, skip_keys, &[])
+}
+
+/// [`apply_param_tables`], leaving the `group.field` keys `other_paths` (read
+/// by another reader: a vehicle file's user tables) alone.
+pub fn apply_param_tables_except(
+    src: &Source<'_>,
+    table: &DeTable<'_>,
+    params: &mut Params,
+    skip_keys: &[&str],
+    other_paths: &[&str],
+) -> Result<(), FileError> {
     let groups: Vec<&str> = {
         let mut g: Vec<&str> = PARAMS
             .iter()
@@ -187,6 +199,9 @@ pub fn apply_param_tables(
         }
         for (fkey, fval) in group.iter() {
             let path = format!("{k}.{}", fkey.get_ref().as_ref());
+            if other_paths.contains(&path.as_str()) {
+                continue;
+            }
             let Some(def) = param_def(&path) else {
                 let hint = closest_param(&path)
                     .map(|c| format!(" (did you mean `{c}`?)"))

@@ -7,7 +7,7 @@ use std::path::Path;
 use diffsweep_reference::cycle::{builtin_names, intern};
 use diffsweep_reference::files::strip_bom;
 use diffsweep_reference::{
-    builtin_cycle, load_vehicle, preset, DriveCycle, FileError, Params, PRESETS,
+    builtin_cycle, load_vehicle_with_inputs, preset, DriveCycle, FileError, Params, PRESETS,
 };
 
 use super::reader::{hint, Reader};
@@ -120,5 +120,7 @@ pub(super) fn load_base_vehicle(
             ext: "toml",
         },
     )?;
-    load_vehicle(&path.display().to_string(), &text, 0)
+    let (params, tables) = load_vehicle_with_inputs(&path.display().to_string(), &text, 0)?;
+    rd.inputs.borrow_mut().extend(tables);
+    Ok(params)
 }

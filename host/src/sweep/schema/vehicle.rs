@@ -1,6 +1,9 @@
 //! The vehicle file's schema (reference/src/io/vehicle.rs): `name`,
-//! `description`, `base` (a preset) and one table per parameter group.
+//! `description`, `base` (a preset) and one table per parameter group, with
+//! the user tables (`motor.efficiency_map`, `engine.fuel_map`,
+//! `battery.soc_table`: a CSV path or an inline table; docs/sweeps.md).
 
+use diffsweep_reference::io::maps::MAP_KEYS;
 use diffsweep_reference::PRESETS;
 use serde_json::{json, Map, Value};
 
@@ -21,7 +24,13 @@ pub fn vehicle_schema() -> Value {
     );
     for g in groups() {
         let doc = format!("Parameters {g}.* (`diffsweep params`).");
-        props.insert(g.into(), closed_object(&doc, group_properties(g)));
+        let mut fields = group_properties(g);
+        for key in MAP_KEYS {
+            if let Some(field) = key.strip_prefix(g).and_then(|k| k.strip_prefix('.')) {
+                fields.insert(field.into(), table_property(key));
+            }
+        }
+        props.insert(g.into(), closed_object(&doc, fields));
     }
     json!({
         "$schema": DRAFT,
@@ -30,5 +39,17 @@ pub fn vehicle_schema() -> Value {
         "type": "object",
         "additionalProperties": false,
         "properties": props,
+    })
+}
+
+/// A user table: the path of a CSV file (relative to the vehicle file) or an
+/// inline table of arrays (the reader checks names, units and shapes).
+fn table_property(key: &str) -> Value {
+    json!({
+        "description": format!("`{key}`: the path of a CSV table (relative to the vehicle file) or an inline table; format in docs/sweeps.md, \"User tables\"."),
+        "oneOf": [
+            { "type": "string" },
+            { "type": "object", "additionalProperties": { "type": "array" } },
+        ],
     })
 }
