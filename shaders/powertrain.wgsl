@@ -64,25 +64,28 @@ fn bilinear67(rows: array<f32, 6>, cols: array<f32, 7>, table: array<array<f32, 
 // row-major; a SOC table its SOC axis, OCV and resistance.
 @group(0) @binding(6) var<storage, read> tables: array<f32>;
 
-// One halving of the axis search: (base, len) with the answer in
-// [base, base + len) and base = 0 or g[base] < x.
-fn table_halve(b: vec2<u32>, at: u32, x: f32) -> vec2<u32> {
-    let half = b.y / 2u;
-    let mid = b.x + half;
-    return vec2<u32>(select(b.x, mid, tables[at + mid] < x), b.y - half);
+// The axis search is a binary search over (base, len), the answer in
+// [base, base + len) and base = 0 or g[base] < x: each step tests the
+// point at `search_mid` and keeps the upper half if it lies below x.
+fn search_mid(b: vec2<u32>) -> u32 {
+    return b.x + b.y / 2u;
+}
+
+fn search_step(b: vec2<u32>, below: bool) -> vec2<u32> {
+    return vec2<u32>(select(b.x, search_mid(b), below), b.y - b.y / 2u);
 }
 
 // Index i and weight w of x on the axis of n points at `at` (clamped): the
 // reference's `locate_in` (the count of interior points below x), found by
-// MAP_SEARCH_STEPS = 6 halvings written out (up to 65 points; no loop).
+// MAP_SEARCH_STEPS = 6 search steps written out (up to 65 points; no loop).
 fn table_locate(at: u32, n: u32, x: f32) -> Locate {
     var b = vec2<u32>(0u, n - 1u);
-    b = table_halve(b, at, x);
-    b = table_halve(b, at, x);
-    b = table_halve(b, at, x);
-    b = table_halve(b, at, x);
-    b = table_halve(b, at, x);
-    b = table_halve(b, at, x);
+    b = search_step(b, tables[at + search_mid(b)] < x);
+    b = search_step(b, tables[at + search_mid(b)] < x);
+    b = search_step(b, tables[at + search_mid(b)] < x);
+    b = search_step(b, tables[at + search_mid(b)] < x);
+    b = search_step(b, tables[at + search_mid(b)] < x);
+    b = search_step(b, tables[at + search_mid(b)] < x);
     let i = b.x;
     let g0 = tables[at + i];
     let g1 = tables[at + i + 1u];

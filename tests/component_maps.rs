@@ -64,6 +64,22 @@ fn run(dir: &Path, text: &str, traced: bool) -> Vec<VariantResult> {
     r
 }
 
+/// The sweep `text` run with the preset `suv` as it is, then with `d`'s
+/// `motor.csv` as its motor map.
+fn builtin_and_user_map(
+    d: &Dir,
+    text: &str,
+    traced: bool,
+) -> (Vec<VariantResult>, Vec<VariantResult>) {
+    d.file("vehicle.toml", "base = \"suv\"\n");
+    let builtin = run(&d.0, text, traced);
+    d.file(
+        "vehicle.toml",
+        "base = \"suv\"\n[motor]\nefficiency_map = \"motor.csv\"\n",
+    );
+    (builtin, run(&d.0, text, traced))
+}
+
 fn metric(r: &VariantResult, m: Metric) -> f64 {
     r.metrics[m as usize]
 }
@@ -88,13 +104,7 @@ fn a_user_map_equal_to_the_built_in_shape_gives_identical_results() {
     let d = Dir::new("maps-identity");
     d.file("motor.csv", &builtin_motor_csv());
     let text = sweep_text("electric", "udds", 1);
-    d.file("vehicle.toml", "base = \"suv\"\n");
-    let builtin = run(&d.0, &text, false);
-    d.file(
-        "vehicle.toml",
-        "base = \"suv\"\n[motor]\nefficiency_map = \"motor.csv\"\n",
-    );
-    let user = run(&d.0, &text, false);
+    let (builtin, user) = builtin_and_user_map(&d, &text, false);
     assert!(variants(&d.0, &text, false)[0].params.maps.motor.is_some());
     assert_eq!(builtin.len(), 2);
     for (b, u) in builtin.iter().zip(&user) {
@@ -194,20 +204,20 @@ fn close(a: f64, b: f64, rel: f64, what: &str) {
     );
 }
 
-#[test]
-fn a_different_motor_map_changes_the_energy_by_the_predicted_loss() {
-    let d = Dir::new("maps-motor");
+/// A folder with the short cycle and `odd_motor_map` as `motor.csv`, the
+/// map, and an electric sweep over them.
+fn odd_map_on_the_short_cycle(tag: &str) -> (Dir, TestMap, String) {
+    let d = Dir::new(tag);
     d.file("short.csv", SHORT_CYCLE);
     let map = odd_motor_map();
     d.file("motor.csv", &map.csv("efficiency"));
-    let text = sweep_text("electric", "short.csv", 1);
-    d.file("vehicle.toml", "base = \"suv\"\n");
-    let builtin = run(&d.0, &text, true);
-    d.file(
-        "vehicle.toml",
-        "base = \"suv\"\n[motor]\nefficiency_map = \"motor.csv\"\n",
-    );
-    let user = run(&d.0, &text, true);
+    (d, map, sweep_text("electric", "short.csv", 1))
+}
+
+#[test]
+fn a_different_motor_map_changes_the_energy_by_the_predicted_loss() {
+    let (d, map, text) = odd_map_on_the_short_cycle("maps-motor");
+    let (builtin, user) = builtin_and_user_map(&d, &text, true);
     let dt = 0.001;
     let (tpk, wmax, peak) = (720.0, 1600.0, 0.95);
     let builtin_eta = |t: f64, w: f64| {
@@ -339,11 +349,7 @@ fn a_fuel_flow_map_gives_the_integrated_fuel() {
 
 #[test]
 fn inline_tables_equal_their_csv_twins() {
-    let d = Dir::new("maps-inline");
-    d.file("short.csv", SHORT_CYCLE);
-    let map = odd_motor_map();
-    d.file("motor.csv", &map.csv("efficiency"));
-    let text = sweep_text("electric", "short.csv", 1);
+    let (d, map, text) = odd_map_on_the_short_cycle("maps-inline");
     d.file(
         "vehicle.toml",
         "base = \"suv\"\n[motor]\nefficiency_map = \"motor.csv\"\n",

@@ -904,47 +904,49 @@ fn user_tables(i: usize) -> diffsweep::reference::maps::ComponentMaps {
             })
             .collect()
     };
-    let motor = if even {
+    // Relative values go with fraction axes, absolute ones with N·m and rad/s.
+    let map2 = |torque: Vec<f64>, speed: Vec<f64>, (lo, hi): (f64, f64), value: MapValue| {
+        let values = shape(torque.len(), speed.len(), lo, hi);
+        let relative = value.is_relative();
         Map2 {
-            torque: vec![0.0, 40.0, 120.0, 300.0, 600.0, 1200.0],
-            torque_relative: false,
-            speed: vec![0.0, 50.0, 150.0, 400.0, 800.0, 1200.0, 2000.0],
-            speed_relative: false,
-            values: shape(6, 7, 0.55, 0.96),
-            value: MapValue::Efficiency,
-            origin: "gpu-test motor".into(),
-        }
-    } else {
-        Map2 {
-            torque: vec![0.02, 0.2, 0.5, 1.0],
-            torque_relative: true,
-            speed: (0..12).map(|k| 0.01 + 0.09 * k as f64).collect(),
-            speed_relative: true,
-            values: shape(4, 12, 0.6, 1.0),
-            value: MapValue::EfficiencyRelative,
-            origin: "gpu-test motor".into(),
+            torque,
+            torque_relative: relative,
+            speed,
+            speed_relative: relative,
+            values,
+            value,
+            origin: format!("gpu-test {value:?}"),
         }
     };
-    let fuel = if even {
-        Map2 {
-            torque: vec![0.0, 50.0, 150.0, 300.0],
-            torque_relative: false,
-            speed: vec![50.0, 200.0, 400.0, 700.0],
-            speed_relative: false,
-            values: shape(4, 4, 0.2e-3, 9e-3),
-            value: MapValue::FuelFlow,
-            origin: "gpu-test fuel".into(),
-        }
+    let motor = if even {
+        let torque = vec![0.0, 40.0, 120.0, 300.0, 600.0, 1200.0];
+        let speed = vec![0.0, 50.0, 150.0, 400.0, 800.0, 1200.0, 2000.0];
+        map2(torque, speed, (0.55, 0.96), MapValue::Efficiency)
     } else {
-        Map2 {
-            torque: vec![0.05, 0.3, 0.6, 1.0],
-            torque_relative: true,
-            speed: vec![0.1, 0.5, 0.9, 1.4],
-            speed_relative: true,
-            values: shape(4, 4, 2.0, 1.0),
-            value: MapValue::BsfcRelative,
-            origin: "gpu-test fuel".into(),
-        }
+        let speed = (0..12).map(|k| 0.01 + 0.09 * k as f64).collect();
+        map2(
+            vec![0.02, 0.2, 0.5, 1.0],
+            speed,
+            (0.6, 1.0),
+            MapValue::EfficiencyRelative,
+        )
+    };
+    let fuel = if even {
+        let torque = vec![0.0, 50.0, 150.0, 300.0];
+        map2(
+            torque,
+            vec![50.0, 200.0, 400.0, 700.0],
+            (0.2e-3, 9e-3),
+            MapValue::FuelFlow,
+        )
+    } else {
+        let torque = vec![0.05, 0.3, 0.6, 1.0];
+        map2(
+            torque,
+            vec![0.1, 0.5, 0.9, 1.4],
+            (2.0, 1.0),
+            MapValue::BsfcRelative,
+        )
     };
     let soc = SocTable {
         soc: vec![0.0, 0.15, 0.5, 0.85, 1.0],
@@ -969,7 +971,8 @@ fn user_tables(i: usize) -> diffsweep::reference::maps::ComponentMaps {
     }
 }
 
-/// Drive-cycle variants with user tables agree with the f64 reference
+/// Drive-cycle variants with user tables (all three tables, both unit
+/// kinds, electric, series-hybrid and combustion) agree with the f64 reference
 /// within the metric table's tolerances, like the built-in shapes; a
 /// metric out of tolerance must be one the f32 reference moves out too
 /// (ill-conditioned, not a table bug). A table with an axis longer than the
@@ -980,22 +983,21 @@ fn user_tables_agree_with_the_reference() {
         return;
     };
     let mut rng = Rng(SEED ^ 18);
-    let mut variants: Vec<Variant> = (0..48)
+    // Each powertrain with tables 8 times (the random draw's other
+    // parameters kept; 24 variants keep the test to a few minutes on lavapipe).
+    let kinds = [
+        Powertrain::Electric,
+        Powertrain::SeriesHybrid,
+        Powertrain::Combustion,
+    ];
+    let mut variants: Vec<Variant> = (0..24)
         .map(|i| {
-            let mut v = random_cycle_variant(&mut rng, i, i % 3 == 0);
+            let mut v = random_cycle_variant(&mut rng, i, i % 3 == 2);
+            v.config.powertrain = kinds[i % 3];
             v.params.maps = user_tables(i);
             v
         })
         .collect();
-    let per_powertrain =
-        |p: Powertrain| variants.iter().filter(|v| v.config.powertrain == p).count();
-    for p in [
-        Powertrain::Electric,
-        Powertrain::SeriesHybrid,
-        Powertrain::Combustion,
-    ] {
-        assert!(per_powertrain(p) >= 3, "{p}: {}", per_powertrain(p));
-    }
     let got = gpu.simulate(&variants);
     assert_eq!(
         gpu.last_report().on_gpu,

@@ -104,13 +104,7 @@ pub fn builtin_cycle(name: &str) -> Option<&'static DriveCycle> {
 /// rest of the process (a cycle is a few kB; a process loads a handful).
 pub fn intern(cycle: DriveCycle) -> &'static DriveCycle {
     static POOL: Mutex<Vec<&'static DriveCycle>> = Mutex::new(Vec::new());
-    let mut pool = POOL.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(c) = pool.iter().find(|c| ***c == cycle) {
-        return c;
-    }
-    let c: &'static DriveCycle = Box::leak(Box::new(cycle));
-    pool.push(c);
-    c
+    crate::util::intern(&POOL, cycle)
 }
 
 /// Names of the shipped cycles.

@@ -50,14 +50,18 @@ pub struct Map2 {
     /// (motor: `motor.peak_torque_nm`; engine: the full-load torque at that
     /// speed) when `torque_relative`.
     pub torque: Vec<f64>,
+    /// Whether `torque` holds fractions.
     pub torque_relative: bool,
     /// Speed axis, strictly increasing: rad/s, or a fraction of the scale
     /// (motor: `motor.max_speed_radps`; engine:
     /// `engine.speed_at_max_power_radps`) when `speed_relative`.
     pub speed: Vec<f64>,
+    /// Whether `speed` holds fractions.
     pub speed_relative: bool,
-    /// Values, row-major (`torque.len()` rows of `speed.len()`), SI.
+    /// Values, row-major (`torque.len()` rows of `speed.len()`), in SI units
+    /// of the kind `value` says.
     pub values: Vec<f64>,
+    /// What the values are.
     pub value: MapValue,
     /// The file it was read from (for messages).
     pub origin: String,
@@ -127,25 +131,13 @@ impl ComponentMaps {
 /// distinct address once per chunk).
 pub fn intern_map(m: Map2) -> &'static Map2 {
     static POOL: Mutex<Vec<&'static Map2>> = Mutex::new(Vec::new());
-    let mut pool = POOL.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(p) = pool.iter().find(|p| ***p == m) {
-        return p;
-    }
-    let p: &'static Map2 = Box::leak(Box::new(m));
-    pool.push(p);
-    p
+    crate::util::intern(&POOL, m)
 }
 
 /// Intern a SOC table (see [`intern_map`]).
 pub fn intern_soc_table(t: SocTable) -> &'static SocTable {
     static POOL: Mutex<Vec<&'static SocTable>> = Mutex::new(Vec::new());
-    let mut pool = POOL.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(p) = pool.iter().find(|p| ***p == t) {
-        return p;
-    }
-    let p: &'static SocTable = Box::leak(Box::new(t));
-    pool.push(p);
-    p
+    crate::util::intern(&POOL, t)
 }
 
 /// Index i and weight w of x on a grid of at least two points (clamped at

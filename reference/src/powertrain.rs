@@ -395,12 +395,7 @@ fn soc_table_scale(p: &Params) -> [f64; 2] {
 /// Index i and weight w of x on a grid (clamped at both ends).
 #[inline(always)]
 fn locate<T: Real, const N: usize>(grid: &[f64; N], x: T) -> (usize, T) {
-    let mut i = 0;
-    while i + 2 < N && x > T::from_f64(grid[i + 1]) {
-        i += 1;
-    }
-    let (g0, g1) = (T::from_f64(grid[i]), T::from_f64(grid[i + 1]));
-    (i, ((x - g0) / (g1 - g0)).clamp(T::zero(), T::one()))
+    crate::maps::locate_in(grid, x)
 }
 
 /// Bilinear interpolation in a table over (row grid, column grid), clamped.

@@ -25,3 +25,20 @@ pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
         .min_by_key(|(d, _)| *d)
         .map(|(_, c)| c)
 }
+
+/// The pooled copy of `value`: equal values share one allocation, which lives
+/// for the rest of the process (drive cycles and user tables: a few kB each,
+/// a process loads a handful), so they can be `&'static` and compared by
+/// address.
+pub(crate) fn intern<T: PartialEq + Send + Sync + 'static>(
+    pool: &std::sync::Mutex<Vec<&'static T>>,
+    value: T,
+) -> &'static T {
+    let mut pool = pool.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(c) = pool.iter().find(|c| ***c == value) {
+        return c;
+    }
+    let c: &'static T = Box::leak(Box::new(value));
+    pool.push(c);
+    c
+}

@@ -64,7 +64,8 @@ pub fn chunk_tables(models: &mut [layout::Model], maps: &[ComponentMaps]) -> Vec
 }
 
 /// The first variant whose tables the device cannot run (an axis longer
-/// than `maps::MAX_AXIS_POINTS`), as an error for `--backend gpu`.
+/// than `maps::MAX_AXIS_POINTS`), as an error for `--backend gpu`: the
+/// backend is unavailable for this sweep (exit 2), nothing is simulated.
 pub fn check_limits(variants: &[diffsweep_reference::Variant]) -> anyhow::Result<()> {
     let mut checked: Vec<ComponentMaps> = Vec::new();
     for v in variants {
@@ -73,7 +74,7 @@ pub fn check_limits(variants: &[diffsweep_reference::Variant]) -> anyhow::Result
             continue;
         }
         if let Some(e) = maps.gpu_limit_error() {
-            anyhow::bail!("{e}");
+            return Err(crate::backend::BackendUnavailable(e).into());
         }
         checked.push(maps);
     }

@@ -100,14 +100,35 @@ pub fn read_maps(
         else {
             continue;
         };
+        let start = v.span().start;
+        let files = (dir, &mut *inputs);
         match key {
             "battery.soc_table" => {
-                maps.battery = Some(intern_soc_table(read_soc_value(src, key, v, dir, inputs)?))
+                let t = read_table(
+                    src,
+                    key,
+                    v,
+                    files,
+                    |ctx, text| soc_from_csv(ctx, text).and_then(|(c, at)| build_soc(ctx, c, at)),
+                    |ctx, t| build_soc(ctx, soc_columns_from_toml(src, ctx, t)?, at_of(src, start)),
+                )?;
+                maps.battery = Some(intern_soc_table(t));
             }
-            "engine.fuel_map" => {
-                maps.fuel = Some(intern_map(read_map_value(src, key, v, dir, inputs)?))
+            _ => {
+                let m = read_table(
+                    src,
+                    key,
+                    v,
+                    files,
+                    |ctx, text| build_map(ctx, map_from_csv(ctx, text)?),
+                    |ctx, t| build_map(ctx, map_from_toml(src, ctx, t, start)?),
+                )?;
+                if key == "engine.fuel_map" {
+                    maps.fuel = Some(intern_map(m));
+                } else {
+                    maps.motor = Some(intern_map(m));
+                }
             }
-            _ => maps.motor = Some(intern_map(read_map_value(src, key, v, dir, inputs)?)),
         }
     }
     Ok(maps)
@@ -150,61 +171,43 @@ fn read_csv(
     )))
 }
 
-fn read_map_value(
+/// A table value of `key`: a CSV file (`csv` reads its text) or an inline
+/// table (`inline` reads it, with the vehicle file's source).
+fn read_table<R>(
     src: &Source<'_>,
     key: &str,
     v: &Spanned<DeValue<'_>>,
-    dir: &Path,
-    inputs: &mut Vec<std::path::PathBuf>,
-) -> Result<Map2, FileError> {
+    (dir, inputs): (&Path, &mut Vec<std::path::PathBuf>),
+    csv: impl FnOnce(Ctx<'_>, &str) -> Result<R, FileError>,
+    inline: impl FnOnce(Ctx<'_>, &DeTable<'_>) -> Result<R, FileError>,
+) -> Result<R, FileError> {
     match read_csv(src, key, v, dir, inputs)? {
-        Some((file, text)) => {
-            let ctx = Ctx { file: &file, key };
-            let raw = map_from_csv(ctx, &text)?;
-            build_map(ctx, raw)
-        }
+        Some((file, text)) => csv(Ctx { file: &file, key }, &text),
         None => {
-            let ctx = Ctx {
-                file: src.name,
-                key,
-            };
             let t = v.get_ref().as_table().expect("read_csv checked");
-            let raw = map_from_toml(src, ctx, t, v.span().start)?;
-            build_map(ctx, raw)
+            inline(
+                Ctx {
+                    file: src.name,
+                    key,
+                },
+                t,
+            )
         }
     }
 }
 
-fn read_soc_value(
+/// The columns of an inline SOC table: its keys are the column names.
+fn soc_columns_from_toml(
     src: &Source<'_>,
-    key: &str,
-    v: &Spanned<DeValue<'_>>,
-    dir: &Path,
-    inputs: &mut Vec<std::path::PathBuf>,
-) -> Result<SocTable, FileError> {
-    match read_csv(src, key, v, dir, inputs)? {
-        Some((file, text)) => {
-            let ctx = Ctx { file: &file, key };
-            let (cols, at) = soc_from_csv(ctx, &text)?;
-            build_soc(ctx, cols, at)
-        }
-        None => {
-            let ctx = Ctx {
-                file: src.name,
-                key,
-            };
-            let t = v.get_ref().as_table().expect("read_csv checked");
-            let at = at_of(src, v.span().start);
-            let cols = t
-                .iter()
-                .map(|(k, val)| {
-                    let name = (k.get_ref().to_string(), at_of(src, k.span().start));
-                    toml_numbers(src, ctx, k.get_ref(), val).map(|xs| (name, xs))
-                })
-                .collect::<Result<Vec<_>, _>>()?;
-            build_soc(ctx, cols, at)
-        }
-    }
+    ctx: Ctx<'_>,
+    t: &DeTable<'_>,
+) -> Result<Vec<Column>, FileError> {
+    t.iter()
+        .map(|(k, val)| {
+            let name = (k.get_ref().to_string(), at_of(src, k.span().start));
+            toml_numbers(src, ctx, k.get_ref(), val).map(|xs| (name, xs))
+        })
+        .collect()
 }
 
 fn at_of(src: &Source<'_>, offset: usize) -> At {
