@@ -466,3 +466,41 @@ fn bad_tables_are_named_with_file_and_line() {
         assert!(!out.exists(), "{}", b.tag);
     }
 }
+
+/// A table longer than the GPU's axis limit is refused on `--backend gpu`
+/// (exit 2, naming the file and axis, nothing written) and runs on the CPU.
+#[test]
+fn a_table_beyond_the_gpu_limit_is_refused_on_the_gpu_backend() {
+    let d = Dir::new("maps-gpu-limit");
+    let speeds: Vec<String> = (0..70).map(|k| (25 * k).to_string()).collect();
+    let mut csv = format!(
+        "efficiency @ torque_nm x speed_radps,{}\n",
+        speeds.join(",")
+    );
+    for t in [0, 100, 400, 800] {
+        csv += &format!("{t}{}\n", ",0.9".repeat(70));
+    }
+    d.file("big.csv", &csv);
+    d.file(
+        "car.toml",
+        "base = \"suv\"\n[motor]\nefficiency_map = \"big.csv\"\n",
+    );
+    let sweep = d.file(
+        "s.toml",
+        "samples = 2\nvehicle = \"car.toml\"\npowertrain = \"electric\"\n[maneuver]\nkind = \"launch\"\nduration_s = 0.2\n[layouts]\nopen = \"open\"\n",
+    );
+    let out = d.0.join("out.parquet");
+    let o = common::run_sweep(&sweep, &out, &["--quiet", "--backend", "gpu"]);
+    let err = common::stderr(&o);
+    if err.contains("no usable GPU adapter") && std::env::var_os("CI").is_none() {
+        eprintln!("\n**************** SKIPPED (GPU part): no GPU adapter ****************\n{err}");
+    } else {
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        for s in ["big.csv", "speed axis has 70 points", "at most 65"] {
+            assert!(err.contains(s), "expected `{s}` in: {err}");
+        }
+        assert!(!out.exists());
+    }
+    common::run_sweep_ok(&sweep, &out, &["--quiet", "--backend", "cpu"]);
+    assert!(out.exists());
+}
