@@ -48,7 +48,6 @@ fn variants(dir: &Path, text: &str, traced: bool) -> Vec<Variant> {
     let plan = diffsweep::sweep::Plan::new(sweep);
     let opts = |_| RunOptions {
         trace_decimation: traced.then_some(1),
-        ..RunOptions::default()
     };
     plan.variants(0..plan.n_variants(), &opts)
         .into_iter()
