@@ -8,7 +8,10 @@
 //! Equations, units and sources: docs/model.md §10.
 
 use crate::config::Powertrain;
-use crate::maps::{bilinear_in, linear_in, ComponentMaps, MapValue};
+use crate::maps::{
+    bilinear_in, fuel_map_scale, linear_in, motor_map_scale, soc_table_scale, ComponentMaps,
+    MapValue,
+};
 use crate::params::Params;
 use crate::real::Real;
 
@@ -325,71 +328,6 @@ impl<T: Real> PowertrainModel<T> {
             gear_time: T::zero(),
         }
     }
-}
-
-/// The user motor map's scales (torque N·m, speed rad/s, value −), see
-/// `PowertrainModel::motor_map_scale`; 1s without a map.
-fn motor_map_scale(p: &Params) -> [f64; 3] {
-    let Some(m) = p.maps.motor else {
-        return [1.0; 3];
-    };
-    let m0 = &p.motor;
-    [
-        if m.torque_relative {
-            m0.peak_torque_nm.max(TORQUE_SCALE_FLOOR_NM)
-        } else {
-            1.0
-        },
-        if m.speed_relative {
-            m0.max_speed_radps
-        } else {
-            1.0
-        },
-        if m.value.is_relative() {
-            m0.peak_efficiency
-        } else {
-            1.0
-        },
-    ]
-}
-
-/// The user fuel map's scales (speed rad/s, value kg/J or 1).
-fn fuel_map_scale(p: &Params) -> [f64; 2] {
-    let Some(m) = p.maps.fuel else {
-        return [1.0; 2];
-    };
-    let e = &p.engine;
-    [
-        if m.speed_relative {
-            e.speed_at_max_power_radps
-        } else {
-            1.0
-        },
-        if m.value.is_relative() {
-            e.min_bsfc_gpkwh / 3.6e9
-        } else {
-            1.0
-        },
-    ]
-}
-
-/// The user SOC table's scales (OCV V, resistance Ω or 1).
-fn soc_table_scale(p: &Params) -> [f64; 2] {
-    let Some(b) = p.maps.battery else {
-        return [1.0; 2];
-    };
-    [
-        if b.ocv_relative {
-            p.battery.nominal_voltage_v
-        } else {
-            1.0
-        },
-        if b.resistance_relative {
-            p.battery.internal_resistance_ohm
-        } else {
-            1.0
-        },
-    ]
 }
 
 /// Index i and weight w of x on a grid (clamped at both ends).
