@@ -141,70 +141,49 @@ pub fn intern_soc_table(t: SocTable) -> &'static SocTable {
     crate::util::intern(&POOL, t)
 }
 
+/// `scale` for a relative quantity, 1 for an absolute one.
+fn scale_if(relative: bool, scale: f64) -> f64 {
+    if relative {
+        scale
+    } else {
+        1.0
+    }
+}
+
 /// The user motor map's scales (torque N·m, speed rad/s, value −), see
 /// `crate::powertrain::PowertrainModel::motor_map_scale`; 1s without a map.
 pub fn motor_map_scale(p: &Params) -> [f64; 3] {
-    let Some(m) = p.maps.motor else {
-        return [1.0; 3];
-    };
     let m0 = &p.motor;
-    [
-        if m.torque_relative {
-            m0.peak_torque_nm
-                .max(crate::powertrain::TORQUE_SCALE_FLOOR_NM)
-        } else {
-            1.0
-        },
-        if m.speed_relative {
-            m0.max_speed_radps
-        } else {
-            1.0
-        },
-        if m.value.is_relative() {
-            m0.peak_efficiency
-        } else {
-            1.0
-        },
-    ]
+    let floor = crate::powertrain::TORQUE_SCALE_FLOOR_NM;
+    p.maps.motor.map_or([1.0; 3], |m| {
+        [
+            scale_if(m.torque_relative, m0.peak_torque_nm.max(floor)),
+            scale_if(m.speed_relative, m0.max_speed_radps),
+            scale_if(m.value.is_relative(), m0.peak_efficiency),
+        ]
+    })
 }
 
 /// The user fuel map's scales (speed rad/s, value kg/J or 1).
 pub fn fuel_map_scale(p: &Params) -> [f64; 2] {
-    let Some(m) = p.maps.fuel else {
-        return [1.0; 2];
-    };
     let e = &p.engine;
-    [
-        if m.speed_relative {
-            e.speed_at_max_power_radps
-        } else {
-            1.0
-        },
-        if m.value.is_relative() {
-            e.min_bsfc_gpkwh / 3.6e9
-        } else {
-            1.0
-        },
-    ]
+    p.maps.fuel.map_or([1.0; 2], |m| {
+        [
+            scale_if(m.speed_relative, e.speed_at_max_power_radps),
+            scale_if(m.value.is_relative(), e.min_bsfc_gpkwh / 3.6e9),
+        ]
+    })
 }
 
 /// The user SOC table's scales (OCV V, resistance Ω or 1).
 pub fn soc_table_scale(p: &Params) -> [f64; 2] {
-    let Some(b) = p.maps.battery else {
-        return [1.0; 2];
-    };
-    [
-        if b.ocv_relative {
-            p.battery.nominal_voltage_v
-        } else {
-            1.0
-        },
-        if b.resistance_relative {
-            p.battery.internal_resistance_ohm
-        } else {
-            1.0
-        },
-    ]
+    let b = &p.battery;
+    p.maps.battery.map_or([1.0; 2], |t| {
+        [
+            scale_if(t.ocv_relative, b.nominal_voltage_v),
+            scale_if(t.resistance_relative, b.internal_resistance_ohm),
+        ]
+    })
 }
 
 /// Index i and weight w of x on a grid of at least two points (clamped at
