@@ -112,7 +112,7 @@ fn ice_friction_dominates_and_shards_give_the_same_indices() {
 
     // Report and plots.
     let report = dir.0.join("sens.md");
-    diffsweep_ok(&[
+    let report_args = [
         "sensitivity",
         full.to_str().unwrap(),
         "--metric",
@@ -120,7 +120,8 @@ fn ice_friction_dominates_and_shards_give_the_same_indices() {
         "--report",
         report.to_str().unwrap(),
         "--quiet",
-    ]);
+    ];
+    diffsweep_ok(&report_args);
     let md = std::fs::read_to_string(&report).unwrap();
     assert!(md.contains("| `road.mu_scale_left` |"), "{md}");
     let plots = dir.0.join("sens_plots");
@@ -152,16 +153,7 @@ fn ice_friction_dominates_and_shards_give_the_same_indices() {
 
     // A second report onto the first is refused without --force, before
     // anything is read, and the first report is kept.
-    let again = [
-        "sensitivity",
-        full.to_str().unwrap(),
-        "--metric",
-        "final_speed_mps",
-        "--report",
-        report.to_str().unwrap(),
-        "--quiet",
-    ];
-    let o = diffsweep(&again);
+    let o = diffsweep(&report_args);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("already exists; pass --force"),
@@ -169,7 +161,7 @@ fn ice_friction_dominates_and_shards_give_the_same_indices() {
         stderr(&o)
     );
     assert_eq!(std::fs::read_to_string(&report).unwrap(), md);
-    diffsweep_ok(&[&again[..], &["--force"]].concat());
+    diffsweep_ok(&[&report_args[..], &["--force"]].concat());
 }
 
 #[test]
