@@ -361,6 +361,14 @@ fn compare_outputs_are_never_overwritten_without_force() {
     }
     let o = compare(&["--report", "same", "--json", "./same", "--plots", "p"]);
     assert_refused(&o, "are the same file");
+    // Also when the two are hard links of one file.
+    d.file("a.md", "mine\n");
+    std::fs::hard_link(d.0.join("a.md"), d.0.join("b.json")).unwrap();
+    let o = compare(&[
+        "--report", "a.md", "--json", "b.json", "--plots", "p", "--force",
+    ]);
+    assert_refused(&o, "are the same file");
+    assert_eq!(std::fs::read_to_string(d.0.join("a.md")).unwrap(), "mine\n");
     std::fs::create_dir(d.0.join("adir")).unwrap();
     assert_refused(
         &compare(&["--json", "adir", "--force"]),

@@ -60,13 +60,12 @@ impl OutputArgs {
             let t = OutputTarget::resolve(path)?;
             t.check_not_input(inputs)?;
             t.check_replaceable(self.force)?;
-            if let Some(other) = targets.iter().find(|o| o.path == t.path) {
-                return Err(crate::output::OutputRefused(format!(
+            if let Some(other) = targets.iter().find(|o| o.same_file(&t)) {
+                return Err(crate::output::target::refused(format!(
                     "`{}` and `{}` are the same file; give the report and the JSON different paths",
                     other.given.display(),
                     t.given.display()
-                ))
-                .into());
+                )));
             }
             targets.push(t);
         }
