@@ -196,8 +196,10 @@ fn sigkill_at_random_points_then_resume_gives_the_uninterrupted_rows() {
             std::fs::remove_file(d.0.join("r.parquet")).unwrap();
             std::fs::remove_file(d.0.join("t.parquet")).unwrap();
         } else {
+            // (The traces may be in place already: a kill between the
+            // traces' rename and the results' leaves them, and the resume
+            // replaces them as its own.)
             killed_midway += 1;
-            assert!(!d.0.join("t.parquet").exists(), "traces without results");
         }
         if !d.0.join("r.parquet").exists() {
             // Half the resumes take the checkpoint interval from the checkpoint.
@@ -222,6 +224,50 @@ fn sigkill_at_random_points_then_resume_gives_the_uninterrupted_rows() {
         killed_midway >= 5,
         "only {killed_midway} of 10 kills came before the run ended"
     );
+}
+
+/// Killed between the traces' rename and the results' (the kill point
+/// `traces-renamed`): the traces are in place without results; `--resume`
+/// replaces them as its own file and gives the uninterrupted rows. A file
+/// written there by someone else in the meantime (same bytes, but not the
+/// file the run renamed) is refused and left untouched.
+#[test]
+fn resume_after_a_kill_between_the_traces_and_the_results_rename() {
+    let r = reference();
+    let d = Dir::new("resume-between");
+    d.file("s.toml", SWEEP);
+    let kill_between = |d: &Dir| {
+        let o = Command::new(BIN)
+            .current_dir(&d.0)
+            .args(args(&[]))
+            .env("DIFFSWEEP_KILL_AT", "traces-renamed")
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "the kill point was not reached");
+        assert!(d.0.join("t.parquet").exists() && !d.0.join("r.parquet").exists());
+    };
+    kill_between(&d);
+    let o = diffsweep_in(&d.0, &args(&["--resume"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_same_as(&d.0, &r, "resume over its own traces");
+    assert_eq!(names(&d.0), ["r.parquet", "s.toml", "t.parquet"]);
+    std::fs::remove_file(d.0.join("r.parquet")).unwrap();
+
+    // Someone else's file at --trace-out: a copy of the run's own.
+    std::fs::remove_file(d.0.join("t.parquet")).unwrap();
+    kill_between(&d);
+    let theirs = std::fs::read(d.0.join("t.parquet")).unwrap();
+    std::fs::remove_file(d.0.join("t.parquet")).unwrap();
+    std::fs::write(d.0.join("t.parquet"), &theirs).unwrap();
+    let o = diffsweep_in(&d.0, &args(&["--resume"]));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("t.parquet"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(d.0.join("t.parquet")).unwrap(), theirs);
+    assert!(!d.0.join("r.parquet").exists());
+    // With --force the checkpoint's parts are still used and the file replaced.
+    let o = diffsweep_in(&d.0, &args(&["--resume", "--force"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_same_as(&d.0, &r, "resume --force over another traces file");
 }
 
 /// SIGINT and SIGTERM before the first part, mid-run and (when it can be

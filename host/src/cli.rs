@@ -389,6 +389,7 @@ fn cmd_run(a: &RunArgs) -> Result<()> {
         &out,
         a.trace_out.as_deref(),
         a.force,
+        a.resume,
         plan.sweep.input_files(),
     )?;
     let (mut be, note) = open_backend(a.backend, a.threads)?;

@@ -300,6 +300,7 @@ pub fn run_with(
         &cfg.out,
         cfg.trace_out.as_deref(),
         cfg.force,
+        ck.resume,
         s.input_files(),
     )?;
     anyhow::ensure!(ck.rows != Some(0), "--checkpoint-rows must be at least 1");

@@ -76,6 +76,37 @@ impl FileId {
     }
 }
 
+/// A finished file's identity and content stamp (device, inode, length,
+/// modification time): a rename keeps it, so a checkpoint recognises the
+/// traces file it renamed into place before the run was killed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct FileStamp {
+    dev: u64,
+    ino: u64,
+    len: u64,
+    mtime_s: i64,
+    mtime_ns: i64,
+}
+
+impl FileStamp {
+    #[cfg(unix)]
+    pub fn of(md: &fs::Metadata) -> Option<Self> {
+        use std::os::unix::fs::MetadataExt;
+        Some(FileStamp {
+            dev: md.dev(),
+            ino: md.ino(),
+            len: md.len(),
+            mtime_s: md.mtime(),
+            mtime_ns: md.mtime_nsec(),
+        })
+    }
+
+    #[cfg(not(unix))]
+    pub fn of(_md: &fs::Metadata) -> Option<Self> {
+        None
+    }
+}
+
 /// A resolved output path.
 #[derive(Clone, Debug)]
 pub struct OutputTarget {
@@ -168,6 +199,20 @@ impl OutputTarget {
     /// Something exists at the path now.
     pub fn exists(&self) -> bool {
         self.existing.is_some()
+    }
+
+    /// The stamp of the regular file at the path now, if there is one.
+    pub fn stamp(&self) -> Option<FileStamp> {
+        fs::metadata(&self.path)
+            .ok()
+            .filter(|m| m.is_file())
+            .and_then(|m| FileStamp::of(&m))
+    }
+
+    /// The path holds one of the files `own` stamps (a traces file the
+    /// run's checkpoint renamed into place), which its resume may replace.
+    pub fn is_one_of(&self, own: &[FileStamp]) -> bool {
+        self.stamp().is_some_and(|s| own.contains(&s))
     }
 
     /// What is at the path, re-read from the file system (for the last
@@ -297,11 +342,14 @@ pub struct Targets {
 
 /// Resolve and check both outputs of a run before anything is simulated:
 /// each must be replaceable (a regular file, and only with `force`), none
-/// may be an input, and results and traces must be different files.
+/// may be an input, and results and traces must be different files. On a
+/// `resume`, a traces file that the checkpoint renamed into place before
+/// the run was killed is the run's own and may be replaced.
 pub fn check_targets(
     out: &Path,
     trace_out: Option<&Path>,
     force: bool,
+    resume: bool,
     inputs: &[PathBuf],
 ) -> Result<Targets> {
     let results = OutputTarget::resolve(out)?;
@@ -315,9 +363,12 @@ pub fn check_targets(
             )));
         }
     }
-    for t in std::iter::once(&results).chain(&traces) {
+    results.check_not_input(inputs)?;
+    results.check_replaceable(force)?;
+    if let Some(t) = &traces {
         t.check_not_input(inputs)?;
-        t.check_replaceable(force)?;
+        let own = resume && t.is_one_of(&super::checkpoint::own_traces(&results));
+        t.check_replaceable(force || own)?;
     }
     Ok(Targets { results, traces })
 }

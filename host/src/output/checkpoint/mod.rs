@@ -16,7 +16,11 @@
 //!   `results-K.parquet` and, with traces, `traces-K.parquet` (the traces of
 //!   the same ids). A part is written as `*.tmp`, flushed to disk, and
 //!   renamed into place: traces first, results last, so a results part
-//!   means a complete part.
+//!   means a complete part;
+//! - `own-traces.json`: the [`FileStamp`]s of the traces files the run's
+//!   assembly renamed onto `--trace-out`, written before each rename, so
+//!   that a run killed between the traces' rename and the results' is
+//!   resumed over its own traces file (and never over anyone else's).
 //!
 //! When every part is there, the parts are concatenated into the output
 //! without re-encoding ([`super::parquet::concat`]) under a temporary name,
@@ -41,7 +45,7 @@ mod part_writer;
 
 use super::interrupt;
 use super::parquet::concat;
-use super::target::{refused, OutputExists, OutputTarget, Targets};
+use super::target::{refused, FileStamp, OutputExists, OutputTarget, Targets};
 pub use part_writer::PartWriter;
 
 /// The suffix of a checkpoint directory's name (`.OUT` + this).
@@ -49,6 +53,7 @@ pub const CHECKPOINT_SUFFIX: &str = ".diffsweep-checkpoint";
 
 const MANIFEST: &str = "manifest.json";
 const LOCK: &str = "lock";
+const OWN_TRACES: &str = "own-traces.json";
 const FORMAT: u32 = 1;
 
 /// A stable 64-bit hash, in hex.
@@ -171,6 +176,22 @@ pub struct Checkpoint {
     resumed_parts: u64,
     /// Trace rows in those parts.
     resumed_trace_rows: u64,
+    /// Stamps of the traces files this run (or the run it resumes) renamed
+    /// onto `--trace-out`.
+    own_traces: Vec<FileStamp>,
+}
+
+/// The stamps of the traces files that the checkpoint of `results` renamed
+/// into place (none when it has no record).
+pub fn own_traces(results: &OutputTarget) -> Vec<FileStamp> {
+    read_own_traces(&dir_for(results))
+}
+
+fn read_own_traces(dir: &Path) -> Vec<FileStamp> {
+    fs::read(dir.join(OWN_TRACES))
+        .ok()
+        .and_then(|b| serde_json::from_slice(&b).ok())
+        .unwrap_or_default()
 }
 
 /// `.NAME.diffsweep-checkpoint` beside the results file.
@@ -317,6 +338,11 @@ impl Checkpoint {
                 } else {
                     0
                 };
+                let own_traces = if resume {
+                    read_own_traces(&dir)
+                } else {
+                    Vec::new()
+                };
                 let cp = Checkpoint {
                     dir,
                     out,
@@ -324,6 +350,7 @@ impl Checkpoint {
                     fp,
                     resumed_parts,
                     resumed_trace_rows,
+                    own_traces,
                 };
                 Ok((cp, note))
             }
@@ -391,7 +418,7 @@ impl Checkpoint {
                 at.resume(&m, fp)?
             }
         };
-        Self::remove_all_but(dir, fp, kept).with_context(io_ctx)?;
+        Self::remove_all_but(dir, fp, kept, resume).with_context(io_ctx)?;
         let manifest = Manifest {
             format: FORMAT,
             fingerprint: fp.clone(),
@@ -449,10 +476,18 @@ impl Checkpoint {
             .count() as u64
     }
 
-    /// Remove everything in `dir` but the lock, the manifest and the first
-    /// `kept` parts.
-    fn remove_all_but(dir: &Path, fp: &Fingerprint, kept: u64) -> std::io::Result<()> {
+    /// Remove everything in `dir` but the lock, the manifest, the first
+    /// `kept` parts and, on a resume, the record of its own traces.
+    fn remove_all_but(
+        dir: &Path,
+        fp: &Fingerprint,
+        kept: u64,
+        resume: bool,
+    ) -> std::io::Result<()> {
         let mut keep: Vec<String> = vec![LOCK.into(), MANIFEST.into()];
+        if resume {
+            keep.push(OWN_TRACES.into());
+        }
         for k in 0..kept {
             keep.push(results_name(k));
             if fp.traces.is_some() {
@@ -568,14 +603,16 @@ impl Checkpoint {
         {
             let mut c = interrupt::lock();
             targets.results.refresh().check_replaceable(force)?;
-            if let Some((_, t)) = &traces {
-                t.refresh().check_replaceable(force)?;
-            }
             if let Some((tmp, t)) = traces {
+                let replace = force || t.is_one_of(&self.own_traces);
+                t.refresh().check_replaceable(replace)?;
+                self.record_own_traces(tmp.as_file())
+                    .with_context(|| format!("cannot write `{}`", t.given.display()))?;
                 let tmp_path = tmp.path().to_path_buf();
-                persist(tmp, t, force)?;
+                persist(tmp, t, replace)?;
                 c.forget(&tmp_path);
                 c.kept(&t.given);
+                kill_point("traces-renamed");
             }
             persist(results, &targets.results, force)?;
             c.kept(&targets.results.given);
@@ -595,6 +632,16 @@ impl Checkpoint {
                 self.dir.display()
             )
         })
+    }
+
+    /// Add the stamp of the finished traces file `f` to the checkpoint's
+    /// record, before it is renamed onto `--trace-out`.
+    fn record_own_traces(&self, f: &File) -> std::io::Result<()> {
+        f.sync_all()?;
+        let mut own = self.own_traces.clone();
+        own.extend(FileStamp::of(&f.metadata()?));
+        let bytes = serde_json::to_vec(&own).map_err(std::io::Error::other)?;
+        write_atomic(&self.dir.join(OWN_TRACES), &bytes)
     }
 
     /// A temporary file in `dir` with the default permissions (0666 less
@@ -678,6 +725,16 @@ fn same_device(a: &Path, b: &Path) -> bool {
 #[cfg(not(unix))]
 fn same_device(_a: &Path, _b: &Path) -> bool {
     false
+}
+
+/// A test hook: with `DIFFSWEEP_KILL_AT=NAME` in the environment, the
+/// process aborts at the kill point `NAME` (no clean-up runs, as under
+/// SIGKILL), so the tests can stop a run at a moment too short to hit with
+/// a signal.
+fn kill_point(name: &str) {
+    if std::env::var_os("DIFFSWEEP_KILL_AT").is_some_and(|v| v == name) {
+        std::process::abort();
+    }
 }
 
 /// The row count of a readable Parquet file.
