@@ -396,3 +396,72 @@ fn compare_outputs_are_never_overwritten_without_force() {
         "no temporary file is left beside the outputs"
     );
 }
+
+/// Whether `p` is a whole plot file: a PNG up to its IEND chunk, an SVG up
+/// to its closing tag.
+fn is_whole_plot(p: &Path) -> bool {
+    let b = std::fs::read(p).unwrap();
+    match p.extension().and_then(|e| e.to_str()) {
+        Some("png") => b.starts_with(b"\x89PNG") && b.ends_with(b"IEND\xae\x42\x60\x82"),
+        Some("svg") => String::from_utf8_lossy(&b).trim_end().ends_with("</svg>"),
+        _ => false,
+    }
+}
+
+/// SIGINT while `compare` draws its plots (at several moments): exit 130,
+/// one line saying the file being written was removed, no temporary file
+/// left anywhere, and every plot file that is there is whole.
+#[test]
+fn an_interrupted_compare_leaves_only_whole_files() {
+    let d = Dir::new("compare_interrupt");
+    d.file("s.toml", SWEEP);
+    let o = run_in(&d.0, &["run", "s.toml", "--out", "r.parquet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let plots = d.0.join("p");
+    let mut interrupted = 0;
+    for wanted in [1, 4, 9] {
+        let _ = std::fs::remove_dir_all(&plots);
+        let mut child = Command::new(BIN)
+            .current_dir(&d.0)
+            .args(["compare", "r.parquet", "--quiet", "--report", "rep.md"])
+            .args(["--plots", "p", "--resamples", "200"])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let t0 = std::time::Instant::now();
+        let count = || std::fs::read_dir(&plots).map_or(0, |e| e.count());
+        while count() < wanted && child.try_wait().unwrap().is_none() {
+            assert!(t0.elapsed().as_secs() < 60, "compare hung");
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        let st = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(st.success());
+        let o = child.wait_with_output().unwrap();
+        if o.status.code() == Some(130) {
+            interrupted += 1;
+            assert!(
+                stderr(&o).contains("removed the file being written"),
+                "{}",
+                stderr(&o)
+            );
+            assert!(!d.0.join("rep.md").exists(), "the report comes last");
+        } else {
+            assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+            std::fs::remove_file(d.0.join("rep.md")).unwrap();
+        }
+        for e in std::fs::read_dir(&plots).unwrap() {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            assert!(!name.starts_with('.'), "temporary file {name} left");
+            assert!(is_whole_plot(&p), "{} is not a whole plot", p.display());
+        }
+        assert_eq!(names(&d.0), ["p", "r.parquet", "s.toml"], "after {wanted}");
+    }
+    assert!(
+        interrupted >= 2,
+        "only {interrupted} of 3 interrupts came before the end"
+    );
+}

@@ -125,6 +125,7 @@ pub fn load_dataset(args: &CompareArgs) -> anyhow::Result<Dataset> {
 /// Run `diffsweep compare`.
 pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     use anyhow::Context;
+    crate::compare::outputs::catch_interrupts()?;
     let opts = Options::from_args(args).map_err(bad_input)?;
     let inputs: Vec<PathBuf> = args.results.iter().chain(&args.trace).cloned().collect();
     args.output.check_writable(&inputs)?;

@@ -5,12 +5,11 @@
 //! the command; each file appears whole (written beside its target, then
 //! renamed onto it) or not at all.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use crate::output::{OutputExists, OutputTarget};
+use crate::output::{interrupt, OutputExists, OutputTarget};
 
 /// Where `compare` and `sensitivity` write their report, JSON and plots
 /// (flattened into each command's options).
@@ -89,24 +88,52 @@ fn holds_files(dir: &Path) -> bool {
     std::fs::read_dir(dir).is_ok_and(|mut entries| entries.next().is_some())
 }
 
+/// From here on SIGINT and SIGTERM remove the file being written and exit
+/// 130 or 143 (the files finished before it stay).
+pub fn catch_interrupts() -> anyhow::Result<()> {
+    interrupt::install()?;
+    interrupt::lock().set_writes_files();
+    Ok(())
+}
+
 /// Write `text` to `path`, or to standard output for `-`; `what` names it in
-/// the error. The file is written beside `path` under a hidden name and
-/// renamed onto it, so `path` holds the old file or the whole new one (its
+/// the error. The file appears whole or not at all ([`write_via_temp`]; its
 /// replacement was allowed by [`OutputArgs::check_writable`]).
 pub fn write_text(path: &Path, text: &str, what: &str) -> anyhow::Result<()> {
     if path.as_os_str() == "-" {
         return crate::cli::print_stdout(text);
     }
     let context = || format!("writing {what} to {}", path.display());
-    let target = OutputTarget::resolve(path).with_context(context)?;
-    let mut tmp = tempfile::Builder::new()
-        .prefix(&target.hidden_name("."))
-        .suffix(".partial")
-        .tempfile_in(target.dir())
-        .with_context(context)?;
-    tmp.write_all(text.as_bytes()).with_context(context)?;
-    tmp.persist(&target.path)
-        .map_err(|e| e.error)
-        .with_context(context)?;
+    write_via_temp(path, |tmp| Ok(std::fs::write(tmp, text)?)).with_context(context)
+}
+
+/// Write the file `path` by `write`, which writes the file at the path it
+/// is given: a hidden temporary beside `path` with the same extension (so a
+/// plotting backend picks the same format), removed if the command is
+/// interrupted, and renamed onto `path` when `write` succeeds.
+pub fn write_via_temp(
+    path: &Path,
+    write: impl FnOnce(&Path) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    let target = OutputTarget::resolve(path)?;
+    let ext = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    let tmp = {
+        let mut c = interrupt::lock();
+        let tmp = tempfile::Builder::new()
+            .prefix(&target.hidden_name("."))
+            .suffix(&format!(".partial{ext}"))
+            .tempfile_in(target.dir())?;
+        c.remove_on_interrupt(tmp.path());
+        tmp
+    };
+    let tmp_path = tmp.path().to_path_buf();
+    let written = write(&tmp_path);
+    let mut c = interrupt::lock();
+    c.forget(&tmp_path);
+    written?;
+    tmp.persist(&target.path).map_err(|e| e.error)?;
     Ok(())
 }

@@ -1,5 +1,6 @@
-//! SIGINT and SIGTERM during `diffsweep run`: remove the partial files and
-//! exit 130 or 143 with one line on stderr saying what was kept.
+//! SIGINT and SIGTERM during `diffsweep run` (and `compare`, `sensitivity`):
+//! remove the partial files and exit 130 or 143 with one line on stderr
+//! saying what was kept.
 //!
 //! [`install`] starts a thread that waits for the signals (signal-hook's
 //! iterator: the signal handler itself only wakes the thread). On a signal
@@ -30,6 +31,9 @@ pub struct Cleanup {
     kept: Vec<PathBuf>,
     /// Cleared before the line is printed.
     bar: Option<ProgressBar>,
+    /// The command writes separate files one after the other (`compare`,
+    /// `sensitivity`): an interrupt removes the one being written only.
+    writes_files: bool,
 }
 
 impl Cleanup {
@@ -54,6 +58,12 @@ impl Cleanup {
         self.kept.push(path.to_path_buf());
     }
 
+    /// The command writes separate files, each renamed into place when
+    /// finished (the interrupt line says so).
+    pub fn set_writes_files(&mut self) {
+        self.writes_files = true;
+    }
+
     pub fn set_bar(&mut self, bar: Option<ProgressBar>) {
         self.bar = bar;
     }
@@ -66,7 +76,11 @@ impl Cleanup {
                 .collect::<Vec<_>>()
                 .join(" and ")
         };
-        if !self.kept.is_empty() {
+        if self.writes_files {
+            format!(
+                "diffsweep: interrupted by {signal}; removed the file being written (the files finished before it are complete)"
+            )
+        } else if !self.kept.is_empty() {
             format!(
                 "diffsweep: interrupted by {signal} after the run completed; kept {}",
                 list(&self.kept)

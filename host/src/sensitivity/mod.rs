@@ -102,6 +102,7 @@ fn bad_input(e: anyhow::Error) -> anyhow::Error {
 
 /// Run `diffsweep sensitivity`.
 pub fn run(args: &SensitivityArgs) -> anyhow::Result<()> {
+    crate::compare::outputs::catch_interrupts()?;
     let opts = Options::from_args(args).map_err(bad_input)?;
     args.output.check_writable(&args.results)?;
     let ds = crate::compare::data::load(&args.results).map_err(bad_input)?;

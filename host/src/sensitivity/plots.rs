@@ -10,6 +10,8 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use crate::compare::outputs::write_via_temp;
+
 use super::analysis::{Report, Target};
 use crate::compare::plots::chart::{colour, ensure_font, FONT, H, W};
 use crate::compare::plots::slug;
@@ -138,14 +140,16 @@ fn render(t: &Target, result: usize, dir: &Path) -> Result<Figure> {
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
     let title = format!("Sobol indices of {} ({} {})", t.metric, t.kind, t.subject);
-    {
-        let root = BitMapBackend::new(&png, (W, H)).into_drawing_area();
-        draw(t, &title, &root).with_context(|| format!("writing {}", png.display()))?;
-    }
-    {
-        let root = SVGBackend::new(&svg, (W, H)).into_drawing_area();
-        draw(t, &title, &root).with_context(|| format!("writing {}", svg.display()))?;
-    }
+    write_via_temp(&png, |tmp| {
+        let root = BitMapBackend::new(tmp, (W, H)).into_drawing_area();
+        draw(t, &title, &root)
+    })
+    .with_context(|| format!("writing {}", png.display()))?;
+    write_via_temp(&svg, |tmp| {
+        let root = SVGBackend::new(tmp, (W, H)).into_drawing_area();
+        draw(t, &title, &root)
+    })
+    .with_context(|| format!("writing {}", svg.display()))?;
     Ok(Figure {
         title,
         result,

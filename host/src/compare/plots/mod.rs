@@ -18,6 +18,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{anyhow, bail, Context, Result};
 use plotters::prelude::*;
 
+use crate::compare::outputs::write_via_temp;
+
 use super::analysis::{Analysis, MetricResult, Options};
 use super::data::{Dataset, TraceSet};
 use chart::{draw, ensure_font, Spec, H, W};
@@ -63,14 +65,16 @@ fn render(spec: Spec<'_>, dir: &Path, meta: Meta, groups: &[String]) -> Result<F
     let png = dir.join(format!("{}.png", meta.stem));
     let svg = dir.join(format!("{}.svg", meta.stem));
     let title = meta.title;
-    {
-        let root = BitMapBackend::new(&png, (W, H)).into_drawing_area();
-        draw(&spec, &title, groups, &root).with_context(|| format!("writing {}", png.display()))?;
-    }
-    {
-        let root = SVGBackend::new(&svg, (W, H)).into_drawing_area();
-        draw(&spec, &title, groups, &root).with_context(|| format!("writing {}", svg.display()))?;
-    }
+    write_via_temp(&png, |tmp| {
+        let root = BitMapBackend::new(tmp, (W, H)).into_drawing_area();
+        draw(&spec, &title, groups, &root)
+    })
+    .with_context(|| format!("writing {}", png.display()))?;
+    write_via_temp(&svg, |tmp| {
+        let root = SVGBackend::new(tmp, (W, H)).into_drawing_area();
+        draw(&spec, &title, groups, &root)
+    })
+    .with_context(|| format!("writing {}", svg.display()))?;
     Ok(Figure {
         title,
         kind: meta.kind,
