@@ -64,6 +64,12 @@ fn bilinear67(rows: array<f32, 6>, cols: array<f32, 7>, table: array<array<f32, 
 // row-major; a SOC table its SOC axis, OCV and resistance.
 @group(0) @binding(6) var<storage, read> tables: array<f32>;
 
+// Whether the chunk holds user tables. The host compiles the kernel twice
+// (host/src/gpu/context.rs): with USER_TABLES false for the chunks without
+// any, where the table branches below vanish when the pipeline is compiled
+// (untaken, they still cost lavapipe about a quarter of the kernel's time).
+override USER_TABLES: bool = true;
+
 // The axis search is a binary search over (base, len), the answer in
 // [base, base + len) and base = 0 or g[base] < x: each step tests the
 // point at `search_mid` and keeps the upper half if it lies below x.
@@ -121,7 +127,7 @@ fn motor_table(m: ptr<function, Model>) -> vec3<u32> {
 // Motor efficiency η_m(T, ω) from the map (bilinear, clamped at its edges).
 fn motor_efficiency(m: ptr<function, Model>, torque: f32, speed: f32) -> f32 {
     let d = motor_table(m);
-    if d.y > 0u {
+    if USER_TABLES && d.y > 0u {
         let sc = (*m).pt.motor_map_scale;
         return table_bilinear(d, abs(torque) / sc[0], abs(speed) / sc[1]) * sc[2];
     }
@@ -147,7 +153,7 @@ fn electric_power(p_out: f32, eta: f32) -> f32 {
 // Open-circuit voltage V_oc(SOC) (V), linear between the table's points.
 fn open_circuit_voltage(m: ptr<function, Model>, soc: f32) -> f32 {
     let d = (*m).pt.soc_table;
-    if d[1] > 0u && d[2] != 0u {
+    if USER_TABLES && d[1] > 0u && d[2] != 0u {
         return table_linear(d[0], d[1], 1u, soc) * (*m).pt.soc_table_scale[0];
     }
     let l = locate_ocv(soc);
@@ -159,7 +165,7 @@ fn open_circuit_voltage(m: ptr<function, Model>, soc: f32) -> f32 {
 // Internal resistance R(SOC) (Ω): the user table's, else r_int.
 fn internal_resistance(m: ptr<function, Model>, soc: f32) -> f32 {
     let d = (*m).pt.soc_table;
-    if d[1] > 0u && d[3] != 0u {
+    if USER_TABLES && d[1] > 0u && d[3] != 0u {
         return table_linear(d[0], d[1], 2u, soc) * (*m).pt.soc_table_scale[1];
     }
     return (*m).pt.r_int;
@@ -247,7 +253,7 @@ fn fuel_rate(m: ptr<function, Model>, torque: f32, w: f32) -> f32 {
     let tmax = max(engine_max_torque(m, w), ENGINE_TORQUE_FLOOR_NM);
     let tf = max(torque / tmax, 0.0);
     let d = (*m).pt.fuel_table;
-    if d[1] > 0u {
+    if USER_TABLES && d[1] > 0u {
         return user_fuel_rate(m, vec3<u32>(d[0], d[1], d[2]), torque, w, tf);
     }
     let rel = bilinear67(BSFC_TORQUE, BSFC_SPEED, (*m).pt.bsfc, tf, w / (*m).pt.e_wp);

@@ -177,7 +177,7 @@ pub struct ChunkStats {
 pub struct Context {
     pub device: wgpu::Device,
     queue: wgpu::Queue,
-    pipeline: wgpu::ComputePipeline,
+    pipelines: Pipelines,
     layout: wgpu::BindGroupLayout,
     /// The shader's bindings (naga), in binding order.
     bindings: Vec<shaders::Binding>,
@@ -333,42 +333,109 @@ fn checked_shader() -> Result<(String, Vec<shaders::Binding>), GpuError> {
     Ok((composed.source, bindings))
 }
 
-/// The compute pipeline of the `step` kernel, with the bind-group layout
-/// the shader's own bindings give.
-fn build_pipeline(
+/// The `step` kernel's pipelines: one compiled with `USER_TABLES` false,
+/// for chunks without user tables, and (built when a chunk first needs it)
+/// one with it true. Untaken, the table branches cost lavapipe about a
+/// quarter of the kernel's time; compiled out, they cost nothing.
+struct Pipelines {
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    plain: wgpu::ComputePipeline,
+    tables: Option<wgpu::ComputePipeline>,
+}
+
+impl Pipelines {
+    /// The shader module, the bind-group layout the shader's own bindings
+    /// give, and the pipeline without user tables.
+    fn new(
+        device: &wgpu::Device,
+        source: String,
+        bindings: &[shaders::Binding],
+    ) -> Result<(Pipelines, wgpu::BindGroupLayout), GpuError> {
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("step.wgsl (composed)"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let entries: Vec<wgpu::BindGroupLayoutEntry> = bindings.iter().map(layout_entry).collect();
+        let bind_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("step bindings"),
+            entries: &entries,
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("step pipeline layout"),
+            bind_group_layouts: &[Some(&bind_layout)],
+            immediate_size: 0,
+        });
+        rejected_by(scope)?;
+        let plain = compile(device, &module, &layout, false)?;
+        let p = Pipelines {
+            module,
+            layout,
+            plain,
+            tables: None,
+        };
+        Ok((p, bind_layout))
+    }
+
+    /// Build the pipeline with user tables if a chunk needs it and it is
+    /// not built yet.
+    fn prepare(&mut self, device: &wgpu::Device, user_tables: bool) -> Result<(), GpuError> {
+        if user_tables && self.tables.is_none() {
+            self.tables = Some(compile(device, &self.module, &self.layout, true)?);
+        }
+        Ok(())
+    }
+
+    /// The pipeline for a chunk with or without user tables ([`Self::prepare`]d).
+    fn for_chunk(&self, user_tables: bool) -> &wgpu::ComputePipeline {
+        match (&self.tables, user_tables) {
+            (Some(t), true) => t,
+            (None, true) => panic!("the user-tables pipeline was not prepared"),
+            (_, false) => &self.plain,
+        }
+    }
+}
+
+/// Compile the `step` entry point with the override `USER_TABLES`.
+fn compile(
     device: &wgpu::Device,
-    source: String,
-    bindings: &[shaders::Binding],
-) -> Result<(wgpu::ComputePipeline, wgpu::BindGroupLayout), GpuError> {
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    user_tables: bool,
+) -> Result<wgpu::ComputePipeline, GpuError> {
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("step.wgsl (composed)"),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
-    let entries: Vec<wgpu::BindGroupLayoutEntry> = bindings.iter().map(layout_entry).collect();
-    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("step bindings"),
-        entries: &entries,
-    });
-    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("step pipeline layout"),
-        bind_group_layouts: &[Some(&layout)],
-        immediate_size: 0,
-    });
+    let constants = [(
+        shaders::USER_TABLES_OVERRIDE,
+        if user_tables { 1.0 } else { 0.0 },
+    )];
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("step pipeline"),
-        layout: Some(&pipeline_layout),
-        module: &shader,
+        label: Some(if user_tables {
+            "step pipeline (user tables)"
+        } else {
+            "step pipeline"
+        }),
+        layout: Some(layout),
+        module,
         entry_point: Some(shaders::ENTRY_POINT),
-        compilation_options: wgpu::PipelineCompilationOptions::default(),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants: &constants,
+            ..Default::default()
+        },
         cache: None,
     });
-    if let Some(e) = pollster::block_on(scope.pop()) {
-        return Err(GpuError::Shader(format!(
+    rejected_by(scope)?;
+    Ok(pipeline)
+}
+
+/// The validation error the device reported in `scope`, as a shader error.
+fn rejected_by(scope: wgpu::ErrorScopeGuard) -> Result<(), GpuError> {
+    match pollster::block_on(scope.pop()) {
+        Some(e) => Err(GpuError::Shader(format!(
             "the device rejected the shader: {e}"
-        )));
+        ))),
+        None => Ok(()),
     }
-    Ok((pipeline, layout))
 }
 
 impl Context {
@@ -381,7 +448,7 @@ impl Context {
         let health = Arc::new(Health::default());
         let (device, queue) = open_device(adapter, info, &health)?;
         let (source, bindings) = checked_shader()?;
-        let (pipeline, layout) = build_pipeline(&device, source, &bindings)?;
+        let (pipelines, layout) = Pipelines::new(&device, source, &bindings)?;
         health.check()?;
 
         let capacity = capacity_from_limits(&device.limits(), opts.max_chunk);
@@ -389,7 +456,7 @@ impl Context {
         Ok(Context {
             device,
             queue,
-            pipeline,
+            pipelines,
             layout,
             bindings,
             buffers: None,
@@ -546,9 +613,11 @@ impl Context {
         } else {
             MAX_STEPS_PER_DISPATCH
         };
+        let user_tables = !tables.is_empty();
+        self.pipelines.prepare(&self.device, user_tables)?;
         self.pacer.start_chunk(n);
         self.upload(models, states, accumulators, cycles, tables);
-        self.dispatch_to_end(n, max_steps, loop_cap, &mut stats)?;
+        self.dispatch_to_end(n, max_steps, loop_cap, user_tables, &mut stats)?;
         stats.compute = t_chunk.elapsed();
         let t_readback = Instant::now();
         let out = self.read_outcomes(n)?;
@@ -599,6 +668,7 @@ impl Context {
         n: usize,
         max_steps: u32,
         loop_cap: u32,
+        user_tables: bool,
         stats: &mut ChunkStats,
     ) -> Result<(), GpuError> {
         let mut done: u32 = 0;
@@ -606,7 +676,7 @@ impl Context {
         while first || done < max_steps {
             let steps = self.pacer.steps.min(loop_cap).min(max_steps - done);
             let t0 = Instant::now();
-            self.dispatch(n, steps, first)?;
+            self.dispatch(n, steps, first, user_tables)?;
             let elapsed = t0.elapsed();
             stats.dispatches += 1;
             stats.longest_dispatch = stats.longest_dispatch.max(elapsed);
@@ -620,8 +690,15 @@ impl Context {
         Ok(())
     }
 
-    /// One dispatch of `steps` steps over the chunk's `n` variants, waited for.
-    fn dispatch(&self, n: usize, steps: u32, clear_outcomes: bool) -> Result<(), GpuError> {
+    /// One dispatch of `steps` steps over the chunk's `n` variants, waited
+    /// for, by the pipeline with or without `user_tables`.
+    fn dispatch(
+        &self,
+        n: usize,
+        steps: u32,
+        clear_outcomes: bool,
+        user_tables: bool,
+    ) -> Result<(), GpuError> {
         let b = self.buffers.as_ref().expect("buffers exist");
         self.queue.write_buffer(
             &b.dispatch,
@@ -647,7 +724,7 @@ impl Context {
                 label: Some("step"),
                 timestamp_writes: None,
             });
-            pass.set_pipeline(&self.pipeline);
+            pass.set_pipeline(self.pipelines.for_chunk(user_tables));
             pass.set_bind_group(0, &b.bind_group, &[]);
             pass.dispatch_workgroups((n as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
         }

@@ -151,10 +151,43 @@ pub fn parse_and_validate(c: &Composed) -> Result<(naga::Module, naga::valid::Mo
     Ok((module, info))
 }
 
-/// Translate a validated module to SPIR-V, as wgpu does for Vulkan. naga's
-/// writer has internal errors that validation does not catch (it panics on
-/// some pointer arguments); they are turned into an error here.
+/// The pipeline-overridable constant that says whether a chunk holds user
+/// tables (shaders/powertrain.wgsl; the host compiles the kernel both ways).
+pub const USER_TABLES_OVERRIDE: &str = "USER_TABLES";
+
+/// Translate a validated module to SPIR-V, as wgpu does for Vulkan, once
+/// for each value of the overridable constants the host compiles it with
+/// (`USER_TABLES` false and true; a module without it once). naga's writer
+/// has internal errors that validation does not catch (it panics on some
+/// pointer arguments); they are turned into an error here.
 pub fn write_spirv(module: &naga::Module, info: &naga::valid::ModuleInfo) -> Result<(), String> {
+    let has_override = module
+        .overrides
+        .iter()
+        .any(|(_, o)| o.name.as_deref() == Some(USER_TABLES_OVERRIDE));
+    let values: &[bool] = if has_override {
+        &[false, true]
+    } else {
+        &[true]
+    };
+    for &user_tables in values {
+        let mut constants = naga::back::PipelineConstants::default();
+        if has_override {
+            constants.insert(
+                USER_TABLES_OVERRIDE.into(),
+                f64::from(u8::from(user_tables)),
+            );
+        }
+        let (m, i) =
+            naga::back::pipeline_constants::process_overrides(module, info, None, &constants)
+                .map_err(|e| format!("{USER_TABLES_OVERRIDE} = {user_tables}: {e}"))?;
+        write_spirv_once(&m, &i)
+            .map_err(|e| format!("{USER_TABLES_OVERRIDE} = {user_tables}: {e}"))?;
+    }
+    Ok(())
+}
+
+fn write_spirv_once(module: &naga::Module, info: &naga::valid::ModuleInfo) -> Result<(), String> {
     let opts = naga::back::spv::Options::default();
     match std::panic::catch_unwind(|| naga::back::spv::write_vec(module, info, &opts, None)) {
         Ok(Ok(_)) => Ok(()),
