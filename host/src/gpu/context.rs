@@ -118,6 +118,19 @@ impl Pacer {
     }
 }
 
+/// What one chunk uploads: a model, an initial state and an accumulator per
+/// variant, and the side data the models point into.
+pub struct Chunk<'a> {
+    pub models: &'a [Model],
+    pub states: &'a [State],
+    pub accumulators: &'a [Accumulator],
+    /// The drive-cycle samples of the chunk ((time, speed) pairs) that the
+    /// models' `cycle_offset`/`cycle_len` point into.
+    pub cycles: &'a [f32],
+    /// The user tables the models' `pt.*_table` descriptors point into.
+    pub tables: &'a [f32],
+}
+
 struct Buffers {
     capacity: usize,
     models: wgpu::Buffer,
@@ -126,13 +139,55 @@ struct Buffers {
     outcomes: wgpu::Buffer,
     readback: wgpu::Buffer,
     dispatch: wgpu::Buffer,
-    /// Drive-cycle samples of the chunk, and how many f32 the buffer holds.
-    cycles: wgpu::Buffer,
-    cycle_capacity: usize,
-    /// User tables of the chunk (tables.rs), and how many f32 the buffer holds.
-    tables: wgpu::Buffer,
-    table_capacity: usize,
+    /// Drive-cycle samples of the chunk.
+    cycles: SideBuffer,
+    /// User tables of the chunk (tables.rs).
+    tables: SideBuffer,
     bind_group: wgpu::BindGroup,
+}
+
+/// A storage buffer of f32 shared by the whole chunk (not one record per
+/// variant), with how many f32 it holds.
+struct SideBuffer {
+    buffer: wgpu::Buffer,
+    capacity: usize,
+}
+
+impl SideBuffer {
+    /// Room for `floats` f32 rounded up to a power of two, at least one pair
+    /// (a binding may not be empty).
+    fn new(device: &wgpu::Device, label: &str, floats: usize) -> SideBuffer {
+        let capacity = floats.max(2).next_power_of_two();
+        let buffer = device_buffer(
+            device,
+            label,
+            size_of::<f32>() * capacity,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        );
+        SideBuffer { buffer, capacity }
+    }
+
+    /// Write `data` at the start of the buffer (nothing when empty).
+    fn write(&self, queue: &wgpu::Queue, data: &[f32]) {
+        if !data.is_empty() {
+            queue.write_buffer(&self.buffer, 0, bytemuck::cast_slice(data));
+        }
+    }
+}
+
+/// A buffer of `bytes` bytes, not mapped at creation.
+fn device_buffer(
+    device: &wgpu::Device,
+    label: &str,
+    bytes: usize,
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes as u64,
+        usage,
+        mapped_at_creation: false,
+    })
 }
 
 /// Errors the device reported through callbacks.
@@ -409,67 +464,52 @@ impl Context {
 
     fn buffers(&mut self, n: usize, cycle_floats: usize, table_floats: usize) {
         let need = self.buffers.as_ref().is_none_or(|b| {
-            b.capacity < n || b.cycle_capacity < cycle_floats || b.table_capacity < table_floats
+            b.capacity < n || b.cycles.capacity < cycle_floats || b.tables.capacity < table_floats
         });
         if need {
             // Grow to the chunk capacity at once: chunks after the first reuse it.
             let capacity = n.max(self.capacity.min(n.next_power_of_two()));
-            // At least one pair: a binding may not be empty.
-            let cycle_capacity = cycle_floats.max(2).next_power_of_two();
-            let table_capacity = table_floats.max(2).next_power_of_two();
             let d = &self.device;
+            let copy_dst = wgpu::BufferUsages::COPY_DST;
             let storage = |label: &str, size: usize, extra: wgpu::BufferUsages| {
-                d.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(label),
-                    size: (size * capacity) as u64,
-                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | extra,
-                    mapped_at_creation: false,
-                })
+                device_buffer(
+                    d,
+                    label,
+                    size * capacity,
+                    wgpu::BufferUsages::STORAGE | copy_dst | extra,
+                )
             };
-            let models = storage("models", size_of::<Model>(), wgpu::BufferUsages::empty());
-            let states = storage("states", size_of::<State>(), wgpu::BufferUsages::empty());
-            let accumulators = storage(
-                "accumulators",
-                size_of::<Accumulator>(),
-                wgpu::BufferUsages::empty(),
-            );
+            let none = wgpu::BufferUsages::empty();
+            let models = storage("models", size_of::<Model>(), none);
+            let states = storage("states", size_of::<State>(), none);
+            let accumulators = storage("accumulators", size_of::<Accumulator>(), none);
             let outcomes = storage(
                 "outcomes",
                 size_of::<Outcome>(),
                 wgpu::BufferUsages::COPY_SRC,
             );
-            let readback = d.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("outcomes readback"),
-                size: (size_of::<Outcome>() * capacity) as u64,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let dispatch = d.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("dispatch parameters"),
-                size: size_of::<Dispatch>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let cycles = d.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("drive-cycle samples"),
-                size: (size_of::<f32>() * cycle_capacity) as u64,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let tables = d.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("user tables"),
-                size: (size_of::<f32>() * table_capacity) as u64,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
+            let readback = device_buffer(
+                d,
+                "outcomes readback",
+                size_of::<Outcome>() * capacity,
+                wgpu::BufferUsages::MAP_READ | copy_dst,
+            );
+            let dispatch = device_buffer(
+                d,
+                "dispatch parameters",
+                size_of::<Dispatch>(),
+                wgpu::BufferUsages::UNIFORM | copy_dst,
+            );
+            let cycles = SideBuffer::new(d, "drive-cycle samples", cycle_floats);
+            let tables = SideBuffer::new(d, "user tables", table_floats);
             let by_name = |name: &str| match name {
                 "models" => &models,
                 "states" => &states,
                 "accumulators" => &accumulators,
                 "outcomes" => &outcomes,
                 "dispatch" => &dispatch,
-                "cycles" => &cycles,
-                "tables" => &tables,
+                "cycles" => &cycles.buffer,
+                "tables" => &tables.buffer,
                 other => unreachable!("`{other}` passed check_bindings without a buffer"),
             };
             let entries: Vec<wgpu::BindGroupEntry> = self
@@ -494,9 +534,7 @@ impl Context {
                 readback,
                 dispatch,
                 cycles,
-                cycle_capacity,
                 tables,
-                table_capacity,
                 bind_group,
             });
         }
@@ -520,34 +558,24 @@ impl Context {
     }
 
     /// Run one chunk to its end; returns one outcome per model, in order.
-    /// `cycles` holds the drive-cycle samples of the chunk ((time, speed)
-    /// pairs) that the models' `cycle_offset`/`cycle_len` point into;
-    /// `tables` the user tables their `pt.*_table` descriptors point into.
-    pub fn run_chunk(
-        &mut self,
-        models: &[Model],
-        states: &[State],
-        accumulators: &[Accumulator],
-        cycles: &[f32],
-        tables: &[f32],
-    ) -> Result<(Vec<Outcome>, ChunkStats), GpuError> {
+    pub fn run_chunk(&mut self, chunk: &Chunk<'_>) -> Result<(Vec<Outcome>, ChunkStats), GpuError> {
         let t_chunk = Instant::now();
-        let n = models.len();
-        assert!(n == states.len() && n == accumulators.len());
+        let n = chunk.models.len();
+        assert!(n == chunk.states.len() && n == chunk.accumulators.len());
         let mut stats = ChunkStats::default();
         if n == 0 {
             return Ok((Vec::new(), stats));
         }
         self.health.check()?;
-        let max_steps = models.iter().map(|m| m.n_steps).max().unwrap_or(0);
+        let max_steps = chunk.models.iter().map(|m| m.n_steps).max().unwrap_or(0);
         // The loop budget of the chunk's worst layout.
-        let loop_cap = if models.iter().any(|m| m.driveline.has_couplings != 0) {
+        let loop_cap = if chunk.models.iter().any(|m| m.driveline.has_couplings != 0) {
             MAX_STEPS_PER_DISPATCH_COUPLED
         } else {
             MAX_STEPS_PER_DISPATCH
         };
         self.pacer.start_chunk(n);
-        self.upload(models, states, accumulators, cycles, tables);
+        self.upload(chunk);
         self.dispatch_to_end(n, max_steps, loop_cap, &mut stats)?;
         stats.compute = t_chunk.elapsed();
         let t_readback = Instant::now();
@@ -564,31 +592,17 @@ impl Context {
         Ok((out, stats))
     }
 
-    /// Write a chunk's models, initial states, accumulators and cycle samples.
-    fn upload(
-        &mut self,
-        models: &[Model],
-        states: &[State],
-        accumulators: &[Accumulator],
-        cycles: &[f32],
-        tables: &[f32],
-    ) {
-        self.buffers(models.len(), cycles.len(), tables.len());
+    /// Write a chunk's models, initial states, accumulators, cycle samples
+    /// and user tables.
+    fn upload(&mut self, chunk: &Chunk<'_>) {
+        self.buffers(chunk.models.len(), chunk.cycles.len(), chunk.tables.len());
         let b = self.buffers.as_ref().expect("buffers exist");
-        if !tables.is_empty() {
-            self.queue
-                .write_buffer(&b.tables, 0, bytemuck::cast_slice(tables));
-        }
-        if !cycles.is_empty() {
-            self.queue
-                .write_buffer(&b.cycles, 0, bytemuck::cast_slice(cycles));
-        }
-        self.queue
-            .write_buffer(&b.models, 0, bytemuck::cast_slice(models));
-        self.queue
-            .write_buffer(&b.states, 0, bytemuck::cast_slice(states));
-        self.queue
-            .write_buffer(&b.accumulators, 0, bytemuck::cast_slice(accumulators));
+        b.tables.write(&self.queue, chunk.tables);
+        b.cycles.write(&self.queue, chunk.cycles);
+        let q = &self.queue;
+        q.write_buffer(&b.models, 0, bytemuck::cast_slice(chunk.models));
+        q.write_buffer(&b.states, 0, bytemuck::cast_slice(chunk.states));
+        q.write_buffer(&b.accumulators, 0, bytemuck::cast_slice(chunk.accumulators));
     }
 
     /// Dispatch until every variant of the chunk (`n`) has integrated

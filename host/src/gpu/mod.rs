@@ -464,7 +464,14 @@ impl GpuBackend {
             let user_tables = tables::chunk_tables(&mut models, &maps);
             let states: Vec<layout::State> = chunk.iter().map(|p| p.1).collect();
             let accs: Vec<layout::Accumulator> = chunk.iter().map(|p| p.2).collect();
-            match ctx.run_chunk(&models, &states, &accs, &cycles, &user_tables) {
+            let input = context::Chunk {
+                models: &models,
+                states: &states,
+                accumulators: &accs,
+                cycles: &cycles,
+                tables: &user_tables,
+            };
+            match ctx.run_chunk(&input) {
                 Ok((outcomes, stats)) => {
                     let t_finish = Instant::now();
                     let idx = &gpu_idx[start..end];
