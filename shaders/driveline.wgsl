@@ -68,15 +68,29 @@ fn slip_speeds(d: DrivelineModel, omega: vec4<f32>) -> vec3<f32> {
     return vec3<f32>(slip_speed(d, 0u, omega), slip_speed(d, 1u, omega), slip_speed(d, 2u, omega));
 }
 
+// The inputs of one wheel-spin update that every solve shares (reference
+// `SpinInputs`): J_w (kg·m²), dt (s), the shaft torque (N·m), the wheel
+// speeds ω at the start of the step (rad/s), and the tire (plus brake)
+// torques τ (N·m) and stiffnesses K (N·m·s/rad) evaluated at ω + Δω_eval,
+// with Δω_eval (rad/s; 0 for the linearised update, the last iterate for Newton).
+struct SpinInputs {
+    jw: f32,
+    dt: f32,
+    shaft_torque: f32,
+    omega: vec4<f32>,
+    tau: vec4<f32>,
+    damping: vec4<f32>,
+    eval_dw: vec4<f32>,
+}
+
 // The implicit solve of the coupled wheel spins with open differentials (the
 // reference's `solve_open`): (M + dt·K) Δω = dt (c T_shaft + τ + K Δω_eval),
-// M = diag(J_w) + J_m c cᵀ. `tau` and `damping` are evaluated at ω + Δω_eval
-// (0 for the linearised update, the last iterate for Newton).
-fn solve_open(d: DrivelineModel, jw: f32, dt: f32, shaft_torque: f32, omega: vec4<f32>, tau: vec4<f32>, damping: vec4<f32>, eval_dw: vec4<f32>) -> DriveSolve {
+// M = diag(J_w) + J_m c cᵀ.
+fn solve_open(d: DrivelineModel, u: SpinInputs) -> DriveSolve {
     let c = coefficients(d);
-    let b = dt * (c * shaft_torque + tau + damping * eval_dw);
-    let dw = solve4(spin_matrix(d, jw, dt, damping), b);
-    return DriveSolve(dw, vec3<f32>(0.0), slip_speeds(d, omega + dw), vec3<bool>(false));
+    let b = u.dt * (c * u.shaft_torque + u.tau + u.damping * u.eval_dw);
+    let dw = solve4(spin_matrix(d, u.jw, u.dt, u.damping), b);
+    return DriveSolve(dw, vec3<f32>(0.0), slip_speeds(d, u.omega + dw), vec3<bool>(false));
 }
 
 // ∂Δω/∂T_shaft = A⁻¹(dt·c) for layouts without coupling elements (reference
@@ -202,38 +216,31 @@ struct DrivePrep {
 // (reference `prepare_driveline`). With M = diag(J_w) + J_m c cᵀ +
 // dt Σ C_eff g gᵀ (viscous couplings):
 // (M + dt K) Δω = dt (c T_shaft + τ_eval + K Δω_eval − Σ_visc C_eff g gᵀω) − dt Σ_fric g T_k.
-fn prepare_driveline(d: DrivelineModel, jw: f32, dt: f32, shaft_torque: f32, omega: vec4<f32>, tau: vec4<f32>, damping: vec4<f32>, eval_dw: vec4<f32>, bounds: CouplingBounds) -> DrivePrep {
+fn prepare_driveline(d: DrivelineModel, u: SpinInputs, bounds: CouplingBounds) -> DrivePrep {
+    let dt = u.dt;
     let c = coefficients(d);
     let g0 = coupling_dir(d, 0u);
     let g1 = coupling_dir(d, 1u);
     let g2 = coupling_dir(d, 2u);
-    let g_omega = vec3<f32>(gdot(g0, omega), gdot(g1, omega), gdot(g2, omega));
+    let g_omega = vec3<f32>(gdot(g0, u.omega), gdot(g1, u.omega), gdot(g2, u.omega));
     let visc = bounds.visc;
     var a = Rows4((d.jm * c[0]) * c, (d.jm * c[1]) * c, (d.jm * c[2]) * c, (d.jm * c[3]) * c);
-    var b = c * shaft_torque + tau + damping * eval_dw;
+    var b = c * u.shaft_torque + u.tau + u.damping * u.eval_dw;
     if any(visc != vec3<f32>(0.0)) {
         // Σ_k dt C_k g_k g_kᵀ, added place by place as in the reference.
         let dv = dt * visc;
-        a.r0 += (dv[0] * g0[0]) * g0;
-        a.r0 += (dv[1] * g1[0]) * g1;
-        a.r0 += (dv[2] * g2[0]) * g2;
-        a.r1 += (dv[0] * g0[1]) * g0;
-        a.r1 += (dv[1] * g1[1]) * g1;
-        a.r1 += (dv[2] * g2[1]) * g2;
-        a.r2 += (dv[0] * g0[2]) * g0;
-        a.r2 += (dv[1] * g1[2]) * g1;
-        a.r2 += (dv[2] * g2[2]) * g2;
-        a.r3 += (dv[0] * g0[3]) * g0;
-        a.r3 += (dv[1] * g1[3]) * g1;
-        a.r3 += (dv[2] * g2[3]) * g2;
+        a.r0 = add_viscous_row(a.r0, 0u, dv, g0, g1, g2);
+        a.r1 = add_viscous_row(a.r1, 1u, dv, g0, g1, g2);
+        a.r2 = add_viscous_row(a.r2, 2u, dv, g0, g1, g2);
+        a.r3 = add_viscous_row(a.r3, 3u, dv, g0, g1, g2);
         b -= (visc[0] * g0) * g_omega[0];
         b -= (visc[1] * g1) * g_omega[1];
         b -= (visc[2] * g2) * g_omega[2];
     }
-    a.r0[0] += jw + dt * damping[0];
-    a.r1[1] += jw + dt * damping[1];
-    a.r2[2] += jw + dt * damping[2];
-    a.r3[3] += jw + dt * damping[3];
+    a.r0[0] += u.jw + dt * u.damping[0];
+    a.r1[1] += u.jw + dt * u.damping[1];
+    a.r2[2] += u.jw + dt * u.damping[2];
+    a.r3[3] += u.jw + dt * u.damping[3];
     let lu = factor4(a);
     let x0 = lu_solve4(lu, dt * b);
     let x1 = lu_solve4(lu, dt * c);
@@ -245,6 +252,16 @@ fn prepare_driveline(d: DrivelineModel, jw: f32, dt: f32, shaft_torque: f32, ome
     let w2 = dt * vec3<f32>(gdot(g2, xg0), gdot(g2, xg1), gdot(g2, xg2));
     let v = g_omega + vec3<f32>(gdot(g0, x0), gdot(g1, x0), gdot(g2, x0));
     return DrivePrep(x0, x1, xg0, xg1, xg2, w0, w1, w2, v);
+}
+
+// Row i of the viscous couplings' Σ_k dt C_k g_k g_kᵀ added to `row`, place
+// k = 0, 1, 2 in turn as in the reference (`dv` = dt C).
+fn add_viscous_row(row: vec4<f32>, i: u32, dv: vec3<f32>, g0: vec4<f32>, g1: vec4<f32>, g2: vec4<f32>) -> vec4<f32> {
+    var r = row;
+    r += (dv[0] * g0[i]) * g0;
+    r += (dv[1] * g1[i]) * g1;
+    r += (dv[2] * g2[i]) * g2;
+    return r;
 }
 
 // Change the shaft torque of a prepared update by `delta` (the system is

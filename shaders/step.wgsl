@@ -700,16 +700,22 @@ fn first_solve(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function, Sta
     return spins;
 }
 
+// The wheel-spin update's inputs with the solve's torques and stiffnesses,
+// linearised about `eval_dw` (reference `SpinSolve::inputs`).
+fn spin_inputs(spins: ptr<function, SpinSolve>, m: ptr<function, Model>, shaft: f32, omega0: vec4<f32>, eval_dw: vec4<f32>) -> SpinInputs {
+    return SpinInputs((*m).jw, (*m).dt, shaft, omega0, (*spins).tau_s, (*spins).damp_s, eval_dw);
+}
+
 // Solve the wheel spins linearised about spins.last_eval_dw with its torques,
 // stiffnesses and bounds, from the stick-set guess `stick`; layouts with
 // coupling elements keep the prepared (factorised) system.
 fn solve_spins(spins: ptr<function, SpinSolve>, m: ptr<function, Model>, dl: DrivelineModel, omega0: vec4<f32>, shaft: f32, stick: vec3<bool>) {
-    let dt = (*m).dt;
+    let u = spin_inputs(spins, m, shaft, omega0, (*spins).last_eval_dw);
     if dl.has_couplings != 0u {
-        (*spins).prep = prepare_driveline(dl, (*m).jw, dt, shaft, omega0, (*spins).tau_s, (*spins).damp_s, (*spins).last_eval_dw, (*spins).bounds);
-        (*spins).sol = finish_driveline(dl, dt, omega0, (*spins).prep, (*spins).bounds, stick);
+        (*spins).prep = prepare_driveline(dl, u, (*spins).bounds);
+        (*spins).sol = finish_driveline(dl, (*m).dt, omega0, (*spins).prep, (*spins).bounds, stick);
     } else {
-        (*spins).sol = solve_open(dl, (*m).jw, dt, shaft, omega0, (*spins).tau_s, (*spins).damp_s, (*spins).last_eval_dw);
+        (*spins).sol = solve_open(dl, u);
     }
 }
 
@@ -747,7 +753,7 @@ fn traction_control(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function
                 (*spins).prep = shift_shaft(dl, (*spins).prep, -cut);
                 (*spins).sol = finish_driveline(dl, dt, omega0, (*spins).prep, (*spins).bounds, last_stick(s));
             } else {
-                (*spins).sol = solve_open(dl, (*m).jw, dt, (*torque).shaft, omega0, (*spins).tau_s, (*spins).damp_s, vec4<f32>(0.0));
+                (*spins).sol = solve_open(dl, spin_inputs(spins, m, (*torque).shaft, omega0, vec4<f32>(0.0)));
             }
         }
     }

@@ -371,6 +371,23 @@ pub fn motor_envelope<T: Real>(d: &DrivelineModel<T>, omega_m: T) -> T {
     d.peak_torque.min(by_power) * taper
 }
 
+/// The inputs of one wheel-spin update that every solve shares: the wheel
+/// inertia J_w (kg·m²), the time step (s), the shaft torque (N·m), the wheel
+/// speeds ω at the start of the step (rad/s), and the tire (plus brake)
+/// torques τ_eval (N·m) and stiffnesses K = −∂τ/∂ω (N·m·s/rad) evaluated at
+/// ω + Δω_eval, with Δω_eval (rad/s; 0 for the linearised update, the last
+/// iterate for Newton).
+#[derive(Clone, Copy, Debug)]
+pub struct SpinInputs<'a, T> {
+    pub jw: T,
+    pub dt: T,
+    pub shaft_torque: T,
+    pub omega: &'a [T; 4],
+    pub tau: &'a [T; 4],
+    pub damping: &'a [T; 4],
+    pub eval_dw: &'a [T; 4],
+}
+
 /// The part of a wheel-spin update that does not depend on the friction
 /// bounds: the factorised system's free solution, A⁻¹(dt·c), A⁻¹g_k, the Schur
 /// complement W and the free end-of-step slip speeds. The torque-dependent
@@ -394,19 +411,21 @@ pub struct DrivePrep<T> {
 ///   (M + dt K) Δω = dt (c T_shaft + τ_eval + K Δω_eval − Σ_visc C_eff g gᵀω) − dt Σ_fric g T_k,
 ///
 /// with the friction torques T_k found by [`finish_driveline`].
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn prepare_driveline<T: Real>(
     d: &DrivelineModel<T>,
-    jw: T,
-    dt: T,
-    shaft_torque: T,
-    omega: &[T; 4],
-    tau: &[T; 4],
-    damping: &[T; 4],
-    eval_dw: &[T; 4],
+    u: &SpinInputs<'_, T>,
     bounds: &CouplingBounds<T>,
 ) -> DrivePrep<T> {
+    let SpinInputs {
+        jw,
+        dt,
+        shaft_torque,
+        omega,
+        tau,
+        damping,
+        eval_dw,
+    } = *u;
     let zero = T::zero();
     let mut a = [[zero; 4]; 4];
     let mut rhs = [[zero; 4]; 5];
@@ -615,66 +634,21 @@ pub fn active_set<T: Real>(
     ActiveSet { stick, t, settled }
 }
 
-/// One implicit (linearised backward-Euler) update of the coupled wheel spins:
-/// [`prepare_driveline`] then [`finish_driveline`] (or the cheaper open solve
-/// when the layout has no coupling elements).
-#[allow(clippy::too_many_arguments)]
+/// The implicit solve of the coupled wheel spins for layouts without coupling
+/// elements (all open): (M + dt K) Δω = dt (c T_shaft + τ_eval + K Δω_eval),
+/// M = diag(J_w) + J_m c cᵀ. Coupled layouts use [`prepare_driveline`] then
+/// [`finish_driveline`].
 #[inline(always)]
-pub fn solve_driveline<T: Real>(
-    d: &DrivelineModel<T>,
-    jw: T,
-    dt: T,
-    shaft_torque: T,
-    omega: &[T; 4],
-    tau: &[T; 4],
-    damping: &[T; 4],
-    eval_dw: &[T; 4],
-    bounds: &CouplingBounds<T>,
-) -> DriveSolve<T> {
-    if !d.has_couplings {
-        return solve_open(d, jw, dt, shaft_torque, omega, tau, damping, eval_dw);
-    }
-    let prep = prepare_driveline(
-        d,
-        jw,
-        dt,
-        shaft_torque,
-        omega,
-        tau,
-        damping,
-        eval_dw,
-        bounds,
-    );
-    finish_driveline(d, dt, omega, &prep, bounds, &bounds.friction)
-}
-
-/// [`solve_driveline`] for layouts without coupling elements (all open).
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-pub fn solve_open<T: Real>(
-    d: &DrivelineModel<T>,
-    jw: T,
-    dt: T,
-    shaft_torque: T,
-    omega: &[T; 4],
-    tau: &[T; 4],
-    damping: &[T; 4],
-    eval_dw: &[T; 4],
-) -> DriveSolve<T> {
+pub fn solve_open<T: Real>(d: &DrivelineModel<T>, u: &SpinInputs<'_, T>) -> DriveSolve<T> {
     let zero = T::zero();
-    let mut a = [[zero; 4]; 4];
-    let mut rhs = [[zero; 4]; 1];
-    for i in 0..4 {
-        for j in 0..4 {
-            a[i][j] = d.jm * d.c[i] * d.c[j];
-        }
-        a[i][i] += jw + dt * damping[i];
-        rhs[0][i] = dt * (d.c[i] * shaft_torque + tau[i] + damping[i] * eval_dw[i]);
-    }
+    let a = spin_matrix(d, u.jw, u.dt, u.damping);
+    let rhs: [[T; 4]; 1] = [core::array::from_fn(|i| {
+        u.dt * (d.c[i] * u.shaft_torque + u.tau[i] + u.damping[i] * u.eval_dw[i])
+    })];
     let x = solve4_multi(a, rhs);
     let mut end = [zero; 4];
     for i in 0..4 {
-        end[i] = omega[i] + x[0][i];
+        end[i] = u.omega[i] + x[0][i];
     }
     DriveSolve {
         dw: x[0],
@@ -688,19 +662,24 @@ pub fn solve_open<T: Real>(
     }
 }
 
-/// ∂Δω/∂T_shaft = A⁻¹(dt·c) for layouts without coupling elements.
+/// The open layouts' system matrix diag(J_w) + J_m c cᵀ + dt K, K = diag(`damping`).
 #[inline(always)]
-pub fn open_sensitivity<T: Real>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &[T; 4]) -> [T; 4] {
+fn spin_matrix<T: Real>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &[T; 4]) -> [[T; 4]; 4] {
     let mut a = [[T::zero(); 4]; 4];
-    let mut rhs = [[T::zero(); 4]; 1];
     for i in 0..4 {
         for j in 0..4 {
             a[i][j] = d.jm * d.c[i] * d.c[j];
         }
         a[i][i] += jw + dt * damping[i];
-        rhs[0][i] = dt * d.c[i];
     }
-    solve4_multi(a, rhs)[0]
+    a
+}
+
+/// ∂Δω/∂T_shaft = A⁻¹(dt·c) for layouts without coupling elements.
+#[inline(always)]
+pub fn open_sensitivity<T: Real>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &[T; 4]) -> [T; 4] {
+    let rhs: [[T; 4]; 1] = [core::array::from_fn(|i| dt * d.c[i])];
+    solve4_multi(spin_matrix(d, jw, dt, damping), rhs)[0]
 }
 
 /// Solve the N×N symmetric positive-definite system A X = B for R right-hand

@@ -9,7 +9,7 @@ use crate::config::Powertrain;
 use crate::driveline::{
     coupling_bounds, finish_driveline, motor_envelope, open_sensitivity, prepare_driveline,
     shaft_sensitivity, shift_shaft, solve_open, CouplingBounds, DrivePrep, DriveSolve,
-    DrivelineModel,
+    DrivelineModel, SpinInputs,
 };
 use crate::driver::DriverOut;
 use crate::powertrain::{engine_max_torque, engine_torque, gear_ratio, limit_by_battery};
@@ -67,6 +67,29 @@ struct SpinSolve<T> {
     prep: Option<DrivePrep<T>>,
     sol: DriveSolve<T>,
     last_eval_dw: [T; 4],
+}
+
+impl<T: Real> SpinSolve<T> {
+    /// The wheel-spin update's inputs with this solve's torques and
+    /// stiffnesses, linearised about `eval_dw`.
+    #[inline(always)]
+    fn inputs<'a>(
+        &'a self,
+        m: &Model<T>,
+        shaft: T,
+        omega: &'a [T; 4],
+        eval_dw: &'a [T; 4],
+    ) -> SpinInputs<'a, T> {
+        SpinInputs {
+            jw: m.jw,
+            dt: m.dt,
+            shaft_torque: shaft,
+            omega,
+            tau: &self.tau_s,
+            damping: &self.damp_s,
+            eval_dw,
+        }
+    }
 }
 
 /// What the driveline solve hands on: motor speed (rad/s), the clutch, the
@@ -391,14 +414,13 @@ fn solve_spins<T: Real>(
     shaft: T,
     stick: &[bool; 3],
 ) {
-    let (jw, dt) = (m.jw, m.dt);
-    let (tau, damp, eval) = (&spins.tau_s, &spins.damp_s, &spins.last_eval_dw);
+    let u = spins.inputs(m, shaft, omega, &spins.last_eval_dw);
     if m.driveline.has_couplings {
-        let p = prepare_driveline(dl, jw, dt, shaft, omega, tau, damp, eval, &spins.bounds);
-        spins.sol = finish_driveline(dl, dt, omega, &p, &spins.bounds, stick);
+        let p = prepare_driveline(dl, &u, &spins.bounds);
+        spins.sol = finish_driveline(dl, m.dt, omega, &p, &spins.bounds, stick);
         spins.prep = Some(p);
     } else {
-        spins.sol = solve_open(dl, jw, dt, shaft, omega, tau, damp, eval);
+        spins.sol = solve_open(dl, &u);
     }
 }
 
@@ -441,16 +463,7 @@ fn traction_control<T: Real>(
                     shift_shaft(dl, p, -cut);
                     finish_driveline(dl, dt, &s.omega, p, &spins.bounds, &s.stick)
                 }
-                None => solve_open(
-                    dl,
-                    m.jw,
-                    dt,
-                    torque.shaft,
-                    &s.omega,
-                    &spins.tau_s,
-                    &spins.damp_s,
-                    &[zero; 4],
-                ),
+                None => solve_open(dl, &spins.inputs(m, torque.shaft, &s.omega, &[zero; 4])),
             };
         }
     }
