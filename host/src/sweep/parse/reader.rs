@@ -200,4 +200,20 @@ impl<'a> Reader<'a> {
         }
         Ok(())
     }
+
+    /// [`Reader::only_keys`] with the message of a table named `place`:
+    /// "unknown key `k` in PLACE (did you mean …); expected one of: KEYS".
+    pub(super) fn only_keys_in(
+        &self,
+        t: &DeTable<'_>,
+        keys: &[&str],
+        place: &str,
+    ) -> Result<(), FileError> {
+        self.only_keys(t, keys, |key, h| {
+            format!(
+                "unknown key `{key}` in {place}{h}; expected one of: {}",
+                keys.join(", ")
+            )
+        })
+    }
 }

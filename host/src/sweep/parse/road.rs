@@ -144,12 +144,7 @@ fn parse_patch(rd: &Reader<'_>, p: &Spanned<DeValue<'_>>) -> Result<Patch, FileE
     let t = rd.typed(p, DeValue::as_table, |found| {
         format!("a patch must be a table {{ x_m = [x0, x1], y_m = [y0, y1], surface = \"ice\" }}, found {found}")
     })?;
-    rd.only_keys(t, KEYS, |key, h| {
-        format!(
-            "unknown key `{key}` in a patch{h}; expected one of: {}",
-            KEYS.join(", ")
-        )
-    })?;
+    rd.only_keys_in(t, KEYS, "a patch")?;
     let range = |key: &str| -> Result<[f64; 2], FileError> {
         let v = t.get(key).ok_or_else(|| {
             rd.err(

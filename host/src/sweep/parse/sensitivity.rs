@@ -29,12 +29,7 @@ fn second_order(
         ));
     }
     let t = rd.table("sensitivity", v)?;
-    rd.only_keys(t, KEYS, |k, h| {
-        format!(
-            "unknown key `{k}` in [sensitivity]{h}; expected one of: {}",
-            KEYS.join(", ")
-        )
-    })?;
+    rd.only_keys_in(t, KEYS, "[sensitivity]")?;
     let mut second = false;
     for (k, v) in entries(t) {
         if k.get_ref().as_ref() == "second_order" {
