@@ -154,48 +154,76 @@ fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
-/// The python3 with jsonschema (CI installs it: .ci/setup).
-fn python(test: &str) -> Option<String> {
-    common::python_or_skip(test, "jsonschema, tomllib", "jsonschema", "jsonschema")
+/// A schema test's setup: the python3 with jsonschema (CI installs it:
+/// .ci/setup), a fresh folder and the schema `diffsweep schema ARGS` wrote
+/// into it.
+struct SchemaCheck {
+    py: String,
+    dir: Dir,
+    schema: PathBuf,
 }
 
-/// `diffsweep schema ARGS` written to `dir/name`.
-fn schema_file(dir: &Dir, name: &str, args: &[&str]) -> PathBuf {
-    let mut all = vec!["schema"];
-    all.extend(args);
-    let o = diffsweep(&all);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let text = String::from_utf8(o.stdout).unwrap();
-    dir.file(name, &text)
-}
+impl SchemaCheck {
+    /// The calling test's setup in folder `dir` with the sweep schema; None
+    /// (the test skipped) without python3 and jsonschema.
+    fn sweep(dir: &str) -> Option<SchemaCheck> {
+        SchemaCheck::start(dir, "sweep.schema.json", &[])
+    }
 
-/// Each file's validity under `schema` (file → error, `None` when valid).
-fn validate(py: &str, schema: &Path, files: &[PathBuf]) -> BTreeMap<PathBuf, Option<String>> {
-    let o = Command::new(py)
-        .arg(repo("tests/py/check_schema.py"))
-        .arg(schema)
-        .args(files)
-        .output()
-        .unwrap();
-    let out = String::from_utf8_lossy(&o.stdout).into_owned();
-    assert!(
-        o.status.success(),
-        "check_schema.py failed:\n{out}{}",
-        stderr(&o)
-    );
-    let rows: Vec<serde_json::Value> = out
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    assert_eq!(rows.len(), files.len(), "{out}");
-    rows.iter()
-        .map(|r| {
-            let file = PathBuf::from(r["file"].as_str().unwrap());
-            let error = r["error"].as_str().map(str::to_string);
-            assert_eq!(r["valid"].as_bool(), Some(error.is_none()), "{r}");
-            (file, error)
-        })
-        .collect()
+    /// [`SchemaCheck::sweep`] with the vehicle schema.
+    fn vehicle(dir: &str) -> Option<SchemaCheck> {
+        SchemaCheck::start(dir, "vehicle.schema.json", &["--vehicle"])
+    }
+
+    fn start(dir: &str, name: &str, args: &[&str]) -> Option<SchemaCheck> {
+        // The test harness runs each test on a thread named after it.
+        let thread = std::thread::current();
+        let test = thread.name().unwrap_or("a schema test");
+        let py = common::python_or_skip(test, "jsonschema, tomllib", "jsonschema", "jsonschema")?;
+        let dir = Dir::new(dir);
+        let mut all = vec!["schema"];
+        all.extend(args);
+        let o = diffsweep(&all);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let schema = dir.file(name, &String::from_utf8(o.stdout).unwrap());
+        Some(SchemaCheck { py, dir, schema })
+    }
+
+    /// Each file's validity under the schema (file → error, `None` when valid).
+    fn validate(&self, files: &[PathBuf]) -> BTreeMap<PathBuf, Option<String>> {
+        let o = Command::new(&self.py)
+            .arg(repo("tests/py/check_schema.py"))
+            .arg(&self.schema)
+            .args(files)
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(
+            o.status.success(),
+            "check_schema.py failed:\n{out}{}",
+            stderr(&o)
+        );
+        let rows: Vec<serde_json::Value> = out
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(rows.len(), files.len(), "{out}");
+        rows.iter()
+            .map(|r| {
+                let file = PathBuf::from(r["file"].as_str().unwrap());
+                let error = r["error"].as_str().map(str::to_string);
+                assert_eq!(r["valid"].as_bool(), Some(error.is_none()), "{r}");
+                (file, error)
+            })
+            .collect()
+    }
+
+    /// Assert that the schema accepts every one of `files`.
+    fn assert_all_valid(&self, files: &[PathBuf]) {
+        for (file, error) in self.validate(files) {
+            assert_eq!(error, None, "{} is refused by the schema", file.display());
+        }
+    }
 }
 
 /// Each `(tag, text)` written to `d` as `tag.toml`; their paths.
@@ -204,13 +232,6 @@ fn write_cases<'a>(d: &Dir, cases: impl IntoIterator<Item = (&'a str, &'a str)>)
         .into_iter()
         .map(|(tag, text)| d.file(&format!("{tag}.toml"), text))
         .collect()
-}
-
-/// Assert that `schema` accepts every one of `files`.
-fn assert_all_valid(py: &str, schema: &Path, files: &[PathBuf]) {
-    for (file, error) in validate(py, schema, files) {
-        assert_eq!(error, None, "{} is refused by the schema", file.display());
-    }
 }
 
 /// The `.toml` files of the repository folder `folder`, sorted.
@@ -247,43 +268,41 @@ fn corpus() -> Vec<(String, String)> {
 
 #[test]
 fn the_schema_accepts_every_shipped_sweep_and_the_good_one() {
-    let Some(py) = python("the_schema_accepts_every_shipped_sweep_and_the_good_one") else {
+    let Some(check) = SchemaCheck::sweep("schema-good") else {
         return;
     };
-    let d = Dir::new("schema-good");
-    let schema = schema_file(&d, "sweep.schema.json", &[]);
     let mut files = toml_files_in("sweeps");
     assert!(files.len() >= 10, "{files:?}");
-    files.push(d.file("good.toml", GOOD));
-    assert_all_valid(&py, &schema, &files);
+    files.push(check.dir.file("good.toml", GOOD));
+    check.assert_all_valid(&files);
 }
 
 #[test]
 fn the_schema_accepts_every_form_the_reader_takes() {
-    let Some(py) = python("the_schema_accepts_every_form_the_reader_takes") else {
+    let Some(check) = SchemaCheck::sweep("schema-forms") else {
         return;
     };
-    let d = Dir::new("schema-forms");
+    let d = &check.dir;
     d.file("veh.toml", "base = \"suv\"\n[vehicle]\nmass_kg = 2000.0\n");
-    let schema = schema_file(&d, "sweep.schema.json", &[]);
-    let files = write_cases(&d, ACCEPTED.iter().copied());
+    let files = write_cases(d, ACCEPTED.iter().copied());
     for f in &files {
         let o = diffsweep(&["check", f.to_str().unwrap(), "--no-estimate"]);
         assert_eq!(o.status.code(), Some(0), "{}: {}", f.display(), stderr(&o));
     }
-    assert_all_valid(&py, &schema, &files);
+    check.assert_all_valid(&files);
 }
 
 #[test]
 fn the_schema_rejects_the_bad_sweeps_it_can_catch() {
-    let Some(py) = python("the_schema_rejects_the_bad_sweeps_it_can_catch") else {
+    let Some(check) = SchemaCheck::sweep("schema-bad") else {
         return;
     };
-    let d = Dir::new("schema-bad");
-    let schema = schema_file(&d, "sweep.schema.json", &[]);
     let cases = corpus();
-    let files = write_cases(&d, cases.iter().map(|(t, s)| (t.as_str(), s.as_str())));
-    let results = validate(&py, &schema, &files);
+    let files = write_cases(
+        &check.dir,
+        cases.iter().map(|(t, s)| (t.as_str(), s.as_str())),
+    );
+    let results = check.validate(&files);
     let mut wrong = Vec::new();
     for ((tag, _), file) in cases.iter().zip(&files) {
         let excluded = NOT_FOR_A_SCHEMA.iter().any(|(t, _)| t == tag);
@@ -308,17 +327,14 @@ fn the_schema_rejects_the_bad_sweeps_it_can_catch() {
 
 #[test]
 fn the_vehicle_schema_accepts_the_presets_and_rejects_a_misspelt_key() {
-    let Some(py) = python("the_vehicle_schema_accepts_the_presets_and_rejects_a_misspelt_key")
-    else {
+    let Some(check) = SchemaCheck::vehicle("schema-vehicle") else {
         return;
     };
-    let d = Dir::new("schema-vehicle");
-    let schema = schema_file(&d, "vehicle.schema.json", &["--vehicle"]);
     let mut files = toml_files_in("reference/presets");
     assert!(!files.is_empty());
-    let bad = d.file("car.toml", MISSPELT_VEHICLE);
+    let bad = check.dir.file("car.toml", MISSPELT_VEHICLE);
     files.push(bad.clone());
-    for (file, error) in validate(&py, &schema, &files) {
+    for (file, error) in check.validate(&files) {
         if file == bad {
             let e = error.expect("the misspelt vehicle file is refused");
             assert!(e.contains("mass_kgg"), "{e}");
