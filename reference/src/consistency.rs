@@ -36,6 +36,20 @@ fn fail(path: &str, value: f64, expected: String) -> Result<(), ParamError> {
     })
 }
 
+/// [`fail`] where `broken` holds (`expected` is only written then), else `Ok`.
+fn fail_if(
+    broken: bool,
+    path: &str,
+    value: f64,
+    expected: impl FnOnce() -> String,
+) -> Result<(), ParamError> {
+    if broken {
+        fail(path, value, expected())
+    } else {
+        Ok(())
+    }
+}
+
 /// Mass the wheels carry: the vehicle plus the traction pack of the
 /// powertrains that have one (kg).
 fn total_mass_kg(p: &Params, cfg: &Config) -> f64 {
@@ -58,19 +72,14 @@ pub static RULES: &[Rule] = &[
             let corner = m * v.cg_to_front_m.min(v.cg_to_rear_m)
                 / (2.0 * (v.cg_to_front_m + v.cg_to_rear_m));
             let mu = p.suspension.unsprung_mass_kg;
-            if mu > 0.5 * corner {
-                return fail(
-                    "suspension.unsprung_mass_kg",
-                    mu,
-                    format!(
-                        "at most the sprung mass of the lightest corner, {:.1} kg (half its static mass {:.1} kg, from {:.0} kg in all)",
-                        0.5 * corner,
-                        corner,
-                        m
-                    ),
-                );
-            }
-            Ok(())
+            fail_if(mu > 0.5 * corner, "suspension.unsprung_mass_kg", mu, || {
+                format!(
+                    "at most the sprung mass of the lightest corner, {:.1} kg (half its static mass {:.1} kg, from {:.0} kg in all)",
+                    0.5 * corner,
+                    corner,
+                    m
+                )
+            })
         },
     },
     Rule {
@@ -81,22 +90,18 @@ pub static RULES: &[Rule] = &[
             let (s, c) = p.road.grade_rad.sin_cos();
             let front = v.cg_to_rear_m * c - v.cg_height_m * s;
             let rear = v.cg_to_front_m * c + v.cg_height_m * s;
-            if front <= 0.0 || rear <= 0.0 {
+            let tips = front <= 0.0 || rear <= 0.0;
+            fail_if(tips, "road.grade_rad", p.road.grade_rad, || {
                 let limit = if front <= 0.0 {
                     (v.cg_to_rear_m / v.cg_height_m).atan()
                 } else {
                     -(v.cg_to_front_m / v.cg_height_m).atan()
                 };
-                return fail(
-                    "road.grade_rad",
-                    p.road.grade_rad,
-                    format!(
-                        "a grade the vehicle stands on: within atan(a/h_g) and atan(b/h_g) of level, here {limit:.3} rad with cg_height_m = {}",
-                        v.cg_height_m
-                    ),
-                );
-            }
-            Ok(())
+                format!(
+                    "a grade the vehicle stands on: within atan(a/h_g) and atan(b/h_g) of level, here {limit:.3} rad with cg_height_m = {}",
+                    v.cg_height_m
+                )
+            })
         },
     },
     Rule {
@@ -106,14 +111,9 @@ pub static RULES: &[Rule] = &[
             let v = &p.vehicle;
             let l = v.cg_to_front_m + v.cg_to_rear_m;
             let r = p.tire.unloaded_radius_m;
-            if l <= 2.0 * r {
-                return fail(
-                    "tire.unloaded_radius_m",
-                    r,
-                    format!("below half the wheelbase a + b = {l} m (front and rear wheels overlap)"),
-                );
-            }
-            Ok(())
+            fail_if(l <= 2.0 * r, "tire.unloaded_radius_m", r, || {
+                format!("below half the wheelbase a + b = {l} m (front and rear wheels overlap)")
+            })
         },
     },
     Rule {
@@ -126,17 +126,14 @@ pub static RULES: &[Rule] = &[
                 t.radius_stiffness_base_npm + t.radius_stiffness_per_pa * t.inflation_pressure_pa;
             let max_static = v.mass_kg * G_MPS2 * v.cg_to_rear_m.max(v.cg_to_front_m)
                 / (v.cg_to_front_m + v.cg_to_rear_m);
-            if max_static / c_z > 0.5 * t.unloaded_radius_m {
-                return fail(
-                    "tire.radius_stiffness_base_npm",
-                    t.radius_stiffness_base_npm,
-                    format!(
-                        "a rolling-radius stiffness a_1 + a_2·p_w above {:.0} N/m, so the static axle load compresses the radius by less than half",
-                        2.0 * max_static / t.unloaded_radius_m
-                    ),
-                );
-            }
-            Ok(())
+            let half_compressed = max_static / c_z > 0.5 * t.unloaded_radius_m;
+            let k = t.radius_stiffness_base_npm;
+            fail_if(half_compressed, "tire.radius_stiffness_base_npm", k, || {
+                format!(
+                    "a rolling-radius stiffness a_1 + a_2·p_w above {:.0} N/m, so the static axle load compresses the radius by less than half",
+                    2.0 * max_static / t.unloaded_radius_m
+                )
+            })
         },
     },
     Rule {
@@ -144,20 +141,15 @@ pub static RULES: &[Rule] = &[
         doc: "The motor's base speed P_peak/T_peak (where constant torque meets constant power) is at most its largest speed.",
         check: |p, _| {
             let m = &p.motor;
-            if m.peak_power_w > 0.0
+            let base_above_max = m.peak_power_w > 0.0
                 && m.peak_torque_nm > 0.0
-                && m.peak_power_w / m.peak_torque_nm > m.max_speed_radps
-            {
-                return fail(
-                    "motor.max_speed_radps",
-                    m.max_speed_radps,
-                    format!(
-                        "at least the base speed peak_power_w / peak_torque_nm = {:.1} rad/s",
-                        m.peak_power_w / m.peak_torque_nm
-                    ),
-                );
-            }
-            Ok(())
+                && m.peak_power_w / m.peak_torque_nm > m.max_speed_radps;
+            fail_if(base_above_max, "motor.max_speed_radps", m.max_speed_radps, || {
+                format!(
+                    "at least the base speed peak_power_w / peak_torque_nm = {:.1} rad/s",
+                    m.peak_power_w / m.peak_torque_nm
+                )
+            })
         },
     },
     Rule {
@@ -165,19 +157,14 @@ pub static RULES: &[Rule] = &[
         doc: "The step sim.dt_s is no longer than the run (maneuver.duration_s, or the drive cycle's length times its repeats).",
         check: |p, cfg| {
             let run = run_duration_s(p, cfg);
-            if p.sim.dt_s > run {
+            fail_if(p.sim.dt_s > run, "sim.dt_s", p.sim.dt_s, || {
                 let what = if cfg.cycle.is_some() && cfg.maneuver == crate::ManeuverKind::DriveCycle {
                     "the drive cycle's length"
                 } else {
                     "maneuver.duration_s"
                 };
-                return fail(
-                    "sim.dt_s",
-                    p.sim.dt_s,
-                    format!("a step no longer than {what} = {run} s"),
-                );
-            }
-            Ok(())
+                format!("a step no longer than {what} = {run} s")
+            })
         },
     },
     Rule {
@@ -185,14 +172,10 @@ pub static RULES: &[Rule] = &[
         doc: "Series hybrid: the thermostat band is not empty, battery.soc_min < battery.soc_max (UAB (47)–(50)).",
         check: |p, cfg| {
             let b = &p.battery;
-            if cfg.powertrain == Powertrain::SeriesHybrid && b.soc_min >= b.soc_max {
-                return fail(
-                    "battery.soc_min",
-                    b.soc_min,
-                    format!("below battery.soc_max = {}", b.soc_max),
-                );
-            }
-            Ok(())
+            let empty = cfg.powertrain == Powertrain::SeriesHybrid && b.soc_min >= b.soc_max;
+            fail_if(empty, "battery.soc_min", b.soc_min, || {
+                format!("below battery.soc_max = {}", b.soc_max)
+            })
         },
     },
     Rule {
@@ -203,25 +186,18 @@ pub static RULES: &[Rule] = &[
             if !matches!(cfg.powertrain, Powertrain::SeriesHybrid | Powertrain::Combustion) {
                 return Ok(());
             }
-            if !(e.stall_speed_radps < e.idle_speed_radps && e.idle_speed_radps < e.max_speed_radps)
-            {
-                return fail(
-                    "engine.idle_speed_radps",
-                    e.idle_speed_radps,
-                    format!(
-                        "between engine.stall_speed_radps = {} and engine.max_speed_radps = {}",
-                        e.stall_speed_radps, e.max_speed_radps
-                    ),
-                );
-            }
-            if e.speed_at_max_power_radps > e.max_speed_radps {
-                return fail(
-                    "engine.speed_at_max_power_radps",
-                    e.speed_at_max_power_radps,
-                    format!("at most engine.max_speed_radps = {}", e.max_speed_radps),
-                );
-            }
-            Ok(())
+            let ordered =
+                e.stall_speed_radps < e.idle_speed_radps && e.idle_speed_radps < e.max_speed_radps;
+            fail_if(!ordered, "engine.idle_speed_radps", e.idle_speed_radps, || {
+                format!(
+                    "between engine.stall_speed_radps = {} and engine.max_speed_radps = {}",
+                    e.stall_speed_radps, e.max_speed_radps
+                )
+            })?;
+            let peak = e.speed_at_max_power_radps;
+            fail_if(peak > e.max_speed_radps, "engine.speed_at_max_power_radps", peak, || {
+                format!("at most engine.max_speed_radps = {}", e.max_speed_radps)
+            })
         },
     },
     Rule {
@@ -229,19 +205,14 @@ pub static RULES: &[Rule] = &[
         doc: "Series hybrid: the genset's set speed lies above the engine's idle speed and at most at its largest speed.",
         check: |p, cfg| {
             let (e, gs) = (&p.engine, &p.genset);
-            if cfg.powertrain == Powertrain::SeriesHybrid
-                && !(gs.speed_radps > e.idle_speed_radps && gs.speed_radps <= e.max_speed_radps)
-            {
-                return fail(
-                    "genset.speed_radps",
-                    gs.speed_radps,
-                    format!(
-                        "above engine.idle_speed_radps = {} and at most engine.max_speed_radps = {}",
-                        e.idle_speed_radps, e.max_speed_radps
-                    ),
-                );
-            }
-            Ok(())
+            let outside = cfg.powertrain == Powertrain::SeriesHybrid
+                && !(gs.speed_radps > e.idle_speed_radps && gs.speed_radps <= e.max_speed_radps);
+            fail_if(outside, "genset.speed_radps", gs.speed_radps, || {
+                format!(
+                    "above engine.idle_speed_radps = {} and at most engine.max_speed_radps = {}",
+                    e.idle_speed_radps, e.max_speed_radps
+                )
+            })
         },
     },
     Rule {
@@ -256,20 +227,14 @@ pub static RULES: &[Rule] = &[
                 return fail("gearbox.gear_1", ratios[0], "a ratio above 0".into());
             }
             for g in 1..6 {
-                if g < n && ratios[g] >= ratios[g - 1] {
-                    return fail(
-                                                GEAR_PATHS[g],
-                        ratios[g],
-                        format!("below the previous gear's ratio {}", ratios[g - 1]),
-                    );
-                }
-                if g >= n && ratios[g] != 0.0 {
-                    return fail(
-                                                GEAR_PATHS[g],
-                        ratios[g],
-                        "0, since a lower gear is unused (0)".into(),
-                    );
-                }
+                let rising = g < n && ratios[g] >= ratios[g - 1];
+                fail_if(rising, GEAR_PATHS[g], ratios[g], || {
+                    format!("below the previous gear's ratio {}", ratios[g - 1])
+                })?;
+                let after_unused = g >= n && ratios[g] != 0.0;
+                fail_if(after_unused, GEAR_PATHS[g], ratios[g], || {
+                    "0, since a lower gear is unused (0)".into()
+                })?;
             }
             Ok(())
         },
@@ -284,18 +249,15 @@ pub static RULES: &[Rule] = &[
             let gb = &p.gearbox;
             let (ratios, n) = gear_ratios(p);
             let lowest_up = gb.upshift_speed_radps.min(gb.light_upshift_speed_radps);
+            let down = gb.downshift_speed_radps;
             for g in 1..n {
                 let after = lowest_up * ratios[g] / ratios[g - 1];
-                if after <= gb.downshift_speed_radps {
-                    return fail(
-                                                "gearbox.downshift_speed_radps",
-                        gb.downshift_speed_radps,
-                        format!(
-                            "below the engine speed after a light-throttle upshift into gear {} ({after:.1} rad/s), else the box hunts",
-                            g + 1
-                        ),
-                    );
-                }
+                fail_if(after <= down, "gearbox.downshift_speed_radps", down, || {
+                    format!(
+                        "below the engine speed after a light-throttle upshift into gear {} ({after:.1} rad/s), else the box hunts",
+                        g + 1
+                    )
+                })?;
             }
             Ok(())
         },
