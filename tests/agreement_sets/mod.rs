@@ -30,6 +30,31 @@ pub fn random_variant_any(rng: &mut Rng, i: usize) -> Variant {
     v
 }
 
+/// A coupling parameter's draw: uniform in [lo, hi), or the parameter's
+/// value scaled by such a draw.
+#[derive(Clone, Copy, Debug)]
+enum Draw {
+    Set(f64, f64),
+    Scale(f64, f64),
+}
+use Draw::{Scale, Set};
+
+/// The coupling parameters `diff.PLACE_NAME` of [`random_differentials`],
+/// each drawn for the front, center and rear places in turn.
+const COUPLING_DRAWS: &[(&str, [Draw; 3])] = &[
+    ("viscous_c", [Scale(0.3, 3.0); 3]),
+    ("viscous_n", [Set(0.3, 1.5); 3]),
+    ("tbr", [Set(1.5, 5.0); 3]),
+    (
+        "clutch_preload_nm",
+        [Set(0.0, 150.0), Set(0.0, 250.0), Set(0.0, 150.0)],
+    ),
+    ("clutch_ramp", [Set(0.0, 1.0); 3]),
+    ("active_gain_nms", [Scale(0.3, 3.0); 3]),
+    ("active_lag_s", [Set(0.02, 0.3); 3]),
+    ("active_max_nm", [Scale(0.5, 1.5); 3]),
+];
+
 pub fn random_differentials(rng: &mut Rng, v: &mut Variant) {
     let p = &mut v.params;
     // Differentials: a third of the variants all open, the others a kind drawn
@@ -42,31 +67,16 @@ pub fn random_differentials(rng: &mut Rng, v: &mut Variant) {
     } else {
         (kind(rng), kind(rng), kind(rng))
     };
-    let d = &mut p.diff;
-    d.front_viscous_c *= rng.range(0.3, 3.0);
-    d.center_viscous_c *= rng.range(0.3, 3.0);
-    d.rear_viscous_c *= rng.range(0.3, 3.0);
-    d.front_viscous_n = rng.range(0.3, 1.5);
-    d.center_viscous_n = rng.range(0.3, 1.5);
-    d.rear_viscous_n = rng.range(0.3, 1.5);
-    d.front_tbr = rng.range(1.5, 5.0);
-    d.center_tbr = rng.range(1.5, 5.0);
-    d.rear_tbr = rng.range(1.5, 5.0);
-    d.front_clutch_preload_nm = rng.range(0.0, 150.0);
-    d.center_clutch_preload_nm = rng.range(0.0, 250.0);
-    d.rear_clutch_preload_nm = rng.range(0.0, 150.0);
-    d.front_clutch_ramp = rng.range(0.0, 1.0);
-    d.center_clutch_ramp = rng.range(0.0, 1.0);
-    d.rear_clutch_ramp = rng.range(0.0, 1.0);
-    d.front_active_gain_nms *= rng.range(0.3, 3.0);
-    d.center_active_gain_nms *= rng.range(0.3, 3.0);
-    d.rear_active_gain_nms *= rng.range(0.3, 3.0);
-    d.front_active_lag_s = rng.range(0.02, 0.3);
-    d.center_active_lag_s = rng.range(0.02, 0.3);
-    d.rear_active_lag_s = rng.range(0.02, 0.3);
-    d.front_active_max_nm *= rng.range(0.5, 1.5);
-    d.center_active_max_nm *= rng.range(0.5, 1.5);
-    d.rear_active_max_nm *= rng.range(0.5, 1.5);
+    for (name, draws) in COUPLING_DRAWS {
+        for (place, draw) in ["front", "center", "rear"].iter().zip(draws) {
+            let path = format!("diff.{place}_{name}");
+            let value = match *draw {
+                Set(lo, hi) => rng.range(lo, hi),
+                Scale(lo, hi) => p.get(&path).expect(&path) * rng.range(lo, hi),
+            };
+            p.set(&path, value).expect(&path);
+        }
+    }
     let l = &mut v.config.layout;
     (l.front, l.center, l.rear) = (front, center, rear);
 }
