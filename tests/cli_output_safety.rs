@@ -333,10 +333,7 @@ fn stale_partial_files_are_reported() {
 /// different files, and a plot directory that holds files needs `--force`.
 #[test]
 fn compare_outputs_are_never_overwritten_without_force() {
-    let d = Dir::new("compare_outputs");
-    d.file("s.toml", SWEEP);
-    let o = run_in(&d.0, &["run", "s.toml", "--out", "r.parquet"]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let d = dir_with_results("compare_outputs");
     let compare = |extra: &[&str]| {
         let args = [
             &["compare", "r.parquet", "--quiet", "--resamples", "200"],
@@ -397,6 +394,15 @@ fn compare_outputs_are_never_overwritten_without_force() {
     );
 }
 
+/// A test directory holding the sweep `s.toml` and its results `r.parquet`.
+fn dir_with_results(tag: &str) -> Dir {
+    let d = Dir::new(tag);
+    d.file("s.toml", SWEEP);
+    let o = run_in(&d.0, &["run", "s.toml", "--out", "r.parquet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    d
+}
+
 /// Whether `p` is a whole plot file: a PNG up to its IEND chunk, an SVG up
 /// to its closing tag.
 fn is_whole_plot(p: &Path) -> bool {
@@ -413,10 +419,7 @@ fn is_whole_plot(p: &Path) -> bool {
 /// left anywhere, and every plot file that is there is whole.
 #[test]
 fn an_interrupted_compare_leaves_only_whole_files() {
-    let d = Dir::new("compare_interrupt");
-    d.file("s.toml", SWEEP);
-    let o = run_in(&d.0, &["run", "s.toml", "--out", "r.parquet"]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let d = dir_with_results("compare_interrupt");
     let plots = d.0.join("p");
     let mut interrupted = 0;
     for wanted in [1, 4, 9] {
