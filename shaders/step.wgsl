@@ -172,7 +172,8 @@ fn end_slip(w: WheelKinematics, i: u32, wi: f32) -> f32 {
 }
 
 // 4. Rolling radii (UAB (13)), wheel-centre velocities (UAB (22)–(23)) and
-// slips: o.kappa, o.alpha.
+// slips: o.kappa, o.alpha (the slip angle after the lateral relaxation, also
+// kept in s.alpha_lag).
 fn slips(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, steer: SteerAngles) -> WheelKinematics {
     let half = 0.5;
     let dt = (*m).dt;
@@ -192,7 +193,11 @@ fn slips(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, Step
         let v_lat = -vxw * sd + vyw * cd;
         let dn = max(abs(vl), (*m).v_floor);
         let kappa = ((*s).omega[i] * r - vl) / dn;
-        let alpha = -atan_f32(v_lat / dn);
+        // The tire feels the kinematic slip angle through its lateral
+        // relaxation length (a new state per wheel).
+        let alpha_kin = -atan_f32(v_lat / dn);
+        let alpha = relaxed_slip_angle((*m).tire[i / 2u], alpha_kin, (*s).alpha_lag[i], dn, dt);
+        (*s).alpha_lag[i] = alpha;
         w.radius[i] = r;
         w.v_long[i] = vl;
         w.v_lat[i] = v_lat;
@@ -215,8 +220,9 @@ struct Tires {
     stiff: bool,
 }
 
-// 5. Friction under each wheel (road), tire forces and rolling resistance:
-// o.tire, o.mu.
+// 5. Friction under each wheel (road), the axle's tire law at the wheel's
+// load and surface (tire_input), tire forces and rolling resistance: o.tire,
+// o.mu (the peak friction at the load).
 fn tires(m: ptr<function, Model>, o: ptr<function, StepOut>, loads: NormalLoads, w: WheelKinematics) -> Tires {
     let dt = (*m).dt;
     let exponential = (*m).tire_exponential != 0u;
@@ -228,15 +234,16 @@ fn tires(m: ptr<function, Model>, o: ptr<function, StepOut>, loads: NormalLoads,
         let vl = w.v_long[i];
         let dn = w.den[i];
         let sa = surface_at(m, loads.gx[i], loads.gy[i], i % 2u == 0u);
-        let mu = sa.s.d * sa.scale;
-        let tin = TireIn((*o).kappa[i], (*o).alpha[i], fz, mu, sa.s.b, sa.s.c, sa.s.e, (*m).c_alpha, (*m).exp_shape);
+        let axle = (*m).tire[i / 2u];
+        let tin = tire_input(axle, sa.s, sa.scale, fz, (*o).kappa[i], (*o).alpha[i]);
+        let mu = tin.mu;
         let tf = tire_forces(tin, exponential);
         // Rolling resistance R_f = f R_z (UAB (12)) opposing the wheel's travel.
         tr.rolling[i] = (*m).f_roll * fz * (vl / max(abs(vl), (*m).v_roll_floor));
         tr.tins[i] = tin;
         // Largest slip stiffness the wheel can meet (at zero slip): decides
         // whether the spin update is stiff enough to need Newton iterations.
-        let k0 = select(sa.s.b * sa.s.c, (*m).exp_shape, exponential) * mu * fz;
+        let k0 = select(sa.s.b * sa.s.c, axle.exp_shape, exponential) * mu * fz;
         tr.stiff = tr.stiff || dt * r * r * k0 / dn > (*m).jw;
         tr.tau[i] = -r * tf.fx;
         // −∂τ/∂ω = r (∂F_x/∂κ)(r/den); only the stabilising part is implicit.

@@ -1,5 +1,7 @@
 // Tire forces: seed 002's simplified magic formula (eq. (11)) or the UAB
-// exponential slip law (30), combined by the friction ellipse.
+// exponential slip law (30), combined by the friction ellipse; per axle, a
+// cornering stiffness and a peak friction that depend on load and surface
+// and a lateral relaxation length (Pacejka 2012 ch. 4 and 7).
 // Mirrors reference/src/tire.rs (kernel name `tire_forces`).
 
 // A value and its derivative (the reference's `(T, T)` pairs).
@@ -17,8 +19,39 @@ struct TireIn {
     b: f32,
     c: f32,
     e: f32,
+    cy: f32,
+    ey: f32,
     c_alpha: f32,
     exp_shape: f32,
+}
+
+// TireAxleModel (one axle's tire law) is generated into the layout from the
+// reference's declaration.
+
+// Cornering stiffness of one tire at load F_z on a surface (N/rad):
+// K_y = λ_Ky c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))).
+fn cornering_stiffness(a: TireAxleModel, sc: SurfaceCoef, fz: f32) -> f32 {
+    return sc.ky_scale * a.ky_peak * sin(2.0 * atan_f32(fz * a.ky_load_inv));
+}
+
+// Peak friction coefficient at load F_z: μ = D s (1 + p_D2 dfz), floored at
+// MU_LOAD_FLOOR D s.
+fn peak_friction(a: TireAxleModel, sc: SurfaceCoef, scale: f32, fz: f32) -> f32 {
+    let dfz = fz * a.fz0_inv - 1.0;
+    let factor = max(1.0 + a.mu_load * dfz, MU_LOAD_FLOOR);
+    return sc.d * scale * factor;
+}
+
+// The pure-slip inputs of one tire of an axle on a surface at load F_z.
+fn tire_input(a: TireAxleModel, sc: SurfaceCoef, scale: f32, fz: f32, kappa: f32, alpha: f32) -> TireIn {
+    return TireIn(kappa, alpha, fz, peak_friction(a, sc, scale, fz), sc.b, sc.c, sc.e, sc.cy, sc.ey, cornering_stiffness(a, sc, fz), a.exp_shape);
+}
+
+// The slip angle the tire feels after one step of its lateral relaxation:
+// α' = α − (α − α'₀) e^(−dt v/σ), exact for a constant α and speed.
+fn relaxed_slip_angle(a: TireAxleModel, alpha: f32, alpha_prev: f32, speed: f32, dt: f32) -> f32 {
+    let x = min(dt * speed * a.relax_rate, RELAX_EXP_LIMIT);
+    return alpha - (alpha - alpha_prev) * exp(-x);
 }
 
 // TireOut (the combined-slip forces of one tire) is generated into the
@@ -58,11 +91,11 @@ fn lat_force(i: TireIn, exponential: bool) -> f32 {
         let x2 = clamp(x + x, -TANH_ARG_LIMIT, TANH_ARG_LIMIT);
         return mu_fz * (1.0 - 2.0 / (exp(x2) + 1.0));
     }
-    // Slope C·D·B_y·F_z = k_y  ⇒  B_y = k_y / (C μ F_z).
+    // Slope C_y·D·B_y·F_z = K_y  ⇒  B_y = K_y / (C_y μ F_z).
     let fz_safe = max(i.fz, FZ_FLOOR_N);
     let mu_safe = max(i.mu, MU_FLOOR);
-    let by = i.c_alpha / (i.c * mu_safe * fz_safe);
-    let yy = magic_formula(i.alpha, by, i.c, i.e);
+    let by = i.c_alpha / (i.cy * mu_safe * fz_safe);
+    let yy = magic_formula(i.alpha, by, i.cy, i.ey);
     return mu_fz * yy.f;
 }
 

@@ -323,7 +323,10 @@ fn coupling_agreement_on_random_variants() {
 const PERTURBATIONS: [fn(&mut Params); 6] = [
     |p| p.vehicle.mass_kg *= 1.0 + 1e-6,
     |p| p.vehicle.mass_kg *= 1.0 - 1e-6,
-    |p| p.tire.cornering_stiffness_n_per_rad *= 1.0 + 1e-6,
+    |p| {
+        p.tire_front.cornering_stiffness_n_per_rad *= 1.0 + 1e-6;
+        p.tire_rear.cornering_stiffness_n_per_rad *= 1.0 + 1e-6;
+    },
     |p| p.road.mu_scale_right *= 1.0 + 1e-6,
     |p| p.sim.newton_iterations = (p.sim.newton_iterations + 1.0).min(8.0),
     |p| p.sim.newton_iterations = (p.sim.newton_iterations - 1.0).max(0.0),

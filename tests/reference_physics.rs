@@ -74,8 +74,14 @@ fn steady_turn_matches_linear_single_track() {
     let base = suv();
     let v = &base.vehicle;
     let l = v.cg_to_front_m + v.cg_to_rear_m;
-    let cf = 2.0 * base.tire.cornering_stiffness_n_per_rad;
-    let cr = 2.0 * base.tire.cornering_stiffness_n_per_rad;
+    // Axle cornering stiffness at the static loads (the tires' K_y depends on load).
+    let ky = |axle: usize, fz: f64| {
+        let law = tire::TireAxleModel::<f64>::new(&base.tire_axle(axle));
+        tire::cornering_stiffness(&law, &road::SurfaceCoef::of(Surface::Dry), fz)
+    };
+    let corner = |lever: f64| 0.5 * v.mass_kg * G_MPS2 * lever / l;
+    let cf = 2.0 * ky(0, corner(v.cg_to_rear_m));
+    let cr = 2.0 * ky(1, corner(v.cg_to_front_m));
     // Understeer gradient K = m/L (b/C_f − a/C_r) (rad per m/s²).
     let k_us = v.mass_kg / l * (v.cg_to_rear_m / cf - v.cg_to_front_m / cr);
     println!(
@@ -263,8 +269,16 @@ fn launch_is_well_behaved_and_converges_in_dt() {
                 METRICS[m as usize].name,
                 rel * 100.0
             );
+            // The peak slip is the traction control's first overshoot past
+            // its limit, set by where the slip's rise (≈ 0.005 per 1 ms step
+            // on dry) crosses the limit within a step: 2 %.
+            let limit = if m == Metric::PeakWheelSlip {
+                0.02
+            } else {
+                0.01
+            };
             assert!(
-                rel < 0.01,
+                rel < limit,
                 "{name}: {} changes by {:.3} % when dt is halved",
                 METRICS[m as usize].name,
                 rel * 100.0

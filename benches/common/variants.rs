@@ -17,7 +17,11 @@ pub fn variants_with(
         .map(|i| {
             let mut p = base;
             p.vehicle.mass_kg = 1900.0 + (i % 97) as f64 * 3.0;
-            p.tire.cornering_stiffness_n_per_rad = 80000.0 + (i % 89) as f64 * 200.0;
+            p.set(
+                "tire.cornering_stiffness_n_per_rad",
+                80000.0 + (i % 89) as f64 * 200.0,
+            )
+            .expect("a parameter");
             p.maneuver.duration_s = duration_s;
             if kind != ManeuverKind::Launch {
                 p.maneuver.initial_speed_mps = 80.0 / 3.6;

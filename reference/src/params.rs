@@ -25,6 +25,9 @@ pub struct ParamDef {
     pub doc: &'static str,
     /// Whether only whole numbers are allowed (a count such as `maneuver.cycle_repeats`).
     pub integer: bool,
+    /// Whether this is a plain `tire.*` value of a per-axle tire parameter: it
+    /// sets `tire.front.*` and `tire.rear.*` alike (docs/model.md §4).
+    pub axles: bool,
     /// Read the value from a parameter set.
     pub get: fn(&Params) -> f64,
     /// Write the value into a parameter set.
@@ -42,14 +45,62 @@ macro_rules! is_integer {
     () => {
         false
     };
-    (integer) => {
+    (integer $($rest:ident)*) => {
         true
+    };
+    ($other:ident $($rest:ident)*) => {
+        is_integer!($($rest)*)
+    };
+}
+
+/// The path of a group as typed in files: its name, or for the per-axle tire
+/// sets `tire.front` and `tire.rear`.
+macro_rules! group_path {
+    (tire_front) => {
+        "tire.front"
+    };
+    (tire_rear) => {
+        "tire.rear"
+    };
+    ($group:ident) => {
+        stringify!($group)
+    };
+}
+
+/// The setter of a parameter: a row marked `axles` (a plain `tire.*` value of
+/// a per-axle parameter) writes both axles' sets too.
+macro_rules! setter {
+    ($group:ident, $field:ident;) => {
+        |p: &mut Params, v: f64| p.$group.$field = v
+    };
+    ($group:ident, $field:ident; axles $($rest:ident)*) => {
+        |p: &mut Params, v: f64| {
+            p.$group.$field = v;
+            p.tire_front.$field = v;
+            p.tire_rear.$field = v;
+        }
+    };
+    ($group:ident, $field:ident; $other:ident $($rest:ident)*) => {
+        setter!($group, $field; $($rest)*)
+    };
+}
+
+/// `true` for a row marked `axles`.
+macro_rules! is_axles {
+    () => {
+        false
+    };
+    (axles $($rest:ident)*) => {
+        true
+    };
+    ($other:ident $($rest:ident)*) => {
+        is_axles!($($rest)*)
     };
 }
 
 macro_rules! params {
     ($( $(#[doc = $gdoc:expr])* $group:ident : $gty:ident {
-        $( $(#[doc = $doc:expr])+ $field:ident : $unit:literal = $default:expr, [$min:expr, $max:expr] $(, $int:ident)?; )*
+        $( $(#[doc = $doc:expr])+ $field:ident : $unit:literal = $default:expr, [$min:expr, $max:expr] $(, $flag:ident)*; )*
     } )*) => {
         $(
             $(#[doc = $gdoc])*
@@ -64,7 +115,8 @@ macro_rules! params {
             }
         )*
 
-        /// All numeric parameters of one variant, grouped as in files (`group.field`).
+        /// All numeric parameters of one variant, grouped as in files (`group.field`;
+        /// `tire_front` and `tire_rear` are `tire.front.*` and `tire.rear.*`).
         #[derive(Clone, Copy, Debug, PartialEq, Default)]
         pub struct Params {
             $( $(#[doc = $gdoc])* pub $group: $gty, )*
@@ -77,15 +129,16 @@ macro_rules! params {
         pub static PARAMS: &[ParamDef] = &[
             $( $(
                 ParamDef {
-                    path: concat!(stringify!($group), ".", stringify!($field)),
+                    path: concat!(group_path!($group), ".", stringify!($field)),
                     unit: $unit,
                     default: $default,
                     min: $min,
                     max: $max,
                     doc: concat!($($doc),+),
-                    integer: is_integer!($($int)?),
+                    integer: is_integer!($($flag)*),
+                    axles: is_axles!($($flag)*),
                     get: |p: &Params| p.$group.$field,
-                    set: |p: &mut Params, v: f64| p.$group.$field = v,
+                    set: setter!($group, $field; $($flag)*),
                 },
             )* )*
         ];
@@ -124,7 +177,9 @@ params! {
         /// Rolling-resistance coefficient (f, UAB (12)).
         rolling_resistance: "-" = 0.012, [0.0, 0.3];
     }
-    /// Wheels and tires (UAB (13), (20), (30); seed 002 eq. (11)).
+    /// Wheels and tires (UAB (13), (20), (30); seed 002 eq. (11); Pacejka 2012 ch. 4 and 7). The tire-force
+    /// parameters here set both axles (`tire.front.*`, `tire.rear.*`); the wheel and rolling-radius ones are one
+    /// per vehicle.
     tire: Tire {
         /// Spin inertia of one wheel with its half shaft (J_w).
         wheel_inertia_kgm2: "kg·m²" = 1.3, [0.01, 100.0];
@@ -136,9 +191,47 @@ params! {
         radius_stiffness_per_pa: "N/(m·Pa)" = 1.5, [0.0, 1.0e4];
         /// Inflation pressure (p_w).
         inflation_pressure_pa: "Pa" = 240000.0, [0.0, 2.0e6];
-        /// Cornering stiffness of one tire: the slope dF_y/dα at zero slip (k_y).
+        /// Both axles (`tire.front.*` and `tire.rear.*`): Cornering stiffness of one tire on dry road at the nominal load F_z0: the slope dF_y/dα at zero slip (K_y0); at other loads K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))) through it, on other surfaces times the surface's factor (docs/model.md §4).
+        cornering_stiffness_n_per_rad: "N/rad" = 90000.0, [100.0, 1.0e7], axles;
+        /// Both axles (`tire.front.*` and `tire.rear.*`): Load at which the cornering stiffness peaks, in nominal loads (c₂ in K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))); Pacejka's p_Ky2).
+        cornering_stiffness_load_ratio: "-" = 1.7, [0.2, 20.0], axles;
+        /// Both axles (`tire.front.*` and `tire.rear.*`): Nominal load F_z0 of the tire: the load of `cornering_stiffness_n_per_rad` and of the peak friction D, dfz = (F_z − F_z0)/F_z0.
+        nominal_load_n: "N" = 5000.0, [100.0, 1.0e6], axles;
+        /// Both axles (`tire.front.*` and `tire.rear.*`): Change of the peak friction with load: μ = D (1 + p_D2 dfz), floored at 0.05 D (Pacejka's p_Dx2, p_Dy2; negative: friction falls with load).
+        friction_load_sensitivity: "-" = -0.08, [-0.5, 0.5], axles;
+        /// Both axles (`tire.front.*` and `tire.rear.*`): Lateral relaxation length σ: the slip angle the tire feels lags the kinematic one by σ/max(|v_l|, v_ε) (first order; 0 = no lag).
+        relaxation_length_m: "m" = 0.5, [0.0, 10.0], axles;
+        /// Both axles (`tire.front.*` and `tire.rear.*`): Shape parameter A of the UAB exponential slip law F_x = μ F_z (1 − e^(−A s)) (UAB (30)).
+        exp_slip_shape: "-" = 20.0, [0.1, 1000.0], axles;
+    }
+    /// Front tires (`tire.front.*`): the tire-force parameters of the front axle (default: the `tire.*` value).
+    tire_front: TireFront {
+        /// Front axle: Cornering stiffness of one tire on dry road at the nominal load F_z0: the slope dF_y/dα at zero slip (K_y0); at other loads K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))) through it, on other surfaces times the surface's factor (docs/model.md §4).
         cornering_stiffness_n_per_rad: "N/rad" = 90000.0, [100.0, 1.0e7];
-        /// Shape parameter A of the UAB exponential slip law F_x = μ F_z (1 − e^(−A s)) (UAB (30)).
+        /// Front axle: Load at which the cornering stiffness peaks, in nominal loads (c₂ in K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))); Pacejka's p_Ky2).
+        cornering_stiffness_load_ratio: "-" = 1.7, [0.2, 20.0];
+        /// Front axle: Nominal load F_z0 of the tire: the load of `cornering_stiffness_n_per_rad` and of the peak friction D, dfz = (F_z − F_z0)/F_z0.
+        nominal_load_n: "N" = 5000.0, [100.0, 1.0e6];
+        /// Front axle: Change of the peak friction with load: μ = D (1 + p_D2 dfz), floored at 0.05 D (Pacejka's p_Dx2, p_Dy2; negative: friction falls with load).
+        friction_load_sensitivity: "-" = -0.08, [-0.5, 0.5];
+        /// Front axle: Lateral relaxation length σ: the slip angle the tire feels lags the kinematic one by σ/max(|v_l|, v_ε) (first order; 0 = no lag).
+        relaxation_length_m: "m" = 0.5, [0.0, 10.0];
+        /// Front axle: Shape parameter A of the UAB exponential slip law F_x = μ F_z (1 − e^(−A s)) (UAB (30)).
+        exp_slip_shape: "-" = 20.0, [0.1, 1000.0];
+    }
+    /// Rear tires (`tire.rear.*`): the tire-force parameters of the rear axle (default: the `tire.*` value).
+    tire_rear: TireRear {
+        /// Rear axle: Cornering stiffness of one tire on dry road at the nominal load F_z0: the slope dF_y/dα at zero slip (K_y0); at other loads K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))) through it, on other surfaces times the surface's factor (docs/model.md §4).
+        cornering_stiffness_n_per_rad: "N/rad" = 90000.0, [100.0, 1.0e7];
+        /// Rear axle: Load at which the cornering stiffness peaks, in nominal loads (c₂ in K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))); Pacejka's p_Ky2).
+        cornering_stiffness_load_ratio: "-" = 1.7, [0.2, 20.0];
+        /// Rear axle: Nominal load F_z0 of the tire: the load of `cornering_stiffness_n_per_rad` and of the peak friction D, dfz = (F_z − F_z0)/F_z0.
+        nominal_load_n: "N" = 5000.0, [100.0, 1.0e6];
+        /// Rear axle: Change of the peak friction with load: μ = D (1 + p_D2 dfz), floored at 0.05 D (Pacejka's p_Dx2, p_Dy2; negative: friction falls with load).
+        friction_load_sensitivity: "-" = -0.08, [-0.5, 0.5];
+        /// Rear axle: Lateral relaxation length σ: the slip angle the tire feels lags the kinematic one by σ/max(|v_l|, v_ε) (first order; 0 = no lag).
+        relaxation_length_m: "m" = 0.5, [0.0, 10.0];
+        /// Rear axle: Shape parameter A of the UAB exponential slip law F_x = μ F_z (1 − e^(−A s)) (UAB (30)).
         exp_slip_shape: "-" = 20.0, [0.1, 1000.0];
     }
     /// Quarter-car vertical dynamics per corner (UAB (9)–(11)); used with `vertical = quarter_car`.
@@ -467,6 +560,82 @@ impl Diff {
     }
 }
 
+/// The tire-force parameters of one axle (`tire.front.*` or `tire.rear.*`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TireAxle {
+    /// K_y0 at the nominal load on dry road (N/rad).
+    pub cornering_stiffness_n_per_rad: f64,
+    /// c₂ (−).
+    pub cornering_stiffness_load_ratio: f64,
+    /// F_z0 (N).
+    pub nominal_load_n: f64,
+    /// p_D2 (−).
+    pub friction_load_sensitivity: f64,
+    /// σ (m).
+    pub relaxation_length_m: f64,
+    /// A of the exponential law (−).
+    pub exp_slip_shape: f64,
+}
+
+macro_rules! tire_axle {
+    ($set:expr) => {
+        TireAxle {
+            cornering_stiffness_n_per_rad: $set.cornering_stiffness_n_per_rad,
+            cornering_stiffness_load_ratio: $set.cornering_stiffness_load_ratio,
+            nominal_load_n: $set.nominal_load_n,
+            friction_load_sensitivity: $set.friction_load_sensitivity,
+            relaxation_length_m: $set.relaxation_length_m,
+            exp_slip_shape: $set.exp_slip_shape,
+        }
+    };
+}
+
+impl Params {
+    /// The tire-force parameters of the front (0) or rear (1) axle.
+    pub fn tire_axle(&self, axle: usize) -> TireAxle {
+        if axle == 0 {
+            tire_axle!(self.tire_front)
+        } else {
+            tire_axle!(self.tire_rear)
+        }
+    }
+
+    /// Copy the plain `tire.*` tire-force values to both axles: what setting
+    /// them by path does, for code that writes `p.tire` fields directly.
+    pub fn spread_tire_to_axles(&mut self) {
+        for d in PARAMS.iter().filter(|d| d.axles) {
+            (d.set)(self, (d.get)(self));
+        }
+    }
+}
+
+/// The paths that contradict `path` when one source (a vehicle file, the
+/// `[vary]` table) gives both: for a plain per-axle `tire.x`, `tire.front.x`
+/// and `tire.rear.x`; for those, `tire.x`. Empty for every other path.
+pub fn axle_counterparts(path: &str) -> Vec<String> {
+    let axle_field = path
+        .strip_prefix("tire.front.")
+        .or_else(|| path.strip_prefix("tire.rear."));
+    if let Some(field) = axle_field {
+        return vec![format!("tire.{field}")];
+    }
+    match param_def(path) {
+        Some(d) if d.axles => {
+            let field = &path["tire.".len()..];
+            vec![format!("tire.front.{field}"), format!("tire.rear.{field}")]
+        }
+        _ => Vec::new(),
+    }
+}
+
+/// Why `path` and `other` (its [`axle_counterparts`]) cannot both be given in one source.
+pub fn axle_conflict_message(path: &str, other: &str) -> String {
+    format!(
+        "`{path}` contradicts `{other}` given in the same file: a plain `tire.*` tire-force value sets both axles, \
+         `tire.front.*` and `tire.rear.*` one axle each; give either the plain value or the per-axle ones"
+    )
+}
+
 /// A parameter value outside its allowed range, or a relation between parameters violated.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ParamError {
@@ -555,5 +724,66 @@ impl Params {
     /// them (crate::consistency) under the default configuration.
     pub fn validate(&self) -> Result<(), ParamError> {
         crate::consistency::check(self, &crate::config::Config::default())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The plain rows marked `axles` and the rows of `tire.front` and
+    /// `tire.rear`: the same fields with the same unit, default and range.
+    #[test]
+    fn axle_sets_mirror_the_plain_tire_rows() {
+        let plain: Vec<&ParamDef> = PARAMS.iter().filter(|d| d.axles).collect();
+        assert_eq!(plain.len(), 6);
+        for prefix in ["tire.front.", "tire.rear."] {
+            let axle: Vec<&ParamDef> = PARAMS
+                .iter()
+                .filter(|d| d.path.starts_with(prefix))
+                .collect();
+            assert_eq!(axle.len(), plain.len(), "{prefix}");
+            for (a, p) in axle.iter().zip(&plain) {
+                assert_eq!(a.path.strip_prefix(prefix), p.path.strip_prefix("tire."));
+                assert_eq!(
+                    (a.unit, a.default, a.min, a.max),
+                    (p.unit, p.default, p.min, p.max)
+                );
+                assert!(!a.axles);
+            }
+        }
+    }
+
+    #[test]
+    fn a_plain_tire_value_sets_both_axles_and_an_axle_value_one() {
+        let mut p = Params::default();
+        p.set("tire.relaxation_length_m", 0.7).unwrap();
+        assert_eq!(p.tire_axle(0).relaxation_length_m, 0.7);
+        assert_eq!(p.tire_axle(1).relaxation_length_m, 0.7);
+        p.set("tire.front.relaxation_length_m", 0.3).unwrap();
+        assert_eq!(p.tire_axle(0).relaxation_length_m, 0.3);
+        assert_eq!(p.tire_axle(1).relaxation_length_m, 0.7);
+        // A later plain value is again both axles'.
+        p.set("tire.relaxation_length_m", 0.4).unwrap();
+        assert_eq!(p.tire_axle(0).relaxation_length_m, 0.4);
+        // Direct writes reach the axles through spread_tire_to_axles.
+        p.tire.cornering_stiffness_n_per_rad = 77000.0;
+        assert_eq!(p.tire_axle(1).cornering_stiffness_n_per_rad, 90000.0);
+        p.spread_tire_to_axles();
+        assert_eq!(p.tire_axle(1).cornering_stiffness_n_per_rad, 77000.0);
+    }
+
+    #[test]
+    fn counterparts_are_the_other_forms_of_a_tire_force_key() {
+        assert_eq!(
+            axle_counterparts("tire.nominal_load_n"),
+            ["tire.front.nominal_load_n", "tire.rear.nominal_load_n"]
+        );
+        assert_eq!(
+            axle_counterparts("tire.rear.nominal_load_n"),
+            ["tire.nominal_load_n"]
+        );
+        assert!(axle_counterparts("tire.unloaded_radius_m").is_empty());
+        assert!(axle_counterparts("vehicle.mass_kg").is_empty());
     }
 }

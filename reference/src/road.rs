@@ -8,16 +8,23 @@ use crate::params::Params;
 use crate::real::Real;
 
 crate::model_structs! {
-    /// Magic-formula coefficients of one surface (dimensionless).
+    /// Magic-formula coefficients of one surface (dimensionless): the
+    /// longitudinal set of seed 002 Table 2 and the lateral shape (docs/model.md §4).
     pub struct SurfaceCoef<T> => SurfaceCoefGpu {
         /// Stiffness factor B (−).
         b: T,
         /// Shape factor C (−).
         c: T,
-        /// Peak factor D: the peak friction coefficient μ_p (−).
+        /// Peak factor D: the peak friction coefficient μ_p at the nominal load (−).
         d: T,
         /// Curvature factor E (−).
         e: T,
+        /// Lateral shape factor C_y (−).
+        cy: T,
+        /// Lateral curvature factor E_y (−).
+        ey: T,
+        /// Factor on the tire's dry cornering stiffness on this surface (−).
+        ky_scale: T,
     }
 
     /// The road in the form the step reads.
@@ -47,20 +54,55 @@ crate::model_structs! {
     }
 }
 
+/// The lateral magic-formula shape of a surface and its cornering-stiffness
+/// factor (docs/model.md §4, "Lateral shape per surface").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LateralShape {
+    /// Shape factor C_y (−).
+    pub c: f64,
+    /// Curvature factor E_y (−).
+    pub e: f64,
+    /// Cornering stiffness on this surface over the dry one (λ_Ky, −).
+    pub ky_scale: f64,
+}
+
+/// The lateral shape of each surface: C_y = 1.3, the lateral shape factor
+/// of Pacejka 2012 ch. 4 (the longitudinal curves of seed 002 Table 2, C
+/// 1.9–2.3, are shapes for κ, not α), on every surface; E_y and λ_Ky are
+/// chosen (no source gives them per surface) so that with the SUV tire at its
+/// nominal load the lateral peak lies at 7.7° on dry, 7.0° wet, 5.3° on snow
+/// and 3.6° on ice, and the force at 20° stays within 7 % of the peak
+/// (docs/model.md §4).
+pub fn lateral_shape(s: Surface) -> LateralShape {
+    let (c, e, ky_scale) = match s {
+        Surface::Dry => (1.3, -1.0, 1.0),
+        Surface::Wet => (1.3, -1.0, 0.9),
+        Surface::Snow => (1.3, -0.5, 0.5),
+        Surface::Ice => (1.3, 0.0, 0.3),
+    };
+    LateralShape { c, e, ky_scale }
+}
+
 impl<T: Real> SurfaceCoef<T> {
-    fn from(mf: MagicFormula) -> Self {
+    /// The coefficients of a surface: seed 002's longitudinal set and [`lateral_shape`].
+    pub fn of(s: Surface) -> Self {
+        let mf: MagicFormula = s.magic_formula();
+        let lat = lateral_shape(s);
         SurfaceCoef {
             b: T::from_f64(mf.b),
             c: T::from_f64(mf.c),
             d: T::from_f64(mf.d),
             e: T::from_f64(mf.e),
+            cy: T::from_f64(lat.c),
+            ey: T::from_f64(lat.e),
+            ky_scale: T::from_f64(lat.ky_scale),
         }
     }
 }
 
 impl<T: Real> RoadModel<T> {
     pub fn new(spec: &RoadSpec, p: &Params) -> Self {
-        let sc = |s: Surface| SurfaceCoef::<T>::from(s.magic_formula());
+        let sc = |s: Surface| SurfaceCoef::<T>::of(s);
         let dry = sc(Surface::Dry);
         let mut patch_rect = [[T::zero(); 4]; MAX_PATCHES];
         let mut patch_surf = [dry; MAX_PATCHES];

@@ -16,7 +16,7 @@ pub use crate::step::{
     step, DEMAND_DIVISOR_FLOOR, NEWTON_TOLERANCE, TC_SLIP_RATE_FLOOR, TORQUE_PASSES,
     TORQUE_PASS_TOLERANCE,
 };
-use crate::tire::TireOut;
+use crate::tire::{TireAxleModel, TireOut};
 use crate::trace::{Channel, Trace, N_CHANNELS};
 use crate::G_MPS2;
 
@@ -57,10 +57,8 @@ crate::model_structs! {
         r0: T,
         /// Rolling-radius stiffness c_z = a_1 + a_2 p_w (N/m).
         c_z: T,
-        /// Cornering stiffness (N/rad).
-        c_alpha: T,
-        /// Shape A of the exponential tire law (−).
-        exp_shape: T,
+        /// Tire-force law of the front (0) and rear (1) tires.
+        tire: [TireAxleModel<T>; 2],
         /// Exponential tire law (else the magic formula).
         tire_exponential: bool,
         /// Quarter-car vertical dynamics (else static).
@@ -146,6 +144,9 @@ crate::model_structs! {
         kheading: T,
         /// Wheel spins (rad/s).
         omega: [T; 4],
+        /// Slip angles the tires feel, lagging the kinematic ones by the
+        /// lateral relaxation length (rad).
+        alpha_lag: [T; 4],
         /// Time derivatives of v_x, v_y (m/s²) and ω_z (rad/s²) in the previous
         /// step: the predictor of the end-of-step wheel-centre speeds used in the slips.
         dvx: T,
@@ -263,8 +264,7 @@ impl<T: Real> Model<T> {
             r0: t(p.tire.unloaded_radius_m),
             c_z: t(p.tire.radius_stiffness_base_npm
                 + p.tire.radius_stiffness_per_pa * p.tire.inflation_pressure_pa),
-            c_alpha: t(p.tire.cornering_stiffness_n_per_rad),
-            exp_shape: t(p.tire.exp_slip_shape),
+            tire: [0, 1].map(|k| TireAxleModel::new(&p.tire_axle(k))),
             tire_exponential: cfg.tire_model == crate::config::TireModel::Exponential,
             quarter_car: cfg.vertical == Vertical::QuarterCar,
             fz_static: fz_static.map(t),
@@ -360,6 +360,7 @@ impl<T: Real> State<T> {
             ky: zero,
             kheading: zero,
             omega,
+            alpha_lag: [zero; 4],
             dvx: zero,
             dvy: zero,
             dyaw: zero,
@@ -410,7 +411,7 @@ crate::local_struct! {
         /// Longitudinal slips κ (−) and slip angles α (rad).
         kappa: [T; 4],
         alpha: [T; 4],
-        /// Friction scale under each wheel (−).
+        /// Peak friction coefficient under each wheel at its load (−).
         mu: [T; 4],
         /// Motor torque (N·m), shaft torque into the driveline (N·m), motor
         /// (or engine) speed (rad/s).

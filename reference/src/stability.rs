@@ -15,6 +15,7 @@
 
 use crate::config::{Config, RoadSpec, Surface, TireModel};
 use crate::params::Params;
+use crate::tire::{TireAxleModel, MU_LOAD_FLOOR};
 use crate::G_MPS2;
 
 /// Fraction of the stability limit the explicit update may use (dt·λ ≤ 2·0.8).
@@ -55,7 +56,7 @@ fn max_slip_stiffness_per_load(p: &Params, cfg: &Config) -> f64 {
         let mf = s.magic_formula();
         let shape = match cfg.tire_model {
             TireModel::MagicFormula => mf.b * mf.c,
-            TireModel::Exponential => p.tire.exp_slip_shape,
+            TireModel::Exponential => p.tire_front.exp_slip_shape.max(p.tire_rear.exp_slip_shape),
         };
         shape * mf.d
     })
@@ -84,11 +85,24 @@ pub fn stable_slip_floor_mps(p: &Params, cfg: &Config, mass_kg: f64) -> f64 {
     let half_trace = 0.5 * (d11 + d22);
     let det = d11 * d22 - d12 * d21;
     let eig = half_trace + (half_trace * half_trace - det).max(0.0).sqrt();
-    let lateral = p.tire.cornering_stiffness_n_per_rad * eig * dt / (2.0 * STABILITY_MARGIN);
+    // The largest cornering stiffness a tire reaches at any load (c₁ F_z0).
+    let ky_max = [0, 1]
+        .map(|k| TireAxleModel::<f64>::new(&p.tire_axle(k)).ky_peak)
+        .into_iter()
+        .fold(0.0, f64::max);
+    let lateral = ky_max * eig * dt / (2.0 * STABILITY_MARGIN);
     // Longitudinal block: four equal wheels at the heaviest static corner load.
     let l = a + b;
     let fz = 0.5 * mass_kg * G_MPS2 * a.max(b) / l;
-    let k = max_slip_stiffness_per_load(p, cfg) * fz;
+    // Load sensitivity of the peak friction at that load (the larger axle's).
+    let mu_factor = [0, 1]
+        .map(|k| {
+            let a = p.tire_axle(k);
+            (1.0 + a.friction_load_sensitivity * (fz / a.nominal_load_n - 1.0)).max(MU_LOAD_FLOOR)
+        })
+        .into_iter()
+        .fold(0.0, f64::max);
+    let k = max_slip_stiffness_per_load(p, cfg) * mu_factor * fz;
     let half_track = 0.5 * v.track_front_m.max(v.track_rear_m);
     let per_speed = (1.0 / mass_kg).max(half_track * half_track / jz);
     // 4·d·per_speed·dt ≤ (2/3)·margin with d = 1/(v_ε/k + dt r²/J_w).

@@ -36,7 +36,7 @@ use crate::powertrain::{
 };
 use crate::real::Real;
 use crate::sim::{Model, State, StepOut};
-use crate::tire::{tire_forces, TireIn};
+use crate::tire::{relaxed_slip_angle, tire_forces, tire_input, TireIn};
 use crate::G_MPS2;
 
 mod driveline_solve;
@@ -191,11 +191,12 @@ impl<T: Real> WheelKinematics<T> {
 }
 
 /// Stage 4: rolling radii (UAB (13)), wheel-centre velocities (UAB (22)–(23)) and
-/// slips: `o.kappa`, `o.alpha`.
+/// slips: `o.kappa`, `o.alpha` (the slip angle after the lateral relaxation,
+/// also kept in `s.alpha_lag`).
 #[inline(always)]
 fn slips<T: Real>(
     m: &Model<T>,
-    s: &State<T>,
+    s: &mut State<T>,
     o: &mut StepOut<T>,
     steer: &SteerAngles<T>,
 ) -> WheelKinematics<T> {
@@ -223,7 +224,11 @@ fn slips<T: Real>(
         let v_lat = -vxw * sd + vyw * cd;
         let dn = vl.abs().max(m.v_floor);
         let kappa = (s.omega[i] * r - vl) / dn;
-        let alpha = -(v_lat / dn).atan();
+        // The tire feels the kinematic slip angle through its lateral
+        // relaxation length (a new state per wheel).
+        let alpha_kin = -(v_lat / dn).atan();
+        let alpha = relaxed_slip_angle(&m.tire[i / 2], alpha_kin, s.alpha_lag[i], dn, dt);
+        s.alpha_lag[i] = alpha;
         w.radius[i] = r;
         w.v_long[i] = vl;
         w.v_lat[i] = v_lat;
@@ -247,8 +252,9 @@ struct Tires<T> {
     stiff: bool,
 }
 
-/// Stage 5: friction under each wheel (road), tire forces and rolling resistance:
-/// `o.tire`, `o.mu`.
+/// Stage 5: friction under each wheel (road), the axle's tire law at the wheel's
+/// load and surface (cornering stiffness and peak friction, `tire::tire_input`),
+/// tire forces and rolling resistance: `o.tire`, `o.mu` (the peak friction at the load).
 #[inline(always)]
 fn tires<T: Real>(
     m: &Model<T>,
@@ -268,18 +274,9 @@ fn tires<T: Real>(
     for i in 0..4 {
         let (fz, r, vl, dn) = (o.fz[i], w.radius[i], w.v_long[i], w.den[i]);
         let (sc, scale) = m.road.surface_at(loads.gx[i], loads.gy[i], i % 2 == 0);
-        let mu = sc.d * scale;
-        let tin = TireIn {
-            kappa: o.kappa[i],
-            alpha: o.alpha[i],
-            fz,
-            mu,
-            b: sc.b,
-            c: sc.c,
-            e: sc.e,
-            c_alpha: m.c_alpha,
-            exp_shape: m.exp_shape,
-        };
+        let axle = &m.tire[i / 2];
+        let tin = tire_input(axle, &sc, scale, fz, o.kappa[i], o.alpha[i]);
+        let mu = tin.mu;
         let tf = tire_forces(&tin, m.tire_exponential);
         // Rolling resistance R_f = f R_z (UAB (12)) opposing the wheel's travel.
         tr.rolling[i] = m.f_roll * fz * (vl / vl.abs().max(m.v_roll_floor));
@@ -287,7 +284,7 @@ fn tires<T: Real>(
         // Largest slip stiffness the wheel can meet (at zero slip): decides
         // whether the spin update is stiff enough to need Newton iterations.
         let k0 = if m.tire_exponential {
-            m.exp_shape
+            axle.exp_shape
         } else {
             sc.b * sc.c
         } * mu

@@ -1,9 +1,128 @@
 //! Tire forces: seed 002's simplified magic formula (eq. (11)) or the UAB
-//! exponential slip law (30), combined by the friction ellipse.
+//! exponential slip law (30), combined by the friction ellipse; per axle, a
+//! cornering stiffness and a peak friction that depend on load and surface
+//! and a lateral relaxation length (Pacejka 2012 ch. 4 and 7).
 //!
 //! Kernel name: `tire_forces` (shaders/tire_forces.wgsl mirrors this file).
 
+use crate::params::TireAxle;
 use crate::real::Real;
+use crate::road::SurfaceCoef;
+
+crate::model_structs! {
+    /// The tire-force law of one axle's tires, derived from its `tire.front.*`
+    /// or `tire.rear.*` set (docs/model.md §4).
+    pub struct TireAxleModel<T> => TireAxleModelGpu {
+        /// c₁ F_z0: the largest cornering stiffness over loads, on dry road (N/rad).
+        ky_peak: T,
+        /// 1/(c₂ F_z0): K_y = ky_peak sin(2 atan(F_z ky_load_inv)) (1/N).
+        ky_load_inv: T,
+        /// 1/F_z0, for dfz = F_z/F_z0 − 1 (1/N).
+        fz0_inv: T,
+        /// p_D2 in μ = D (1 + p_D2 dfz) (−).
+        mu_load: T,
+        /// 1/σ, the inverse relaxation length (1/m; 1e9 for σ = 0, no lag).
+        relax_rate: T,
+        /// Shape A of the exponential law (−).
+        exp_shape: T,
+    }
+}
+
+/// Smallest peak friction as a share of the surface's D under load sensitivity (−).
+pub const MU_LOAD_FLOOR: f64 = 0.05;
+
+/// Bound of the relaxation exponent dt·v/σ (−): e^−60 is 0 beside 1 in f32 and f64.
+pub const RELAX_EXP_LIMIT: f64 = 60.0;
+
+/// Inverse relaxation length standing for σ = 0 (1/m): every step's exponent
+/// reaches [`RELAX_EXP_LIMIT`], so the lagged slip angle is the kinematic one.
+pub const NO_LAG_RELAX_RATE: f64 = 1e9;
+
+impl<T: Real> TireAxleModel<T> {
+    /// The law of one axle's parameter set.
+    pub fn new(a: &TireAxle) -> Self {
+        let fz0 = a.nominal_load_n;
+        let c2 = a.cornering_stiffness_load_ratio;
+        // K_y(F_z0) = c₁ F_z0 sin(2 atan(1/c₂)) is the parameter.
+        let ky_peak = a.cornering_stiffness_n_per_rad / (2.0 * (1.0 / c2).atan()).sin();
+        let t = |x: f64| T::from_f64(x);
+        TireAxleModel {
+            ky_peak: t(ky_peak),
+            ky_load_inv: t(1.0 / (c2 * fz0)),
+            fz0_inv: t(1.0 / fz0),
+            mu_load: t(a.friction_load_sensitivity),
+            relax_rate: t(if a.relaxation_length_m > 0.0 {
+                1.0 / a.relaxation_length_m
+            } else {
+                NO_LAG_RELAX_RATE
+            }),
+            exp_shape: t(a.exp_slip_shape),
+        }
+    }
+}
+
+/// Cornering stiffness of one tire at load F_z on a surface (N/rad):
+/// K_y = λ_Ky c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))): the Magic Formula's form
+/// without camber (Pacejka 2012 ch. 4, p_Ky1 = c₁, p_Ky2 = c₂).
+#[inline(always)]
+pub fn cornering_stiffness<T: Real>(a: &TireAxleModel<T>, sc: &SurfaceCoef<T>, fz: T) -> T {
+    let two = T::one() + T::one();
+    sc.ky_scale * a.ky_peak * (two * (fz * a.ky_load_inv).atan()).sin()
+}
+
+/// Peak friction coefficient at load F_z: μ = D s (1 + p_D2 dfz), dfz =
+/// (F_z − F_z0)/F_z0, floored at [`MU_LOAD_FLOOR`] D s (the Magic Formula's
+/// μ_x, μ_y of Pacejka 2012 ch. 4 with one p_D2 for both directions); `scale`
+/// is the road's side scale.
+#[inline(always)]
+pub fn peak_friction<T: Real>(a: &TireAxleModel<T>, sc: &SurfaceCoef<T>, scale: T, fz: T) -> T {
+    let dfz = fz * a.fz0_inv - T::one();
+    let factor = (T::one() + a.mu_load * dfz).max(T::from_f64(MU_LOAD_FLOOR));
+    sc.d * scale * factor
+}
+
+/// The pure-slip inputs of one tire of an axle on a surface at load F_z
+/// (what the step's `tires` stage evaluates, and a steady-state solver can
+/// call with the same law).
+#[inline(always)]
+pub fn tire_input<T: Real>(
+    a: &TireAxleModel<T>,
+    sc: &SurfaceCoef<T>,
+    scale: T,
+    fz: T,
+    kappa: T,
+    alpha: T,
+) -> TireIn<T> {
+    TireIn {
+        kappa,
+        alpha,
+        fz,
+        mu: peak_friction(a, sc, scale, fz),
+        b: sc.b,
+        c: sc.c,
+        e: sc.e,
+        cy: sc.cy,
+        ey: sc.ey,
+        c_alpha: cornering_stiffness(a, sc, fz),
+        exp_shape: a.exp_shape,
+    }
+}
+
+/// The slip angle the tire feels after one step of its lateral relaxation
+/// (Pacejka 2012 ch. 7, σ dα'/dt + |v| α' = |v| α): the exact solution over
+/// the step for a constant kinematic α and speed, α' = α − (α − α'₀) e^(−dt v/σ),
+/// so it is stable at any dt; `speed` is the slip denominator max(|v_l|, v_ε).
+#[inline(always)]
+pub fn relaxed_slip_angle<T: Real>(
+    a: &TireAxleModel<T>,
+    alpha: T,
+    alpha_prev: T,
+    speed: T,
+    dt: T,
+) -> T {
+    let x = (dt * speed * a.relax_rate).min(T::from_f64(RELAX_EXP_LIMIT));
+    alpha - (alpha - alpha_prev) * (-x).exp()
+}
 
 /// Magic-formula shape function y = sin(C·atan(Bx − E(Bx − atan Bx))) and its
 /// derivative dy/dx; the peak factor D is applied by the caller.
@@ -32,11 +151,14 @@ pub struct TireIn<T> {
     pub fz: T,
     /// Peak friction coefficient μ_p (the surface's D times the road's friction scale).
     pub mu: T,
-    /// Surface B, C, E.
+    /// Surface B, C, E (longitudinal).
     pub b: T,
     pub c: T,
     pub e: T,
-    /// Cornering stiffness k_y (N/rad).
+    /// Surface C_y, E_y (lateral shape).
+    pub cy: T,
+    pub ey: T,
+    /// Cornering stiffness K_y at this load and surface (N/rad).
     pub c_alpha: T,
     /// UAB exponential shape A (−).
     pub exp_shape: T,
@@ -108,11 +230,11 @@ pub fn lat_force<T: Real>(i: &TireIn<T>, exponential: bool) -> T {
         let x2 = (x + x).clamp(T::from_f64(-TANH_ARG_LIMIT), T::from_f64(TANH_ARG_LIMIT));
         mu_fz * (one - (one + one) / (x2.exp() + one))
     } else {
-        // Slope C·D·B_y·F_z = k_y  ⇒  B_y = k_y / (C μ F_z).
+        // Slope C_y·D·B_y·F_z = K_y  ⇒  B_y = K_y / (C_y μ F_z).
         let fz_safe = i.fz.max(T::from_f64(FZ_FLOOR_N));
         let mu_safe = i.mu.max(T::from_f64(MU_FLOOR));
-        let by = i.c_alpha / (i.c * mu_safe * fz_safe);
-        let (yy, _) = magic_formula(i.alpha, by, i.c, i.e);
+        let by = i.c_alpha / (i.cy * mu_safe * fz_safe);
+        let (yy, _) = magic_formula(i.alpha, by, i.cy, i.ey);
         mu_fz * yy
     }
 }
@@ -189,6 +311,8 @@ mod tests {
             b: 10.0,
             c: 1.9,
             e: 0.97,
+            cy: 1.3,
+            ey: -1.0,
             c_alpha: 90000.0,
             exp_shape: 20.0,
         }

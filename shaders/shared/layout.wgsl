@@ -33,6 +33,8 @@ const ENGINE_FRICTION_SPEED_RADPS: f32 = 10.0;
 const MU_FZ_FLOOR_N: f32 = 1e-9;
 const MU_FLOOR: f32 = 1e-6;
 const TANH_ARG_LIMIT: f32 = 60.0;
+const MU_LOAD_FLOOR: f32 = 0.05;
+const RELAX_EXP_LIMIT: f32 = 60.0;
 const R_BX1: f32 = 13.0;
 const R_BX2: f32 = 10.0;
 const R_BY1: f32 = 10.6;
@@ -194,12 +196,27 @@ const ROW_ENGINE_ON_TIME_S: MetricRow = MetricRow(44u, 3u, 1.0);
 const ROW_ENGINE_STARTS: MetricRow = MetricRow(45u, 7u, 1.0);
 const ROW_RMS_SPEED_ERROR_KMH: MetricRow = MetricRow(46u, 2u, 1.0);
 
-// Magic-formula coefficients of one surface (dimensionless).
+// Magic-formula coefficients of one surface (dimensionless): the
+// longitudinal set of seed 002 Table 2 and the lateral shape (docs/model.md §4).
 struct SurfaceCoef {
     b: f32, // Stiffness factor B (−).
     c: f32, // Shape factor C (−).
-    d: f32, // Peak factor D: the peak friction coefficient μ_p (−).
+    d: f32, // Peak factor D: the peak friction coefficient μ_p at the nominal load (−).
     e: f32, // Curvature factor E (−).
+    cy: f32, // Lateral shape factor C_y (−).
+    ey: f32, // Lateral curvature factor E_y (−).
+    ky_scale: f32, // Factor on the tire's dry cornering stiffness on this surface (−).
+}
+
+// The tire-force law of one axle's tires, derived from its `tire.front.*`
+// or `tire.rear.*` set (docs/model.md §4).
+struct TireAxleModel {
+    ky_peak: f32, // c₁ F_z0: the largest cornering stiffness over loads, on dry road (N/rad).
+    ky_load_inv: f32, // 1/(c₂ F_z0): K_y = ky_peak sin(2 atan(F_z ky_load_inv)) (1/N).
+    fz0_inv: f32, // 1/F_z0, for dfz = F_z/F_z0 − 1 (1/N).
+    mu_load: f32, // p_D2 in μ = D (1 + p_D2 dfz) (−).
+    relax_rate: f32, // 1/σ, the inverse relaxation length (1/m; 1e9 for σ = 0, no lag).
+    exp_shape: f32, // Shape A of the exponential law (−).
 }
 
 // The coupling element across the outputs of one differential.
@@ -351,8 +368,7 @@ struct Model {
     jw: f32, // Wheel spin inertia (kg·m²).
     r0: f32, // Unloaded tire radius (m).
     c_z: f32, // Rolling-radius stiffness c_z = a_1 + a_2 p_w (N/m).
-    c_alpha: f32, // Cornering stiffness (N/rad).
-    exp_shape: f32, // Shape A of the exponential tire law (−).
+    tire: array<TireAxleModel, 2>, // Tire-force law of the front (0) and rear (1) tires.
     tire_exponential: u32, // Exponential tire law (else the magic formula).
     quarter_car: u32, // Quarter-car vertical dynamics (else static).
     fz_static: array<f32, 4>, // Static corner loads on level ground (N), for the quarter-car sprung masses.
@@ -419,6 +435,7 @@ struct State {
     ky: f32,
     kheading: f32,
     omega: array<f32, 4>, // Wheel spins (rad/s).
+    alpha_lag: array<f32, 4>, // Slip angles the tires feel, lagging the kinematic ones by the lateral relaxation length (rad).
     dvx: f32, // Time derivatives of v_x, v_y (m/s²) and ω_z (rad/s²) in the previous step: the predictor of the end-of-step wheel-centre speeds used in the slips.
     dvy: f32,
     dyaw: f32,
@@ -516,7 +533,7 @@ struct StepOut {
     fz: array<f32, 4>, // Normal loads (N).
     kappa: array<f32, 4>, // Longitudinal slips κ (−) and slip angles α (rad).
     alpha: array<f32, 4>,
-    mu: array<f32, 4>, // Friction scale under each wheel (−).
+    mu: array<f32, 4>, // Peak friction coefficient under each wheel at its load (−).
     motor_torque: f32, // Motor torque (N·m), shaft torque into the driveline (N·m), motor (or engine) speed (rad/s).
     shaft_torque: f32,
     motor_speed: f32,

@@ -116,6 +116,12 @@ pub fn random_variant_with(rng: &mut Rng, i: usize, combustion: bool) -> Variant
     t.exp_slip_shape = rng.range(8.0, 40.0);
     t.wheel_inertia_kgm2 *= rng.range(0.7, 1.3);
     t.inflation_pressure_pa *= rng.range(0.8, 1.2);
+    // Per-axle tires (docs/model.md §4): the plain values on both axles, then
+    // the rear's cornering stiffness and each axle's relaxation length apart.
+    p.spread_tire_to_axles();
+    p.tire_rear.cornering_stiffness_n_per_rad *= rng.range(0.85, 1.2);
+    p.tire_front.relaxation_length_m = rng.range(0.0, 0.8);
+    p.tire_rear.relaxation_length_m = rng.range(0.0, 0.8);
     let s = &mut p.suspension;
     s.spring_npm *= rng.range(0.7, 1.4);
     s.damper_nspm *= rng.range(0.7, 1.4);

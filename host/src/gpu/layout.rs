@@ -143,6 +143,7 @@ gpu_structs! {
 pub fn structs() -> Vec<StructInfo> {
     let mut s = vec![
         SurfaceCoefGpu::info(),
+        tire::gpu::TireAxleModelGpu::info(),
         CouplingModelGpu::info(),
         DrivelineModelGpu::info(),
         RoadModelGpu::info(),
@@ -246,6 +247,8 @@ pub fn constants() -> Vec<Constant> {
         f32_const("MU_FZ_FLOOR_N", tire::MU_FZ_FLOOR_N),
         f32_const("MU_FLOOR", tire::MU_FLOOR),
         f32_const("TANH_ARG_LIMIT", tire::TANH_ARG_LIMIT),
+        f32_const("MU_LOAD_FLOOR", tire::MU_LOAD_FLOOR),
+        f32_const("RELAX_EXP_LIMIT", tire::RELAX_EXP_LIMIT),
         f32_const("R_BX1", tire::R_BX1),
         f32_const("R_BX2", tire::R_BX2),
         f32_const("R_BY1", tire::R_BY1),

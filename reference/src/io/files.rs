@@ -171,6 +171,7 @@ pub fn apply_param_tables_except(
         g.dedup();
         g
     };
+    let mut given = Vec::new();
     for (key, value) in table.iter() {
         let k = key.get_ref().as_ref();
         if skip_keys.contains(&k) {
@@ -197,22 +198,64 @@ pub fn apply_param_tables_except(
                 ),
             ));
         }
-        for (fkey, fval) in group.iter() {
-            let path = format!("{k}.{}", fkey.get_ref().as_ref());
-            if other_paths.contains(&path.as_str()) {
+        apply_group(src, k, group, params, other_paths, &mut given)?;
+    }
+    Ok(())
+}
+
+/// Whether `prefix` (`tire.front`) is a table of parameters nested in a group.
+fn is_sub_group(prefix: &str) -> bool {
+    PARAMS.iter().any(|d| {
+        d.path
+            .strip_prefix(prefix)
+            .is_some_and(|rest| rest.starts_with('.'))
+    })
+}
+
+/// Set the parameters of one group table (`[tire]`, or the nested
+/// `[tire.front]`), refusing a value whose per-axle counterpart the same file
+/// gives too (`given`: the paths set so far, with their keys' places).
+fn apply_group(
+    src: &Source<'_>,
+    prefix: &str,
+    group: &DeTable<'_>,
+    params: &mut Params,
+    other_paths: &[&str],
+    given: &mut Vec<(String, Range<usize>)>,
+) -> Result<(), FileError> {
+    for (fkey, fval) in group.iter() {
+        let path = format!("{prefix}.{}", fkey.get_ref().as_ref());
+        if other_paths.contains(&path.as_str()) {
+            continue;
+        }
+        if let Some(sub) = fval.get_ref().as_table() {
+            if is_sub_group(&path) {
+                apply_group(src, &path, sub, params, other_paths, given)?;
                 continue;
             }
-            let Some(def) = param_def(&path) else {
-                let hint = closest_param(&path)
-                    .map(|c| format!(" (did you mean `{c}`?)"))
-                    .unwrap_or_default();
-                return Err(src.error(fkey.span(), format!("unknown parameter `{path}`{hint}")));
-            };
-            let x = src.number(&path, fval)?;
-            def.check(x)
-                .map_err(|e| src.error(fval.span(), e.to_string()))?;
-            (def.set)(params, x);
         }
+        let Some(def) = param_def(&path) else {
+            let hint = closest_param(&path)
+                .map(|c| format!(" (did you mean `{c}`?)"))
+                .unwrap_or_default();
+            return Err(src.error(fkey.span(), format!("unknown parameter `{path}`{hint}")));
+        };
+        let x = src.number(&path, fval)?;
+        def.check(x)
+            .map_err(|e| src.error(fval.span(), e.to_string()))?;
+        let counterparts = crate::params::axle_counterparts(&path);
+        if let Some((other, at)) = given.iter().find(|(p, _)| counterparts.contains(p)) {
+            let (line, _) = src.line_col(at.start);
+            return Err(src.error(
+                fkey.span(),
+                format!(
+                    "{} (line {line})",
+                    crate::params::axle_conflict_message(&path, other)
+                ),
+            ));
+        }
+        (def.set)(params, x);
+        given.push((path, fkey.span()));
     }
     Ok(())
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use diffsweep_reference::cycle::builtin_names;
 use diffsweep_reference::files::parse_layout;
-use diffsweep_reference::params::closest_param;
+use diffsweep_reference::params::{axle_conflict_message, axle_counterparts, closest_param};
 use diffsweep_reference::{
     param_def, preset, Config, FileError, Layout, ManeuverKind, Powertrain, SpeedControl,
     TireModel, Vertical, PARAMS,
@@ -308,6 +308,15 @@ fn vary_param(
             span,
             format!("`{path}` is already set on line {line}; set it in one place (in [vary] it may be a fixed number)"),
         ));
+    }
+    for other in axle_counterparts(path) {
+        if let Some((_, at)) = rd.set_at.iter().find(|(p, _)| *p == other) {
+            let (line, _) = rd.src.line_col(at.start);
+            return Err(rd.err(
+                span,
+                format!("{} (line {line})", axle_conflict_message(path, &other)),
+            ));
+        }
     }
     if let Some(l) = layouts
         .iter()
