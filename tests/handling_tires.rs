@@ -466,3 +466,150 @@ fn relaxation_slows_the_yaw_response() {
     );
     assert!(lag > 0.015 && lag < 0.045, "lag {lag}");
 }
+
+/// Yaw-rate response of the linear single-track model with relaxation to a
+/// step steer δ at speed v: states v_y, ω_z and the axles' lagged slip
+/// angles, axle stiffnesses C_f, C_r and relaxation lengths σ_f, σ_r
+/// (classical RK4 at 0.1 ms). Returns (t, ω_z) samples every 1 ms.
+struct SingleTrack {
+    mass: f64,
+    inertia: f64,
+    a: f64,
+    b: f64,
+    cf: f64,
+    cr: f64,
+    sigma_f: f64,
+    sigma_r: f64,
+}
+
+impl SingleTrack {
+    fn yaw_response(&self, v: f64, steer: f64, duration: f64) -> Vec<(f64, f64)> {
+        let deriv = |x: [f64; 4]| {
+            let [vy, r, af, ar] = x;
+            let alpha_f = steer - (vy + self.a * r) / v;
+            let alpha_r = -(vy - self.b * r) / v;
+            let (fyf, fyr) = (self.cf * af, self.cr * ar);
+            [
+                (fyf + fyr) / self.mass - v * r,
+                (self.a * fyf - self.b * fyr) / self.inertia,
+                v / self.sigma_f * (alpha_f - af),
+                v / self.sigma_r * (alpha_r - ar),
+            ]
+        };
+        let h = 1e-4;
+        let mut x = [0.0; 4];
+        let mut out = vec![(0.0, 0.0)];
+        let n = (duration / h).round() as usize;
+        for k in 1..=n {
+            let add = |x: [f64; 4], d: [f64; 4], s: f64| core::array::from_fn(|i| x[i] + s * d[i]);
+            let k1 = deriv(x);
+            let k2 = deriv(add(x, k1, 0.5 * h));
+            let k3 = deriv(add(x, k2, 0.5 * h));
+            let k4 = deriv(add(x, k3, h));
+            x = core::array::from_fn(|i| {
+                x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+            if k % 10 == 0 {
+                out.push((k as f64 * h, x[1]));
+            }
+        }
+        out
+    }
+}
+
+/// Response time (to 90 % of the final value, s) and overshoot (peak over
+/// final, −) of a yaw-rate response; the final value is the mean of the last
+/// 0.5 s.
+fn response_figures(resp: &[(f64, f64)]) -> (f64, f64, f64) {
+    let tail: Vec<f64> = resp
+        .iter()
+        .filter(|(t, _)| *t > resp.last().unwrap().0 - 0.5)
+        .map(|x| x.1)
+        .collect();
+    let fin = tail.iter().sum::<f64>() / tail.len() as f64;
+    let k = resp.iter().position(|&(_, w)| w >= 0.9 * fin).unwrap();
+    let (t0, w0, t1, w1) = (resp[k - 1].0, resp[k - 1].1, resp[k].0, resp[k].1);
+    let t90 = t0 + (0.9 * fin - w0) / (w1 - w0) * (t1 - t0);
+    let peak = resp.iter().map(|x| x.1).fold(f64::MIN, f64::max);
+    (t90, peak / fin, fin)
+}
+
+#[test]
+fn small_step_steer_matches_the_linear_single_track_with_relaxation() {
+    let (v, steer, t0) = (20.0, 0.005, 0.1);
+    for (name, sigma_f, sigma_r, kf) in [
+        ("σ 0.5 m", 0.5, 0.5, 90000.0),
+        ("σ 0.8/0.4 m, front 75 kN/rad", 0.8, 0.4, 75000.0),
+    ] {
+        let mut p = preset("suv").unwrap();
+        p.set("tire.front.relaxation_length_m", sigma_f).unwrap();
+        p.set("tire.rear.relaxation_length_m", sigma_r).unwrap();
+        p.set("tire.front.cornering_stiffness_n_per_rad", kf)
+            .unwrap();
+        p.maneuver.initial_speed_mps = v;
+        p.maneuver.steer_amplitude_rad = steer;
+        p.maneuver.steer_rate_radps = 100.0;
+        p.maneuver.steer_start_s = t0;
+        p.maneuver.duration_s = t0 + 3.0;
+        let cfg = Config::for_maneuver(ManeuverKind::StepSteer);
+        let m = Model::<f64>::new(&p, &cfg).unwrap();
+        let r = simulate::<f64>(
+            &p,
+            &cfg,
+            &RunOptions {
+                trace_decimation: Some(1),
+            },
+        );
+        let tr = r.trace.unwrap();
+        let sim: Vec<(f64, f64)> = tr
+            .column(Channel::Time)
+            .into_iter()
+            .zip(tr.column(Channel::YawRate))
+            .filter(|(t, _)| *t >= t0)
+            .map(|(t, w)| (t - t0, w))
+            .collect();
+        // The same car as a linear single track: axle stiffness 2 K_y at the
+        // static loads, the Ackermann mean steer.
+        let dry = SurfaceCoef::<f64>::of(Surface::Dry);
+        let static_load = |lever: f64| 0.5 * m.mass * G_MPS2 * lever / m.wheelbase;
+        let ky = |k: usize, fz: f64| tire::cornering_stiffness(&m.tire[k], &dry, fz);
+        let lin = SingleTrack {
+            mass: m.mass,
+            inertia: m.yaw_inertia,
+            a: m.a,
+            b: m.b,
+            cf: 2.0 * ky(0, static_load(m.b)),
+            cr: 2.0 * ky(1, static_load(m.a)),
+            sigma_f,
+            sigma_r,
+        }
+        .yaw_response(v, steer, 3.0);
+        let (ts, os, fs) = response_figures(&sim);
+        let (tl, ol, fl) = response_figures(&lin);
+        println!(
+            "{name}: 90 % yaw-rate time {:.1} ms simulated, {:.1} ms linear ({:+.2} %); peak/final {:.4} vs {:.4}; final {:.5} vs {:.5} rad/s ({:+.2} %)",
+            ts * 1e3,
+            tl * 1e3,
+            (ts / tl - 1.0) * 100.0,
+            os,
+            ol,
+            fs,
+            fl,
+            (fs / fl - 1.0) * 100.0
+        );
+        assert!(
+            (ts / tl - 1.0).abs() < 0.05,
+            "{name}: response time {ts} vs {tl}"
+        );
+        // Overshoot: the peak yaw rate within 5 %, its excess over the
+        // final value within 1 % of the final value.
+        assert!(
+            (os * fs / (ol * fl) - 1.0).abs() < 0.05,
+            "{name}: peak {} vs {}",
+            os * fs,
+            ol * fl
+        );
+        assert!((os - ol).abs() < 0.01, "{name}: overshoot {os} vs {ol}");
+        assert!((fs / fl - 1.0).abs() < 0.05, "{name}: final {fs} vs {fl}");
+    }
+}

@@ -50,7 +50,7 @@ fn wide_fishhook_has_no_ok_row_above_the_friction_bound() {
         .map(|l| format!("{l}\n"))
         .collect();
     // Each varied parameter, uniform over [low, high] (as written in TOML).
-    let wide: [(&str, &str, &str); 15] = [
+    let wide: [(&str, &str, &str); 18] = [
         ("vehicle.mass_kg", "50.0", "20000.0"),
         ("vehicle.cg_height_m", "0.0", "5.0"),
         ("vehicle.track_front_m", "0.3", "5.0"),
@@ -60,6 +60,9 @@ fn wide_fishhook_has_no_ok_row_above_the_friction_bound() {
         ("vehicle.yaw_inertia_kgm2", "1.0", "1.0e6"),
         ("vehicle.load_transfer_lag_s", "0.0", "2.0"),
         ("tire.cornering_stiffness_n_per_rad", "100.0", "1.0e7"),
+        ("tire.nominal_load_n", "100.0", "1.0e6"),
+        ("tire.friction_load_sensitivity", "-0.5", "0.5"),
+        ("tire.relaxation_length_m", "0.0", "10.0"),
         ("tire.wheel_inertia_kgm2", "0.01", "100.0"),
         ("suspension.unsprung_mass_kg", "1.0", "800.0"),
         ("road.mu_scale_left", "0.0", "5.0"),

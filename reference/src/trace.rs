@@ -57,10 +57,10 @@ channels! {
     SlipFr = "slip_fr", "longitudinal slip ratio, front right";
     SlipRl = "slip_rl", "longitudinal slip ratio, rear left";
     SlipRr = "slip_rr", "longitudinal slip ratio, rear right";
-    AlphaFl = "alpha_fl_rad", "slip angle, front left";
-    AlphaFr = "alpha_fr_rad", "slip angle, front right";
-    AlphaRl = "alpha_rl_rad", "slip angle, rear left";
-    AlphaRr = "alpha_rr_rad", "slip angle, rear right";
+    AlphaFl = "alpha_fl_rad", "slip angle the tire feels (after the lateral relaxation), front left";
+    AlphaFr = "alpha_fr_rad", "slip angle the tire feels (after the lateral relaxation), front right";
+    AlphaRl = "alpha_rl_rad", "slip angle the tire feels (after the lateral relaxation), rear left";
+    AlphaRr = "alpha_rr_rad", "slip angle the tire feels (after the lateral relaxation), rear right";
     MuFl = "mu_fl", "peak friction coefficient under the front-left wheel";
     MuFr = "mu_fr", "peak friction coefficient under the front-right wheel";
     MuRl = "mu_rl", "peak friction coefficient under the rear-left wheel";

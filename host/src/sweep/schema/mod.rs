@@ -145,15 +145,29 @@ fn param_property(d: &ParamDef) -> Value {
 }
 
 /// The parameters of `group` (`maneuver`, `road`, ...) as properties keyed by
-/// their field name.
+/// their field name; a nested group (`tire.front`) as a table of its own.
 fn group_properties(group: &str) -> Map<String, Value> {
-    PARAMS
-        .iter()
-        .filter_map(|d| {
-            let field = d.path.strip_prefix(group)?.strip_prefix('.')?;
-            Some((field.to_string(), param_property(d)))
-        })
-        .collect()
+    let mut props = Map::new();
+    for d in PARAMS {
+        let Some(field) = d.path.strip_prefix(group).and_then(|r| r.strip_prefix('.')) else {
+            continue;
+        };
+        match field.split_once('.') {
+            None => {
+                props.insert(field.to_string(), param_property(d));
+            }
+            Some((sub, _)) if !props.contains_key(sub) => {
+                let path = format!("{group}.{sub}");
+                let doc = format!("`{path}.*`: the parameters of this table (docs/parameters.md)");
+                props.insert(
+                    sub.to_string(),
+                    closed_object(&doc, group_properties(&path)),
+                );
+            }
+            Some(_) => {}
+        }
+    }
+    props
 }
 
 /// The parameter groups in table order (`vehicle`, `tire`, ...).

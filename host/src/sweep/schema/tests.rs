@@ -86,7 +86,9 @@ fn every_group_parameter_is_in_its_table() {
     );
     for d in PARAMS {
         let (group, field) = d.path.split_once('.').unwrap();
-        let p = at(&v, &format!("/properties/{group}/properties/{field}"));
+        // A nested table (`tire.front`) is an object of its own.
+        let field_ptr = field.replace('.', "/properties/");
+        let p = at(&v, &format!("/properties/{group}/properties/{field_ptr}"));
         assert_eq!(p["maximum"].as_f64(), Some(d.max), "{}", d.path);
         assert_eq!(p["default"].as_f64(), Some(d.default), "{}", d.path);
         if ["maneuver", "road", "sim"].contains(&group) {
