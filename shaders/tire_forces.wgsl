@@ -29,9 +29,10 @@ struct TireIn {
 // reference's declaration.
 
 // Cornering stiffness of one tire at load F_z on a surface (N/rad):
-// K_y = λ_Ky c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))).
+// K_y = λ_Ky c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))), as sin(2 atan x) = 2x/(1 + x²).
 fn cornering_stiffness(a: TireAxleModel, sc: SurfaceCoef, fz: f32) -> f32 {
-    return sc.ky_scale * a.ky_peak * sin(2.0 * atan_f32(fz * a.ky_load_inv));
+    let x = fz * a.ky_load_inv;
+    return sc.ky_scale * a.ky_peak * (x + x) / (1.0 + x * x);
 }
 
 // Peak friction coefficient at load F_z: μ = D s (1 + p_D2 dfz), floored at

@@ -63,11 +63,12 @@ impl<T: Real> TireAxleModel<T> {
 
 /// Cornering stiffness of one tire at load F_z on a surface (N/rad):
 /// K_y = λ_Ky c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))): the Magic Formula's form
-/// without camber (Pacejka 2012 ch. 4, p_Ky1 = c₁, p_Ky2 = c₂).
+/// without camber (Pacejka 2012 ch. 4, p_Ky1 = c₁, p_Ky2 = c₂), evaluated as
+/// sin(2 atan x) = 2x/(1 + x²) (no transcendental function).
 #[inline(always)]
 pub fn cornering_stiffness<T: Real>(a: &TireAxleModel<T>, sc: &SurfaceCoef<T>, fz: T) -> T {
-    let two = T::one() + T::one();
-    sc.ky_scale * a.ky_peak * (two * (fz * a.ky_load_inv).atan()).sin()
+    let x = fz * a.ky_load_inv;
+    sc.ky_scale * a.ky_peak * (x + x) / (T::one() + x * x)
 }
 
 /// Peak friction coefficient at load F_z: μ = D s (1 + p_D2 dfz), dfz =
