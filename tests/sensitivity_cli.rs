@@ -75,15 +75,27 @@ fn ice_friction_dominates_and_shards_give_the_same_indices() {
         }
     }
     // The paired difference: the ice friction drives each layout's peak
-    // traction, but the mass has the larger share of the difference's
-    // variance (docs/sensitivity.md, "Reading a paired-difference index").
+    // traction almost alone, while the mass, nearly a common mode of the
+    // two layouts, takes a clear share of the difference's variance
+    // (docs/sensitivity.md, "Reading a paired-difference index").
     let d = result(&one, "peak_traction_n", "open − locked");
     assert_eq!(d["kind"], "difference");
     assert_eq!(d["base_samples_used"], 128);
-    assert_eq!(d["parameters"][0]["parameter"], "vehicle.mass_kg", "{d}");
+    let total = |r: &Value, path: &str| param(r, path)["total"].as_f64().unwrap();
+    let mass_in_difference = total(d, "vehicle.mass_kg");
+    assert!(
+        ci(&param(d, "vehicle.mass_kg")["total_ci"])[0] > 0.1,
+        "the mass matters to the difference: {d}"
+    );
     for subject in ["open", "locked"] {
         let r = result(&one, "peak_traction_n", subject);
         assert_eq!(r["parameters"][0]["parameter"], "road.mu_scale_left", "{r}");
+        let mass = total(r, "vehicle.mass_kg");
+        println!("peak traction, {subject}: S_T of the mass {mass:.3}; of the difference {mass_in_difference:.3}");
+        assert!(
+            mass < mass_in_difference / 2.0,
+            "{subject}: the mass's share of the layout ({mass}) is not well below its share of the difference ({mass_in_difference})"
+        );
     }
 
     // Shards at boundaries inside base samples' groups, joined.
