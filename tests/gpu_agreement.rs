@@ -294,7 +294,7 @@ fn agreement_on_random_variants() {
 }
 
 /// The same set with the combustion powertrain drawn for a fifth of the
-/// variants: 2562/2562 (docs/gpu.md, "Tolerances and agreement").
+/// variants: 2561/2562 (docs/gpu.md, "Tolerances and agreement").
 #[test]
 fn combustion_agreement_on_random_variants() {
     check_agreement(false, true);
