@@ -261,7 +261,33 @@ fn output_permissions_follow_the_umask() {
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", stderr(&o));
-        for f in [format!("r{umask}.parquet"), format!("t{umask}.parquet")] {
+        // compare's report and plots follow the same rule.
+        let cmd = format!(
+            "umask {umask}; exec '{BIN}' compare r{umask}.parquet --quiet --resamples 200 --report c{umask}.md --plots p{umask}"
+        );
+        let o = Command::new("sh")
+            .current_dir(&d.0)
+            .args(["-c", &cmd])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let plot = std::fs::read_dir(d.0.join(format!("p{umask}")))
+            .unwrap()
+            .next()
+            .unwrap()
+            .unwrap()
+            .path();
+        let plot = plot
+            .strip_prefix(&d.0)
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        for f in [
+            format!("r{umask}.parquet"),
+            format!("t{umask}.parquet"),
+            format!("c{umask}.md"),
+            plot,
+        ] {
             let m = std::fs::metadata(d.0.join(&f)).unwrap();
             assert_eq!(
                 m.permissions().mode() & 0o777,

@@ -122,10 +122,9 @@ pub fn write_via_temp(
         .unwrap_or_default();
     let tmp = {
         let mut c = interrupt::lock();
-        let tmp = tempfile::Builder::new()
-            .prefix(&target.hidden_name("."))
-            .suffix(&format!(".partial{ext}"))
-            .tempfile_in(target.dir())?;
+        let prefix = target.hidden_name(".").to_string_lossy().into_owned();
+        let tmp =
+            crate::output::target::temp_file_in(target.dir(), &prefix, &format!(".partial{ext}"))?;
         c.remove_on_interrupt(tmp.path());
         tmp
     };

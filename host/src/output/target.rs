@@ -107,6 +107,24 @@ impl FileStamp {
     }
 }
 
+/// A temporary file in `dir` named `prefix…suffix`, with the default
+/// permissions of a new file (0666 less the umask; tempfile's own default is
+/// 0600), to be renamed onto an output.
+pub fn temp_file_in(
+    dir: &Path,
+    prefix: &str,
+    suffix: &str,
+) -> std::io::Result<tempfile::NamedTempFile> {
+    let mut b = tempfile::Builder::new();
+    b.prefix(prefix).suffix(suffix);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        b.permissions(fs::Permissions::from_mode(0o666));
+    }
+    b.tempfile_in(dir)
+}
+
 /// A resolved output path.
 #[derive(Clone, Debug)]
 pub struct OutputTarget {

@@ -653,14 +653,7 @@ impl Checkpoint {
         suffix: &str,
     ) -> std::io::Result<tempfile::NamedTempFile> {
         let mut c = interrupt::lock();
-        let mut b = tempfile::Builder::new();
-        b.prefix(prefix).suffix(suffix);
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            b.permissions(fs::Permissions::from_mode(0o666));
-        }
-        let f = b.tempfile_in(dir)?;
+        let f = super::target::temp_file_in(dir, prefix, suffix)?;
         if dir != self.dir {
             c.remove_on_interrupt(f.path());
         }
