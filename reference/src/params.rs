@@ -67,80 +67,123 @@ macro_rules! group_path {
     };
 }
 
-/// The setter of a parameter: a row marked `axles` (a plain `tire.*` value of
-/// a per-axle parameter) writes both axles' sets too.
-macro_rules! setter {
-    ($group:ident, $field:ident;) => {
-        |p: &mut Params, v: f64| p.$group.$field = v
-    };
-    ($group:ident, $field:ident; axles $($rest:ident)*) => {
-        |p: &mut Params, v: f64| {
-            p.$group.$field = v;
-            p.tire_front.$field = v;
-            p.tire_rear.$field = v;
-        }
-    };
-    ($group:ident, $field:ident; $other:ident $($rest:ident)*) => {
-        setter!($group, $field; $($rest)*)
-    };
-}
-
-/// `true` for a row marked `axles`.
-macro_rules! is_axles {
-    () => {
-        false
-    };
-    (axles $($rest:ident)*) => {
-        true
-    };
-    ($other:ident $($rest:ident)*) => {
-        is_axles!($($rest)*)
-    };
-}
-
 macro_rules! params {
     ($( $(#[doc = $gdoc:expr])* $group:ident : $gty:ident {
         $( $(#[doc = $doc:expr])+ $field:ident : $unit:literal = $default:expr, [$min:expr, $max:expr] $(, $flag:ident)*; )*
+        $( per_axle $aty:ident ($front:ident, $rear:ident) {
+            $( $(#[doc = $adoc:expr])+ $afield:ident : $aunit:literal = $adefault:expr, [$amin:expr, $amax:expr]; )*
+        } )?
     } )*) => {
         $(
             $(#[doc = $gdoc])*
             #[derive(Clone, Copy, Debug, PartialEq)]
             pub struct $gty {
                 $( $(#[doc = $doc])+ #[doc = concat!("\n\nUnit: `", $unit, "`; default ", stringify!($default), "; allowed [", stringify!($min), ", ", stringify!($max), "].")] pub $field: f64, )*
+                $( $(
+                    #[doc = concat!("Both axles (`", group_path!($front), ".*` and `", group_path!($rear), ".*`):", $($adoc),+)]
+                    #[doc = concat!("\n\nUnit: `", $aunit, "`; default ", stringify!($adefault), "; allowed [", stringify!($amin), ", ", stringify!($amax), "].")]
+                    pub $afield: f64,
+                )* )?
             }
             impl Default for $gty {
                 fn default() -> Self {
-                    Self { $( $field: $default, )* }
+                    Self { $( $field: $default, )* $( $( $afield: $adefault, )* )? }
                 }
             }
+            $(
+                /// The tire-force parameters of one axle (`tire.front.*` or `tire.rear.*`).
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                pub struct $aty {
+                    $( $(#[doc = $adoc])+ #[doc = concat!("\n\nUnit: `", $aunit, "`.")] pub $afield: f64, )*
+                }
+                impl Default for $aty {
+                    fn default() -> Self {
+                        Self { $( $afield: $adefault, )* }
+                    }
+                }
+            )?
         )*
 
         /// All numeric parameters of one variant, grouped as in files (`group.field`;
         /// `tire_front` and `tire_rear` are `tire.front.*` and `tire.rear.*`).
         #[derive(Clone, Copy, Debug, PartialEq, Default)]
         pub struct Params {
-            $( $(#[doc = $gdoc])* pub $group: $gty, )*
+            $(
+                $(#[doc = $gdoc])* pub $group: $gty,
+                $(
+                    #[doc = concat!("The front axle's tire-force parameters (`", group_path!($front), ".*`).")]
+                    pub $front: $aty,
+                    #[doc = concat!("The rear axle's tire-force parameters (`", group_path!($rear), ".*`).")]
+                    pub $rear: $aty,
+                )?
+            )*
             /// The vehicle file's user tables (motor map, fuel map, battery
             /// curves; `crate::maps`), none by default: the built-in shapes.
             pub maps: crate::maps::ComponentMaps,
         }
 
-        /// The parameter table, in a fixed order (the GPU packs parameters in this order).
+        /// The parameter table, in a fixed order (the GPU packs parameters in this order):
+        /// each group's rows; for the tires then the plain per-axle rows (`axles`),
+        /// the front axle's and the rear axle's.
         pub static PARAMS: &[ParamDef] = &[
-            $( $(
-                ParamDef {
-                    path: concat!(group_path!($group), ".", stringify!($field)),
-                    unit: $unit,
-                    default: $default,
-                    min: $min,
-                    max: $max,
-                    doc: concat!($($doc),+),
-                    integer: is_integer!($($flag)*),
-                    axles: is_axles!($($flag)*),
-                    get: |p: &Params| p.$group.$field,
-                    set: setter!($group, $field; $($flag)*),
-                },
-            )* )*
+            $(
+                $(
+                    ParamDef {
+                        path: concat!(stringify!($group), ".", stringify!($field)),
+                        unit: $unit,
+                        default: $default,
+                        min: $min,
+                        max: $max,
+                        doc: concat!($($doc),+),
+                        integer: is_integer!($($flag)*),
+                        axles: false,
+                        get: |p: &Params| p.$group.$field,
+                        set: |p: &mut Params, v: f64| p.$group.$field = v,
+                    },
+                )*
+                $(
+                    $( ParamDef {
+                        path: concat!(stringify!($group), ".", stringify!($afield)),
+                        unit: $aunit,
+                        default: $adefault,
+                        min: $amin,
+                        max: $amax,
+                        doc: concat!("Both axles (`", group_path!($front), ".*` and `", group_path!($rear), ".*`):", $($adoc),+),
+                        integer: false,
+                        axles: true,
+                        get: |p: &Params| p.$group.$afield,
+                        set: |p: &mut Params, v: f64| {
+                            p.$group.$afield = v;
+                            p.$front.$afield = v;
+                            p.$rear.$afield = v;
+                        },
+                    }, )*
+                    $( ParamDef {
+                        path: concat!(group_path!($front), ".", stringify!($afield)),
+                        unit: $aunit,
+                        default: $adefault,
+                        min: $amin,
+                        max: $amax,
+                        doc: concat!("Front axle:", $($adoc),+),
+                        integer: false,
+                        axles: false,
+                        get: |p: &Params| p.$front.$afield,
+                        set: |p: &mut Params, v: f64| p.$front.$afield = v,
+                    }, )*
+                    $( ParamDef {
+                        path: concat!(group_path!($rear), ".", stringify!($afield)),
+                        unit: $aunit,
+                        default: $adefault,
+                        min: $amin,
+                        max: $amax,
+                        doc: concat!("Rear axle:", $($adoc),+),
+                        integer: false,
+                        axles: false,
+                        get: |p: &Params| p.$rear.$afield,
+                        set: |p: &mut Params, v: f64| p.$rear.$afield = v,
+                    }, )*
+                )?
+            )*
         ];
     };
 }
@@ -191,48 +234,20 @@ params! {
         radius_stiffness_per_pa: "N/(m·Pa)" = 1.5, [0.0, 1.0e4];
         /// Inflation pressure (p_w).
         inflation_pressure_pa: "Pa" = 240000.0, [0.0, 2.0e6];
-        /// Both axles (`tire.front.*` and `tire.rear.*`): Cornering stiffness of one tire on dry road at the nominal load F_z0: the slope dF_y/dα at zero slip (K_y0); at other loads K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))) through it, on other surfaces times the surface's factor (docs/model.md §4).
-        cornering_stiffness_n_per_rad: "N/rad" = 90000.0, [100.0, 1.0e7], axles;
-        /// Both axles (`tire.front.*` and `tire.rear.*`): Load at which the cornering stiffness peaks, in nominal loads (c₂ in K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))); Pacejka's p_Ky2).
-        cornering_stiffness_load_ratio: "-" = 1.7, [0.2, 20.0], axles;
-        /// Both axles (`tire.front.*` and `tire.rear.*`): Nominal load F_z0 of the tire: the load of `cornering_stiffness_n_per_rad` and of the peak friction D, dfz = (F_z − F_z0)/F_z0.
-        nominal_load_n: "N" = 5000.0, [100.0, 1.0e6], axles;
-        /// Both axles (`tire.front.*` and `tire.rear.*`): Change of the peak friction with load: μ = D (1 + p_D2 dfz), floored at 0.05 D (Pacejka's p_Dx2, p_Dy2; negative: friction falls with load).
-        friction_load_sensitivity: "-" = -0.08, [-0.5, 0.5], axles;
-        /// Both axles (`tire.front.*` and `tire.rear.*`): Lateral relaxation length σ: the slip angle the tire feels lags the kinematic one by σ/max(|v_l|, v_ε) (first order; 0 = no lag).
-        relaxation_length_m: "m" = 0.5, [0.0, 10.0], axles;
-        /// Both axles (`tire.front.*` and `tire.rear.*`): Shape parameter A of the UAB exponential slip law F_x = μ F_z (1 − e^(−A s)) (UAB (30)).
-        exp_slip_shape: "-" = 20.0, [0.1, 1000.0], axles;
-    }
-    /// Front tires (`tire.front.*`): the tire-force parameters of the front axle (default: the `tire.*` value).
-    tire_front: TireFront {
-        /// Front axle: Cornering stiffness of one tire on dry road at the nominal load F_z0: the slope dF_y/dα at zero slip (K_y0); at other loads K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))) through it, on other surfaces times the surface's factor (docs/model.md §4).
-        cornering_stiffness_n_per_rad: "N/rad" = 90000.0, [100.0, 1.0e7];
-        /// Front axle: Load at which the cornering stiffness peaks, in nominal loads (c₂ in K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))); Pacejka's p_Ky2).
-        cornering_stiffness_load_ratio: "-" = 1.7, [0.2, 20.0];
-        /// Front axle: Nominal load F_z0 of the tire: the load of `cornering_stiffness_n_per_rad` and of the peak friction D, dfz = (F_z − F_z0)/F_z0.
-        nominal_load_n: "N" = 5000.0, [100.0, 1.0e6];
-        /// Front axle: Change of the peak friction with load: μ = D (1 + p_D2 dfz), floored at 0.05 D (Pacejka's p_Dx2, p_Dy2; negative: friction falls with load).
-        friction_load_sensitivity: "-" = -0.08, [-0.5, 0.5];
-        /// Front axle: Lateral relaxation length σ: the slip angle the tire feels lags the kinematic one by σ/max(|v_l|, v_ε) (first order; 0 = no lag).
-        relaxation_length_m: "m" = 0.5, [0.0, 10.0];
-        /// Front axle: Shape parameter A of the UAB exponential slip law F_x = μ F_z (1 − e^(−A s)) (UAB (30)).
-        exp_slip_shape: "-" = 20.0, [0.1, 1000.0];
-    }
-    /// Rear tires (`tire.rear.*`): the tire-force parameters of the rear axle (default: the `tire.*` value).
-    tire_rear: TireRear {
-        /// Rear axle: Cornering stiffness of one tire on dry road at the nominal load F_z0: the slope dF_y/dα at zero slip (K_y0); at other loads K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))) through it, on other surfaces times the surface's factor (docs/model.md §4).
-        cornering_stiffness_n_per_rad: "N/rad" = 90000.0, [100.0, 1.0e7];
-        /// Rear axle: Load at which the cornering stiffness peaks, in nominal loads (c₂ in K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))); Pacejka's p_Ky2).
-        cornering_stiffness_load_ratio: "-" = 1.7, [0.2, 20.0];
-        /// Rear axle: Nominal load F_z0 of the tire: the load of `cornering_stiffness_n_per_rad` and of the peak friction D, dfz = (F_z − F_z0)/F_z0.
-        nominal_load_n: "N" = 5000.0, [100.0, 1.0e6];
-        /// Rear axle: Change of the peak friction with load: μ = D (1 + p_D2 dfz), floored at 0.05 D (Pacejka's p_Dx2, p_Dy2; negative: friction falls with load).
-        friction_load_sensitivity: "-" = -0.08, [-0.5, 0.5];
-        /// Rear axle: Lateral relaxation length σ: the slip angle the tire feels lags the kinematic one by σ/max(|v_l|, v_ε) (first order; 0 = no lag).
-        relaxation_length_m: "m" = 0.5, [0.0, 10.0];
-        /// Rear axle: Shape parameter A of the UAB exponential slip law F_x = μ F_z (1 − e^(−A s)) (UAB (30)).
-        exp_slip_shape: "-" = 20.0, [0.1, 1000.0];
+        per_axle TireAxle (tire_front, tire_rear) {
+            /// Cornering stiffness of one tire on dry road at the nominal load F_z0: the slope dF_y/dα at zero slip (K_y0); at other loads K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))) through it, on other surfaces times the surface's factor (docs/model.md §4).
+            cornering_stiffness_n_per_rad: "N/rad" = 90000.0, [100.0, 1.0e7];
+            /// Load at which the cornering stiffness peaks, in nominal loads (c₂ in K_y = c₁ F_z0 sin(2 atan(F_z/(c₂ F_z0))); Pacejka's p_Ky2).
+            cornering_stiffness_load_ratio: "-" = 1.7, [0.2, 20.0];
+            /// Nominal load F_z0 of the tire: the load of `cornering_stiffness_n_per_rad` and of the peak friction D, dfz = (F_z − F_z0)/F_z0.
+            nominal_load_n: "N" = 5000.0, [100.0, 1.0e6];
+            /// Change of the peak friction with load: μ = D (1 + p_D2 dfz), floored at 0.05 D (Pacejka's p_Dx2, p_Dy2; negative: friction falls with load).
+            friction_load_sensitivity: "-" = -0.08, [-0.5, 0.5];
+            /// Lateral relaxation length σ: the slip angle the tire feels lags the kinematic one by σ/max(|v_l|, v_ε) (first order; 0 = no lag).
+            relaxation_length_m: "m" = 0.5, [0.0, 10.0];
+            /// Shape parameter A of the UAB exponential slip law F_x = μ F_z (1 − e^(−A s)) (UAB (30)).
+            exp_slip_shape: "-" = 20.0, [0.1, 1000.0];
+        }
     }
     /// Quarter-car vertical dynamics per corner (UAB (9)–(11)); used with `vertical = quarter_car`.
     suspension: Suspension {
@@ -560,43 +575,13 @@ impl Diff {
     }
 }
 
-/// The tire-force parameters of one axle (`tire.front.*` or `tire.rear.*`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TireAxle {
-    /// K_y0 at the nominal load on dry road (N/rad).
-    pub cornering_stiffness_n_per_rad: f64,
-    /// c₂ (−).
-    pub cornering_stiffness_load_ratio: f64,
-    /// F_z0 (N).
-    pub nominal_load_n: f64,
-    /// p_D2 (−).
-    pub friction_load_sensitivity: f64,
-    /// σ (m).
-    pub relaxation_length_m: f64,
-    /// A of the exponential law (−).
-    pub exp_slip_shape: f64,
-}
-
-macro_rules! tire_axle {
-    ($set:expr) => {
-        TireAxle {
-            cornering_stiffness_n_per_rad: $set.cornering_stiffness_n_per_rad,
-            cornering_stiffness_load_ratio: $set.cornering_stiffness_load_ratio,
-            nominal_load_n: $set.nominal_load_n,
-            friction_load_sensitivity: $set.friction_load_sensitivity,
-            relaxation_length_m: $set.relaxation_length_m,
-            exp_slip_shape: $set.exp_slip_shape,
-        }
-    };
-}
-
 impl Params {
     /// The tire-force parameters of the front (0) or rear (1) axle.
     pub fn tire_axle(&self, axle: usize) -> TireAxle {
         if axle == 0 {
-            tire_axle!(self.tire_front)
+            self.tire_front
         } else {
-            tire_axle!(self.tire_rear)
+            self.tire_rear
         }
     }
 
