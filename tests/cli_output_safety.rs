@@ -245,6 +245,16 @@ fn symbolic_links_are_followed() {
     assert_refused(&o, "symbolic link");
 }
 
+/// Run `cmd` with `sh -c` in `dir` and assert that it succeeds.
+fn sh_succeeds(dir: &Path, cmd: &str) {
+    let o = Command::new("sh")
+        .current_dir(dir)
+        .args(["-c", cmd])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{cmd}: {}", stderr(&o));
+}
+
 /// Output files get 0666 less the umask (as any new file would), not the
 /// 0600 of a temporary file.
 #[test]
@@ -252,25 +262,15 @@ fn output_permissions_follow_the_umask() {
     let d = Dir::new("umask");
     d.file("s.toml", SWEEP);
     for (umask, mode) in [("022", 0o644), ("077", 0o600), ("002", 0o664)] {
-        let cmd = format!(
-            "umask {umask}; exec '{BIN}' run s.toml --out r{umask}.parquet --trace 0 --trace-out t{umask}.parquet --backend cpu --quiet"
+        sh_succeeds(
+            &d.0,
+            &format!("umask {umask}; exec '{BIN}' run s.toml --out r{umask}.parquet --trace 0 --trace-out t{umask}.parquet --backend cpu --quiet"),
         );
-        let o = Command::new("sh")
-            .current_dir(&d.0)
-            .args(["-c", &cmd])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", stderr(&o));
         // compare's report and plots follow the same rule.
-        let cmd = format!(
-            "umask {umask}; exec '{BIN}' compare r{umask}.parquet --quiet --resamples 200 --report c{umask}.md --plots p{umask}"
+        sh_succeeds(
+            &d.0,
+            &format!("umask {umask}; exec '{BIN}' compare r{umask}.parquet --quiet --resamples 200 --report c{umask}.md --plots p{umask}"),
         );
-        let o = Command::new("sh")
-            .current_dir(&d.0)
-            .args(["-c", &cmd])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", stderr(&o));
         let plot = std::fs::read_dir(d.0.join(format!("p{umask}")))
             .unwrap()
             .next()

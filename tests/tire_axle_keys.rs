@@ -30,12 +30,11 @@ fn a_vehicle_file_sets_each_axle() {
 fn a_vehicle_file_giving_both_forms_is_refused_at_the_key() {
     let text = "[tire]\ncornering_stiffness_n_per_rad = 85000.0\n\n[tire.front]\ncornering_stiffness_n_per_rad = 80000.0\n";
     let e = load_vehicle("both.toml", text, 0).unwrap_err().to_string();
-    println!("{e}");
-    assert!(e.contains("both.toml:5:1"), "{e}");
-    assert!(
-        e.contains("`tire.front.cornering_stiffness_n_per_rad` contradicts `tire.cornering_stiffness_n_per_rad` given in the same file")
-            && e.contains("(line 2)"),
-        "{e}"
+    assert_conflict(
+        &e,
+        "both.toml:5:1",
+        "`tire.front.cornering_stiffness_n_per_rad` contradicts `tire.cornering_stiffness_n_per_rad` given in the same file",
+        "(line 2)",
     );
     // An unknown key of a nested table is named with its full path.
     let e = load_vehicle("typo.toml", "[tire.rear]\nrelaxation_lenght_m = 0.5\n", 0)
@@ -47,6 +46,14 @@ fn a_vehicle_file_giving_both_forms_is_refused_at_the_key() {
             && e.contains("did you mean `tire.rear.relaxation_length_m`"),
         "{e}"
     );
+}
+
+/// The conflict error `e` points at `at` (file:line:column), says `what` and
+/// names the first key's line `first_line`.
+fn assert_conflict(e: &str, at: &str, what: &str, first_line: &str) {
+    println!("{e}");
+    assert!(e.contains(at), "{e}");
+    assert!(e.contains(what) && e.contains(first_line), "{e}");
 }
 
 fn sweep(vary: &str) -> String {
@@ -65,11 +72,10 @@ fn a_sweep_varying_both_forms_is_refused_at_the_key() {
     let e = parse("both.toml", &text, Path::new("."))
         .unwrap_err()
         .to_string();
-    println!("{e}");
-    assert!(e.contains("both.toml:8:1"), "{e}");
-    assert!(
-        e.contains("`tire.relaxation_length_m` contradicts `tire.rear.relaxation_length_m`")
-            && e.contains("(line 7)"),
-        "{e}"
+    assert_conflict(
+        &e,
+        "both.toml:8:1",
+        "`tire.relaxation_length_m` contradicts `tire.rear.relaxation_length_m`",
+        "(line 7)",
     );
 }

@@ -283,17 +283,32 @@ pub fn random_variant_with(rng: &mut Rng, i: usize, combustion: bool) -> Variant
     }
 }
 
+/// Each parameter `(path, lo, hi)` in turn gets a uniform draw in [lo, hi)
+/// (written without the range check: the sets choose their ranges).
+pub fn draw_uniform(rng: &mut Rng, p: &mut Params, ranges: &[(&str, f64, f64)]) {
+    for &(path, lo, hi) in ranges {
+        let d = diffsweep::reference::param_def(path).expect("a parameter path");
+        (d.set)(p, rng.range(lo, hi));
+    }
+}
+
 /// Battery, motor-map and brake parameters of an electric variant, drawn so
 /// that the battery's power limits, the SOC tapers near empty and full and
 /// the motor map's edges are all reached in some variants.
 pub fn random_battery(rng: &mut Rng, p: &mut Params) {
+    draw_uniform(
+        rng,
+        p,
+        &[
+            ("battery.capacity_ah", 20.0, 200.0),
+            ("battery.nominal_voltage_v", 300.0, 800.0),
+            ("battery.internal_resistance_ohm", 0.01, 0.3),
+            ("battery.max_discharge_power_w", 20e3, 300e3),
+            ("battery.max_charge_power_w", 5e3, 120e3),
+            ("battery.coulombic_efficiency", 0.9, 1.0),
+        ],
+    );
     let b = &mut p.battery;
-    b.capacity_ah = rng.range(20.0, 200.0);
-    b.nominal_voltage_v = rng.range(300.0, 800.0);
-    b.internal_resistance_ohm = rng.range(0.01, 0.3);
-    b.max_discharge_power_w = rng.range(20e3, 300e3);
-    b.max_charge_power_w = rng.range(5e3, 120e3);
-    b.coulombic_efficiency = rng.range(0.9, 1.0);
     b.initial_soc = match rng.below(4) {
         0 => rng.range(0.0, 0.08),
         1 => rng.range(0.93, 1.0),
@@ -320,24 +335,34 @@ pub fn random_battery(rng: &mut Rng, p: &mut Params) {
 
 /// Engine parameters (series hybrid and combustion).
 pub fn random_engine(rng: &mut Rng, p: &mut Params) {
-    let e = &mut p.engine;
-    e.max_power_w = rng.range(80e3, 200e3);
-    e.inertia_kgm2 = rng.range(0.1, 0.4);
-    e.friction_torque_nm = rng.range(5.0, 25.0);
-    e.min_bsfc_gpkwh = rng.range(220.0, 280.0);
-    e.idle_fuel_gps = rng.range(0.1, 0.3);
+    draw_uniform(
+        rng,
+        p,
+        &[
+            ("engine.max_power_w", 80e3, 200e3),
+            ("engine.inertia_kgm2", 0.1, 0.4),
+            ("engine.friction_torque_nm", 5.0, 25.0),
+            ("engine.min_bsfc_gpkwh", 220.0, 280.0),
+            ("engine.idle_fuel_gps", 0.1, 0.3),
+        ],
+    );
 }
 
 /// Genset and thermostat band around the initial SOC, so that the engine
 /// starts (cranks, then runs under its governor) in some variants and stops
 /// in others.
 pub fn random_genset(rng: &mut Rng, p: &mut Params) {
-    let g = &mut p.genset;
-    g.power_w = rng.range(20e3, 80e3);
-    g.speed_radps = rng.range(200.0, 400.0);
-    g.crank_torque_nm = rng.range(30.0, 100.0);
-    g.speed_kp = rng.range(0.02, 0.1);
-    g.speed_ki = rng.range(0.1, 0.4);
+    draw_uniform(
+        rng,
+        p,
+        &[
+            ("genset.power_w", 20e3, 80e3),
+            ("genset.speed_radps", 200.0, 400.0),
+            ("genset.crank_torque_nm", 30.0, 100.0),
+            ("genset.speed_kp", 0.02, 0.1),
+            ("genset.speed_ki", 0.1, 0.4),
+        ],
+    );
     let b = &mut p.battery;
     b.soc_min = (b.initial_soc + rng.range(-0.05, 0.1)).clamp(0.0, 0.95);
     b.soc_max = (b.soc_min + rng.range(0.001, 0.2)).min(1.0);
