@@ -69,6 +69,13 @@ fn metrics_reduce(a: ptr<function, Accumulator>, row: MetricRow, v: f32, dt: f32
                 (*a).m[k] += 1.0;
             }
         }
+        case REDUCTION_SMOOTHED_PEAK: {
+            let f = (*a).comp[k] + (1.0 - exp(-dt / SMOOTHING_TIME_S)) * (v - (*a).comp[k]);
+            (*a).comp[k] = f;
+            if f > (*a).m[k] {
+                (*a).m[k] = f;
+            }
+        }
         default: {}
     }
 }

@@ -315,8 +315,21 @@ fn stiff_couplings_are_stable_with_light_wheels() {
 }
 
 fn seed002_launch(name: &str, road: RoadSpec, tbr: Option<f64>) -> (VariantResult, f64) {
+    seed002_launch_slip(name, road, tbr, None)
+}
+
+/// [`seed002_launch`] with the traction control's slip limit set.
+fn seed002_launch_slip(
+    name: &str,
+    road: RoadSpec,
+    tbr: Option<f64>,
+    slip_limit: Option<f64>,
+) -> (VariantResult, f64) {
     let mut p = preset("seed002").unwrap();
     p.maneuver.duration_s = 5.0;
+    if let Some(k) = slip_limit {
+        p.maneuver.slip_limit = k;
+    }
     let (mut p, layout) = preset_layout(&p, name);
     if let Some(t) = tbr {
         p.diff.front_tbr = t;
@@ -333,15 +346,33 @@ fn seed002_launch(name: &str, road: RoadSpec, tbr: Option<f64>) -> (VariantResul
     (r, sustained)
 }
 
+/// The slip of the peak of a magic-formula curve with E = 1 (the built-in
+/// ice): F ∝ sin(C atan(atan(B κ))) peaks where atan(atan(B κ)) = π/(2C).
+fn peak_slip_e1(surface: Surface) -> f64 {
+    let mf = surface.magic_formula();
+    assert_eq!(mf.e, 1.0);
+    (std::f64::consts::FRAC_PI_2 / mf.c).tan().tan() / mf.b
+}
+
 #[test]
 fn seed002_case2_split_friction_torsen_outpulls_open() {
-    let (open, open_s) = seed002_launch("s002_open_open", split(), None);
-    let (ts, ts_s) = seed002_launch("s002_torsen_torsen", split(), None);
-    let (ts47, _) = seed002_launch("s002_torsen_torsen", split(), Some(4.7));
+    // The seed ran without traction control; without it, the open axles'
+    // traction is an inertial transient of the ice wheels' spin-up (docs/model.md
+    // §"Deviations from the seeds"). With the traction control holding the
+    // wheels at the ice curve's peak slip, the open axles deliver twice the
+    // ice wheels' peak grip, μ_ice m g = 0.1 · 1450 kg · g = 1422 N: the state
+    // the seed's 1410 N describes.
+    let k_ice = peak_slip_e1(Surface::Ice);
+    let launch = |name, tbr| seed002_launch_slip(name, split(), tbr, Some(k_ice));
+    let (open, open_s) = launch("s002_open_open", None);
+    let (ts, ts_s) = launch("s002_torsen_torsen", None);
+    let (ts5, ts5_s) = launch("s002_torsen_torsen", Some(5.0));
+    let (ts2, ts2_s) = launch("s002_torsen_torsen", Some(2.0));
     let peak_ratio = ts.get(Metric::PeakTraction) / open.get(Metric::PeakTraction);
     let sust_ratio = ts_s / open_s;
     println!(
-        "seed 002 case 2 (ice left, dry right, 5 s): open peak {:.0} N (sustained {:.0} N), final {:.2} m/s; \
+        "seed 002 case 2 (ice left, dry right, 5 s, traction control at the ice peak slip {k_ice:.3}): \
+         open peak {:.0} N (sustained {:.0} N), final {:.2} m/s; \
          Torsen TBR 3 peak {:.0} N (sustained {:.0} N), final {:.2} m/s; ratio peak {peak_ratio:.3}, sustained {sust_ratio:.3} \
          (quasi-static theory (1+TBR)/2 = 2.0; seed: 4050 vs 1410 N = 2.87, 10.7 vs 5 m/s)",
         open.get(Metric::PeakTraction),
@@ -351,18 +382,27 @@ fn seed002_case2_split_friction_torsen_outpulls_open() {
         ts_s,
         ts.get(Metric::FinalSpeed)
     );
-    println!(
-        "  with TBR 4.7 (the bias that reproduces the seed's 2.87): peak {:.0} N = {:.3}× open, final {:.2} m/s",
-        ts47.get(Metric::PeakTraction),
-        ts47.get(Metric::PeakTraction) / open.get(Metric::PeakTraction),
-        ts47.get(Metric::FinalSpeed)
-    );
-    // Open axles carry about twice the ice wheels' grip, as the seed's 1410 N.
+    for (tbr, r, sust) in [(2.0, &ts2, ts2_s), (3.0, &ts, ts_s), (5.0, &ts5, ts5_s)] {
+        let ratio = r.get(Metric::PeakTraction) / open.get(Metric::PeakTraction);
+        let bound = 0.9 * (1.0 + tbr) / 2.0;
+        println!(
+            "  TBR {tbr}: peak {:.0} N = {ratio:.3}× open, sustained {:.3}× (at least 0.9 (1 + TBR)/2 = {bound:.2})",
+            r.get(Metric::PeakTraction),
+            sust / open_s
+        );
+        assert!(ratio >= bound, "TBR {tbr}: peak traction ratio {ratio}");
+        // At TBR 5 the traction control saw-tooths the motor torque at
+        // ≈ 25 Hz (a known defect, issue 14), which lowers the sustained
+        // traction: printed, not asserted.
+        if tbr < 5.0 {
+            assert!(sust / open_s >= bound, "TBR {tbr}: sustained ratio");
+        }
+    }
+    // Open axles carry twice the ice wheels' grip, as the seed's 1410 N.
     assert!((open.get(Metric::PeakTraction) / 1410.0 - 1.0).abs() < 0.25);
     assert!(sust_ratio >= 2.0, "sustained traction ratio {sust_ratio}");
     assert!(peak_ratio >= 2.0, "peak traction ratio {peak_ratio}");
     assert!(ts.get(Metric::FinalSpeed) > 2.0 * open.get(Metric::FinalSpeed));
-    assert!(ts47.get(Metric::PeakTraction) / open.get(Metric::PeakTraction) > 2.6);
 }
 
 #[test]

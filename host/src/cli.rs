@@ -720,6 +720,7 @@ pub fn params_text() -> String {
             Reduction::Flag => "flag 0/1",
             Reduction::Min => "minimum",
             Reduction::Count => "count",
+            Reduction::SmoothedPeak => "smoothed peak",
         };
         let red = match m.finish {
             Finish::Keep => red.to_string(),

@@ -18,7 +18,9 @@
 //! `kahan_add` does, so that the f32 reference accumulates as the device does.
 
 use crate::config::Powertrain;
-use crate::metrics::{Finish, Metric, NanRule, Reduction, METRICS, N_METRICS, REDUCTIONS};
+use crate::metrics::{
+    Finish, Metric, NanRule, Reduction, METRICS, N_METRICS, REDUCTIONS, SMOOTHING_TIME_S,
+};
 use crate::real::Real;
 use crate::sim::{Model, State, StepOut};
 
@@ -142,9 +144,11 @@ pub fn defined<T: Real>(rule: NanRule, m: &Model<T>) -> bool {
 pub struct Accumulator<T> {
     /// Each metric's reduced value, in [`Metric`] order.
     pub m: [T; N_METRICS],
-    /// The compensation term of each sum (`Integral`, `TimeAbove`); 0 in f64.
+    /// The compensation term of each sum (`Integral`, `TimeAbove`; 0 in
+    /// f64), and the filter state of a `SmoothedPeak`.
     pub comp: [T; N_METRICS],
-    /// Per-step factor of each `Integral`'s signal: dt · [`crate::MetricDef::step_scale`].
+    /// Per-step factor of each `Integral`'s signal: dt · [`crate::MetricDef::step_scale`];
+    /// the filter gain 1 − e^(−dt/τ) of a `SmoothedPeak` ([`SMOOTHING_TIME_S`]).
     pub weight: [T; N_METRICS],
     /// Largest |β| seen while v_x ≤ 0 ([`Sample::beta_backward`]).
     pub peak_beta_backward: T,
@@ -169,7 +173,11 @@ impl<T: Real> Accumulator<T> {
         };
         for (k, d) in METRICS.iter().enumerate() {
             a.m[k] = T::from_f64(d.reduction.initial());
-            a.weight[k] = model.dt * T::from_f64(d.step_scale());
+            a.weight[k] = if d.reduction == Reduction::SmoothedPeak {
+                T::one() - (-model.dt / T::from_f64(SMOOTHING_TIME_S)).exp()
+            } else {
+                model.dt * T::from_f64(d.step_scale())
+            };
         }
         a
     }
@@ -224,6 +232,13 @@ impl<T: Real> Accumulator<T> {
             Reduction::Count => {
                 if v > zero {
                     *slot += T::one();
+                }
+            }
+            Reduction::SmoothedPeak => {
+                let f = &mut self.comp[k];
+                *f += self.weight[k] * (v - *f);
+                if *f > *slot {
+                    *slot = *f;
                 }
             }
         }

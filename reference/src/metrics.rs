@@ -23,6 +23,13 @@
 /// J → kWh.
 pub const KWH_PER_J: f64 = 1.0 / 3.6e6;
 
+/// Time constant of the first-order filter of a `SmoothedPeak` (s): a
+/// traction peak must last tens of milliseconds to count, as a tire force
+/// must to move the vehicle; a 50 ms filter passes the launch's rise (a few
+/// hundred ms) and rejects one-step spikes and the traction control's
+/// ≈ 25 Hz ripple (docs/model.md §"Metrics").
+pub const SMOOTHING_TIME_S: f64 = 0.05;
+
 crate::vocabulary! {
     /// How a metric's per-step signal is reduced over the run.
     Reduction as "reduction" {
@@ -42,6 +49,10 @@ crate::vocabulary! {
         Min = "min",
         /// Number of steps at which the condition (an event) holds.
         Count = "count",
+        /// Maximum over time of the signal low-passed by a first-order filter with the
+        /// time constant [`SMOOTHING_TIME_S`] (exact for a signal held over each step):
+        /// a peak that lasts, which a one-step spike cannot set; starts at 0.
+        SmoothedPeak = "smoothed_peak",
     }
 }
 
@@ -265,8 +276,9 @@ metrics! {
     AvgAccel = "avg_accel_mps2", "m/s²", Final, Keep, Always, Higher, Tolerance::abs(1e-3);
     /// Maximum longitudinal acceleration of the centre of gravity (body x).
     PeakLongAccel = "peak_long_accel_mps2", "m/s²", Peak, Keep, Always, Higher, Tolerance::abs(1e-2);
-    /// Maximum total tractive force: the sum of the four tires' longitudinal forces.
-    PeakTraction = "peak_traction_n", "N", Peak, Keep, Always, Higher, Tolerance::abs(5.0);
+    /// Maximum total tractive force, the sum of the four tires' longitudinal forces, low-passed
+    /// with a 50 ms time constant (first order) so that it is a force that lasts, not a one-step spike.
+    PeakTraction = "peak_traction_n", "N", SmoothedPeak, Keep, Always, Higher, Tolerance::abs(5.0);
     /// Maximum |body sideslip angle| (while faster than 1 m/s).
     PeakSideslip = "peak_sideslip_deg", "deg", Peak, SideslipDeg, Always, Lower, Tolerance::abs(1e-2);
     /// Maximum |yaw rate|.

@@ -228,6 +228,10 @@ pub fn constants() -> Vec<Constant> {
         f32_const("TWO_PI", core::f64::consts::TAU),
         f32_const("DEG_PER_RAD", 180.0 / core::f64::consts::PI),
         f32_const("FZ_FLOOR_N", tire::FZ_FLOOR_N),
+        f32_const(
+            "SMOOTHING_TIME_S",
+            diffsweep_reference::metrics::SMOOTHING_TIME_S,
+        ),
         f32_const("LOCKED_CAPACITY_NM", dl::LOCKED_CAPACITY_NM),
         f32_const("VISCOUS_SPEED_FLOOR_RADPS", dl::VISCOUS_SPEED_FLOOR_RADPS),
         u32_const("ACTIVE_SET_ITERATIONS", ACTIVE_SET_ITERATIONS),
