@@ -336,13 +336,14 @@ fn seed002_launch_slip(
         p.diff.rear_tbr = t;
     }
     let r = run(&p, layout, road, ManeuverKind::Launch, true);
-    // Sustained traction: mean of Σ F_x over the last 2 s.
+    // Sustained traction: mean of Σ F_x from 1 s to 3 s (rows every 1 ms),
+    // after the start-up and before the yaw of a strongly biased car carries
+    // its right wheels over the split line (a TBR 5 car's at ≈ 3.1 s).
     let tr = r.trace.as_ref().unwrap();
-    let n = tr.rows();
-    let tail: Vec<f64> = (n - 2000..n)
+    let window: Vec<f64> = (1000..3000)
         .map(|i| (0..4).map(|k| tr.row(i)[Channel::FxFl as usize + k]).sum())
         .collect();
-    let sustained = tail.iter().sum::<f64>() / tail.len() as f64;
+    let sustained = window.iter().sum::<f64>() / window.len() as f64;
     (r, sustained)
 }
 
@@ -352,6 +353,22 @@ fn peak_slip_e1(surface: Surface) -> f64 {
     let mf = surface.magic_formula();
     assert_eq!(mf.e, 1.0);
     (std::f64::consts::FRAC_PI_2 / mf.c).tan().tan() / mf.b
+}
+
+/// The sustained-traction window of a split-friction launch is a split-friction
+/// measurement: the right wheels stay on the dry side (peak friction above
+/// ice's) for its first 3 s.
+fn assert_right_wheels_on_dry_for_3_s(r: &VariantResult) {
+    let tr = r.trace.as_ref().unwrap();
+    for i in 0..3000 {
+        for ch in [Channel::MuFr, Channel::MuRr] {
+            let mu = tr.row(i)[ch as usize];
+            assert!(
+                mu > 0.5,
+                "row {i}: a right wheel is off the dry side (μ {mu})"
+            );
+        }
+    }
 }
 
 #[test]
@@ -382,6 +399,9 @@ fn seed002_case2_split_friction_torsen_outpulls_open() {
         ts_s,
         ts.get(Metric::FinalSpeed)
     );
+    for r in [&open, &ts, &ts2, &ts5] {
+        assert_right_wheels_on_dry_for_3_s(r);
+    }
     for (tbr, r, sust) in [(2.0, &ts2, ts2_s), (3.0, &ts, ts_s), (5.0, &ts5, ts5_s)] {
         let ratio = r.get(Metric::PeakTraction) / open.get(Metric::PeakTraction);
         let bound = 0.9 * (1.0 + tbr) / 2.0;
@@ -391,12 +411,7 @@ fn seed002_case2_split_friction_torsen_outpulls_open() {
             sust / open_s
         );
         assert!(ratio >= bound, "TBR {tbr}: peak traction ratio {ratio}");
-        // At TBR 5 the traction control saw-tooths the motor torque at
-        // ≈ 25 Hz (a known defect, issue 14), which lowers the sustained
-        // traction: printed, not asserted.
-        if tbr < 5.0 {
-            assert!(sust / open_s >= bound, "TBR {tbr}: sustained ratio");
-        }
+        assert!(sust / open_s >= bound, "TBR {tbr}: sustained ratio");
     }
     // Open axles carry twice the ice wheels' grip, as the seed's 1410 N.
     assert!((open.get(Metric::PeakTraction) / 1410.0 - 1.0).abs() < 0.25);
