@@ -19,7 +19,7 @@ use std::cell::Cell;
 use std::cmp::Ordering;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
-use diffsweep::reference::Real;
+use diffsweep::reference::{Num, Real};
 
 /// Operation counts by kind (f64: exact for any count a run reaches, and
 /// the same type holds the counts per step).
@@ -144,7 +144,7 @@ impl Neg for Counted {
     }
 }
 
-/// `Real` methods that count into `field` and call f32's method of the same
+/// `Num` methods that count into `field` and call f32's method of the same
 /// name (one argument, or two for `counted_fns2`).
 macro_rules! counted_fns {
     ($($f:ident => $field:ident),* $(,)?) => {
@@ -163,12 +163,28 @@ macro_rules! counted_fns2 {
     };
 }
 
-impl Real for Counted {
+/// `Num` comparisons through the counting `PartialOrd` (one `cmp` each, as
+/// the operators count).
+macro_rules! counted_cmps {
+    ($($f:ident => $op:tt),* $(,)?) => {
+        $(fn $f(self, o: Self) -> bool {
+            self $op o
+        })*
+    };
+}
+
+impl Num for Counted {
+    type Mask = bool;
     fn from_f64(x: f64) -> Self {
         Counted(x as f32)
     }
-    fn to_f64(self) -> f64 {
-        self.0 as f64
+    counted_cmps! { lt => <, le => <=, gt => >, ge => >=, eq => == }
+    fn select(cond: bool, t: Self, f: Self) -> Self {
+        if cond {
+            t
+        } else {
+            f
+        }
     }
     counted_fns! {
         sin => trig, cos => trig, tan => trig, atan => atan, exp => exp, sqrt => sqrt,
@@ -188,5 +204,11 @@ impl Real for Counted {
         } else {
             0.0
         })
+    }
+}
+
+impl Real for Counted {
+    fn to_f64(self) -> f64 {
+        self.0 as f64
     }
 }

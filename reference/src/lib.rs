@@ -67,7 +67,7 @@ pub use metrics::{
 };
 pub use params::{param_def, ParamDef, ParamError, Params, PARAMS};
 pub use presets::{preset, preset_names, PRESETS};
-pub use real::Real;
+pub use real::{Mask, Num, Real};
 pub use sim::{
     run, run_duration_s, run_steps, simulate, step, Model, RunOptions, State, Status, StepOut,
     VariantResult,

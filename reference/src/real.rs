@@ -2,18 +2,60 @@
 //!
 //! The step function is generic over [`Real`] so that one source serves the f64
 //! oracle, an f32 build (to tell f32 rounding apart from shader bugs in the GPU
-//! agreement test) and, later, SIMD lanes. The methods are the ones WGSL has, so
-//! the Rust reads like the shader.
+//! agreement test) and SIMD lanes ([`crate::lanes`]). The methods are the ones
+//! WGSL has, so the Rust reads like the shader.
+//!
+//! Two traits, so that the model can move onto lanes one function at a time:
+//! - [`Num`]: arithmetic, the transcendental functions, comparisons that give a
+//!   [`Num::Mask`] and `select` over it, lane-wise min/max/abs/sign/clamp. Scalars
+//!   (`f64`, `f32`, whose mask is `bool`) and lane types (`lanes::F64s<N>`, whose
+//!   mask holds one flag per lane) implement it. Code written over `Num` runs on
+//!   both; it must not branch on values except through [`Mask::any`]/[`Mask::all`].
+//! - [`Real`]: a scalar `Num` (mask `bool`) that is also `PartialOrd`, so code
+//!   written over it may branch on values with `if` and `<`. Everything of the
+//!   model not yet ported is written over `Real`.
+//!
+//! For the scalars every `Num` method is the operation the model used before the
+//! split (the same IEEE operations in the same order), so the f64 oracle's figures
+//! are bit for bit what they were (tests/model_identity.rs).
 
 use core::fmt::Debug;
-use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+use core::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
 
-/// Arithmetic and the transcendental functions the model needs.
-pub trait Real:
+/// One truth value per lane: the result of a comparison of [`Num`]s.
+/// `&`, `|` and `!` act lane by lane.
+pub trait Mask:
+    Copy + Debug + Send + Sync + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self>
+{
+    /// The mask with every lane `b`.
+    fn splat(b: bool) -> Self;
+    /// Whether any lane is set.
+    fn any(self) -> bool;
+    /// Whether every lane is set.
+    fn all(self) -> bool;
+}
+
+impl Mask for bool {
+    #[inline(always)]
+    fn splat(b: bool) -> Self {
+        b
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        self
+    }
+    #[inline(always)]
+    fn all(self) -> bool {
+        self
+    }
+}
+
+/// Arithmetic, comparisons into a [`Mask`], `select` and the transcendental
+/// functions the model needs, for scalars and lanes alike.
+pub trait Num:
     Copy
     + Debug
     + Default
-    + PartialOrd
     + Send
     + Sync
     + Add<Output = Self>
@@ -26,10 +68,18 @@ pub trait Real:
     + MulAssign
     + 'static
 {
+    /// The comparison result: `bool` for scalars, one flag per lane for lanes.
+    type Mask: Mask;
+
+    /// The value `x` (in every lane).
     fn from_f64(x: f64) -> Self;
-    fn to_f64(self) -> f64;
     fn sin(self) -> Self;
     fn cos(self) -> Self;
+    /// `(sin x, cos x)`; lanes reduce the argument once for both.
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        (self.sin(), self.cos())
+    }
     fn tan(self) -> Self;
     fn atan(self) -> Self;
     fn atan2(self, x: Self) -> Self;
@@ -37,9 +87,24 @@ pub trait Real:
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
     fn powf(self, e: Self) -> Self;
-    fn is_finite(self) -> bool;
-    /// Sign as in WGSL `sign`: -1, 0 or 1.
+    /// Neither infinite nor NaN (per lane).
+    fn is_finite(self) -> Self::Mask;
+    /// Sign as in WGSL `sign`: -1, 0 or 1 (NaN gives 0).
     fn sign(self) -> Self;
+    /// `self < o` (false where either is NaN).
+    fn lt(self, o: Self) -> Self::Mask;
+    /// `self <= o`.
+    fn le(self, o: Self) -> Self::Mask;
+    /// `self > o`.
+    fn gt(self, o: Self) -> Self::Mask;
+    /// `self >= o`.
+    fn ge(self, o: Self) -> Self::Mask;
+    /// `self == o` (IEEE: −0 equals +0, NaN equals nothing).
+    fn eq(self, o: Self) -> Self::Mask;
+    /// WGSL `select(f, t, cond)`, argument order as in Rust's `if`: `t` where
+    /// `cond` holds, else `f`.
+    fn select(cond: Self::Mask, t: Self, f: Self) -> Self;
+
     /// `*sum += x`, compensated where the type needs it (the metric sums of
     /// `crate::accumulate`). The default, f32's, keeps a Kahan term in `comp` (the true sum
     /// is `sum − comp`), exactly as the shaders' `kahan_add`
@@ -65,38 +130,29 @@ pub trait Real:
     fn one() -> Self {
         Self::from_f64(1.0)
     }
+    /// `if self > o { self } else { o }` (so a NaN `o` wins, a NaN `self` loses).
     #[inline(always)]
     fn max(self, o: Self) -> Self {
-        if self > o {
-            self
-        } else {
-            o
-        }
+        Self::select(self.gt(o), self, o)
     }
+    /// `if self < o { self } else { o }`.
     #[inline(always)]
     fn min(self, o: Self) -> Self {
-        if self < o {
-            self
-        } else {
-            o
-        }
+        Self::select(self.lt(o), self, o)
     }
     #[inline(always)]
     fn clamp(self, lo: Self, hi: Self) -> Self {
         self.max(lo).min(hi)
     }
-    /// WGSL `select(f, t, cond)`, argument order as in Rust's `if`.
-    #[inline(always)]
-    fn select(cond: bool, t: Self, f: Self) -> Self {
-        if cond {
-            t
-        } else {
-            f
-        }
-    }
 }
 
-/// `Real` methods `f(self, args: Self) -> Self` that are the type's own
+/// A scalar [`Num`]: its mask is `bool` and it is ordered, so code written
+/// over `Real` may branch on values (the model's stages not yet on lanes).
+pub trait Real: Num<Mask = bool> + PartialOrd {
+    fn to_f64(self) -> f64;
+}
+
+/// `Num` methods `f(self, args: Self) -> Self` that are the type's own
 /// method of that name.
 macro_rules! forward_to_inherent {
     ($t:ty; $($f:ident($($arg:ident),*)),* $(,)?) => {
@@ -111,14 +167,11 @@ macro_rules! forward_to_inherent {
 
 macro_rules! impl_real {
     ($t:ty { $($own:tt)* }) => {
-        impl Real for $t {
+        impl Num for $t {
+            type Mask = bool;
             #[inline(always)]
             fn from_f64(x: f64) -> Self {
                 x as $t
-            }
-            #[inline(always)]
-            fn to_f64(self) -> f64 {
-                self as f64
             }
             forward_to_inherent!($t;
                 sin(), cos(), tan(), atan(), atan2(x), exp(), sqrt(), abs(), powf(e)
@@ -126,6 +179,34 @@ macro_rules! impl_real {
             #[inline(always)]
             fn is_finite(self) -> bool {
                 <$t>::is_finite(self)
+            }
+            #[inline(always)]
+            fn lt(self, o: Self) -> bool {
+                self < o
+            }
+            #[inline(always)]
+            fn le(self, o: Self) -> bool {
+                self <= o
+            }
+            #[inline(always)]
+            fn gt(self, o: Self) -> bool {
+                self > o
+            }
+            #[inline(always)]
+            fn ge(self, o: Self) -> bool {
+                self >= o
+            }
+            #[inline(always)]
+            fn eq(self, o: Self) -> bool {
+                self == o
+            }
+            #[inline(always)]
+            fn select(cond: bool, t: Self, f: Self) -> Self {
+                if cond {
+                    t
+                } else {
+                    f
+                }
             }
             $($own)*
             #[inline(always)]
@@ -137,6 +218,13 @@ macro_rules! impl_real {
                 } else {
                     0.0
                 }
+            }
+        }
+
+        impl Real for $t {
+            #[inline(always)]
+            fn to_f64(self) -> f64 {
+                self as f64
             }
         }
     };
