@@ -31,6 +31,7 @@ pub mod cycle;
 pub mod driveline;
 pub mod driver;
 pub mod io;
+pub mod lanes;
 pub mod layout;
 pub mod maps;
 pub mod metrics;
