@@ -5,8 +5,9 @@
 //!
 //! Kernel name: `tire_forces` (shaders/tire_forces.wgsl mirrors this file).
 
+use crate::lanes::F64s;
 use crate::params::TireAxle;
-use crate::real::Real;
+use crate::real::{Mask, Num};
 use crate::road::SurfaceCoef;
 
 crate::model_structs! {
@@ -38,7 +39,7 @@ pub const RELAX_EXP_LIMIT: f64 = 60.0;
 /// reaches [`RELAX_EXP_LIMIT`], so the lagged slip angle is the kinematic one.
 pub const NO_LAG_RELAX_RATE: f64 = 1e9;
 
-impl<T: Real> TireAxleModel<T> {
+impl<T: Num> TireAxleModel<T> {
     /// The law of one axle's parameter set.
     pub fn new(a: &TireAxle) -> Self {
         let fz0 = a.nominal_load_n;
@@ -66,7 +67,7 @@ impl<T: Real> TireAxleModel<T> {
 /// without camber (Pacejka 2012 ch. 4, p_Ky1 = c₁, p_Ky2 = c₂), evaluated as
 /// sin(2 atan x) = 2x/(1 + x²) (no transcendental function).
 #[inline(always)]
-pub fn cornering_stiffness<T: Real>(a: &TireAxleModel<T>, sc: &SurfaceCoef<T>, fz: T) -> T {
+pub fn cornering_stiffness<T: Num>(a: &TireAxleModel<T>, sc: &SurfaceCoef<T>, fz: T) -> T {
     let x = fz * a.ky_load_inv;
     sc.ky_scale * a.ky_peak * (x + x) / (T::one() + x * x)
 }
@@ -76,7 +77,7 @@ pub fn cornering_stiffness<T: Real>(a: &TireAxleModel<T>, sc: &SurfaceCoef<T>, f
 /// μ_x, μ_y of Pacejka 2012 ch. 4 with one p_D2 for both directions); `scale`
 /// is the road's side scale.
 #[inline(always)]
-pub fn peak_friction<T: Real>(a: &TireAxleModel<T>, sc: &SurfaceCoef<T>, scale: T, fz: T) -> T {
+pub fn peak_friction<T: Num>(a: &TireAxleModel<T>, sc: &SurfaceCoef<T>, scale: T, fz: T) -> T {
     let dfz = fz * a.fz0_inv - T::one();
     let factor = (T::one() + a.mu_load * dfz).max(T::from_f64(MU_LOAD_FLOOR));
     sc.d * scale * factor
@@ -86,7 +87,7 @@ pub fn peak_friction<T: Real>(a: &TireAxleModel<T>, sc: &SurfaceCoef<T>, scale: 
 /// (what the step's `tires` stage evaluates, and a steady-state solver can
 /// call with the same law).
 #[inline(always)]
-pub fn tire_input<T: Real>(
+pub fn tire_input<T: Num>(
     a: &TireAxleModel<T>,
     sc: &SurfaceCoef<T>,
     scale: T,
@@ -114,7 +115,7 @@ pub fn tire_input<T: Real>(
 /// the step for a constant kinematic α and speed, α' = α − (α − α'₀) e^(−dt v/σ),
 /// so it is stable at any dt; `speed` is the slip denominator max(|v_l|, v_ε).
 #[inline(always)]
-pub fn relaxed_slip_angle<T: Real>(
+pub fn relaxed_slip_angle<T: Num>(
     a: &TireAxleModel<T>,
     alpha: T,
     alpha_prev: T,
@@ -128,7 +129,7 @@ pub fn relaxed_slip_angle<T: Real>(
 /// Magic-formula shape function y = sin(C·atan(Bx − E(Bx − atan Bx))) and its
 /// derivative dy/dx; the peak factor D is applied by the caller.
 #[inline(always)]
-pub fn magic_formula<T: Real>(x: T, b: T, c: T, e: T) -> (T, T) {
+pub fn magic_formula<T: Num>(x: T, b: T, c: T, e: T) -> (T, T) {
     let bx = b * x;
     let atan_bx = bx.atan();
     let phi = bx - e * (bx - atan_bx);
@@ -205,38 +206,72 @@ pub const R_BY2: f64 = 7.8;
 /// Pure longitudinal force F_x0(κ) and its slope ∂F_x0/∂κ (N): the magic
 /// formula of seed 002 eq. (11), or the UAB exponential law (30).
 #[inline(always)]
-pub fn long_force<T: Real>(i: &TireIn<T>, exponential: bool) -> (T, T) {
+pub fn long_force<T: Num>(i: &TireIn<T>, exponential: bool) -> (T, T) {
+    long_force_by_lane(i, T::Mask::splat(exponential))
+}
+
+/// [`long_force`] with the law chosen per lane (`exponential` set: the
+/// exponential law). A law no lane uses is not evaluated, so on a scalar this
+/// is exactly `long_force`.
+#[inline(always)]
+pub fn long_force_by_lane<T: Num>(i: &TireIn<T>, exponential: T::Mask) -> (T, T) {
     let mu_fz = i.mu * i.fz;
-    if exponential {
+    let exp_law = || {
         let ek = (-(i.exp_shape * i.kappa.abs())).exp();
         (
             mu_fz * (T::one() - ek) * i.kappa.sign(),
             mu_fz * i.exp_shape * ek,
         )
-    } else {
+    };
+    let mf_law = || {
         let (yx, dyx) = magic_formula(i.kappa, i.b, i.c, i.e);
         (mu_fz * yx, mu_fz * dyx)
+    };
+    if exponential.all() {
+        exp_law()
+    } else if !exponential.any() {
+        mf_law()
+    } else {
+        let ((fe, de), (fm, dm)) = (exp_law(), mf_law());
+        (
+            T::select(exponential, fe, fm),
+            T::select(exponential, de, dm),
+        )
     }
 }
 
 /// Pure lateral force F_y0(α) (N), slope k_y at zero slip in both laws.
 #[inline(always)]
-pub fn lat_force<T: Real>(i: &TireIn<T>, exponential: bool) -> T {
+pub fn lat_force<T: Num>(i: &TireIn<T>, exponential: bool) -> T {
+    lat_force_by_lane(i, T::Mask::splat(exponential))
+}
+
+/// [`lat_force`] with the law chosen per lane (as [`long_force_by_lane`]).
+#[inline(always)]
+pub fn lat_force_by_lane<T: Num>(i: &TireIn<T>, exponential: T::Mask) -> T {
     let mu_fz = i.mu * i.fz;
-    if exponential {
+    let exp_law = || {
         // F_y = μF_z·tanh(k_y α / (μ F_z)): linear law (20) saturated at μ F_z.
         let one = T::one();
         let cap = mu_fz.max(T::from_f64(MU_FZ_FLOOR_N));
         let x = i.c_alpha * i.alpha / cap;
         let x2 = (x + x).clamp(T::from_f64(-TANH_ARG_LIMIT), T::from_f64(TANH_ARG_LIMIT));
         mu_fz * (one - (one + one) / (x2.exp() + one))
-    } else {
+    };
+    let mf_law = || {
         // Slope C_y·D·B_y·F_z = K_y  ⇒  B_y = K_y / (C_y μ F_z).
         let fz_safe = i.fz.max(T::from_f64(FZ_FLOOR_N));
         let mu_safe = i.mu.max(T::from_f64(MU_FLOOR));
         let by = i.c_alpha / (i.cy * mu_safe * fz_safe);
         let (yy, _) = magic_formula(i.alpha, by, i.cy, i.ey);
         mu_fz * yy
+    };
+    if exponential.all() {
+        exp_law()
+    } else if !exponential.any() {
+        mf_law()
+    } else {
+        T::select(exponential, exp_law(), mf_law())
     }
 }
 
@@ -248,7 +283,7 @@ pub fn lat_force<T: Real>(i: &TireIn<T>, exponential: bool) -> T {
 /// The coefficients are Pacejka's example-tyre values as recalled, not checked
 /// against the book (docs/model.md §4).
 #[inline(always)]
-pub fn combined_weights<T: Real>(kappa: T, alpha: T) -> (T, T) {
+pub fn combined_weights<T: Num>(kappa: T, alpha: T) -> (T, T) {
     let one = T::one();
     let inv_hyp = |x: T| one / (one + x * x).sqrt();
     let bxa = T::from_f64(R_BX1) * inv_hyp(T::from_f64(R_BX2) * kappa);
@@ -258,20 +293,27 @@ pub fn combined_weights<T: Real>(kappa: T, alpha: T) -> (T, T) {
 
 /// Combined-slip tire forces (kernel `tire_forces`).
 #[inline(always)]
-pub fn tire_forces<T: Real>(i: &TireIn<T>, exponential: bool) -> TireOut<T> {
-    let (fx0, dfx0) = long_force(i, exponential);
-    let fy0 = lat_force(i, exponential);
+pub fn tire_forces<T: Num>(i: &TireIn<T>, exponential: bool) -> TireOut<T> {
+    tire_forces_by_lane(i, T::Mask::splat(exponential))
+}
+
+/// [`tire_forces`] with the law chosen per lane (`exponential` set: the
+/// exponential law); on a scalar exactly `tire_forces`.
+#[inline(always)]
+pub fn tire_forces_by_lane<T: Num>(i: &TireIn<T>, exponential: T::Mask) -> TireOut<T> {
+    let (fx0, dfx0) = long_force_by_lane(i, exponential);
+    let fy0 = lat_force_by_lane(i, exponential);
     combine(fx0, fy0, dfx0, i.mu * i.fz, i.kappa, i.alpha)
 }
 
 /// Tire forces with the magic formula of seed 002 (longitudinal and lateral).
-pub fn tire_forces_mf<T: Real>(i: &TireIn<T>) -> TireOut<T> {
+pub fn tire_forces_mf<T: Num>(i: &TireIn<T>) -> TireOut<T> {
     tire_forces(i, false)
 }
 
 /// Tire forces with the UAB exponential slip law (30) and a linear lateral law
 /// (20) saturated smoothly at μ_p F_z.
-pub fn tire_forces_exp<T: Real>(i: &TireIn<T>) -> TireOut<T> {
+pub fn tire_forces_exp<T: Num>(i: &TireIn<T>) -> TireOut<T> {
     tire_forces(i, true)
 }
 
@@ -279,7 +321,7 @@ pub fn tire_forces_exp<T: Real>(i: &TireIn<T>) -> TireOut<T> {
 /// falls with longitudinal slip and vice versa), then the friction ellipse
 /// scales both so that the resultant never exceeds μ_p F_z.
 #[inline(always)]
-pub fn combine<T: Real>(fx0: T, fy0: T, dfx0: T, mu_fz: T, kappa: T, alpha: T) -> TireOut<T> {
+pub fn combine<T: Num>(fx0: T, fy0: T, dfx0: T, mu_fz: T, kappa: T, alpha: T) -> TireOut<T> {
     let (gx, gy) = combined_weights(kappa, alpha);
     let fxw = fx0 * gx;
     let fyw = fy0 * gy;
@@ -292,11 +334,90 @@ pub fn combine<T: Real>(fx0: T, fy0: T, dfx0: T, mu_fz: T, kappa: T, alpha: T) -
         fy: fyw * scale,
         dfx_dkappa: dfx0 * gx * scale,
         grip: T::select(
-            mu_fz > T::from_f64(MU_FZ_FLOOR_N),
+            mu_fz.gt(T::from_f64(MU_FZ_FLOOR_N)),
             s.min(T::one()),
             T::zero(),
         ),
     }
+}
+
+/// Lane `l` of every field: the struct of N scalar ones, lane by lane.
+macro_rules! gather_fields {
+    ($src:expr, $ty:ident { $($f:ident),* $(,)? }) => {
+        $ty { $( $f: F64s::from_fn(|l| $src[l].$f), )* }
+    };
+}
+
+impl<const N: usize> TireIn<F64s<N>> {
+    /// The inputs of N tires, tire `l` in lane `l`.
+    #[inline(always)]
+    pub fn gather(tires: &[TireIn<f64>; N]) -> Self {
+        gather_fields!(
+            tires,
+            TireIn {
+                kappa,
+                alpha,
+                fz,
+                mu,
+                b,
+                c,
+                e,
+                cy,
+                ey,
+                c_alpha,
+                exp_shape
+            }
+        )
+    }
+}
+
+impl<const N: usize> TireOut<F64s<N>> {
+    /// The forces of the tire in lane `l`.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> TireOut<f64> {
+        TireOut {
+            fy0: self.fy0.0[l],
+            fx: self.fx.0[l],
+            fy: self.fy.0[l],
+            dfx_dkappa: self.dfx_dkappa.0[l],
+            grip: self.grip.0[l],
+        }
+    }
+}
+
+impl<const N: usize> TireAxleModel<F64s<N>> {
+    /// The laws of N axles, axle `l` in lane `l`.
+    #[inline(always)]
+    pub fn gather(models: [&TireAxleModel<f64>; N]) -> Self {
+        gather_fields!(
+            models,
+            TireAxleModel {
+                ky_peak,
+                ky_load_inv,
+                fz0_inv,
+                mu_load,
+                relax_rate,
+                exp_shape
+            }
+        )
+    }
+}
+
+/// The coefficients of N surfaces, surface `l` in lane `l`.
+#[inline(always)]
+pub fn gather_surfaces<const N: usize>(s: [&SurfaceCoef<f64>; N]) -> SurfaceCoef<F64s<N>> {
+    gather_fields!(
+        s,
+        SurfaceCoef {
+            b,
+            c,
+            d,
+            e,
+            cy,
+            ey,
+            ky_scale
+        }
+    )
 }
 
 #[cfg(test)]

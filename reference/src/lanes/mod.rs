@@ -103,6 +103,11 @@ impl<const N: usize> F64s<N> {
 }
 
 impl<const N: usize> M64s<N> {
+    /// Lane `i` set where `f(i)`.
+    #[inline(always)]
+    pub fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        M64s(core::array::from_fn(|i| 0u64.wrapping_sub(f(i) as u64)))
+    }
     /// Lane-wise `f` on the bit patterns.
     #[inline(always)]
     pub fn zip(self, o: Self, f: impl Fn(u64, u64) -> u64) -> Self {
