@@ -269,6 +269,7 @@ impl<T: Real> Accumulator<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::real::Num;
 
     /// `sample` hands every metric's signal over exactly once (a metric left
     /// out would keep its initial value).

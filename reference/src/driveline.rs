@@ -731,6 +731,7 @@ pub fn solve3<T: Real>(a: [[T; 3]; 3], b: [T; 3]) -> [T; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::real::Num;
 
     #[test]
     fn solve4_solves() {

@@ -246,6 +246,7 @@ pub fn pack_soc_table(t: &SocTable) -> Vec<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::real::Num;
 
     fn map() -> Map2 {
         Map2 {
