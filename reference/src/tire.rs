@@ -215,29 +215,39 @@ pub fn long_force<T: Num>(i: &TireIn<T>, exponential: bool) -> (T, T) {
 /// is exactly `long_force`.
 #[inline(always)]
 pub fn long_force_by_lane<T: Num>(i: &TireIn<T>, exponential: T::Mask) -> (T, T) {
-    let mu_fz = i.mu * i.fz;
-    let exp_law = || {
-        let ek = (-(i.exp_shape * i.kappa.abs())).exp();
-        (
-            mu_fz * (T::one() - ek) * i.kappa.sign(),
-            mu_fz * i.exp_shape * ek,
-        )
-    };
-    let mf_law = || {
-        let (yx, dyx) = magic_formula(i.kappa, i.b, i.c, i.e);
-        (mu_fz * yx, mu_fz * dyx)
-    };
     if exponential.all() {
-        exp_law()
+        long_force_exp(i)
     } else if !exponential.any() {
-        mf_law()
+        long_force_mf(i)
     } else {
-        let ((fe, de), (fm, dm)) = (exp_law(), mf_law());
+        let ((fe, de), (fm, dm)) = (long_force_exp(i), long_force_mf(i));
         (
             T::select(exponential, fe, fm),
             T::select(exponential, de, dm),
         )
     }
+}
+
+// The laws are functions, not closures: a closure is not always inlined, and
+// one left out of line is compiled without the dispatch level's instructions.
+
+/// F_x0 and ∂F_x0/∂κ of the UAB exponential law (30).
+#[inline(always)]
+fn long_force_exp<T: Num>(i: &TireIn<T>) -> (T, T) {
+    let mu_fz = i.mu * i.fz;
+    let ek = (-(i.exp_shape * i.kappa.abs())).exp();
+    (
+        mu_fz * (T::one() - ek) * i.kappa.sign(),
+        mu_fz * i.exp_shape * ek,
+    )
+}
+
+/// F_x0 and ∂F_x0/∂κ of the magic formula (seed 002 eq. (11)).
+#[inline(always)]
+fn long_force_mf<T: Num>(i: &TireIn<T>) -> (T, T) {
+    let mu_fz = i.mu * i.fz;
+    let (yx, dyx) = magic_formula(i.kappa, i.b, i.c, i.e);
+    (mu_fz * yx, mu_fz * dyx)
 }
 
 /// Pure lateral force F_y0(α) (N), slope k_y at zero slip in both laws.
@@ -249,30 +259,37 @@ pub fn lat_force<T: Num>(i: &TireIn<T>, exponential: bool) -> T {
 /// [`lat_force`] with the law chosen per lane (as [`long_force_by_lane`]).
 #[inline(always)]
 pub fn lat_force_by_lane<T: Num>(i: &TireIn<T>, exponential: T::Mask) -> T {
-    let mu_fz = i.mu * i.fz;
-    let exp_law = || {
-        // F_y = μF_z·tanh(k_y α / (μ F_z)): linear law (20) saturated at μ F_z.
-        let one = T::one();
-        let cap = mu_fz.max(T::from_f64(MU_FZ_FLOOR_N));
-        let x = i.c_alpha * i.alpha / cap;
-        let x2 = (x + x).clamp(T::from_f64(-TANH_ARG_LIMIT), T::from_f64(TANH_ARG_LIMIT));
-        mu_fz * (one - (one + one) / (x2.exp() + one))
-    };
-    let mf_law = || {
-        // Slope C_y·D·B_y·F_z = K_y  ⇒  B_y = K_y / (C_y μ F_z).
-        let fz_safe = i.fz.max(T::from_f64(FZ_FLOOR_N));
-        let mu_safe = i.mu.max(T::from_f64(MU_FLOOR));
-        let by = i.c_alpha / (i.cy * mu_safe * fz_safe);
-        let (yy, _) = magic_formula(i.alpha, by, i.cy, i.ey);
-        mu_fz * yy
-    };
     if exponential.all() {
-        exp_law()
+        lat_force_exp(i)
     } else if !exponential.any() {
-        mf_law()
+        lat_force_mf(i)
     } else {
-        T::select(exponential, exp_law(), mf_law())
+        T::select(exponential, lat_force_exp(i), lat_force_mf(i))
     }
+}
+
+/// F_y0 of the exponential law's lateral part: F_y = μF_z·tanh(k_y α / (μ F_z)),
+/// the linear law (20) saturated at μ F_z.
+#[inline(always)]
+fn lat_force_exp<T: Num>(i: &TireIn<T>) -> T {
+    let mu_fz = i.mu * i.fz;
+    let one = T::one();
+    let cap = mu_fz.max(T::from_f64(MU_FZ_FLOOR_N));
+    let x = i.c_alpha * i.alpha / cap;
+    let x2 = (x + x).clamp(T::from_f64(-TANH_ARG_LIMIT), T::from_f64(TANH_ARG_LIMIT));
+    mu_fz * (one - (one + one) / (x2.exp() + one))
+}
+
+/// F_y0 of the magic formula with the slope C_y·D·B_y·F_z = K_y, so
+/// B_y = K_y / (C_y μ F_z).
+#[inline(always)]
+fn lat_force_mf<T: Num>(i: &TireIn<T>) -> T {
+    let mu_fz = i.mu * i.fz;
+    let fz_safe = i.fz.max(T::from_f64(FZ_FLOOR_N));
+    let mu_safe = i.mu.max(T::from_f64(MU_FLOOR));
+    let by = i.c_alpha / (i.cy * mu_safe * fz_safe);
+    let (yy, _) = magic_formula(i.alpha, by, i.cy, i.ey);
+    mu_fz * yy
 }
 
 /// Combined-slip weighting factors of Pacejka's magic formula with C = 1
@@ -284,11 +301,16 @@ pub fn lat_force_by_lane<T: Num>(i: &TireIn<T>, exponential: T::Mask) -> T {
 /// against the book (docs/model.md §4).
 #[inline(always)]
 pub fn combined_weights<T: Num>(kappa: T, alpha: T) -> (T, T) {
-    let one = T::one();
-    let inv_hyp = |x: T| one / (one + x * x).sqrt();
     let bxa = T::from_f64(R_BX1) * inv_hyp(T::from_f64(R_BX2) * kappa);
     let byk = T::from_f64(R_BY1) * inv_hyp(T::from_f64(R_BY2) * alpha);
     (inv_hyp(bxa * alpha), inv_hyp(byk * kappa))
+}
+
+/// cos(atan x) = 1/√(1 + x²).
+#[inline(always)]
+fn inv_hyp<T: Num>(x: T) -> T {
+    let one = T::one();
+    one / (one + x * x).sqrt()
 }
 
 /// Combined-slip tire forces (kernel `tire_forces`).
