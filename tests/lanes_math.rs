@@ -70,10 +70,10 @@ fn max_ulp(points: &[(f64, f64)], lanes: LaneFn, scalar: fn(f64, f64) -> f64) ->
         let a = F64s::from_fn(|i| chunk[i].0);
         let b = F64s::from_fn(|i| chunk[i].1);
         let r = lanes(a, b);
-        for i in 0..W {
-            let e = ulp(r.0[i], scalar(chunk[i].0, chunk[i].1));
+        for (&got, &(x, y)) in r.0.iter().zip(chunk) {
+            let e = ulp(got, scalar(x, y));
             if e > worst.0 {
-                worst = (e, chunk[i].0, chunk[i].1);
+                worst = (e, x, y);
             }
         }
     }
@@ -253,7 +253,7 @@ fn special_values_are_libm_s() {
         1e300,
         709.782712893384,
         709.8,
-        -745.13321910194110,
+        -745.133_219_101_941_1,
         -745.2,
         -708.4,
         1.0,
@@ -268,7 +268,8 @@ fn special_values_are_libm_s() {
         "atan" => math::ULP_ATAN,
         _ => math::ULP_ATAN2,
     };
-    let unary: [(&str, fn(F64s<1>) -> F64s<1>, fn(f64) -> f64); 5] = [
+    type Unary = (&'static str, fn(F64s<1>) -> F64s<1>, fn(f64) -> f64);
+    let unary: [Unary; 5] = [
         ("exp", |x| x.exp(), f64::exp),
         ("sin", |x| x.sin(), f64::sin),
         ("cos", |x| x.cos(), f64::cos),

@@ -210,8 +210,8 @@ fn check_groups(name: &str, law: Option<bool>, seed: u64) {
     for g in 0..TIRES / W {
         let cs: [Case; W] = core::array::from_fn(|_| random_case(&mut r, &presets, law));
         let (tin, out) = lanes(&cs);
-        for l in 0..W {
-            let (sin, sout) = scalar(&cs[l]);
+        for (l, case) in cs.iter().enumerate() {
+            let (sin, sout) = scalar(case);
             let lin = lane_in(&tin, l);
             assert!(
                 fields(&sin).map(f64::to_bits) == fields(&lin).map(f64::to_bits),
@@ -289,12 +289,13 @@ impl Kernel for Widths<'_> {
         let mut v = Vec::new();
         for c in self.0.chunks_exact(8) {
             let (_, o8) = lanes::<8>(c.try_into().unwrap());
-            let (_, lo) = lanes::<4>(c[..4].try_into().unwrap());
-            let (_, hi) = lanes::<4>(c[4..].try_into().unwrap());
-            for l in 0..8 {
-                let o4 = if l < 4 { lo.lane(l) } else { hi.lane(l - 4) };
-                assert_eq!(bits(o8.lane(l)), bits(o4), "4 vs 8 lanes");
-                v.extend(bits(o8.lane(l)));
+            for (half, c4) in c.chunks_exact(4).enumerate() {
+                let (_, o4) = lanes::<4>(c4.try_into().unwrap());
+                for l in 0..4 {
+                    let o8l = o8.lane(4 * half + l);
+                    assert_eq!(bits(o8l), bits(o4.lane(l)), "4 vs 8 lanes");
+                    v.extend(bits(o8l));
+                }
             }
         }
         v

@@ -212,20 +212,24 @@ pub fn long_force<T: Num>(i: &TireIn<T>, exponential: bool) -> (T, T) {
 
 /// [`long_force`] with the law chosen per lane (`exponential` set: the
 /// exponential law). A law no lane uses is not evaluated, so on a scalar this
-/// is exactly `long_force`.
+/// is exactly `long_force`; each law is inlined once.
 #[inline(always)]
 pub fn long_force_by_lane<T: Num>(i: &TireIn<T>, exponential: T::Mask) -> (T, T) {
-    if exponential.all() {
+    let z = (T::zero(), T::zero());
+    let (fe, de) = if exponential.any() {
         long_force_exp(i)
-    } else if !exponential.any() {
-        long_force_mf(i)
     } else {
-        let ((fe, de), (fm, dm)) = (long_force_exp(i), long_force_mf(i));
-        (
-            T::select(exponential, fe, fm),
-            T::select(exponential, de, dm),
-        )
-    }
+        z
+    };
+    let (fm, dm) = if exponential.all() {
+        z
+    } else {
+        long_force_mf(i)
+    };
+    (
+        T::select(exponential, fe, fm),
+        T::select(exponential, de, dm),
+    )
 }
 
 // The laws are functions, not closures: a closure is not always inlined, and
@@ -259,13 +263,17 @@ pub fn lat_force<T: Num>(i: &TireIn<T>, exponential: bool) -> T {
 /// [`lat_force`] with the law chosen per lane (as [`long_force_by_lane`]).
 #[inline(always)]
 pub fn lat_force_by_lane<T: Num>(i: &TireIn<T>, exponential: T::Mask) -> T {
-    if exponential.all() {
+    let fe = if exponential.any() {
         lat_force_exp(i)
-    } else if !exponential.any() {
-        lat_force_mf(i)
     } else {
-        T::select(exponential, lat_force_exp(i), lat_force_mf(i))
-    }
+        T::zero()
+    };
+    let fm = if exponential.all() {
+        T::zero()
+    } else {
+        lat_force_mf(i)
+    };
+    T::select(exponential, fe, fm)
 }
 
 /// F_y0 of the exponential law's lateral part: F_y = μF_z·tanh(k_y α / (μ F_z)),

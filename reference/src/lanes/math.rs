@@ -13,13 +13,17 @@
 //!
 //! | function | bound | notes |
 //! |---|---|---|
-//! | `exp` | [`ULP_EXP`] | |x| ≤ 709.78 finite; overflow gives inf, underflow 0 or the subnormal; subnormal results within 1 ulp of the subnormal spacing |
-//! | `sin`, `cos` | [`ULP_SIN_COS`] | Cody–Waite reduction by π/4 in three parts for |x| ≤ [`TRIG_REDUCTION_LIMIT`]; lanes beyond it call libm (exact, slow) |
+//! | `exp` | [`ULP_EXP`] | finite for x ≤ 709.78; overflow gives inf, underflow 0 or the subnormal; subnormal results within 1 ulp of the subnormal spacing |
+//! | `sin`, `cos` | [`ULP_SIN_COS`] | Cody–Waite reduction by π/4 in three parts up to the magnitude [`TRIG_REDUCTION_LIMIT`]; lanes beyond it call libm (exact, slow) |
 //! | `tan` | [`ULP_TAN`] | sin/cos of one reduction |
 //! | `atan` | [`ULP_ATAN`] | three-interval reduction, rational approximation |
 //! | `atan2` | [`ULP_ATAN2`] | IEEE special cases of ±0, ±inf as libm |
 //! | `sqrt` | 0 | the hardware's correctly rounded square root |
 //! | `powf` | 0 | libm's `pow` lane by lane (not vectorized: the model's only use is the viscous coupling law) |
+
+// The coefficients are written as Cephes publishes them (more digits than an
+// f64 holds); the compiler rounds each to the nearest f64.
+#![allow(clippy::excessive_precision)]
 
 use super::{F64s, M64s};
 use crate::real::{Mask, Num};

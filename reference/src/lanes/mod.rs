@@ -144,9 +144,9 @@ macro_rules! lane_binop {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
-                let mut r = self.0;
+                let mut r = [0.0; N];
                 for i in 0..N {
-                    r[i] = r[i] $op o.0[i];
+                    r[i] = self.0[i] $op o.0[i];
                 }
                 F64s(r)
             }
