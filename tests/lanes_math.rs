@@ -362,3 +362,85 @@ fn every_dispatch_level_gives_the_same_bits() {
         );
     }
 }
+
+/// Arithmetic, comparisons, `select`, min/max/clamp, abs, sign, sqrt and
+/// `is_finite` on lanes give the scalar oracle's bits lane by lane (NaN,
+/// ±0 and ±inf included): a stage moved onto lanes differs from the oracle
+/// only through the transcendental functions.
+#[test]
+fn exact_operations_match_the_scalar_bits() {
+    let mut rng = Rng(61);
+    let special = [
+        0.0,
+        -0.0,
+        1.0,
+        -1.0,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+        5e-324,
+    ];
+    let draw = |r: &mut Rng| {
+        if r.next_u64() & 3 == 0 {
+            special[(r.next_u64() % special.len() as u64) as usize]
+        } else {
+            r.log_uniform(-5.0, 5.0)
+        }
+    };
+    for _ in 0..20_000 {
+        let a: [f64; W] = core::array::from_fn(|_| draw(&mut rng));
+        let b: [f64; W] = core::array::from_fn(|_| draw(&mut rng));
+        let c: [f64; W] = core::array::from_fn(|_| draw(&mut rng));
+        let (la, lb, lc) = (F64s(a), F64s(b), F64s(c));
+        let lanes: [F64s<W>; 12] = [
+            la + lb,
+            la - lb,
+            la * lb,
+            la / lb,
+            -la,
+            la.min(lb),
+            la.max(lb),
+            la.clamp(lb, lc),
+            la.abs(),
+            la.sign(),
+            la.sqrt(),
+            F64s::select(la.lt(lb) | lb.eq(lc), la, lc),
+        ];
+        for l in 0..W {
+            let (x, y, z) = (a[l], b[l], c[l]);
+            let scalar: [f64; 12] = [
+                x + y,
+                x - y,
+                x * y,
+                x / y,
+                -x,
+                Num::min(x, y),
+                Num::max(x, y),
+                Num::clamp(x, y, z),
+                x.abs(),
+                Num::sign(x),
+                x.sqrt(),
+                if x < y || y == z { x } else { z },
+            ];
+            for (k, (lane, s)) in lanes.iter().zip(scalar).enumerate() {
+                assert_eq!(
+                    lane.0[l].to_bits(),
+                    s.to_bits(),
+                    "op {k} on ({x:e}, {y:e}, {z:e})"
+                );
+            }
+            let masks = [
+                la.lt(lb),
+                la.le(lb),
+                la.gt(lb),
+                la.ge(lb),
+                la.eq(lb),
+                la.is_finite(),
+            ];
+            let bools = [x < y, x <= y, x > y, x >= y, x == y, x.is_finite()];
+            for (k, (m, want)) in masks.iter().zip(bools).enumerate() {
+                assert_eq!(m.lane(l), want, "comparison {k} on ({x:e}, {y:e})");
+            }
+        }
+    }
+}
