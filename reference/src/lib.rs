@@ -31,6 +31,7 @@ pub mod cycle;
 pub mod driveline;
 pub mod driver;
 pub mod io;
+pub mod lanes;
 pub mod layout;
 pub mod maps;
 pub mod metrics;
@@ -67,7 +68,7 @@ pub use metrics::{
 };
 pub use params::{param_def, ParamDef, ParamError, Params, PARAMS};
 pub use presets::{preset, preset_names, PRESETS};
-pub use real::Real;
+pub use real::{Mask, Num, Real};
 pub use sim::{
     run, run_duration_s, run_steps, simulate, step, Model, RunOptions, State, Status, StepOut,
     VariantResult,
