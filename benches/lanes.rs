@@ -26,21 +26,10 @@ use diffsweep_reference::{preset, Num, Surface};
 
 const TIRES: usize = 4096;
 
-/// splitmix64 (seeded: the same tires every run).
-struct Rng(u64);
-
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-}
+#[path = "../tests/common/splitmix.rs"]
+mod splitmix;
+/// The fixtures' generator (SplitMix64, seeded: the same points every run).
+use splitmix::SplitMix64 as Rng;
 
 /// One wheel evaluation's inputs (the scalar oracle's layout: one tire after another).
 #[derive(Clone, Copy)]
@@ -77,10 +66,10 @@ fn tires() -> Vec<Tire> {
         .map(|i| Tire {
             axle: axles[i % 2],
             surf: surfaces[(r.unit() * surfaces.len() as f64) as usize],
-            scale: r.uniform(0.5, 1.0),
-            fz: r.uniform(2000.0, 7000.0),
-            kappa: r.uniform(-0.3, 0.3),
-            alpha: r.uniform(-0.1, 0.1),
+            scale: r.range(0.5, 1.0),
+            fz: r.range(2000.0, 7000.0),
+            kappa: r.range(-0.3, 0.3),
+            alpha: r.range(-0.1, 0.1),
         })
         .collect()
 }
@@ -346,7 +335,7 @@ fn main() {
     tire_rows(&ts, true, reps);
     println!("\ntranscendentals per value (1 thread, 4096 arguments in [-3, 3])   vs libm");
     let mut r = Rng(9);
-    let xs: Vec<f64> = (0..4096).map(|_| r.uniform(-3.0, 3.0)).collect();
+    let xs: Vec<f64> = (0..4096).map(|_| r.range(-3.0, 3.0)).collect();
     function_rows::<Atan>(&xs, reps);
     function_rows::<SinCos>(&xs, reps);
     function_rows::<Exp>(&xs, reps);

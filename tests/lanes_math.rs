@@ -13,34 +13,10 @@ use diffsweep_reference::Num;
 const POINTS: usize = 1_000_000;
 const W: usize = 8;
 
-/// splitmix64: a small seeded generator, so that the points are the same every run.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    /// ± 10^u, u uniform in [lo_exp, hi_exp].
-    fn log_uniform(&mut self, lo_exp: f64, hi_exp: f64) -> f64 {
-        let m = 10f64.powf(self.uniform(lo_exp, hi_exp));
-        if self.next_u64() & 1 == 0 {
-            m
-        } else {
-            -m
-        }
-    }
-}
+#[path = "common/splitmix.rs"]
+mod splitmix;
+/// The fixtures' generator (SplitMix64, seeded: the same points every run).
+use splitmix::SplitMix64 as Rng;
 
 /// The total-order key of an f64: adjacent doubles differ by 1 (−0 and +0 too).
 fn key(x: f64) -> i64 {
@@ -104,7 +80,7 @@ fn check(
 }
 
 fn unary(r: &mut Rng, lo: f64, hi: f64) -> (f64, f64) {
-    (r.uniform(lo, hi), 0.0)
+    (r.range(lo, hi), 0.0)
 }
 
 #[test]
@@ -123,7 +99,7 @@ fn exp_within_its_bound() {
             ("subnormal results", points(3, |r| unary(r, -745.2, -708.0))),
             (
                 "tiny |x| 1e-300..1",
-                points(4, |r| (r.log_uniform(-300.0, 0.0), 0.0)),
+                points(4, |r| (r.signed_log(-300.0, 0.0), 0.0)),
             ),
         ],
     );
@@ -158,7 +134,7 @@ fn sin_cos_within_their_bound() {
                 ),
                 (
                     "domain 1e-300..1e300",
-                    points(14, |r| (r.log_uniform(-300.0, 300.0), 0.0)),
+                    points(14, |r| (r.signed_log(-300.0, 300.0), 0.0)),
                 ),
             ],
         );
@@ -180,7 +156,7 @@ fn tan_within_its_bound() {
             ("[-1e4, 1e4]", points(22, |r| unary(r, -1e4, 1e4))),
             (
                 "domain 1e-300..1e300",
-                points(23, |r| (r.log_uniform(-300.0, 300.0), 0.0)),
+                points(23, |r| (r.signed_log(-300.0, 300.0), 0.0)),
             ),
         ],
     );
@@ -201,7 +177,7 @@ fn atan_within_its_bound() {
             ),
             (
                 "domain 1e-300..1e300",
-                points(33, |r| (r.log_uniform(-300.0, 300.0), 0.0)),
+                points(33, |r| (r.signed_log(-300.0, 300.0), 0.0)),
             ),
         ],
     );
@@ -217,12 +193,12 @@ fn atan2_within_its_bound() {
         &[
             (
                 "model |v| 1e-3..1e2",
-                points(41, |r| (r.log_uniform(-3.0, 2.0), r.log_uniform(-3.0, 2.0))),
+                points(41, |r| (r.signed_log(-3.0, 2.0), r.signed_log(-3.0, 2.0))),
             ),
             (
                 "domain 1e-300..1e300",
                 points(42, |r| {
-                    (r.log_uniform(-300.0, 300.0), r.log_uniform(-300.0, 300.0))
+                    (r.signed_log(-300.0, 300.0), r.signed_log(-300.0, 300.0))
                 }),
             ),
         ],
@@ -347,7 +323,7 @@ impl Kernel for AllFunctions<'_> {
 #[test]
 fn every_dispatch_level_gives_the_same_bits() {
     let mut rng = Rng(51);
-    let xs: Vec<f64> = (0..100_000).map(|_| rng.log_uniform(-5.0, 3.0)).collect();
+    let xs: Vec<f64> = (0..100_000).map(|_| rng.signed_log(-5.0, 3.0)).collect();
     let levels = Level::available();
     println!(
         "levels: {:?}",
@@ -381,10 +357,10 @@ fn exact_operations_match_the_scalar_bits() {
         5e-324,
     ];
     let draw = |r: &mut Rng| {
-        if r.next_u64() & 3 == 0 {
-            special[(r.next_u64() % special.len() as u64) as usize]
+        if r.next() & 3 == 0 {
+            special[(r.next() % special.len() as u64) as usize]
         } else {
-            r.log_uniform(-5.0, 5.0)
+            r.signed_log(-5.0, 5.0)
         }
     };
     for _ in 0..20_000 {

@@ -22,35 +22,10 @@ const TIRES: usize = 100_000;
 /// The largest seen over several seeds is 1.3e-15 (6 ulp of the scale, the grip of the magic formula).
 const FORCE_TOL: f64 = 4e-15;
 
-/// splitmix64 (seeded: the same tires every run).
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn pick(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    fn signed_log(&mut self, lo_exp: f64, hi_exp: f64) -> f64 {
-        let m = 10f64.powf(self.uniform(lo_exp, hi_exp));
-        if self.next_u64() & 1 == 0 {
-            m
-        } else {
-            -m
-        }
-    }
-}
+#[path = "common/splitmix.rs"]
+mod splitmix;
+/// The fixtures' generator (SplitMix64, seeded: the same points every run).
+use splitmix::SplitMix64 as Rng;
 
 /// One tire evaluation: its axle's law, surface, side scale, load, slips and law.
 #[derive(Clone, Copy)]
@@ -77,14 +52,14 @@ fn preset_axles() -> Vec<TireAxle> {
 
 /// A preset's axle with every parameter drawn around it.
 fn random_axle(r: &mut Rng, presets: &[TireAxle]) -> TireAxleModel<f64> {
-    let base = presets[r.pick(presets.len())];
+    let base = presets[r.below(presets.len())];
     let a = TireAxle {
-        cornering_stiffness_n_per_rad: base.cornering_stiffness_n_per_rad * r.uniform(0.5, 2.0),
-        cornering_stiffness_load_ratio: r.uniform(0.5, 3.0),
-        nominal_load_n: base.nominal_load_n * r.uniform(0.5, 2.0),
-        friction_load_sensitivity: r.uniform(-0.4, 0.0),
-        relaxation_length_m: r.uniform(0.0, 1.0),
-        exp_slip_shape: r.uniform(5.0, 40.0),
+        cornering_stiffness_n_per_rad: base.cornering_stiffness_n_per_rad * r.range(0.5, 2.0),
+        cornering_stiffness_load_ratio: r.range(0.5, 3.0),
+        nominal_load_n: base.nominal_load_n * r.range(0.5, 2.0),
+        friction_load_sensitivity: r.range(-0.4, 0.0),
+        relaxation_length_m: r.range(0.0, 1.0),
+        exp_slip_shape: r.range(5.0, 40.0),
     };
     TireAxleModel::new(&a)
 }
@@ -92,32 +67,32 @@ fn random_axle(r: &mut Rng, presets: &[TireAxle]) -> TireAxleModel<f64> {
 fn random_case(r: &mut Rng, presets: &[TireAxle], law: Option<bool>) -> Case {
     let axle = random_axle(r, presets);
     let surfaces: Vec<Surface> = Surface::ALL.iter().map(|s| s.0).collect();
-    let surf = SurfaceCoef::of(surfaces[r.pick(surfaces.len())]);
+    let surf = SurfaceCoef::of(surfaces[r.below(surfaces.len())]);
     let fz0 = 1.0 / axle.fz0_inv;
-    let fz = match r.pick(10) {
+    let fz = match r.below(10) {
         0 => 0.0,
-        1 => r.uniform(0.0, 1e-3),
-        _ => r.uniform(0.0, 3.0 * fz0),
+        1 => r.range(0.0, 1e-3),
+        _ => r.range(0.0, 3.0 * fz0),
     };
-    let kappa = match r.pick(10) {
+    let kappa = match r.below(10) {
         0 => 0.0,
         1 | 2 => r.signed_log(-8.0, 4.0),
-        _ => r.uniform(-0.4, 0.4),
+        _ => r.range(-0.4, 0.4),
     };
-    let alpha = match r.pick(12) {
+    let alpha = match r.below(12) {
         0 => 0.0,
-        1 => std::f64::consts::FRAC_PI_2 * if r.pick(2) == 0 { 1.0 } else { -1.0 },
+        1 => std::f64::consts::FRAC_PI_2 * if r.below(2) == 0 { 1.0 } else { -1.0 },
         2 => r.signed_log(-10.0, 0.2),
-        _ => r.uniform(-0.3, 0.3),
+        _ => r.range(-0.3, 0.3),
     };
     Case {
         axle,
         surf,
-        scale: r.uniform(0.2, 1.2),
+        scale: r.range(0.2, 1.2),
         fz,
         kappa,
         alpha,
-        exponential: law.unwrap_or_else(|| r.pick(2) == 0),
+        exponential: law.unwrap_or_else(|| r.below(2) == 0),
     }
 }
 
@@ -161,22 +136,6 @@ fn fields(t: &TireIn<f64>) -> [f64; 11] {
     ]
 }
 
-fn lane_in<const N: usize>(t: &TireIn<F64s<N>>, l: usize) -> TireIn<f64> {
-    TireIn {
-        kappa: t.kappa.0[l],
-        alpha: t.alpha.0[l],
-        fz: t.fz.0[l],
-        mu: t.mu.0[l],
-        b: t.b.0[l],
-        c: t.c.0[l],
-        e: t.e.0[l],
-        cy: t.cy.0[l],
-        ey: t.ey.0[l],
-        c_alpha: t.c_alpha.0[l],
-        exp_shape: t.exp_shape.0[l],
-    }
-}
-
 /// Largest relative difference of lane from oracle over the output fields
 /// (see FORCE_TOL), and the field's name.
 fn difference(o: &TireOut<f64>, l: &TireOut<f64>, tin: &TireIn<f64>) -> (f64, &'static str) {
@@ -212,7 +171,7 @@ fn check_groups(name: &str, law: Option<bool>, seed: u64) {
         let (tin, out) = lanes(&cs);
         for (l, case) in cs.iter().enumerate() {
             let (sin, sout) = scalar(case);
-            let lin = lane_in(&tin, l);
+            let lin = tin.lane(l);
             assert!(
                 fields(&sin).map(f64::to_bits) == fields(&lin).map(f64::to_bits),
                 "{name}: tire {}: inputs differ: {sin:?} vs {lin:?}",
@@ -261,7 +220,7 @@ fn nan_stays_in_its_lane() {
         let cs: [Case; W] = core::array::from_fn(|_| random_case(&mut r, &presets, None));
         let (_, clean) = lanes(&cs);
         let mut bad = cs;
-        let l_bad = r.pick(W);
+        let l_bad = r.below(W);
         bad[l_bad].kappa = f64::NAN;
         let (_, out) = lanes(&bad);
         for l in 0..W {

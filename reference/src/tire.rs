@@ -401,6 +401,26 @@ impl<const N: usize> TireIn<F64s<N>> {
     }
 }
 
+impl<const N: usize> TireIn<F64s<N>> {
+    /// The inputs of the tire in lane `l`.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> TireIn<f64> {
+        TireIn {
+            kappa: self.kappa.0[l],
+            alpha: self.alpha.0[l],
+            fz: self.fz.0[l],
+            mu: self.mu.0[l],
+            b: self.b.0[l],
+            c: self.c.0[l],
+            e: self.e.0[l],
+            cy: self.cy.0[l],
+            ey: self.ey.0[l],
+            c_alpha: self.c_alpha.0[l],
+            exp_shape: self.exp_shape.0[l],
+        }
+    }
+}
+
 impl<const N: usize> TireOut<F64s<N>> {
     /// The forces of the tire in lane `l`.
     #[inline(always)]

@@ -1,7 +1,7 @@
 //! SplitMix64 (Steele, Lea and Flood, "Fast splittable pseudorandom number
 //! generators", OOPSLA 2014): a small seeded generator for test fixtures,
 //! reproducible everywhere. Included by path by the fixture modules that
-//! draw (`agreement_sets`, `compare_common`).
+//! draw (`agreement_sets`, `compare_common`, the lanes tests and bench).
 
 // Not every test binary that includes this module uses every draw.
 #![allow(dead_code)]
@@ -27,6 +27,15 @@ impl SplitMix64 {
     }
     pub fn below(&mut self, n: usize) -> usize {
         (self.next() % n as u64) as usize
+    }
+    /// ± 10^u with u uniform in [lo_exp, hi_exp] (the sign from the next draw).
+    pub fn signed_log(&mut self, lo_exp: f64, hi_exp: f64) -> f64 {
+        let m = 10f64.powf(self.range(lo_exp, hi_exp));
+        if self.next() & 1 == 0 {
+            m
+        } else {
+            -m
+        }
     }
     pub fn chance(&mut self, p: f64) -> bool {
         self.unit() < p
