@@ -114,25 +114,16 @@ struct NormalLoads {
     qdot: vec4<f32>,
 }
 
-// 3. Normal loads (UAB (3)–(8), (11)): o.fz, o.lifted.
+// 3. Normal loads (UAB (3)–(8), (11); docs/model.md §2): o.fz, o.lifted. The
+// axle loads and each axle's left/right transfer from the body's pitch and
+// roll and the direct parts through the pitch and roll centres, saturated
+// where a wheel would pull on the road (body_loads): the four loads add up to
+// m g cos α; then the quarter cars' dynamic part.
 fn normal_loads(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>) -> NormalLoads {
-    let half = 0.5;
     let g = G_MPS2;
     let mg = (*m).mass * g;
     let drag = (*m).drag_k * (*s).vx * abs((*s).vx);
-    let moment = (mg * (*m).sin_grade + (*m).mass * (*s).ax) * (*m).cg_height + drag * (*m).drag_height;
-    let fz_front = mg * (*m).cos_grade * (*m).b / (*m).wheelbase - moment / (*m).wheelbase;
-    let fz_rear = mg * (*m).cos_grade * (*m).a / (*m).wheelbase + moment / (*m).wheelbase;
-    let py_front = (*m).mass * (*m).b / (*m).wheelbase * (*s).ay;
-    let py_rear = (*m).mass * (*m).a / (*m).wheelbase * (*s).ay;
-    let dz_front = py_front * (*m).cg_height / ((*m).half_track[0] + (*m).half_track[0]);
-    let dz_rear = py_rear * (*m).cg_height / ((*m).half_track[1] + (*m).half_track[1]);
-    let fz_qs = vec4<f32>(
-        half * fz_front - dz_front,
-        half * fz_front + dz_front,
-        half * fz_rear - dz_rear,
-        half * fz_rear + dz_rear,
-    );
+    let fz_qs = body_loads(m, s, drag);
     let sin_h = (*s).sin_heading;
     let cos_h = (*s).cos_heading;
     var lifted = false;
@@ -154,6 +145,32 @@ fn normal_loads(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<functio
     }
     (*o).lifted = lifted;
     return l;
+}
+
+// The four wheel loads the body puts down (N; FL, FR, RL, RR), before the
+// quarter cars: the longitudinal transfer to the rear axle saturated so that
+// neither axle load falls below 0; per axle the transfer to the right wheel
+// saturated at half the axle load, the roll moment an axle cannot take handed
+// to the other (front, rear, front again). A lifted wheel carries exactly 0.
+fn body_loads(m: ptr<function, Model>, s: ptr<function, State>, drag: f32) -> vec4<f32> {
+    let half = 0.5;
+    let specific_x = (*s).ax + G_MPS2 * (*m).sin_grade;
+    let pitch_moment = (*m).pitch_stiffness * (*s).pitch + (*m).pitch_damping * (*s).pitch_rate;
+    let moment_x = (*m).pitch_direct * specific_x + drag * (*m).pitch_centre - pitch_moment;
+    let shift = min(max(moment_x / (*m).wheelbase, -(*m).fz_axle[1]), (*m).fz_axle[0]);
+    let half_front = half * ((*m).fz_axle[0] - shift);
+    let half_rear = half * ((*m).fz_axle[1] + shift);
+    let roll_front = (*m).roll_direct[0] * (*s).ay + (*m).roll_stiffness[0] * (*s).roll + (*m).roll_damping[0] * (*s).roll_rate;
+    let roll_rear = (*m).roll_direct[1] * (*s).ay + (*m).roll_stiffness[1] * (*s).roll + (*m).roll_damping[1] * (*s).roll_rate;
+    let bf = (*m).half_track[0];
+    let br = (*m).half_track[1];
+    let want_front = roll_front / (bf + bf);
+    let want_rear = roll_rear / (br + br);
+    let front0 = min(max(want_front, -half_front), half_front);
+    let rear_want = want_rear + (want_front - front0) * bf / br;
+    let rear = min(max(rear_want, -half_rear), half_rear);
+    let front = min(max(front0 + (rear_want - rear) * br / bf, -half_front), half_front);
+    return vec4<f32>(half_front - front, half_front + front, half_rear - rear, half_rear + rear);
 }
 
 // Each wheel's rolling radius (m), wheel-plane speed predicted at the end of
@@ -399,6 +416,7 @@ fn body(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     (*o).ax = ax;
     (*o).ay = ay;
     (*o).yaw_accel = yaw_acc;
+    roll_pitch(m, s, loads.drag);
     let kh = kahan_add((*s).heading, (*s).heading_comp, (*s).yaw_rate * dt);
     (*s).heading = kh.sum;
     (*s).heading_comp = kh.comp;
@@ -412,6 +430,25 @@ fn body(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     let ky = kahan_add((*s).y, (*s).y_comp, ((*s).vx * sin_h1 + (*s).vy * cos_h1) * dt);
     (*s).y = ky.sum;
     (*s).y_comp = ky.comp;
+}
+
+// The sprung mass's roll and pitch (part of stage 9), driven by the
+// accelerations the load transfer uses, each by backward Euler in its linear
+// terms (the drive explicit), stable at any dt.
+fn roll_pitch(m: ptr<function, Model>, s: ptr<function, State>, drag: f32) {
+    let dt = (*m).dt;
+    let k = (*m).roll_stiffness_net;
+    let c = (*m).roll_damping[0] + (*m).roll_damping[1];
+    let h = dt / (*m).roll_inertia;
+    let drive = (*m).roll_arm_mass * (*s).ay - k * (*s).roll;
+    (*s).roll_rate = ((*s).roll_rate + h * drive) / (1.0 + h * (c + dt * k));
+    (*s).roll += (*s).roll_rate * dt;
+    let kp = (*m).pitch_stiffness_net;
+    let hp = dt / (*m).pitch_inertia;
+    let specific_x = (*s).ax + G_MPS2 * (*m).sin_grade;
+    let drive_p = -((*m).pitch_arm_mass * specific_x + drag * (*m).pitch_drag_arm) - kp * (*s).pitch;
+    (*s).pitch_rate = ((*s).pitch_rate + hp * drive_p) / (1.0 + hp * ((*m).pitch_damping + dt * kp));
+    (*s).pitch += (*s).pitch_rate * dt;
 }
 
 // 9b. Kinematic path (UAB (37)–(39)): tan β = b tan δ / L and speed

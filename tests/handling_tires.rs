@@ -1,9 +1,11 @@
 //! Handling with per-axle, load-sensitive tires and lateral relaxation
-//! (docs/model.md §4): the simulated steady turn against a quasi-static
-//! solution of the same tire law and the model's steady load transfer, found
-//! here by root finding (not by the step function); a neutral car; softer
-//! front tires; the relaxation length's first-order lag. Each test prints its
-//! figures.
+//! (docs/model.md §4) on a body that rolls and pitches (§2): the simulated
+//! steady turn against a quasi-static solution of the same tire law and the
+//! steady load transfer of the roll-stiffness split, written here and found
+//! by root finding (not by the step function); a neutral car; more front roll
+//! stiffness; the near-neutral sedan; softer front tires; the relaxation
+//! length's first-order lag; the small step steer against the linear single
+//! track. Each test prints its figures.
 
 use diffsweep_reference::road::SurfaceCoef;
 use diffsweep_reference::tire::{tire_forces, tire_input, TireOut};
@@ -71,11 +73,93 @@ fn simulated_turn(p: &Params, ay: f64) -> Turn {
     }
 }
 
+/// The steady load transfer of the body (docs/model.md §2), written from the
+/// parameters: the sprung mass rolls and pitches until its stiffnesses hold
+/// the moments, so each axle's lateral transfer is its roll-centre part plus
+/// its share of the elastic roll moment, and the longitudinal transfer the
+/// whole car's moment balance with the CG shifted by the pitch.
+struct SteadyBody {
+    mass: f64,
+    ms: f64,
+    wheelbase: f64,
+    cg_height: f64,
+    track: [f64; 2],
+    axle_static: [f64; 2],
+    /// (m_s,j h_rj + 2 m_u r_0) per axle (kg·m).
+    direct: [f64; 2],
+    stiffness: [f64; 2],
+    /// h' and the roll gradient (rad per m/s²).
+    roll_gradient: f64,
+    /// h_p' (m), K_θ − m_s g h_p' (N·m/rad), h_w − h_p (m), h_w (m).
+    pitch_arm: f64,
+    pitch_net: f64,
+    drag_arm: f64,
+    drag_height: f64,
+}
+
+impl SteadyBody {
+    fn of(p: &Params) -> Self {
+        let (v, b) = (&p.vehicle, &p.body);
+        let mass = v.mass_kg; // the default ideal powertrain: no pack
+        let mu = p.suspension.unsprung_mass_kg;
+        let r0 = p.tire.unloaded_radius_m;
+        let l = v.cg_to_front_m + v.cg_to_rear_m;
+        let ms = mass - 4.0 * mu;
+        let hs = (mass * v.cg_height_m - 4.0 * mu * r0) / ms;
+        // Each axle carries its unsprung masses and a share of the sprung one.
+        let share = [
+            mass * v.cg_to_rear_m / l - 2.0 * mu,
+            mass * v.cg_to_front_m / l - 2.0 * mu,
+        ];
+        let centre = [b.roll_centre_height_front_m, b.roll_centre_height_rear_m];
+        let axis = (share[0] * centre[0] + share[1] * centre[1]) / ms;
+        let stiffness = [b.roll_stiffness_front_nmprad, b.roll_stiffness_rear_nmprad];
+        let arm = hs - axis;
+        let pitch_arm = hs - b.pitch_centre_height_m;
+        SteadyBody {
+            mass,
+            ms,
+            wheelbase: l,
+            cg_height: v.cg_height_m,
+            track: [v.track_front_m, v.track_rear_m],
+            axle_static: [
+                mass * G_MPS2 * v.cg_to_rear_m / l,
+                mass * G_MPS2 * v.cg_to_front_m / l,
+            ],
+            direct: [0, 1].map(|j| share[j] * centre[j] + 2.0 * mu * r0),
+            stiffness,
+            roll_gradient: ms * arm / (stiffness[0] + stiffness[1] - ms * G_MPS2 * arm),
+            pitch_arm,
+            pitch_net: b.pitch_stiffness_nmprad - ms * G_MPS2 * pitch_arm,
+            drag_arm: v.drag_height_m - b.pitch_centre_height_m,
+            drag_height: v.drag_height_m,
+        }
+    }
+
+    /// The four loads (N) at accelerations a_x, a_y (m/s²) with drag P_w (N), level road.
+    fn loads(&self, ax: f64, ay: f64, drag: f64) -> [f64; 4] {
+        // K' θ = −m_s h_p' a_x − P_w (h_w − h_p); the CG moves back by h_p' θ.
+        let pitch = -(self.ms * self.pitch_arm * ax + drag * self.drag_arm) / self.pitch_net;
+        let shift = (self.mass * ax * self.cg_height + drag * self.drag_height
+            - self.ms * G_MPS2 * self.pitch_arm * pitch)
+            / self.wheelbase;
+        let axle = [self.axle_static[0] - shift, self.axle_static[1] + shift];
+        let roll = self.roll_gradient * ay;
+        let dz = [0, 1].map(|j| (self.direct[j] * ay + self.stiffness[j] * roll) / self.track[j]);
+        [
+            0.5 * axle[0] - dz[0],
+            0.5 * axle[0] + dz[0],
+            0.5 * axle[1] - dz[1],
+            0.5 * axle[1] + dz[1],
+        ]
+    }
+}
+
 /// The tire forces of every wheel, the body force and yaw moment, for a
 /// steady state at (v_x, ω_z) with steer δ, lateral velocity v_y and drive
 /// torque T_w at each wheel (open differentials of ratio 1: equal torques),
-/// with the model's steady load transfer: a_x = −ω_z v_y, a_y = ω_z v_x
-/// (the low-passed accelerations of the step have settled on these).
+/// with the body's steady load transfer ([`SteadyBody`]) at a_x = −ω_z v_y,
+/// a_y = ω_z v_x (the accelerations of the step have settled on these).
 struct Balance {
     /// Σ F^y − m ω_z v_x (N).
     lateral: f64,
@@ -85,24 +169,12 @@ struct Balance {
     longitudinal: f64,
 }
 
-fn balance(m: &Model<f64>, vx: f64, yaw_rate: f64, x: [f64; 3]) -> Balance {
+fn balance(m: &Model<f64>, body: &SteadyBody, vx: f64, yaw_rate: f64, x: [f64; 3]) -> Balance {
     let [steer, vy, torque] = x;
-    let g = G_MPS2;
     let mass = m.mass;
     let (ax, ay) = (-yaw_rate * vy, yaw_rate * vx);
-    // normal_loads' static split and transfer (UAB (3)–(8)), level road.
     let drag = m.drag_k * vx * vx.abs();
-    let moment = mass * ax * m.cg_height + drag * m.drag_height;
-    let fz_front = mass * g * m.b / m.wheelbase - moment / m.wheelbase;
-    let fz_rear = mass * g * m.a / m.wheelbase + moment / m.wheelbase;
-    let dz_front = mass * m.b / m.wheelbase * ay * m.cg_height / (2.0 * m.half_track[0]);
-    let dz_rear = mass * m.a / m.wheelbase * ay * m.cg_height / (2.0 * m.half_track[1]);
-    let fz = [
-        0.5 * fz_front - dz_front,
-        0.5 * fz_front + dz_front,
-        0.5 * fz_rear - dz_rear,
-        0.5 * fz_rear + dz_rear,
-    ];
+    let fz = body.loads(ax, ay, drag);
     // Ackermann angles (UAB (1)–(2)).
     let tan_d = steer.tan();
     let bf = m.half_track[0];
@@ -165,9 +237,9 @@ fn root(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
 /// The quasi-static steady turn at (v_x, ω_z): steer, lateral velocity and
 /// drive torque that balance lateral force, yaw moment and longitudinal
 /// force, by Newton's method with a finite-difference Jacobian.
-fn quasi_static_turn(m: &Model<f64>, vx: f64, yaw_rate: f64) -> Turn {
+fn quasi_static_turn(m: &Model<f64>, body: &SteadyBody, vx: f64, yaw_rate: f64) -> Turn {
     let residual = |x: [f64; 3]| {
-        let b = balance(m, vx, yaw_rate, x);
+        let b = balance(m, body, vx, yaw_rate, x);
         [b.lateral, b.yaw, b.longitudinal]
     };
     let mut x = [m.wheelbase * yaw_rate / vx, 0.0, 0.0];
@@ -240,10 +312,11 @@ fn deg_per_g(k: f64) -> f64 {
 /// Simulated and quasi-static turns of a vehicle over [`LATERAL_MPS2`].
 fn simulated_and_quasi_static(p: &Params) -> (Vec<Turn>, Vec<Turn>, f64) {
     let m = Model::<f64>::new(p, &steady_turn_config()).expect("valid vehicle");
+    let body = SteadyBody::of(p);
     let sim: Vec<Turn> = LATERAL_MPS2.iter().map(|&a| simulated_turn(p, a)).collect();
     let qs: Vec<Turn> = sim
         .iter()
-        .map(|t| quasi_static_turn(&m, t.vx, t.yaw_rate))
+        .map(|t| quasi_static_turn(&m, &body, t.vx, t.yaw_rate))
         .collect();
     (sim, qs, m.wheelbase)
 }
@@ -298,8 +371,10 @@ fn steady_turn_with_different_axles_matches_the_quasi_static_solution() {
     check_against_quasi_static("suv, front 80 / rear 105 kN/rad", &p);
 }
 
-/// The SUV with the CG midway (a = b) and the same tires front and rear:
-/// equal axle loads, so equal axle stiffness per load. Without rolling
+/// The SUV with the CG midway (a = b), the same tires front and rear and
+/// the same roll stiffness, damping and roll-centre height on both axles:
+/// equal axle loads and equal lateral transfer, so equal axle stiffness per
+/// load. Without rolling
 /// resistance: R_f acts along the wheel heading, so on the steered front
 /// wheels it (and the drive force that overcomes it) has a lateral part that
 /// is not a tire-stiffness effect (with it, K = 0.04–0.06 deg/g here).
@@ -309,6 +384,11 @@ fn neutral_car() -> Params {
     p.vehicle.cg_to_front_m = 0.5 * l;
     p.vehicle.cg_to_rear_m = 0.5 * l;
     p.vehicle.rolling_resistance = 0.0;
+    let b = &mut p.body;
+    let k = 0.5 * (b.roll_stiffness_front_nmprad + b.roll_stiffness_rear_nmprad);
+    (b.roll_stiffness_front_nmprad, b.roll_stiffness_rear_nmprad) = (k, k);
+    b.roll_damping_rear_nmsprad = b.roll_damping_front_nmsprad;
+    b.roll_centre_height_rear_m = b.roll_centre_height_front_m;
     p
 }
 
@@ -325,6 +405,53 @@ fn a_car_built_neutral_is_neutral() {
     let k = deg_per_g(linear_gradient(&neutral_car()));
     println!("a = b, equal tires: K = {k:+.4} deg/g over a_y 0.5..2 m/s² (limit ±0.05)");
     assert!(k.abs() < 0.05, "K = {k} deg/g");
+}
+
+/// The simulated understeer gradient over a_y 4..6 m/s², where the lateral
+/// transfer has grown large enough to cost the more loaded axle grip (rad
+/// per m/s²).
+fn upper_gradient(p: &Params) -> f64 {
+    let l = p.vehicle.cg_to_front_m + p.vehicle.cg_to_rear_m;
+    let turns = [simulated_turn(p, 4.0), simulated_turn(p, 6.0)];
+    gradients(&turns, l)[0]
+}
+
+#[test]
+fn more_front_roll_stiffness_understeers_more() {
+    // The same total roll stiffness, 70 % front against 30 % front: the
+    // front axle takes more of the lateral transfer, and with load-sensitive
+    // tires its lateral stiffness falls.
+    let base = neutral_car();
+    let split = |front: f64| {
+        let mut p = base;
+        let total = p.body.roll_stiffness_front_nmprad + p.body.roll_stiffness_rear_nmprad;
+        p.body.roll_stiffness_front_nmprad = front * total;
+        p.body.roll_stiffness_rear_nmprad = (1.0 - front) * total;
+        p
+    };
+    let (k_front, k_even, k_rear) = (
+        deg_per_g(upper_gradient(&split(0.7))),
+        deg_per_g(upper_gradient(&base)),
+        deg_per_g(upper_gradient(&split(0.3))),
+    );
+    println!(
+        "K over a_y 4..6 m/s² with 70 % / 50 % / 30 % of the roll stiffness on the front: {k_front:+.4} / {k_even:+.4} / {k_rear:+.4} deg/g"
+    );
+    assert!(
+        k_front > k_even + 0.2 && k_even > k_rear + 0.2,
+        "{k_front} {k_even} {k_rear}"
+    );
+}
+
+#[test]
+fn the_sedan_is_near_neutral_and_matches_the_quasi_static_solution() {
+    let p = preset("sedan").unwrap();
+    check_against_quasi_static("sedan", &p);
+    let k = deg_per_g(linear_gradient(&p));
+    println!("sedan: K = {k:+.4} deg/g over a_y 0.5..2 m/s²");
+    assert!(k > 0.0 && k < 0.5, "sedan K = {k} deg/g");
+    let suv = deg_per_g(linear_gradient(&preset("suv").unwrap()));
+    assert!(k < suv, "sedan {k} vs suv {suv}");
 }
 
 #[test]

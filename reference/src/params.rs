@@ -171,9 +171,11 @@ params! {
         drag_height_m: "m" = 0.75, [0.0, 5.0];
         /// Air density (ρ).
         air_density_kgpm3: "kg/m³" = 1.2, [0.0, 2.0];
-        /// Time constant of the load transfer: the accelerations that move load between axles and sides are
-        /// low-passed with it, standing for the pitch and roll response of the sprung mass (0 = one-step lag).
-        load_transfer_lag_s: "s" = 0.05, [0.0, 2.0];
+        /// Time constant of a first-order low-pass on the accelerations that drive the load transfer (the body's
+        /// roll and pitch and the direct transfer through the roll and pitch centres); 0 = the previous step's
+        /// accelerations. The roll and pitch of the sprung mass (`body.*`) carry the transfer's dynamics; this is an
+        /// optional extra filter (docs/model.md §2).
+        load_transfer_lag_s: "s" = 0.0, [0.0, 2.0];
         /// Rolling-resistance coefficient (f, UAB (12)).
         rolling_resistance: "-" = 0.012, [0.0, 0.3];
     }
@@ -246,6 +248,40 @@ params! {
         tire_stiffness_npm: "N/m" = 260000.0, [1000.0, 1.0e9];
         /// Tire vertical damping (c_t).
         tire_damping_nspm: "N·s/m" = 150.0, [0.0, 1.0e6];
+    }
+    /// Sprung-mass roll and pitch (docs/model.md §2): the body above the suspension (`vehicle.mass_kg` with the
+    /// pack, less four `suspension.unsprung_mass_kg`) rolls about the axis through the roll centres and pitches
+    /// about the pitch centre; the load transfer per axle follows from the roll stiffness split and the centres.
+    body: Body {
+        /// Front axle: Roll stiffness of the front suspension at the wheels, springs and anti-roll bar together:
+        /// the roll moment the axle takes per rad of body roll (K_φf).
+        roll_stiffness_front_nmprad: "N·m/rad" = 80000.0, [0.0, 1.0e8];
+        /// Rear axle: Roll stiffness of the rear suspension at the wheels, springs and anti-roll bar together (K_φr).
+        roll_stiffness_rear_nmprad: "N·m/rad" = 65000.0, [0.0, 1.0e8];
+        /// Front axle: Roll damping of the front suspension at the wheels: roll moment per rad/s of roll rate (C_φf).
+        roll_damping_front_nmsprad: "N·m·s/rad" = 5000.0, [0.0, 1.0e7];
+        /// Rear axle: Roll damping of the rear suspension at the wheels (C_φr).
+        roll_damping_rear_nmsprad: "N·m·s/rad" = 5000.0, [0.0, 1.0e7];
+        /// Front axle: Height of the front roll centre above ground (h_rf): the sprung mass's lateral force on this
+        /// axle reaches the wheels there, without rolling the body.
+        roll_centre_height_front_m: "m" = 0.08, [-1.0, 5.0];
+        /// Rear axle: Height of the rear roll centre above ground (h_rr).
+        roll_centre_height_rear_m: "m" = 0.12, [-1.0, 5.0];
+        /// Roll moment of inertia of the sprung mass about its own centre of gravity (I_xs; the roll axis's
+        /// m_s h'² is added).
+        roll_inertia_kgm2: "kg·m²" = 800.0, [0.1, 1.0e7];
+        /// Pitch stiffness of the suspension at the wheels: pitch moment per rad of body pitch (K_θ; the springs
+        /// alone: 2 k_s (a² + b²)).
+        pitch_stiffness_nmprad: "N·m/rad" = 311000.0, [0.0, 1.0e9];
+        /// Pitch damping of the suspension at the wheels: pitch moment per rad/s of pitch rate (C_θ).
+        pitch_damping_nmsprad: "N·m·s/rad" = 31000.0, [0.0, 1.0e8];
+        /// Height of the pitch centre above ground (h_p): the longitudinal force between body and wheels acts
+        /// there, so it stands for anti-dive and anti-squat together (0 = none: all longitudinal transfer but the
+        /// unsprung masses' goes through the springs; the sprung CG height: the body does not pitch).
+        pitch_centre_height_m: "m" = 0.0, [-1.0, 5.0];
+        /// Pitch moment of inertia of the sprung mass about its own centre of gravity (I_ys; the pitch axis's
+        /// m_s h_p'² is added).
+        pitch_inertia_kgm2: "kg·m²" = 3400.0, [0.1, 1.0e8];
     }
     /// Driveline ratios (UAB (25), (36)). Torque path: motor → reduction → center
     /// differential → front/rear final drives → axle differentials → wheels.

@@ -20,6 +20,11 @@ pub static PRESETS: &[Preset] = &[
         text: include_str!("../presets/suv.toml"),
     },
     Preset {
+        name: "sedan",
+        description: "mid-size 4WD electric sedan tuned near neutral (per-axle tires and roll stiffness), 1550 kg, 200 kW",
+        text: include_str!("../presets/sedan.toml"),
+    },
+    Preset {
         name: "seed002",
         description:
             "the 4WD vehicle of seed 002 Table 3: 1450 kg, a 1.5 m, b 1.7 m, h 0.45 m, 160 kW",
@@ -77,6 +82,19 @@ mod tests {
         assert_eq!(p.vehicle.frontal_area_m2, 2.6);
         assert_eq!(p.vehicle.air_density_kgpm3, 1.18);
         assert_eq!(p.motor.peak_power_w, 160000.0);
+    }
+
+    #[test]
+    fn presets_set_their_body_and_axles() {
+        let suv = preset("suv").unwrap();
+        assert_eq!(suv.body, crate::params::Body::default());
+        let sedan = preset("sedan").unwrap();
+        assert_eq!(sedan.tire_axle(0).cornering_stiffness_n_per_rad, 75000.0);
+        assert_eq!(sedan.tire_axle(1).cornering_stiffness_n_per_rad, 78000.0);
+        assert_eq!(sedan.body.roll_stiffness_front_nmprad, 52400.0);
+        let seed = preset("seed002").unwrap();
+        assert_eq!(seed.body.roll_stiffness_rear_nmprad, 43000.0);
+        assert_eq!(seed.body.roll_centre_height_front_m, 0.08);
     }
 
     #[test]

@@ -9,7 +9,8 @@
 //! 1. `driver_inputs`: steer δ, command and drive-cycle demand at time t;
 //! 2. `steer_angles`: Ackermann angles of the front wheels (UAB (1)–(2));
 //! 3. `normal_loads`: static split, longitudinal and lateral transfer from the
-//!    previous step's accelerations, quarter-car dynamic part (UAB (3)–(11));
+//!    body's pitch and roll and the previous step's accelerations, saturated
+//!    so the loads add up (`body_loads`), quarter-car dynamic part (UAB (3)–(11));
 //! 4. `slips`: rolling radii (UAB (13)), wheel-centre velocities (UAB
 //!    (22)–(23)), slips κ and α;
 //! 5. `tires`: friction under each wheel (road), tire forces (magic formula or
@@ -23,7 +24,8 @@
 //!    the wheels' energy flows;
 //! 8. `powertrain_energy`: the prime mover's outputs and the powertrain's
 //!    energy states (battery, genset, fuel, gear), explicitly;
-//! 9. `body` (UAB (17)–(19), (40)–(42)), `kinematic_path` (UAB (37)–(39)),
+//! 9. `body` (UAB (17)–(19), (40)–(42); with `roll_pitch`, the sprung mass),
+//!    `kinematic_path` (UAB (37)–(39)),
 //!    `quarter_cars` (UAB (9)–(10));
 //! 10. accumulate: `Accumulator::update` in `sim::run`, after the divergence
 //!     check (`metrics_update` in the shader's entry point).
@@ -122,27 +124,18 @@ struct NormalLoads<T> {
     qdot: [T; 4],
 }
 
-/// Stage 3: normal loads (UAB (3)–(8), (11)): `o.fz`, `o.lifted`.
+/// Stage 3: normal loads (UAB (3)–(8), (11); docs/model.md §2): `o.fz`,
+/// `o.lifted`. The axle loads and each axle's left/right transfer from the
+/// body's pitch and roll and the direct parts through the pitch and roll
+/// centres, each saturated where a wheel would pull on the road (`body_loads`):
+/// the four loads add up to m g cos α; then the quarter cars' dynamic part.
 #[inline(always)]
 fn normal_loads<T: Real>(m: &Model<T>, s: &State<T>, o: &mut StepOut<T>) -> NormalLoads<T> {
     let zero = T::zero();
-    let half = T::from_f64(0.5);
     let g = T::from_f64(G_MPS2);
     let mg = m.mass * g;
     let drag = m.drag_k * s.vx * s.vx.abs();
-    let moment = (mg * m.sin_grade + m.mass * s.ax) * m.cg_height + drag * m.drag_height;
-    let fz_front = mg * m.cos_grade * m.b / m.wheelbase - moment / m.wheelbase;
-    let fz_rear = mg * m.cos_grade * m.a / m.wheelbase + moment / m.wheelbase;
-    let py_front = m.mass * m.b / m.wheelbase * s.ay;
-    let py_rear = m.mass * m.a / m.wheelbase * s.ay;
-    let dz_front = py_front * m.cg_height / (m.half_track[0] + m.half_track[0]);
-    let dz_rear = py_rear * m.cg_height / (m.half_track[1] + m.half_track[1]);
-    let fz_qs = [
-        half * fz_front - dz_front,
-        half * fz_front + dz_front,
-        half * fz_rear - dz_rear,
-        half * fz_rear + dz_rear,
-    ];
+    let fz_body = body_loads(m, s, drag);
     let (sin_h, cos_h) = (s.sin_heading, s.cos_heading);
     let mut lifted = false;
     let mut l = NormalLoads {
@@ -156,7 +149,7 @@ fn normal_loads<T: Real>(m: &Model<T>, s: &State<T>, o: &mut StepOut<T>) -> Norm
     for i in 0..4 {
         l.gx[i] = s.x + m.wx[i] * cos_h - m.wy[i] * sin_h;
         l.gy[i] = s.y + m.wx[i] * sin_h + m.wy[i] * cos_h;
-        let mut fz = fz_qs[i];
+        let mut fz = fz_body[i];
         if m.quarter_car {
             let (qi, dq) = m.road.height_at(l.gx[i]);
             // Global X velocity of the wheel centre.
@@ -170,6 +163,43 @@ fn normal_loads<T: Real>(m: &Model<T>, s: &State<T>, o: &mut StepOut<T>) -> Norm
     }
     o.lifted = lifted;
     l
+}
+
+/// The four wheel loads the body puts down (N; FL, FR, RL, RR), before the
+/// quarter cars: the longitudinal transfer to the rear axle, M_x/L with
+/// M_x = (m_s h_p + 4 m_u r_0)(a_x + g sin α) + P_w h_p − (K_θ θ + C_θ θ̇),
+/// saturated so that neither axle load falls below 0; per axle j the transfer
+/// to the right wheel, ΔF_j = ((m_s,j h_rj + 2 m_u r_0) a_y + K_φj φ + C_φj φ̇)/t_j,
+/// saturated at half the axle load, and the roll moment an axle cannot take
+/// handed to the other (front, rear, front again: if both saturate the car is
+/// on its two outer wheels and the rest of the moment is not reacted). A
+/// lifted wheel carries exactly 0; the sum is m g cos α to rounding.
+#[inline(always)]
+fn body_loads<T: Real>(m: &Model<T>, s: &State<T>, drag: T) -> [T; 4] {
+    let half = T::from_f64(0.5);
+    let g = T::from_f64(G_MPS2);
+    let specific_x = s.ax + g * m.sin_grade;
+    let pitch_moment = m.pitch_stiffness * s.pitch + m.pitch_damping * s.pitch_rate;
+    let moment_x = m.pitch_direct * specific_x + drag * m.pitch_centre - pitch_moment;
+    let shift = (moment_x / m.wheelbase).clamp(-m.fz_axle[1], m.fz_axle[0]);
+    let half_front = half * (m.fz_axle[0] - shift);
+    let half_rear = half * (m.fz_axle[1] + shift);
+    let roll_moment = |j: usize| {
+        m.roll_direct[j] * s.ay + m.roll_stiffness[j] * s.roll + m.roll_damping[j] * s.roll_rate
+    };
+    let (bf, br) = (m.half_track[0], m.half_track[1]);
+    let want_front = roll_moment(0) / (bf + bf);
+    let want_rear = roll_moment(1) / (br + br);
+    let front = want_front.clamp(-half_front, half_front);
+    let rear_want = want_rear + (want_front - front) * bf / br;
+    let rear = rear_want.clamp(-half_rear, half_rear);
+    let front = (front + (rear_want - rear) * br / bf).clamp(-half_front, half_front);
+    [
+        half_front - front,
+        half_front + front,
+        half_rear - rear,
+        half_rear + rear,
+    ]
 }
 
 /// Each wheel's rolling radius (m), wheel-plane speed predicted at the end of
@@ -467,12 +497,38 @@ fn body<T: Real>(
     o.ax = ax;
     o.ay = ay;
     o.yaw_accel = yaw_acc;
+    roll_pitch(m, s, loads.drag);
     s.heading += s.yaw_rate * dt;
     let (sin_h, cos_h) = (s.heading.sin(), s.heading.cos());
     s.sin_heading = sin_h;
     s.cos_heading = cos_h;
     s.x += (s.vx * cos_h - s.vy * sin_h) * dt;
     s.y += (s.vx * sin_h + s.vy * cos_h) * dt;
+}
+
+/// The sprung mass's roll and pitch (part of stage 9), driven by the
+/// accelerations the load transfer uses:
+/// I_φ φ̈ = m_s h' a_y − (K_φ − m_s g cos α h') φ − C_φ φ̇ and
+/// I_θ θ̈ = −m_s h_p' (a_x + g sin α) − P_w (h_w − h_p) − (K_θ − m_s g cos α h_p') θ − C_θ θ̇,
+/// each by backward Euler in its linear terms (the drive explicit), stable at
+/// any dt.
+#[inline(always)]
+fn roll_pitch<T: Real>(m: &Model<T>, s: &mut State<T>, drag: T) {
+    let one = T::one();
+    let dt = m.dt;
+    let g = T::from_f64(G_MPS2);
+    let k = m.roll_stiffness_net;
+    let c = m.roll_damping[0] + m.roll_damping[1];
+    let h = dt / m.roll_inertia;
+    let drive = m.roll_arm_mass * s.ay - k * s.roll;
+    s.roll_rate = (s.roll_rate + h * drive) / (one + h * (c + dt * k));
+    s.roll += s.roll_rate * dt;
+    let k = m.pitch_stiffness_net;
+    let h = dt / m.pitch_inertia;
+    let specific_x = s.ax + g * m.sin_grade;
+    let drive = -(m.pitch_arm_mass * specific_x + drag * m.pitch_drag_arm) - k * s.pitch;
+    s.pitch_rate = (s.pitch_rate + h * drive) / (one + h * (m.pitch_damping + dt * k));
+    s.pitch += s.pitch_rate * dt;
 }
 
 /// Stage 9b: kinematic path (UAB (37)–(39)): tan β = b tan δ / L and speed v_x / cos β,

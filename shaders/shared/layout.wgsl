@@ -356,7 +356,23 @@ struct Model {
     b: f32,
     wheelbase: f32, // Wheelbase a + b (m).
     cg_height: f32, // CG height (m).
-    transfer_alpha: f32, // Load-transfer filter factor dt / (τ + dt) (−; 1 = no filter).
+    transfer_alpha: f32, // Filter factor dt / (τ + dt) of the accelerations that drive the load transfer (−; 1 = the previous step's).
+    fz_axle: array<f32, 2>, // Static axle loads m g cos α · b/L and m g cos α · a/L (N).
+    sprung_mass: f32, // Sprung mass m_s = m − 4 m_u (kg).
+    roll_direct: array<f32, 2>, // Direct lateral transfer per unit a_y of each axle: its sprung share through its roll centre plus its unsprung masses at the wheel centres, m_s,j h_rj + 2 m_u r_0 (kg·m).
+    roll_stiffness: array<f32, 2>, // Roll stiffness (N·m/rad) and damping (N·m·s/rad) of each axle.
+    roll_damping: array<f32, 2>,
+    roll_arm_mass: f32, // m_s h': the roll moment per unit a_y, h' the sprung CG above the roll axis (kg·m).
+    roll_stiffness_net: f32, // Net roll stiffness K_φf + K_φr − m_s g cos α h' (N·m/rad).
+    roll_inertia: f32, // Roll inertia of the sprung mass about the roll axis (kg·m²).
+    pitch_direct: f32, // Direct longitudinal transfer per unit specific force: m_s h_p + 4 m_u r_0 (kg·m).
+    pitch_centre: f32, // Pitch-centre height h_p (m).
+    pitch_drag_arm: f32, // Height of the drag line above the pitch centre, h_w − h_p (m).
+    pitch_stiffness: f32, // Pitch stiffness (N·m/rad) and damping (N·m·s/rad).
+    pitch_damping: f32,
+    pitch_arm_mass: f32, // m_s h_p': the pitch moment per unit specific force, h_p' the sprung CG above the pitch centre (kg·m).
+    pitch_stiffness_net: f32, // Net pitch stiffness K_θ − m_s g cos α h_p' (N·m/rad).
+    pitch_inertia: f32, // Pitch inertia of the sprung mass about the pitch axis (kg·m²).
     half_track: array<f32, 2>, // Half tracks, front and rear (m).
     wx: array<f32, 4>, // Wheel positions relative to the CG in body axes (m).
     wy: array<f32, 4>,
@@ -439,8 +455,12 @@ struct State {
     dvx: f32, // Time derivatives of v_x, v_y (m/s²) and ω_z (rad/s²) in the previous step: the predictor of the end-of-step wheel-centre speeds used in the slips.
     dvy: f32,
     dyaw: f32,
-    ax: f32, // CG accelerations in body axes, low-passed over the load-transfer lag (m/s²).
+    ax: f32, // CG accelerations in body axes of the previous step, low-passed over `vehicle.load_transfer_lag_s` (m/s²): what drives the load transfer.
     ay: f32,
+    roll: f32, // Body roll φ (rad; ISO 8855, > 0 right side down) and its rate (rad/s).
+    roll_rate: f32,
+    pitch: f32, // Body pitch θ (rad; ISO 8855, > 0 nose down) and its rate (rad/s).
+    pitch_rate: f32,
     zs: array<f32, 4>, // Quarter-car states per corner: sprung and unsprung displacement (m) and velocity (m/s).
     vzs: array<f32, 4>,
     zu: array<f32, 4>,
