@@ -37,9 +37,12 @@ fn column(path: &Path, name: &str) -> (Vec<f64>, Vec<String>) {
 
 /// The fishhook with every varied parameter near the limits of its
 /// range: before the plausibility rules, 107 rows came back `ok` with a peak
-/// lateral acceleration above 100 m/s² (up to 6311). Now no `ok` row exceeds
-/// 2 μ_max g, and the rows that would are `implausible` (or `invalid` where
-/// the inputs themselves are inconsistent).
+/// lateral acceleration above 100 m/s² (up to 6311), fed by lift-off clamping
+/// that let Σ R_z exceed the weight. Now no `ok` row exceeds 2 μ_max g; since
+/// the loads add up (the body's roll and pitch, docs/model.md §2) no row
+/// reaches the bound at all (with the earlier load transfer 65 of the 1200
+/// were `implausible` for it), and the rows that cannot run are `invalid`
+/// (inconsistent inputs, or a suspension too soft for the mass and CG drawn).
 #[test]
 fn wide_fishhook_has_no_ok_row_above_the_friction_bound() {
     let base = std::fs::read_to_string("sweeps/uab_fishhook.toml").unwrap();
@@ -134,9 +137,14 @@ fn wide_fishhook_has_no_ok_row_above_the_friction_bound() {
     );
     assert_eq!(above, 0);
     compare_counts_implausible_as_failure(&d, &out, &status);
-    assert!(
-        count("implausible") > 0,
-        "the wide sweep must exercise the rule"
+    assert!(count("ok") > 150, "the wide sweep must run enough rows");
+    let over_friction = message
+        .iter()
+        .filter(|m| m.contains("acceleration_within_friction"))
+        .count();
+    assert_eq!(
+        over_friction, 0,
+        "with loads that add up no row exceeds the bound"
     );
     assert!(
         count("invalid") > 0,
