@@ -126,20 +126,14 @@ fn steady_roll_and_axle_transfer_match_the_closed_forms() {
                 e * 100.0
             );
             assert!(e.abs() < 0.03, "{name}: roll {roll} vs {want}");
-            for j in 0..2 {
+            for (j, &got) in dz.iter().enumerate() {
                 let want = c.axle_transfer(j, lat);
-                let e = dz[j] / want - 1.0;
+                let e = got / want - 1.0;
                 println!(
-                    "{name}: a_y {lat:.3} m/s²: axle {j} transfer {:.1} N simulated, {:.1} N closed form ({:+.3} %)",
-                    dz[j],
-                    want,
+                    "{name}: a_y {lat:.3} m/s²: axle {j} transfer {got:.1} N simulated, {want:.1} N closed form ({:+.3} %)",
                     e * 100.0
                 );
-                assert!(
-                    e.abs() < 0.03,
-                    "{name}: axle {j} transfer {} vs {want}",
-                    dz[j]
-                );
+                assert!(e.abs() < 0.03, "{name}: axle {j} transfer {got} vs {want}");
             }
         }
     }

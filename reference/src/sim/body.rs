@@ -80,7 +80,7 @@ impl BodyGeometry {
                  (softer, the body would tip over under its own weight)"
             ),
         };
-        if !(geometry.roll_stiffness_net > 0.0) {
+        if geometry.roll_stiffness_net <= 0.0 {
             let gravity = ms * g_cos * arm;
             return Err(soft(
                 "body.roll_stiffness_front_nmprad",
@@ -89,7 +89,7 @@ impl BodyGeometry {
                 gravity,
             ));
         }
-        if !(geometry.pitch_stiffness_net > 0.0) {
+        if geometry.pitch_stiffness_net <= 0.0 {
             return Err(soft(
                 "body.pitch_stiffness_nmprad",
                 b.pitch_stiffness_nmprad,
