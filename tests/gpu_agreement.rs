@@ -320,7 +320,7 @@ fn coupling_agreement_on_random_variants() {
 /// parameters every variant uses, and one Newton iteration more or fewer (a
 /// metric that depends on how far the stiff wheel solve is iterated is
 /// ill-conditioned numerically, whatever the arithmetic).
-const PERTURBATIONS: [fn(&mut Params); 6] = [
+const PERTURBATIONS: [fn(&mut Params); 7] = [
     |p| p.vehicle.mass_kg *= 1.0 + 1e-6,
     |p| p.vehicle.mass_kg *= 1.0 - 1e-6,
     |p| {
@@ -328,6 +328,7 @@ const PERTURBATIONS: [fn(&mut Params); 6] = [
         p.tire_rear.cornering_stiffness_n_per_rad *= 1.0 + 1e-6;
     },
     |p| p.road.mu_scale_right *= 1.0 + 1e-6,
+    |p| p.road.mu_scale_left *= 1.0 + 1e-6,
     |p| p.sim.newton_iterations = (p.sim.newton_iterations + 1.0).min(8.0),
     |p| p.sim.newton_iterations = (p.sim.newton_iterations - 1.0).max(0.0),
 ];
