@@ -20,6 +20,10 @@ use crate::tire::{TireAxleModel, TireOut};
 use crate::trace::{Channel, Trace, N_CHANNELS};
 use crate::G_MPS2;
 
+mod body;
+
+pub use body::BodyGeometry;
+
 crate::model_structs! {
     /// Everything the step reads, in the model's number type: derived once per
     /// variant from [`Params`] and [`Config`].
@@ -35,8 +39,41 @@ crate::model_structs! {
         wheelbase: T,
         /// CG height (m).
         cg_height: T,
-        /// Load-transfer filter factor dt / (τ + dt) (−; 1 = no filter).
+        /// Filter factor dt / (τ + dt) of the accelerations that drive the load
+        /// transfer (−; 1 = the previous step's).
         transfer_alpha: T,
+        /// Static axle loads m g cos α · b/L and m g cos α · a/L (N).
+        fz_axle: [T; 2],
+        /// Sprung mass m_s = m − 4 m_u (kg).
+        sprung_mass: T,
+        /// Direct lateral transfer per unit a_y of each axle: its sprung share
+        /// through its roll centre plus its unsprung masses at the wheel
+        /// centres, m_s,j h_rj + 2 m_u r_0 (kg·m).
+        roll_direct: [T; 2],
+        /// Roll stiffness (N·m/rad) and damping (N·m·s/rad) of each axle.
+        roll_stiffness: [T; 2],
+        roll_damping: [T; 2],
+        /// m_s h': the roll moment per unit a_y, h' the sprung CG above the roll axis (kg·m).
+        roll_arm_mass: T,
+        /// Net roll stiffness K_φf + K_φr − m_s g cos α h' (N·m/rad).
+        roll_stiffness_net: T,
+        /// Roll inertia of the sprung mass about the roll axis (kg·m²).
+        roll_inertia: T,
+        /// Direct longitudinal transfer per unit specific force: m_s h_p + 4 m_u r_0 (kg·m).
+        pitch_direct: T,
+        /// Pitch-centre height h_p (m).
+        pitch_centre: T,
+        /// Height of the drag line above the pitch centre, h_w − h_p (m).
+        pitch_drag_arm: T,
+        /// Pitch stiffness (N·m/rad) and damping (N·m·s/rad).
+        pitch_stiffness: T,
+        pitch_damping: T,
+        /// m_s h_p': the pitch moment per unit specific force, h_p' the sprung CG above the pitch centre (kg·m).
+        pitch_arm_mass: T,
+        /// Net pitch stiffness K_θ − m_s g cos α h_p' (N·m/rad).
+        pitch_stiffness_net: T,
+        /// Pitch inertia of the sprung mass about the pitch axis (kg·m²).
+        pitch_inertia: T,
         /// Half tracks, front and rear (m).
         half_track: [T; 2],
         /// Wheel positions relative to the CG in body axes (m).
@@ -152,9 +189,16 @@ crate::model_structs! {
         dvx: T,
         dvy: T,
         dyaw: T,
-        /// CG accelerations in body axes, low-passed over the load-transfer lag (m/s²).
+        /// CG accelerations in body axes of the previous step, low-passed over
+        /// `vehicle.load_transfer_lag_s` (m/s²): what drives the load transfer.
         ax: T,
         ay: T,
+        /// Body roll φ (rad; ISO 8855, > 0 right side down) and its rate (rad/s).
+        roll: T,
+        roll_rate: T,
+        /// Body pitch θ (rad; ISO 8855, > 0 nose down) and its rate (rad/s).
+        pitch: T,
+        pitch_rate: T,
         /// Quarter-car states per corner: sprung and unsprung displacement (m) and velocity (m/s).
         zs: [T; 4],
         vzs: [T; 4],
@@ -234,6 +278,7 @@ impl<T: Real> Model<T> {
             });
         }
         let n_steps = run_steps(p, cfg) as u64;
+        let body = BodyGeometry::new(p, mass)?;
         let dline = DrivelineModel::<T>::new(p, &cfg.layout);
         let sum_c = dline.c.iter().fold(0.0, |a, c| a + c.to_f64());
         Ok(Model {
@@ -244,6 +289,34 @@ impl<T: Real> Model<T> {
             wheelbase: t(l),
             cg_height: t(v.cg_height_m),
             transfer_alpha: t(p.sim.dt_s / (v.load_transfer_lag_s + p.sim.dt_s)),
+            fz_axle: [
+                mass * g * p.road.grade_rad.cos() * v.cg_to_rear_m / l,
+                mass * g * p.road.grade_rad.cos() * v.cg_to_front_m / l,
+            ]
+            .map(t),
+            sprung_mass: t(body.sprung_mass),
+            roll_direct: body.roll_direct.map(t),
+            roll_stiffness: [
+                p.body.roll_stiffness_front_nmprad,
+                p.body.roll_stiffness_rear_nmprad,
+            ]
+            .map(t),
+            roll_damping: [
+                p.body.roll_damping_front_nmsprad,
+                p.body.roll_damping_rear_nmsprad,
+            ]
+            .map(t),
+            roll_arm_mass: t(body.roll_arm_mass),
+            roll_stiffness_net: t(body.roll_stiffness_net),
+            roll_inertia: t(body.roll_inertia),
+            pitch_direct: t(body.pitch_direct),
+            pitch_centre: t(p.body.pitch_centre_height_m),
+            pitch_drag_arm: t(v.drag_height_m - p.body.pitch_centre_height_m),
+            pitch_stiffness: t(p.body.pitch_stiffness_nmprad),
+            pitch_damping: t(p.body.pitch_damping_nmsprad),
+            pitch_arm_mass: t(body.pitch_arm_mass),
+            pitch_stiffness_net: t(body.pitch_stiffness_net),
+            pitch_inertia: t(body.pitch_inertia),
             half_track: [t(hf), t(hr)],
             wx: [
                 v.cg_to_front_m,
@@ -364,6 +437,10 @@ impl<T: Real> State<T> {
             dyaw: zero,
             ax: zero,
             ay: zero,
+            roll: zero,
+            roll_rate: zero,
+            pitch: m.initial_pitch(),
+            pitch_rate: zero,
             zs: [zero; 4],
             vzs: [zero; 4],
             zu: [zero; 4],
