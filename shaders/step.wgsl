@@ -328,6 +328,7 @@ fn wheel_update(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<functio
     let td = (*o).drive_torque;
     let front_in = td[0] + td[1];
     let rear_in = td[2] + td[3];
+    (*s).diff_input_prev = (*s).diff_input;
     (*s).diff_input[0] = front_in;
     (*s).diff_input[2] = rear_in;
     (*s).diff_input[1] = front_in / (*m).driveline.final_front + rear_in / (*m).driveline.final_rear;
@@ -724,18 +725,19 @@ fn active_clutches(dl: DrivelineModel, s: ptr<function, State>, dt: f32) {
 }
 
 // 6g. The first implicit wheel-spin update, linearised about the start of
-// the step, with the torque-dependent capacities of the last step's input
-// torques (the torque passes then bring them to this step's; not
-// extrapolated: see the reference's `first_solve`). Layouts with coupling
-// elements keep the prepared (factorised) system, so the traction control
-// and the torque passes only redo the cheap part.
+// the step, with the capacities of the input torques predicted by linear
+// extrapolation of the last two steps (the torque-dependent capacities then
+// usually start converged). Layouts with coupling elements keep the
+// prepared (factorised) system, so the traction control and the torque
+// passes only redo the cheap part.
 fn first_solve(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function, State>, tires: Tires, brakes: Brakes, shaft: f32) -> SpinSolve {
     let omega0 = wheel_speeds(s);
     var spins: SpinSolve;
     spins.tau_s = tires.tau + brakes.tau;
     spins.damp_s = tires.damping + brakes.k;
     let clutch_cap = vec3<f32>((*s).clutch_cap[0], (*s).clutch_cap[1], (*s).clutch_cap[2]);
-    spins.predicted = vec3<f32>((*s).diff_input[0], (*s).diff_input[1], (*s).diff_input[2]);
+    let last_input = vec3<f32>((*s).diff_input[0], (*s).diff_input[1], (*s).diff_input[2]);
+    spins.predicted = last_input + (last_input - vec3<f32>((*s).diff_input_prev[0], (*s).diff_input_prev[1], (*s).diff_input_prev[2]));
     spins.bounds = coupling_bounds(dl, omega0, spins.predicted, clutch_cap);
     spins.last_eval_dw = vec4<f32>(0.0);
     solve_spins(&spins, m, dl, omega0, shaft, last_stick(s));

@@ -216,6 +216,8 @@ crate::model_structs! {
         /// Input torque of each differential in the previous step (N·m), for the
         /// torque-sensing and ramp capacities.
         diff_input: [T; 3],
+        /// The same one step earlier (N·m; for the extrapolated prediction).
+        diff_input_prev: [T; 3],
         /// SOC, engine, gear.
         pt: PowertrainState<T>,
     }
@@ -449,6 +451,7 @@ impl<T: Real> State<T> {
             stick: [true; 3],
             clutch_cap: [zero; 3],
             diff_input: [zero; 3],
+            diff_input_prev: [zero; 3],
             drv: DriverState {
                 speed_int: zero,
                 yaw_int: zero,

@@ -395,6 +395,7 @@ fn wheel_update<T: Real>(
     let td = &o.drive_torque;
     let front_in = td[0] + td[1];
     let rear_in = td[2] + td[3];
+    s.diff_input_prev = s.diff_input;
     s.diff_input[FRONT] = front_in;
     s.diff_input[REAR] = rear_in;
     s.diff_input[CENTER] = front_in / m.driveline.final_front + rear_in / m.driveline.final_rear;

@@ -472,6 +472,7 @@ struct State {
     stick: array<u32, 3>, // Which friction couplings were stuck at the end of the previous step (the warm start of the active-set solve).
     clutch_cap: array<f32, 3>, // Active-clutch capacity at each place (the hydraulic lag's state), N·m.
     diff_input: array<f32, 3>, // Input torque of each differential in the previous step (N·m), for the torque-sensing and ramp capacities.
+    diff_input_prev: array<f32, 3>, // The same one step earlier (N·m; for the extrapolated prediction).
     pt: PowertrainState, // SOC, engine, gear.
     k: u32, // Step counter.
     status: u32, // STATUS_RUNNING, STATUS_OK or STATUS_DIVERGED.

@@ -367,14 +367,11 @@ fn with_brakes<T: Real>(tires: &Tires<T>, brakes: &Brakes<T>) -> ([T; 4], [T; 4]
 }
 
 /// Stage 6g: the first implicit wheel-spin update, linearised about the start of the
-/// step, with the torque-dependent capacities of the last step's input torques
-/// (the torque passes then bring them to this step's). Not extrapolated from
-/// the last two steps: after a traction-control cut, the extrapolation foresaw
-/// a further fall of the input torque, hence too little locking torque and too
-/// much slip at the low-friction wheel, and the traction control cut again: it
-/// saw-toothed the motor torque (≈ 25 Hz with Torsen axles on split friction).
-/// Layouts with coupling elements keep the prepared (factorised) system, so
-/// the traction control and the torque passes only redo the cheap part.
+/// step, with the capacities of the input torques predicted by linear
+/// extrapolation of the last two steps (the torque-dependent capacities then
+/// usually start converged). Layouts with coupling elements keep the prepared
+/// (factorised) system, so the traction control and the torque passes only
+/// redo the cheap part.
 #[inline(always)]
 fn first_solve<T: Real>(
     m: &Model<T>,
@@ -386,7 +383,10 @@ fn first_solve<T: Real>(
 ) -> SpinSolve<T> {
     let zero = T::zero();
     let (tau_s, damp_s) = with_brakes(tires, brakes);
-    let predicted = s.diff_input;
+    let mut predicted = s.diff_input;
+    for k in 0..3 {
+        predicted[k] += s.diff_input[k] - s.diff_input_prev[k];
+    }
     let bounds = coupling_bounds(dl, &s.omega, &predicted, &s.clutch_cap);
     let mut spins = SpinSolve {
         tau_s,
