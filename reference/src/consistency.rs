@@ -7,7 +7,7 @@
 
 use crate::config::{Config, Powertrain};
 use crate::params::{ParamError, Params, PARAMS};
-use crate::sim::run_duration_s;
+use crate::sim::{run_duration_s, BodyGeometry};
 use crate::G_MPS2;
 
 /// One consistency rule.
@@ -262,6 +262,18 @@ pub static RULES: &[Rule] = &[
             Ok(())
         },
     },
+    Rule {
+        name: "body_stands",
+        doc: "The suspension holds the sprung mass up against its own weight: K_φf + K_φr > m_s g cos α h′ (roll about the roll axis) and K_θ > m_s g cos α (h_s − h_θ) (pitch), with the battery pack's mass where the powertrain has one (docs/model.md §2).",
+        check: |p, cfg| {
+            let pack = if cfg.powertrain.has_battery() {
+                p.battery.pack_mass_kg()
+            } else {
+                0.0
+            };
+            BodyGeometry::new(p, p.vehicle.mass_kg + pack).map(|_| ())
+        },
+    },
 ];
 
 const GEAR_PATHS: [&str; 6] = [
@@ -307,6 +319,38 @@ mod tests {
     use super::*;
     use crate::presets::{preset, preset_names};
     use crate::ManeuverKind;
+
+    /// A suspension too soft to hold the body up is refused before a run,
+    /// naming the roll (or pitch) stiffness; the pack's mass counts.
+    #[test]
+    fn a_body_that_cannot_stand_is_refused() {
+        let cfg = Config::for_maneuver(ManeuverKind::Launch);
+        let mut p = preset("suv").unwrap();
+        p.body.roll_stiffness_front_nmprad = 100.0;
+        p.body.roll_stiffness_rear_nmprad = 100.0;
+        let e = check(&p, &cfg).unwrap_err();
+        assert_eq!(e.path, "body.roll_stiffness_front_nmprad");
+        assert!(e.expected.contains("rule `body_stands`"), "{e}");
+        let mut p = preset("suv").unwrap();
+        p.body.pitch_stiffness_nmprad = 1.0;
+        assert_eq!(
+            check(&p, &cfg).unwrap_err().path,
+            "body.pitch_stiffness_nmprad"
+        );
+        // Just stiff enough without a pack, too soft with the electric pack.
+        let mut p = preset("suv").unwrap();
+        let bare = BodyGeometry::new(&p, p.vehicle.mass_kg).unwrap();
+        let gravity = p.body.roll_stiffness_front_nmprad + p.body.roll_stiffness_rear_nmprad
+            - bare.roll_stiffness_net;
+        p.body.roll_stiffness_front_nmprad = 0.5 * gravity * 1.001;
+        p.body.roll_stiffness_rear_nmprad = 0.5 * gravity * 1.001;
+        assert!(check(&p, &cfg).is_ok());
+        let electric = Config {
+            powertrain: Powertrain::Electric,
+            ..cfg
+        };
+        assert!(check(&p, &electric).is_err());
+    }
 
     #[test]
     fn presets_pass_every_rule_with_every_powertrain() {
