@@ -726,8 +726,8 @@ fn active_clutches(dl: DrivelineModel, s: ptr<function, State>, dt: f32) {
 
 // 6g. The first implicit wheel-spin update, linearised about the start of
 // the step, with the capacities of the input torques predicted by linear
-// extrapolation of the last two steps (the torque-dependent capacities then
-// usually start converged). Layouts with coupling elements keep the
+// extrapolation of the last two steps while an input torque grows in
+// magnitude, else held (see the reference's `first_solve`). Layouts with coupling elements keep the
 // prepared (factorised) system, so the traction control and the torque
 // passes only redo the cheap part.
 fn first_solve(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function, State>, tires: Tires, brakes: Brakes, shaft: f32) -> SpinSolve {
@@ -737,7 +737,8 @@ fn first_solve(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function, Sta
     spins.damp_s = tires.damping + brakes.k;
     let clutch_cap = vec3<f32>((*s).clutch_cap[0], (*s).clutch_cap[1], (*s).clutch_cap[2]);
     let last_input = vec3<f32>((*s).diff_input[0], (*s).diff_input[1], (*s).diff_input[2]);
-    spins.predicted = last_input + (last_input - vec3<f32>((*s).diff_input_prev[0], (*s).diff_input_prev[1], (*s).diff_input_prev[2]));
+    let prev_input = vec3<f32>((*s).diff_input_prev[0], (*s).diff_input_prev[1], (*s).diff_input_prev[2]);
+    spins.predicted = last_input + select(vec3<f32>(0.0), last_input - prev_input, abs(last_input) > abs(prev_input));
     spins.bounds = coupling_bounds(dl, omega0, spins.predicted, clutch_cap);
     spins.last_eval_dw = vec4<f32>(0.0);
     solve_spins(&spins, m, dl, omega0, shaft, last_stick(s));

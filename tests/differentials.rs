@@ -529,3 +529,30 @@ fn layouts_parse_from_presets_and_tables() {
         "{e}"
     );
 }
+
+/// With Torsen TBR 5 axles on split friction the traction control holds the
+/// motor torque where the ice wheels stay at the slip limit: no saw-tooth
+/// (an extrapolation of the coupling input torques after a cut made it swing
+/// between 0 and ≈ 290 N·m at ≈ 30 Hz; docs/model.md §6).
+#[test]
+fn traction_control_holds_the_torque_with_torsen_axles() {
+    let k_ice = peak_slip_e1(Surface::Ice);
+    for (tbr, k) in [(5.0, k_ice), (5.0, 0.12), (3.0, 0.12)] {
+        let (r, _) = seed002_launch_slip("s002_torsen_torsen", split(), Some(tbr), Some(k));
+        let tr = r.trace.as_ref().unwrap();
+        let tm: Vec<f64> = (1000..3000)
+            .map(|i| tr.row(i)[Channel::MotorTorque as usize])
+            .collect();
+        let (lo, hi) = tm
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+        let mean = tm.iter().sum::<f64>() / tm.len() as f64;
+        println!(
+            "TBR {tbr}, slip limit {k:.3}: motor torque over 1-3 s {lo:.1}..{hi:.1} N·m, mean {mean:.1}"
+        );
+        assert!(
+            hi - lo < 0.1 * mean,
+            "TBR {tbr}: the torque swings {lo}..{hi}"
+        );
+    }
+}

@@ -368,8 +368,11 @@ fn with_brakes<T: Real>(tires: &Tires<T>, brakes: &Brakes<T>) -> ([T; 4], [T; 4]
 
 /// Stage 6g: the first implicit wheel-spin update, linearised about the start of the
 /// step, with the capacities of the input torques predicted by linear
-/// extrapolation of the last two steps (the torque-dependent capacities then
-/// usually start converged). Layouts with coupling elements keep the prepared
+/// extrapolation of the last two steps while an input torque grows in magnitude,
+/// else held (the torque-dependent capacities then usually start converged).
+/// Extrapolating a fall too foresaw, after a traction-control cut, a further
+/// fall: too little locking torque and too much slip at the low-friction wheel,
+/// and the traction control cut again (a saw-tooth of the motor torque). Layouts with coupling elements keep the prepared
 /// (factorised) system, so the traction control and the torque passes only
 /// redo the cheap part.
 #[inline(always)]
@@ -385,7 +388,9 @@ fn first_solve<T: Real>(
     let (tau_s, damp_s) = with_brakes(tires, brakes);
     let mut predicted = s.diff_input;
     for k in 0..3 {
-        predicted[k] += s.diff_input[k] - s.diff_input_prev[k];
+        let growth = s.diff_input[k] - s.diff_input_prev[k];
+        let rising = s.diff_input[k].abs() > s.diff_input_prev[k].abs();
+        predicted[k] += T::select(rising, growth, T::zero());
     }
     let bounds = coupling_bounds(dl, &s.omega, &predicted, &s.clutch_cap);
     let mut spins = SpinSolve {
