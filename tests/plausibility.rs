@@ -42,7 +42,8 @@ fn column(path: &Path, name: &str) -> (Vec<f64>, Vec<String>) {
 /// the loads add up (the body's roll and pitch, docs/model.md §2) no row
 /// reaches the bound at all (with the earlier load transfer 65 of the 1200
 /// were `implausible` for it), and the rows that cannot run are `invalid`
-/// (inconsistent inputs, or a suspension too soft for the mass and CG drawn).
+/// (inconsistent inputs, or a suspension too soft for the mass and CG drawn;
+/// the roll and pitch stiffnesses are drawn wide too).
 #[test]
 fn wide_fishhook_has_no_ok_row_above_the_friction_bound() {
     let base = std::fs::read_to_string("sweeps/uab_fishhook.toml").unwrap();
@@ -53,7 +54,7 @@ fn wide_fishhook_has_no_ok_row_above_the_friction_bound() {
         .map(|l| format!("{l}\n"))
         .collect();
     // Each varied parameter, uniform over [low, high] (as written in TOML).
-    let wide: [(&str, &str, &str); 18] = [
+    let wide: [(&str, &str, &str); 21] = [
         ("vehicle.mass_kg", "50.0", "20000.0"),
         ("vehicle.cg_height_m", "0.0", "5.0"),
         ("vehicle.track_front_m", "0.3", "5.0"),
@@ -68,6 +69,11 @@ fn wide_fishhook_has_no_ok_row_above_the_friction_bound() {
         ("tire.relaxation_length_m", "0.0", "10.0"),
         ("tire.wheel_inertia_kgm2", "0.01", "100.0"),
         ("suspension.unsprung_mass_kg", "1.0", "800.0"),
+        // Wide enough that the median variant's body stands (rule
+        // `body_stands`, checked when the sweep loads) at the median mass and CG.
+        ("body.roll_stiffness_front_nmprad", "1.0e4", "2.0e6"),
+        ("body.roll_stiffness_rear_nmprad", "1.0e4", "2.0e6"),
+        ("body.pitch_stiffness_nmprad", "1.0e4", "4.0e6"),
         ("road.mu_scale_left", "0.0", "5.0"),
         ("road.mu_scale_right", "0.0", "5.0"),
         ("maneuver.steer_amplitude_rad", "-0.7", "0.7"),
