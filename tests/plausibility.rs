@@ -290,6 +290,8 @@ fn inconsistent_inputs_are_rejected_with_the_rule() {
         err.contains("unsprung_below_sprung") && err.contains("suspension.unsprung_mass_kg"),
         "{err}"
     );
+    // At the key of the parameter the rule names (line 5 of car.toml).
+    assert!(err.contains("car.toml:5:1:"), "{err}");
     // Sampled: the unsprung mass varied across the rule's bound.
     let sweep = d.file(
         "vary.toml",

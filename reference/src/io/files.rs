@@ -203,6 +203,23 @@ pub fn apply_param_tables_except(
     Ok(())
 }
 
+/// Where a parameter's key stands in a parameter-table file: the span of the
+/// key of `path` (`vehicle.mass_kg`, `tire.front.relaxation_length_m`),
+/// following its groups' tables; None where the file does not give it (the
+/// value came from a `base` or the defaults).
+pub fn key_span(table: &DeTable<'_>, path: &str) -> Option<Range<usize>> {
+    let mut t = table;
+    let mut parts = path.split('.').peekable();
+    while let Some(part) = parts.next() {
+        let (key, value) = t.iter().find(|(k, _)| k.get_ref().as_ref() == part)?;
+        if parts.peek().is_none() {
+            return Some(key.span());
+        }
+        t = value.get_ref().as_table()?;
+    }
+    None
+}
+
 /// Whether `prefix` (`tire.front`) is a table of parameters nested in a group.
 fn is_sub_group(prefix: &str) -> bool {
     PARAMS.iter().any(|d| {
@@ -404,4 +421,29 @@ fn diff_params(
         sets.push((path, x));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `key_span` finds a key through its groups' tables, nested and inline
+    /// ones included, and nothing for a key the file does not give.
+    #[test]
+    fn key_span_follows_the_group_tables() {
+        let text = "base = \"suv\"\n[vehicle]\nmass_kg = 900.0\n[tire.front]\nrelaxation_length_m = 0.3\n[body]\nroll = { x = 1 }\n";
+        let src = Source {
+            name: "v.toml",
+            text,
+        };
+        let doc = src.parse().unwrap();
+        let table = doc.get_ref();
+        let at = |path: &str| key_span(table, path).map(|s| src.line_col(s.start));
+        assert_eq!(at("vehicle.mass_kg"), Some((3, 1)));
+        assert_eq!(at("tire.front.relaxation_length_m"), Some((5, 1)));
+        assert_eq!(at("body.roll.x"), Some((7, 10)));
+        assert_eq!(at("vehicle.cg_height_m"), None);
+        assert_eq!(at("tire.rear.relaxation_length_m"), None);
+        assert_eq!(at("base.x"), None);
+    }
 }

@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::files::{apply_param_tables_except, FileError, Source};
+use super::files::{apply_param_tables_except, key_span, FileError, Source};
 use super::maps::{read_maps, MAP_KEYS};
 use crate::params::Params;
 use crate::presets::{preset, PRESETS};
@@ -60,11 +60,18 @@ pub fn load_vehicle_with_inputs(
         fuel: maps.fuel.or(params.maps.fuel),
         battery: maps.battery.or(params.maps.battery),
     };
-    params.validate().map_err(|e| FileError {
-        file: file.to_string(),
-        line: 0,
-        column: 0,
-        message: e.to_string(),
-    })?;
+    // A rule between parameters is reported at the key of the parameter it
+    // names, where this file gives it.
+    params
+        .validate()
+        .map_err(|e| match key_span(table, &e.path) {
+            Some(span) => src.error(span, e.to_string()),
+            None => FileError {
+                file: file.to_string(),
+                line: 0,
+                column: 0,
+                message: e.to_string(),
+            },
+        })?;
     Ok((params, inputs))
 }
