@@ -4,7 +4,7 @@
 
 use crate::config::{ManeuverKind, SpeedControl};
 use crate::cycle::DriveCycle;
-use crate::real::Real;
+use crate::real::{Flag, Real};
 
 /// Sine with dwell: the second peak, where the dwell starts, lies at this
 /// fraction of the sine's period (−).
@@ -79,7 +79,7 @@ crate::model_structs! {
         cycle_err_prev: T,
         /// Drive cycle: whether the last demand saturated (set by the step;
         /// the integral then holds: anti-windup).
-        saturated: bool,
+        saturated: Flag<T>,
     }
     cpu {
         /// Drive cycle: segment index of the last sample (the device searches

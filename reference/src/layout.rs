@@ -220,7 +220,7 @@ macro_rules! model_structs {
         $(
             $(#[doc = $sdoc])*
             #[derive(Clone, Copy, Debug)]
-            pub struct $name<T> {
+            pub struct $name<T: $crate::real::Num> {
                 $( $(#[doc = $fdoc])* pub $field: $ty, )*
                 $($( $(#[doc = $cdoc])* pub $cfield: $cty, )*)?
             }
@@ -298,7 +298,7 @@ macro_rules! local_struct {
     ) => {
         $(#[doc = $sdoc])*
         #[derive(Clone, Copy, Debug, Default)]
-        pub struct $name<T> {
+        pub struct $name<T: $crate::real::Num> {
             $( $(#[doc = $fdoc])* pub $field: $ty, )*
             $($( $(#[doc = $cdoc])* pub $cfield: $cty, )*)?
         }

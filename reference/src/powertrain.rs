@@ -13,7 +13,7 @@ use crate::maps::{
     MapValue,
 };
 use crate::params::Params;
-use crate::real::Real;
+use crate::real::{Flag, Real};
 
 /// Torque fractions |T|/T_peak of the motor map's rows.
 pub const MOTOR_MAP_TORQUE: [f64; 6] = [0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
@@ -188,7 +188,7 @@ crate::model_structs! {
         /// Engine speed (rad/s): the genset's, or the combustion engine's.
         engine_speed: T,
         /// Thermostat state E (series hybrid) / engine fuelled.
-        engine_on: bool,
+        engine_on: Flag<T>,
         /// Integral of the genset's engine-speed error (rad).
         speed_int: T,
         /// Generator electrical power of the last step (W, + charging).
@@ -231,9 +231,9 @@ crate::local_struct! {
         /// Engaged gear (combustion).
         gear: u32,
         /// Whether the engine is fuelled this step.
-        engine_on: bool,
+        engine_on: Flag<T>,
         /// Whether the engine was started this step.
-        engine_start: bool,
+        engine_start: Flag<T>,
         /// Gear and clutch losses of the combustion path (W).
         p_clutch_loss: T,
     }

@@ -25,7 +25,14 @@ use core::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Su
 /// One truth value per lane: the result of a comparison of [`Num`]s.
 /// `&`, `|` and `!` act lane by lane.
 pub trait Mask:
-    Copy + Debug + Send + Sync + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self>
+    Copy
+    + Debug
+    + Default
+    + Send
+    + Sync
+    + BitAnd<Output = Self>
+    + BitOr<Output = Self>
+    + Not<Output = Self>
 {
     /// The mask with every lane `b`.
     fn splat(b: bool) -> Self;
@@ -34,6 +41,11 @@ pub trait Mask:
     /// Whether every lane is set.
     fn all(self) -> bool;
 }
+
+/// A per-variant flag of the model's structs in number type `T`: `bool` for
+/// scalars, one flag per lane for lanes (so a state flag such as a coupling's
+/// stick set may differ between the lanes of a group).
+pub type Flag<T> = <T as Num>::Mask;
 
 impl Mask for bool {
     #[inline(always)]

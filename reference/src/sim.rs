@@ -10,7 +10,7 @@ use crate::driver::{DriverModel, DriverState};
 use crate::metrics::{Metric, N_METRICS};
 use crate::params::{ParamError, Params};
 use crate::powertrain::{initial_gear, PowertrainModel, PowertrainOut, PowertrainState};
-use crate::real::Real;
+use crate::real::{Flag, Real};
 use crate::road::RoadModel;
 pub use crate::step::{
     step, DEMAND_DIVISOR_FLOOR, NEWTON_TOLERANCE, TC_SLIP_RATE_FLOOR, TORQUE_PASSES,
@@ -210,7 +210,7 @@ crate::model_structs! {
         tc_torque: T,
         /// Which friction couplings were stuck at the end of the previous step (the
         /// warm start of the active-set solve).
-        stick: [bool; 3],
+        stick: [Flag<T>; 3],
         /// Active-clutch capacity at each place (the hydraulic lag's state), N·m.
         clutch_cap: [T; 3],
         /// Input torque of each differential in the previous step (N·m), for the
@@ -509,7 +509,7 @@ crate::local_struct! {
         ay: T,
         yaw_accel: T,
         /// Whether a wheel left the ground.
-        lifted: bool,
+        lifted: Flag<T>,
         /// Drive cycle: the schedule's speed (m/s).
         v_ref: T,
         /// Friction-brake torque demanded of all wheels together (N·m).

@@ -37,6 +37,14 @@ pub type F64x4 = F64s<4>;
 /// Eight f64 lanes (one AVX-512 register, two AVX2 registers).
 pub type F64x8 = F64s<8>;
 
+impl<const N: usize> Default for M64s<N> {
+    /// Every lane false.
+    #[inline(always)]
+    fn default() -> Self {
+        M64s([0; N])
+    }
+}
+
 impl<const N: usize> Default for F64s<N> {
     #[inline(always)]
     fn default() -> Self {
