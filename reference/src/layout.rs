@@ -235,6 +235,28 @@ macro_rules! model_structs {
                 }
             }
 
+            impl<const N: usize> $crate::lanes::pack::Lanes<$name<f64>> for $name<$crate::lanes::F64s<N>> {
+                fn splat_from(s: &$name<f64>) -> Self {
+                    $name {
+                        $( $field: $crate::lanes::pack::Lanes::splat_from(&s.$field), )*
+                        $($( $cfield: $crate::lanes::pack::Lanes::splat_from(&s.$cfield), )*)?
+                    }
+                }
+                fn set_lane(&mut self, l: usize, s: &$name<f64>) {
+                    $( self.$field.set_lane(l, &s.$field); )*
+                    $($( self.$cfield.set_lane(l, &s.$cfield); )*)?
+                }
+                fn lane(&self, l: usize) -> $name<f64> {
+                    $name {
+                        $( $field: self.$field.lane(l), )*
+                        $($( $cfield: self.$cfield.lane(l), )*)?
+                    }
+                }
+                fn fits(&self, s: &$name<f64>) -> bool {
+                    true $( && self.$field.fits(&s.$field) )* $($( && self.$cfield.fits(&s.$cfield) )*)?
+                }
+            }
+
             impl $crate::layout::Lower for $name<f32> {
                 type Gpu = gpu::$gpu;
                 fn lower(&self) -> gpu::$gpu {
@@ -306,6 +328,28 @@ macro_rules! local_struct {
         impl $crate::layout::Wgsl for $name<f32> {
             fn wgsl() -> String {
                 stringify!($name).into()
+            }
+        }
+
+        impl<const N: usize> $crate::lanes::pack::Lanes<$name<f64>> for $name<$crate::lanes::F64s<N>> {
+            fn splat_from(s: &$name<f64>) -> Self {
+                $name {
+                    $( $field: $crate::lanes::pack::Lanes::splat_from(&s.$field), )*
+                    $($( $cfield: $crate::lanes::pack::Lanes::splat_from(&s.$cfield), )*)?
+                }
+            }
+            fn set_lane(&mut self, l: usize, s: &$name<f64>) {
+                $( self.$field.set_lane(l, &s.$field); )*
+                $($( self.$cfield.set_lane(l, &s.$cfield); )*)?
+            }
+            fn lane(&self, l: usize) -> $name<f64> {
+                $name {
+                    $( $field: self.$field.lane(l), )*
+                    $($( $cfield: self.$cfield.lane(l), )*)?
+                }
+            }
+            fn fits(&self, s: &$name<f64>) -> bool {
+                true $( && self.$field.fits(&s.$field) )* $($( && self.$cfield.fits(&s.$cfield) )*)?
             }
         }
 

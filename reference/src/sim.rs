@@ -570,7 +570,7 @@ impl VariantResult {
     pub fn get(&self, m: Metric) -> f64 {
         self.metrics[m as usize]
     }
-    fn failed(status: Status, message: String, steps: u64) -> Self {
+    pub(crate) fn failed(status: Status, message: String, steps: u64) -> Self {
         VariantResult {
             status,
             metrics: [f64::NAN; N_METRICS],

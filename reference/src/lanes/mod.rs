@@ -15,8 +15,10 @@
 //! approximations with argument reduction; their error bounds are in
 //! [`math`] and docs/lanes.md, measured by tests/lanes_math.rs.
 
+pub mod backend;
 pub mod dispatch;
 pub mod math;
+pub mod pack;
 
 use core::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
 

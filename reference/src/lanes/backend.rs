@@ -1,0 +1,283 @@
+//! The lane backend: the model run over [`F64s<LANES>`], [`LANES`] variants per
+//! instruction (docs/lanes.md §"The lane backend").
+//!
+//! 1. Each variant's scalar model is derived (`Model::<f64>::new`); an invalid
+//!    one is reported at once, as the scalar path does.
+//! 2. Variants are grouped by what the lanes of one group must share: the
+//!    discrete settings of the model ([`Lanes::fits`]: differential kinds,
+//!    powertrain, maneuver, road kind, tire law, …) and, on a drive cycle, the
+//!    time step.
+//! 3. Each group is sorted by step count and cut into batches of [`LANES`], so
+//!    the lanes of a batch end close together; a last batch with fewer
+//!    variants fills its spare lanes with copies of its first (their results
+//!    are dropped). Batches run in parallel on the rayon pool.
+//! 4. A batch is packed into one `Model`/`State`/`Accumulator` over lanes and
+//!    stepped by the same `step` as the oracle, compiled for the best
+//!    instruction set of the CPU ([`dispatch`]). A lane that ends (its step
+//!    count reached) or diverges gets its row at once and is overwritten by a
+//!    copy of a running lane, so it cannot hold the masked loops of the
+//!    others back; when no lane runs, the batch stops.
+//!
+//! Lanes do not interact: no operation mixes lanes, and every masked loop
+//! freezes a lane once it has converged. A variant's result therefore does not
+//! depend on its neighbours, the batch it lands in, the chunking or the thread
+//! count (tests/lanes_backend.rs checks it). Traced variants run on the scalar
+//! oracle (`sim::simulate`), which records the trace.
+
+use rayon::prelude::*;
+
+use super::dispatch::{dispatch, Kernel, Level};
+use super::pack::{pack, Lanes};
+use super::F64s;
+use crate::accumulate::Accumulator;
+use crate::batch::Variant;
+use crate::real::{Mask, Num};
+use crate::sim::{
+    simulate, step, Model, State, Status, StepOut, VariantResult, MAX_SPEED_MPS,
+    MAX_WHEEL_SPEED_RADPS,
+};
+
+/// Variants per lane group (8 f64: one AVX-512 register, two AVX2 registers).
+pub const LANES: usize = 8;
+
+/// The lane type of the backend.
+pub type Lane = F64s<LANES>;
+
+/// Simulate every variant on lanes at the best instruction set of this CPU,
+/// in parallel on the current rayon pool. Results are in input order and
+/// carry the same statuses, messages and step counts as [`simulate`]'s.
+pub fn simulate_lanes(variants: &[Variant]) -> Vec<VariantResult> {
+    simulate_lanes_at(Level::detect(), variants)
+}
+
+/// [`simulate_lanes`] compiled for `level`.
+///
+/// # Panics
+/// If this CPU lacks `level`.
+pub fn simulate_lanes_at(level: Level, variants: &[Variant]) -> Vec<VariantResult> {
+    let mut results: Vec<Option<VariantResult>> = vec![None; variants.len()];
+    let mut models: Vec<(usize, Model<f64>)> = Vec::with_capacity(variants.len());
+    for (i, v) in variants.iter().enumerate() {
+        if v.options.trace_decimation.is_some() {
+            results[i] = Some(simulate::<f64>(&v.params, &v.config, &v.options));
+            continue;
+        }
+        match Model::<f64>::new(&v.params, &v.config) {
+            Ok(m) if runs_on_lanes(&m) => models.push((i, m)),
+            Ok(m) => results[i] = Some(finished_on_scalar(&m, v)),
+            Err(e) => results[i] = Some(VariantResult::failed(Status::Invalid, e.to_string(), 0)),
+        }
+    }
+    let batches = batches(&models);
+    let done: Vec<Vec<(usize, VariantResult)>> = batches
+        .par_iter()
+        .map(|b| {
+            let ms: Vec<&Model<f64>> = b.iter().map(|&j| &models[j].1).collect();
+            let out = dispatch(level, Batch { models: &ms });
+            b.iter().map(|&j| models[j].0).zip(out).collect()
+        })
+        .collect();
+    for (i, mut r) in done.into_iter().flatten() {
+        let v = &variants[i];
+        crate::plausibility::classify(&v.params, &v.config, &mut r);
+        results[i] = Some(r);
+    }
+    results
+        .into_iter()
+        .map(|r| r.expect("every variant has a result"))
+        .collect()
+}
+
+/// Whether the lanes can run `m`. A gearbox with more than one gear is not on
+/// lanes yet: its gear is per-variant integer state.
+pub fn runs_on_lanes(m: &Model<f64>) -> bool {
+    m.pt.n_gears <= 1
+}
+
+/// The scalar oracle's result for a model the lanes do not run.
+fn finished_on_scalar(m: &Model<f64>, v: &Variant) -> VariantResult {
+    let mut r = crate::sim::run(m, &v.options);
+    crate::plausibility::classify(&v.params, &v.config, &mut r);
+    r
+}
+
+/// The batches of at most [`LANES`] indices into `models`: grouped by
+/// [`same_group`], each group sorted by step count (stable), so that the
+/// lanes of a batch end close together.
+fn batches(models: &[(usize, Model<f64>)]) -> Vec<Vec<usize>> {
+    let mut groups: Vec<(Model<Lane>, Vec<usize>)> = Vec::new();
+    for (j, (_, m)) in models.iter().enumerate() {
+        match groups
+            .iter_mut()
+            .find(|(rep, members)| same_group(rep, &models[members[0]].1, m))
+        {
+            Some((_, members)) => members.push(j),
+            None => groups.push((Lanes::splat_from(m), vec![j])),
+        }
+    }
+    groups
+        .into_iter()
+        .flat_map(|(_, mut members)| {
+            members.sort_by_key(|&j| models[j].1.n_steps);
+            members
+                .chunks(LANES)
+                .map(<[usize]>::to_vec)
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// Whether `m` may share lanes with the group of `rep` (whose first member is
+/// `first`): the same discrete settings, and on a drive cycle the same time
+/// step (the cycle's sample cursor is one per group and follows t = k·dt).
+fn same_group(rep: &Model<Lane>, first: &Model<f64>, m: &Model<f64>) -> bool {
+    let probe = Model {
+        n_steps: first.n_steps,
+        ..*m
+    };
+    rep.fits(&probe) && (!m.drive_cycle || first.dt.to_bits() == m.dt.to_bits())
+}
+
+/// One batch: up to [`LANES`] scalar models of one group.
+struct Batch<'a> {
+    models: &'a [&'a Model<f64>],
+}
+
+impl Kernel for Batch<'_> {
+    type Output = Vec<VariantResult>;
+    #[inline(always)]
+    fn run(self) -> Vec<VariantResult> {
+        run_batch(self.models)
+    }
+}
+
+/// Pack `models` (1..=LANES of one group) into lanes, run each to its own
+/// step count and return one result per model.
+#[inline(always)]
+fn run_batch(models: &[&Model<f64>]) -> Vec<VariantResult> {
+    let n = models.len();
+    let scalars: Vec<&Model<f64>> = (0..LANES)
+        .map(|l| if l < n { models[l] } else { models[0] })
+        .collect();
+    let mut m: Model<Lane> = pack(&scalars);
+    let states: Vec<State<f64>> = scalars.iter().map(|x| State::initial(x)).collect();
+    let mut s: State<Lane> = pack(&states.iter().collect::<Vec<_>>());
+    let accs: Vec<Accumulator<f64>> = scalars.iter().map(|x| Accumulator::new(x)).collect();
+    let mut acc: Accumulator<Lane> = pack(&accs.iter().collect::<Vec<_>>());
+    let mut o = StepOut::<Lane>::default();
+    let mut out: Vec<Option<VariantResult>> = vec![None; n];
+    let mut running = [false; LANES];
+    running[..n].fill(true);
+    let last = models.iter().map(|x| x.n_steps).max().unwrap_or(0);
+    for k in 0..last {
+        step_lanes(&m, &mut s, &mut o);
+        let bad = out_of_bounds(&s);
+        let mut stopped = false;
+        if bad.any() {
+            for l in 0..n {
+                if !(running[l] && bad_lane(bad, l)) {
+                    continue;
+                }
+                let t = o.t.lane(l);
+                out[l] = Some(VariantResult::failed(
+                    Status::Diverged,
+                    format!("state left its bounds at t = {t:.4} s"),
+                    k + 1,
+                ));
+                running[l] = false;
+                stopped = true;
+            }
+        }
+        update_lanes(&mut acc, &m, &s, &o);
+        for l in 0..n {
+            if !(running[l] && models[l].n_steps == k + 1) {
+                continue;
+            }
+            out[l] = Some(finished(&acc, models[l], l));
+            running[l] = false;
+            stopped = true;
+        }
+        if stopped {
+            let Some(g) = (0..LANES).find(|&l| running[l]) else {
+                break;
+            };
+            for l in (0..LANES).filter(|&l| !running[l]) {
+                copy_lane(&mut m, &mut s, &mut acc, g, l);
+            }
+        }
+    }
+    out.into_iter()
+        .enumerate()
+        .map(|(l, r)| r.unwrap_or_else(|| finished(&acc, models[l], l)))
+        .collect()
+}
+
+/// The result of lane `l`, run to its end: its metrics reduced as the scalar
+/// oracle does.
+fn finished(acc: &Accumulator<Lane>, model: &Model<f64>, l: usize) -> VariantResult {
+    VariantResult {
+        status: Status::Ok,
+        metrics: acc.lane(l).finish(model),
+        message: None,
+        steps: model.n_steps,
+        trace: None,
+    }
+}
+
+/// Lane `l` of a mask.
+#[inline(always)]
+fn bad_lane(mask: <Lane as Num>::Mask, l: usize) -> bool {
+    mask.lane(l)
+}
+
+/// The lanes whose state left the divergence bounds of `sim::run` (the same
+/// test: a non-finite body velocity, or a speed or wheel spin beyond its bound).
+#[inline(always)]
+fn out_of_bounds(s: &State<Lane>) -> <Lane as Num>::Mask {
+    let vmax = Lane::from_f64(MAX_SPEED_MPS);
+    let wmax = Lane::from_f64(MAX_WHEEL_SPEED_RADPS);
+    let finite = s.vx.is_finite() & s.vy.is_finite() & s.yaw_rate.is_finite();
+    let mut bad = !finite | s.vx.abs().gt(vmax) | s.vy.abs().gt(vmax);
+    for w in s.omega {
+        bad = bad | !w.is_finite() | w.abs().gt(wmax);
+    }
+    bad
+}
+
+/// Lane `to` becomes a copy of lane `from` (model, state and sums), so that a
+/// lane with no variant of its own follows a running one.
+#[inline(never)]
+fn copy_lane(
+    m: &mut Model<Lane>,
+    s: &mut State<Lane>,
+    acc: &mut Accumulator<Lane>,
+    from: usize,
+    to: usize,
+) {
+    m.set_lane(to, &m.lane(from));
+    s.set_lane(to, &s.lane(from));
+    acc.set_lane(to, &acc.lane(from));
+}
+
+/// One step of every lane.
+#[inline(always)]
+fn step_lanes(m: &Model<Lane>, s: &mut State<Lane>, o: &mut StepOut<Lane>) {
+    for l in 0..LANES {
+        let ml = m.lane(l);
+        let mut sl = s.lane(l);
+        let mut ol = o.lane(l);
+        step(&ml, &mut sl, &mut ol);
+        s.set_lane(l, &sl);
+        o.set_lane(l, &ol);
+    }
+}
+
+/// The metric sums of every lane after a step.
+#[inline(always)]
+fn update_lanes(acc: &mut Accumulator<Lane>, m: &Model<Lane>, s: &State<Lane>, o: &StepOut<Lane>) {
+    for l in 0..LANES {
+        let mut a = acc.lane(l);
+        a.update(&m.lane(l), &s.lane(l), &o.lane(l));
+        acc.set_lane(l, &a);
+    }
+}
