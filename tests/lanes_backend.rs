@@ -160,7 +160,10 @@ fn check(name: &str, variants: &[Variant]) {
     );
     for (m, w) in worst.iter().enumerate() {
         if *w > 0.0 {
-            println!("  worst relative difference {:>32}: {w:.1e}", METRICS[m].name);
+            println!(
+                "  worst relative difference {:>32}: {w:.1e}",
+                METRICS[m].name
+            );
         }
     }
     for (i, bad) in &outliers {

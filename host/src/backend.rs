@@ -1,10 +1,12 @@
 //! Backends: what simulates a chunk of variants. The runner hands each
 //! backend chunks of [`Variant`]s and writes what comes back, so a backend only
 //! has to turn a slice of variants into the same number of results, in order.
-//! The CPU backend runs the reference model on a rayon pool; the GPU backend
+//! The CPU backend runs the model on SIMD lanes (`lanes::backend`), or the
+//! scalar f64 oracle itself (`--backend reference`), on a rayon pool; the GPU backend
 //! (`crate::gpu::GpuBackend`, WGSL through wgpu) is the other implementation.
 
 use anyhow::{bail, Result};
+use diffsweep_reference::lanes::backend::simulate_lanes;
 use diffsweep_reference::{simulate_batch, Variant, VariantResult};
 
 /// Something that simulates variants.
@@ -26,21 +28,35 @@ pub trait Backend {
 pub enum BackendChoice {
     /// A hardware GPU adapter when there is one, else the CPU (says which).
     Auto,
-    /// The reference model on the CPU, in parallel.
+    /// The model on the CPU over SIMD lanes (f64), in parallel.
     Cpu,
+    /// The scalar f64 oracle on the CPU, in parallel: the model the lanes and
+    /// the GPU are tested against, one variant at a time.
+    Reference,
     /// The WGSL compute backend on the best Vulkan adapter (software ones included).
     Gpu,
 }
 
-/// The reference model (f64) on a dedicated rayon pool.
+/// The model in f64 on a dedicated rayon pool: over SIMD lanes, or the
+/// scalar oracle.
 pub struct CpuBackend {
     pool: rayon::ThreadPool,
     threads: usize,
+    lanes: bool,
 }
 
 impl CpuBackend {
-    /// `threads`: worker count (None: one per logical CPU).
+    /// The lane backend; `threads`: worker count (None: one per logical CPU).
     pub fn new(threads: Option<usize>) -> Result<Self> {
+        Self::with_lanes(threads, true)
+    }
+
+    /// The scalar oracle (`--backend reference`).
+    pub fn reference(threads: Option<usize>) -> Result<Self> {
+        Self::with_lanes(threads, false)
+    }
+
+    fn with_lanes(threads: Option<usize>, lanes: bool) -> Result<Self> {
         let threads = match threads {
             Some(0) => bail!("--threads must be at least 1"),
             Some(n) => n,
@@ -50,7 +66,11 @@ impl CpuBackend {
             .num_threads(threads)
             .thread_name(|i| format!("diffsweep-cpu-{i}"))
             .build()?;
-        Ok(CpuBackend { pool, threads })
+        Ok(CpuBackend {
+            pool,
+            threads,
+            lanes,
+        })
     }
 
     pub fn threads(&self) -> usize {
@@ -60,7 +80,11 @@ impl CpuBackend {
 
 impl Backend for CpuBackend {
     fn name(&self) -> &'static str {
-        "cpu"
+        if self.lanes {
+            "cpu"
+        } else {
+            "reference"
+        }
     }
 
     fn device(&self) -> String {
@@ -68,11 +92,21 @@ impl Backend for CpuBackend {
     }
 
     fn run(&mut self, variants: &[Variant]) -> Result<Vec<VariantResult>> {
-        Ok(self.pool.install(|| simulate_batch(variants)))
+        if self.lanes {
+            Ok(self.pool.install(|| simulate_lanes(variants)))
+        } else {
+            Ok(self.pool.install(|| simulate_batch(variants)))
+        }
     }
 
+    /// The lanes group a chunk's variants by their discrete settings: a
+    /// larger chunk fills more lanes of each group.
     fn preferred_chunk(&self) -> usize {
-        (self.threads * 64).clamp(256, 8192)
+        if self.lanes {
+            (self.threads * 256).clamp(1024, 16384)
+        } else {
+            (self.threads * 64).clamp(256, 8192)
+        }
     }
 }
 
@@ -90,6 +124,7 @@ pub fn select(
     use crate::gpu::{GpuBackend, GpuOptions};
     match choice {
         BackendChoice::Cpu => Ok((Box::new(CpuBackend::new(threads)?), None)),
+        BackendChoice::Reference => Ok((Box::new(CpuBackend::reference(threads)?), None)),
         BackendChoice::Auto => {
             let opts = GpuOptions {
                 allow_software: false,

@@ -476,8 +476,8 @@ fn cmd_check(a: &CheckArgs) -> Result<()> {
 
 /// The run-time lines of `diffsweep check`.
 pub fn estimate_text(est: &sweep::estimate::Estimate, device: &str, threads: usize) -> String {
-    let on = if est.backend == "cpu" {
-        format!("cpu, {threads} threads")
+    let on = if matches!(est.backend, "cpu" | "reference") {
+        format!("{}, {threads} threads", est.backend)
     } else {
         format!("{}, {device}", est.backend)
     };

@@ -661,6 +661,10 @@ fn record<T: Real>(data: &mut Vec<f64>, m: &Model<T>, s: &State<T>, o: &StepOut<
     row[Channel::Ay as usize] = f(o.ay);
     row[Channel::Steer as usize] = f(o.steer);
     row[Channel::Sideslip as usize] = sideslip(s).to_degrees();
+    row[Channel::Roll as usize] = f(s.roll);
+    row[Channel::RollRate as usize] = f(s.roll_rate);
+    row[Channel::Pitch as usize] = f(s.pitch);
+    row[Channel::PitchRate as usize] = f(s.pitch_rate);
     row[Channel::MotorTorque as usize] = f(o.motor_torque);
     row[Channel::MotorSpeed as usize] = f(o.motor_speed);
     row[Channel::ShaftTorque as usize] = f(o.shaft_torque);

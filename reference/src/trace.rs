@@ -32,6 +32,10 @@ channels! {
     Ay = "ay_mps2", "lateral acceleration of the CG (body y)";
     Steer = "steer_rad", "driver (bicycle) steer angle δ";
     Sideslip = "sideslip_deg", "body sideslip angle β";
+    Roll = "roll_rad", "body roll angle φ of the sprung mass (ISO 8855: > 0 right side down)";
+    RollRate = "roll_rate_radps", "body roll rate";
+    Pitch = "pitch_rad", "body pitch angle θ of the sprung mass (ISO 8855: > 0 nose down)";
+    PitchRate = "pitch_rate_radps", "body pitch rate";
     MotorTorque = "motor_torque_nm", "motor torque T_m";
     MotorSpeed = "motor_speed_radps", "motor speed ω_m";
     ShaftTorque = "shaft_torque_nm", "motor torque after the gearing efficiency, at the motor shaft";

@@ -88,10 +88,11 @@ pub fn simulate_lanes_at(level: Level, variants: &[Variant]) -> Vec<VariantResul
         .collect()
 }
 
-/// Whether the lanes can run `m`. A gearbox with more than one gear is not on
-/// lanes yet: its gear is per-variant integer state.
+/// Whether the lanes can run `m`. A combustion powertrain whose gearbox has
+/// more than one gear is not on lanes yet: its gear is per-variant integer
+/// state.
 pub fn runs_on_lanes(m: &Model<f64>) -> bool {
-    m.pt.n_gears <= 1
+    m.pt.kind != crate::config::Powertrain::Combustion || m.pt.n_gears <= 1
 }
 
 /// The scalar oracle's result for a model the lanes do not run.
@@ -262,10 +263,11 @@ fn copy_lane(
 /// One step of every lane.
 #[inline(always)]
 fn step_lanes(m: &Model<Lane>, s: &mut State<Lane>, o: &mut StepOut<Lane>) {
+    let (s0, o0) = (*s, *o);
     for l in 0..LANES {
         let ml = m.lane(l);
-        let mut sl = s.lane(l);
-        let mut ol = o.lane(l);
+        let mut sl = s0.lane(l);
+        let mut ol = o0.lane(l);
         step(&ml, &mut sl, &mut ol);
         s.set_lane(l, &sl);
         o.set_lane(l, &ol);

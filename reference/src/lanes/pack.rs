@@ -134,8 +134,7 @@ impl<const N: usize> Lanes<Accumulator<f64>> for Accumulator<F64s<N>> {
         self.m.set_lane(l, &s.m);
         self.comp.set_lane(l, &s.comp);
         self.weight.set_lane(l, &s.weight);
-        self.peak_beta_backward
-            .set_lane(l, &s.peak_beta_backward);
+        self.peak_beta_backward.set_lane(l, &s.peak_beta_backward);
         self.tan_spin.set_lane(l, &s.tan_spin);
     }
     fn lane(&self, l: usize) -> Accumulator<f64> {
