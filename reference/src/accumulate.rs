@@ -21,7 +21,7 @@ use crate::config::Powertrain;
 use crate::metrics::{
     Finish, Metric, NanRule, Reduction, METRICS, N_METRICS, REDUCTIONS, SMOOTHING_TIME_S,
 };
-use crate::real::Real;
+use crate::real::{Flag, Mask, Num, Real};
 use crate::sim::{Model, State, StepOut};
 
 /// Every metric's signal at the end of one step (state `s` after it, `o`
@@ -32,7 +32,7 @@ use crate::sim::{Model, State, StepOut};
 /// while v_x ≤ 0 and faster than 1 m/s, else 0: the second part of the peak
 /// sideslip (its `SideslipDeg` finish).
 #[inline(always)]
-pub fn sample<T: Real>(
+pub fn sample<T: Num>(
     m: &Model<T>,
     s: &State<T>,
     o: &StepOut<T>,
@@ -41,7 +41,7 @@ pub fn sample<T: Real>(
 ) -> T {
     use Metric::*;
     let (zero, one) = (T::zero(), T::one());
-    let cond = |c: bool| T::select(c, one, zero);
+    let cond = |c: Flag<T>| T::select(c, one, zero);
     let (vx, vy) = (s.vx, s.vy);
     let speed = (vx * vx + vy * vy).sqrt();
     let mut traction = zero;
@@ -49,25 +49,11 @@ pub fn sample<T: Real>(
     let mut slip = zero;
     for i in 0..4 {
         traction += o.fx[i];
-        if o.fz[i] > zero && o.tire[i].grip > grip {
-            grip = o.tire[i].grip;
-        }
-        if o.kappa[i].abs() > slip {
-            slip = o.kappa[i].abs();
-        }
+        let (g, k) = (o.tire[i].grip, o.kappa[i].abs());
+        grip = T::select(o.fz[i].gt(zero) & g.gt(grip), g, grip);
+        slip = T::select(k.gt(slip), k, slip);
     }
-    let mut ratio = zero;
-    let mut beta_backward = zero;
-    let mut spun = false;
-    if speed > one {
-        spun = if vx > zero {
-            ratio = vy.abs() / vx;
-            ratio > tan_spin
-        } else {
-            beta_backward = vy.atan2(vx).abs();
-            beta_backward > m.spin_out_sideslip
-        };
-    }
+    let (ratio, beta_backward, spun) = sideslip(m, vx, vy, speed, tan_spin);
     let (ex, ey) = (s.x - s.kx, s.y - s.ky);
     let dev2 = ex * ex + ey * ey;
     let p_motor = o.motor_torque * o.motor_speed;
@@ -79,7 +65,7 @@ pub fn sample<T: Real>(
     let ev = o.v_ref - vx;
     put(FinalSpeed, speed);
     put(Distance, speed);
-    put(TimeToSpeed, cond(speed >= m.v_target));
+    put(TimeToSpeed, cond(speed.ge(m.v_target)));
     put(AvgAccel, (speed - m.v0) / m.duration);
     put(PeakLongAccel, o.ax);
     put(PeakTraction, traction);
@@ -88,11 +74,11 @@ pub fn sample<T: Real>(
     put(PeakYawAccel, o.yaw_accel.abs());
     put(PeakLatAccel, o.ay.abs());
     put(PeakGripUtilization, grip);
-    put(TimeGripAboveThreshold, cond(grip > m.grip_threshold));
+    put(TimeGripAboveThreshold, cond(grip.gt(m.grip_threshold)));
     put(PeakWheelSlip, slip);
     put(LiftOff, cond(o.lifted));
     put(LiftOffTime, cond(o.lifted));
-    put(SpinOut, cond(spun && speed > T::from_f64(3.0)));
+    put(SpinOut, cond(spun & speed.gt(T::from_f64(3.0))));
     put(MaxPathDeviation, dev2);
     put(FinalPathDeviation, dev2);
     put(FinalX, s.x);
@@ -128,8 +114,32 @@ pub fn sample<T: Real>(
     beta_backward
 }
 
+/// The sideslip signals above 1 m/s: moving forward |v_y|/v_x (else 0),
+/// moving backward |atan2(v_y, v_x)| (else 0; evaluated only where some lane
+/// moves backward), and whether the car spun out.
+#[inline(always)]
+fn sideslip<T: Num>(m: &Model<T>, vx: T, vy: T, speed: T, tan_spin: T) -> (T, T, Flag<T>) {
+    let zero = T::zero();
+    let moving = speed.gt(T::one());
+    let forward = vx.gt(zero);
+    let backward = moving & !forward;
+    let ratio_fwd = vy.abs() / vx;
+    let beta_back = if backward.any() {
+        vy.atan2(vx).abs()
+    } else {
+        zero
+    };
+    let spun = moving
+        & ((forward & ratio_fwd.gt(tan_spin)) | (!forward & beta_back.gt(m.spin_out_sideslip)));
+    (
+        T::select(moving & forward, ratio_fwd, zero),
+        T::select(backward, beta_back, zero),
+        spun,
+    )
+}
+
 /// Whether a metric with this rule is defined for the model.
-pub fn defined<T: Real>(rule: NanRule, m: &Model<T>) -> bool {
+pub fn defined<T: Num>(rule: NanRule, m: &Model<T>) -> bool {
     match rule {
         NanRule::Always => true,
         NanRule::Battery => m.pt.has_battery,
@@ -156,20 +166,23 @@ pub struct Accumulator<T> {
     pub tan_spin: T,
 }
 
-impl<T: Real> Accumulator<T> {
+impl<T: Num> Accumulator<T> {
     /// Before the first step: each reduction's [`Reduction::initial`].
     pub fn new(model: &Model<T>) -> Self {
-        let thr = model.spin_out_sideslip.to_f64();
+        let tan_spin = model.spin_out_sideslip.map_lanes(|thr| {
+            let thr = thr.to_f64();
+            T::Scalar::from_f64(if thr < std::f64::consts::FRAC_PI_2 {
+                thr.tan()
+            } else {
+                f64::INFINITY
+            })
+        });
         let mut a = Accumulator {
             m: [T::zero(); N_METRICS],
             comp: [T::zero(); N_METRICS],
             weight: [T::zero(); N_METRICS],
             peak_beta_backward: T::zero(),
-            tan_spin: T::from_f64(if thr < std::f64::consts::FRAC_PI_2 {
-                thr.tan()
-            } else {
-                f64::INFINITY
-            }),
+            tan_spin,
         };
         for (k, d) in METRICS.iter().enumerate() {
             a.m[k] = T::from_f64(d.reduction.initial());
@@ -189,9 +202,8 @@ impl<T: Real> Accumulator<T> {
         let t_end = o.t + dt;
         let tan_spin = self.tan_spin;
         let beta = sample(model, s, o, tan_spin, |k, v| self.reduce(k, v, dt, t_end));
-        if beta > self.peak_beta_backward {
-            self.peak_beta_backward = beta;
-        }
+        let peak = self.peak_beta_backward;
+        self.peak_beta_backward = T::select(beta.gt(peak), beta, peak);
     }
 
     /// Reduce one sample `v` of metric `k` by the table's reduction (a
@@ -202,48 +214,33 @@ impl<T: Real> Accumulator<T> {
         let zero = T::zero();
         let slot = &mut self.m[k];
         match REDUCTIONS[k] {
-            Reduction::Peak => {
-                if v > *slot {
-                    *slot = v;
-                }
-            }
-            Reduction::Min => {
-                if v < *slot {
-                    *slot = v;
-                }
-            }
+            Reduction::Peak => *slot = T::select(v.gt(*slot), v, *slot),
+            Reduction::Min => *slot = T::select(v.lt(*slot), v, *slot),
             Reduction::Final => *slot = v,
             Reduction::Integral => T::compensated_add(slot, &mut self.comp[k], v * self.weight[k]),
             Reduction::TimeAbove => {
-                if v > zero {
-                    T::compensated_add(slot, &mut self.comp[k], dt);
-                }
+                let comp = &mut self.comp[k];
+                let (mut sum, mut c) = (*slot, *comp);
+                T::compensated_add(&mut sum, &mut c, dt);
+                let on = v.gt(zero);
+                *slot = T::select(on, sum, *slot);
+                *comp = T::select(on, c, *comp);
             }
             Reduction::FirstTime => {
-                if v > zero && *slot < zero {
-                    *slot = t_end;
-                }
+                *slot = T::select(v.gt(zero) & slot.lt(zero), t_end, *slot);
             }
-            Reduction::Flag => {
-                if v > zero {
-                    *slot = T::one();
-                }
-            }
-            Reduction::Count => {
-                if v > zero {
-                    *slot += T::one();
-                }
-            }
+            Reduction::Flag => *slot = T::select(v.gt(zero), T::one(), *slot),
+            Reduction::Count => *slot = T::select(v.gt(zero), *slot + T::one(), *slot),
             Reduction::SmoothedPeak => {
                 let f = &mut self.comp[k];
                 *f += self.weight[k] * (v - *f);
-                if *f > *slot {
-                    *slot = *f;
-                }
+                *slot = T::select(f.gt(*slot), *f, *slot);
             }
         }
     }
+}
 
+impl<T: Real> Accumulator<T> {
     /// The metrics at the end of the run: each row's finish, then its NaN rule.
     pub fn finish(&self, model: &Model<T>) -> [f64; N_METRICS] {
         let nan = T::from_f64(f64::NAN);

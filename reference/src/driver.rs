@@ -4,7 +4,7 @@
 
 use crate::config::{ManeuverKind, SpeedControl};
 use crate::cycle::DriveCycle;
-use crate::real::{Flag, Real};
+use crate::real::{Flag, Num, Real};
 
 /// Sine with dwell: the second peak, where the dwell starts, lies at this
 /// fraction of the sine's period (−).
@@ -105,67 +105,56 @@ pub struct DriverOut<T> {
 /// 0 → +A in `ramp_time`, hold `dwell`, → −A (a ramp of 2A), hold to the end
 /// (rad).
 #[inline(always)]
-fn steer_reversal<T: Real>(a: T, tau: T, ramp_time: T, dwell: T) -> T {
+fn steer_reversal<T: Num>(a: T, tau: T, ramp_time: T, dwell: T) -> T {
     let t1 = ramp_time;
     let t2 = t1 + dwell;
     let t3 = t2 + ramp_time + ramp_time;
-    if tau < t1 {
-        a * tau / ramp_time
-    } else if tau < t2 {
-        a
-    } else if tau < t3 {
-        a - a * (tau - t2) / ramp_time
-    } else {
-        -a
-    }
+    let late = T::select(tau.lt(t3), a - a * (tau - t2) / ramp_time, -a);
+    let held = T::select(tau.lt(t2), a, late);
+    T::select(tau.lt(t1), a * tau / ramp_time, held)
 }
 
 /// Open-loop steer profile δ(t) of the steer maneuvers (rad).
 #[inline(always)]
-pub fn steer_profile<T: Real>(d: &DriverModel<T>, t: T) -> T {
+pub fn steer_profile<T: Num>(d: &DriverModel<T>, t: T) -> T {
     let zero = T::zero();
     let a = d.amplitude;
     let tau = t - d.t0;
-    if tau <= zero {
-        return zero;
-    }
     let ramp_time = a.abs() / d.rate;
-    match d.kind {
+    let steer = match d.kind {
         ManeuverKind::StepSteer => a * (tau / ramp_time).min(T::one()),
         ManeuverKind::RampSteer => a.sign() * (d.rate * tau).min(a.abs()),
         ManeuverKind::DoubleStepSteer => {
             // The fishhook's reversal, held for a dwell, then back to 0 (ramp of A).
             let t4 = ramp_time + d.dwell + ramp_time + ramp_time + d.dwell;
-            if tau < t4 {
-                steer_reversal(a, tau, ramp_time, d.dwell)
-            } else if tau < t4 + ramp_time {
-                -a + a * (tau - t4) / ramp_time
-            } else {
-                zero
-            }
+            let back = T::select(
+                tau.lt(t4 + ramp_time),
+                -a + a * (tau - t4) / ramp_time,
+                zero,
+            );
+            T::select(tau.lt(t4), steer_reversal(a, tau, ramp_time, d.dwell), back)
         }
         ManeuverKind::Fishhook => steer_reversal(a, tau, ramp_time, d.dwell),
         ManeuverKind::SineDwell => {
             let two_pi = T::from_f64(2.0 * std::f64::consts::PI);
             let period = T::one() / d.freq;
             let t_peak2 = T::from_f64(SINE_DWELL_SECOND_PEAK) * period;
-            if tau < t_peak2 {
-                a * (two_pi * d.freq * tau).sin()
-            } else if tau < t_peak2 + d.dwell {
-                -a
-            } else if tau < period + d.dwell {
-                a * (two_pi * d.freq * (tau - d.dwell)).sin()
-            } else {
-                zero
-            }
+            // One sine for both arms: before the dwell at τ, after it at τ − dwell.
+            let before = tau.lt(t_peak2);
+            let arg = T::select(before, tau, tau - d.dwell);
+            let wave = a * (two_pi * d.freq * arg).sin();
+            let tail = T::select(tau.lt(period + d.dwell), wave, zero);
+            let dwell = T::select(tau.lt(t_peak2 + d.dwell), -a, tail);
+            T::select(before, wave, dwell)
         }
         _ => zero,
-    }
+    };
+    T::select(tau.le(zero), zero, steer)
 }
 
 /// The driver's inputs at time t, and the controller-state update.
 #[inline(always)]
-pub fn driver<T: Real>(
+pub fn driver<T: Num>(
     d: &DriverModel<T>,
     s: &mut DriverState<T>,
     t: T,
@@ -184,36 +173,7 @@ pub fn driver<T: Real>(
         steer_profile(d, t)
     };
     if d.kind == ManeuverKind::DriveCycle {
-        let (v_ref, a_ref) = match d.cycle {
-            Some(c) => {
-                let (v, a) = c.sample(t.to_f64(), &mut s.cycle_cursor);
-                (T::from_f64(v), T::from_f64(a))
-            }
-            None => (T::zero(), T::zero()),
-        };
-        let err = v_ref - vx;
-        let derr = T::select(t > T::zero(), (err - s.cycle_err_prev) / dt, T::zero());
-        s.cycle_err_prev = err;
-        if !s.saturated {
-            s.speed_int += err * dt;
-        }
-        let a_dem =
-            d.cycle_ff * a_ref + d.cycle_kp * err + d.cycle_ki * s.speed_int + d.cycle_kd * derr;
-        let load = d.drag_k * vx * vx.abs()
-            + d.roll_force * (vx / vx.abs().max(d.v_roll_floor))
-            + d.grade_force;
-        let mut force = d.mass * a_dem + load;
-        // At a stop of the schedule the driver holds the brake.
-        let hold = T::from_f64(0.5);
-        if v_ref <= T::zero() && vx < hold {
-            force = force.min(-d.mass * hold - d.grade_force.abs());
-        }
-        return DriverOut {
-            steer: T::zero(),
-            command: T::zero(),
-            force_demand: force,
-            v_ref,
-        };
+        return drive_cycle(d, s, t, vx, dt);
     }
     let command = match d.speed_control {
         SpeedControl::Throttle => {
@@ -225,10 +185,8 @@ pub fn driver<T: Real>(
             let u = d.speed_kp * err + d.speed_ki * s.speed_int;
             // Anti-windup: integrate only while the command is not saturated
             // or the error drives it back.
-            let saturated = (u > one && err > T::zero()) || (u < -one && err < T::zero());
-            if !saturated {
-                s.speed_int += err * dt;
-            }
+            let saturated = (u.gt(one) & err.gt(T::zero())) | (u.lt(-one) & err.lt(T::zero()));
+            s.speed_int = T::select(saturated, s.speed_int, s.speed_int + err * dt);
             u.clamp(-one, one)
         }
     };
@@ -237,5 +195,61 @@ pub fn driver<T: Real>(
         command,
         force_demand: T::zero(),
         v_ref: T::zero(),
+    }
+}
+
+/// The schedule's target speed (m/s) and its slope (m/s²) at time t, looked
+/// up lane by lane (t is the same in every lane of a group, so the shared
+/// cursor moves as for one variant); zero without a cycle.
+#[inline(always)]
+fn cycle_target<T: Num>(d: &DriverModel<T>, s: &mut DriverState<T>, t: T) -> (T, T) {
+    match d.cycle {
+        Some(c) => {
+            let cursor = &mut s.cycle_cursor;
+            t.map_lanes2(|tl| {
+                let (v, a) = c.sample(tl.to_f64(), cursor);
+                (T::Scalar::from_f64(v), T::Scalar::from_f64(a))
+            })
+        }
+        None => (T::zero(), T::zero()),
+    }
+}
+
+/// The drive cycle's driver: PID on the speed error plus the feed-forward of
+/// the schedule's acceleration and the known road load, as a tractive-force
+/// demand; the integral holds while the last demand saturated (anti-windup).
+#[inline(always)]
+fn drive_cycle<T: Num>(
+    d: &DriverModel<T>,
+    s: &mut DriverState<T>,
+    t: T,
+    vx: T,
+    dt: T,
+) -> DriverOut<T> {
+    let zero = T::zero();
+    let (v_ref, a_ref) = cycle_target(d, s, t);
+    let err = v_ref - vx;
+    let derr = T::select(t.gt(zero), (err - s.cycle_err_prev) / dt, zero);
+    s.cycle_err_prev = err;
+    s.speed_int = T::select(s.saturated, s.speed_int, s.speed_int + err * dt);
+    let a_dem =
+        d.cycle_ff * a_ref + d.cycle_kp * err + d.cycle_ki * s.speed_int + d.cycle_kd * derr;
+    let load = d.drag_k * vx * vx.abs()
+        + d.roll_force * (vx / vx.abs().max(d.v_roll_floor))
+        + d.grade_force;
+    let force = d.mass * a_dem + load;
+    // At a stop of the schedule the driver holds the brake.
+    let hold = T::from_f64(0.5);
+    let stopped = v_ref.le(zero) & vx.lt(hold);
+    let force = T::select(
+        stopped,
+        force.min(-d.mass * hold - d.grade_force.abs()),
+        force,
+    );
+    DriverOut {
+        steer: zero,
+        command: zero,
+        force_demand: force,
+        v_ref,
     }
 }

@@ -14,7 +14,7 @@
 use std::sync::Mutex;
 
 use crate::params::Params;
-use crate::real::Real;
+use crate::real::{Num, Real};
 
 /// Halvings of the device's axis search (shaders/powertrain.wgsl `table_locate`).
 pub const MAP_SEARCH_STEPS: u32 = 6;
@@ -217,6 +217,18 @@ pub fn bilinear_in<T: Real>(m: &Map2, x: T, y: T) -> T {
 pub fn linear_in<T: Real>(grid: &[f64], values: &[f64], x: T) -> T {
     let (i, w) = locate_in(grid, x);
     T::from_f64(values[i]) * (T::one() - w) + T::from_f64(values[i + 1]) * w
+}
+
+/// [`bilinear_in`] lane by lane (scalars: exactly `bilinear_in`).
+#[inline(always)]
+pub fn bilinear_lanes<T: Num>(m: &Map2, x: T, y: T) -> T {
+    x.zip_lanes(y, |x, y| bilinear_in(m, x, y))
+}
+
+/// [`linear_in`] lane by lane (scalars: exactly `linear_in`).
+#[inline(always)]
+pub fn linear_lanes<T: Num>(grid: &[f64], values: &[f64], x: T) -> T {
+    x.map_lanes(|x| linear_in(grid, values, x))
 }
 
 /// A map's f32 words for the device's table buffer: torque axis, speed axis,

@@ -9,11 +9,11 @@
 
 use crate::config::Powertrain;
 use crate::maps::{
-    bilinear_in, fuel_map_scale, linear_in, motor_map_scale, soc_table_scale, ComponentMaps,
+    bilinear_lanes, fuel_map_scale, linear_lanes, motor_map_scale, soc_table_scale, ComponentMaps,
     MapValue,
 };
 use crate::params::Params;
-use crate::real::{Flag, Real};
+use crate::real::{Count, Flag, Mask, Num, Real};
 
 /// Torque fractions |T|/T_peak of the motor map's rows.
 pub const MOTOR_MAP_TORQUE: [f64; 6] = [0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
@@ -194,7 +194,7 @@ crate::model_structs! {
         /// Generator electrical power of the last step (W, + charging).
         p_gen: T,
         /// Engaged gear, 1-based (combustion).
-        gear: u32,
+        gear: Count<T>,
     }
     cpu {
         /// Time since the last shift (s).
@@ -229,7 +229,7 @@ crate::local_struct! {
         /// Engine speed (rad/s; combustion).
         engine_speed: T,
         /// Engaged gear (combustion).
-        gear: u32,
+        gear: Count<T>,
         /// Whether the engine is fuelled this step.
         engine_on: Flag<T>,
         /// Whether the engine was started this step.
@@ -336,29 +336,42 @@ fn locate<T: Real, const N: usize>(grid: &[f64; N], x: T) -> (usize, T) {
     crate::maps::locate_in(grid, x)
 }
 
-/// Bilinear interpolation in a table over (row grid, column grid), clamped.
+/// Bilinear interpolation in a table over (row grid, column grid), clamped;
+/// lane by lane, each lane in its own table (scalars: the one table).
 #[inline(always)]
-fn bilinear<T: Real, const R: usize, const C: usize>(
+fn bilinear<T: Num, const R: usize, const C: usize>(
     rows: &[f64; R],
     cols: &[f64; C],
     table: &[[T; C]; R],
     x: T,
     y: T,
 ) -> T {
+    T::from_lanes(|l| bilinear_at(rows, cols, |i, j| table[i][j].lane(l), x.lane(l), y.lane(l)))
+}
+
+/// Bilinear interpolation of the table `v(i, j)` over (row grid, column grid), clamped.
+#[inline(always)]
+fn bilinear_at<S: Real, const R: usize, const C: usize>(
+    rows: &[f64; R],
+    cols: &[f64; C],
+    v: impl Fn(usize, usize) -> S,
+    x: S,
+    y: S,
+) -> S {
     let (i, wx) = locate(rows, x);
     let (j, wy) = locate(cols, y);
-    let one = T::one();
-    let a = table[i][j] * (one - wy) + table[i][j + 1] * wy;
-    let b = table[i + 1][j] * (one - wy) + table[i + 1][j + 1] * wy;
+    let one = S::one();
+    let a = v(i, j) * (one - wy) + v(i, j + 1) * wy;
+    let b = v(i + 1, j) * (one - wy) + v(i + 1, j + 1) * wy;
     a * (one - wx) + b * wx
 }
 
 /// Motor efficiency η_m(T, ω) from the map (bilinear, clamped at its edges).
 #[inline(always)]
-pub fn motor_efficiency<T: Real>(pm: &PowertrainModel<T>, torque: T, speed: T) -> T {
+pub fn motor_efficiency<T: Num>(pm: &PowertrainModel<T>, torque: T, speed: T) -> T {
     if let Some(map) = pm.maps.motor {
         let [ts, ss, vs] = pm.motor_map_scale;
-        return bilinear_in(map, torque.abs() / ts, speed.abs() / ss) * vs;
+        return bilinear_lanes(map, torque.abs() / ts, speed.abs() / ss) * vs;
     }
     bilinear(
         &MOTOR_MAP_TORQUE,
@@ -371,15 +384,15 @@ pub fn motor_efficiency<T: Real>(pm: &PowertrainModel<T>, torque: T, speed: T) -
 
 /// Motor electrical input power (UAB (46)): P_out/η motoring, P_out·η generating (W).
 #[inline(always)]
-pub fn motor_electric_power<T: Real>(pm: &PowertrainModel<T>, torque: T, speed: T) -> T {
+pub fn motor_electric_power<T: Num>(pm: &PowertrainModel<T>, torque: T, speed: T) -> T {
     electric_power(torque * speed, motor_efficiency(pm, torque, speed))
 }
 
 /// Electrical power of a machine delivering mechanical power `p_out` at
 /// efficiency `eta`: P_out/η motoring, P_out·η generating (W).
 #[inline(always)]
-pub fn electric_power<T: Real>(p_out: T, eta: T) -> T {
-    T::select(p_out >= T::zero(), p_out / eta, p_out * eta)
+pub fn electric_power<T: Num>(p_out: T, eta: T) -> T {
+    T::select(p_out.ge(T::zero()), p_out / eta, p_out * eta)
 }
 
 /// Motor torque within the battery's power limits at this SOC: the motor's
@@ -387,7 +400,7 @@ pub fn electric_power<T: Real>(p_out: T, eta: T) -> T {
 /// the discharge and charge limits (the efficiency is taken at the requested
 /// torque). N·m.
 #[inline(always)]
-pub fn limit_by_battery<T: Real>(
+pub fn limit_by_battery<T: Num>(
     pt: &PowertrainModel<T>,
     s: &PowertrainState<T>,
     tm: T,
@@ -399,35 +412,37 @@ pub fn limit_by_battery<T: Real>(
     let w = omega_m.abs().max(T::from_f64(ELECTRIC_SPEED_FLOOR_RADPS));
     let max_in = (discharge_limit(pt, s.soc) - pt.aux + s.p_gen).max(zero);
     let max_out = (charge_limit(pt, s.soc) + pt.aux - s.p_gen).max(zero);
-    if p_motor > max_in {
-        tm.sign() * max_in * eta / w
-    } else if -p_motor > max_out {
-        tm.sign() * max_out / (eta * w)
-    } else {
-        tm
-    }
+    let charge_capped = T::select((-p_motor).gt(max_out), tm.sign() * max_out / (eta * w), tm);
+    T::select(
+        p_motor.gt(max_in),
+        tm.sign() * max_in * eta / w,
+        charge_capped,
+    )
 }
 
 /// Open-circuit voltage V_oc(SOC) (V), linear between the table's points.
 #[inline(always)]
-pub fn open_circuit_voltage<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
+pub fn open_circuit_voltage<T: Num>(pm: &PowertrainModel<T>, soc: T) -> T {
     if let Some((b, ocv)) = pm.maps.battery.and_then(|b| b.ocv.as_ref().map(|o| (b, o))) {
-        return linear_in(&b.soc, ocv, soc) * pm.soc_table_scale[0];
+        return linear_lanes(&b.soc, ocv, soc) * pm.soc_table_scale[0];
     }
-    let (i, w) = locate(&OCV_SOC, soc);
-    let v = T::from_f64(OCV_CURVE[i]) * (T::one() - w) + T::from_f64(OCV_CURVE[i + 1]) * w;
+    let v = soc.map_lanes(|soc| {
+        let (i, w) = locate(&OCV_SOC, soc);
+        let at = |k: usize| <T::Scalar as Num>::from_f64(OCV_CURVE[k]);
+        at(i) * (<T::Scalar as Num>::one() - w) + at(i + 1) * w
+    });
     v * pm.v_nom
 }
 
 /// Internal resistance R(SOC) (Ω): the user table's, else `r_int`.
 #[inline(always)]
-pub fn internal_resistance<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
+pub fn internal_resistance<T: Num>(pm: &PowertrainModel<T>, soc: T) -> T {
     match pm
         .maps
         .battery
         .and_then(|b| b.resistance.as_ref().map(|r| (b, r)))
     {
-        Some((b, r)) => linear_in(&b.soc, r, soc) * pm.soc_table_scale[1],
+        Some((b, r)) => linear_lanes(&b.soc, r, soc) * pm.soc_table_scale[1],
         None => pm.r_int,
     }
 }
@@ -435,7 +450,7 @@ pub fn internal_resistance<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
 /// Largest terminal power the battery may deliver at this SOC (W): the rated
 /// limit, the matched-load limit V_oc²/4R, tapering to zero over the last 5 % of SOC.
 #[inline(always)]
-pub fn discharge_limit<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
+pub fn discharge_limit<T: Num>(pm: &PowertrainModel<T>, soc: T) -> T {
     let voc = open_circuit_voltage(pm, soc);
     let r = internal_resistance(pm, soc);
     let matched = voc * voc / (T::from_f64(4.0) * r.max(T::from_f64(R_INT_FLOOR_OHM)));
@@ -448,7 +463,7 @@ pub fn discharge_limit<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
 /// Largest terminal power the battery may accept at this SOC (W), tapering to
 /// zero over the last 5 % below full.
 #[inline(always)]
-pub fn charge_limit<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
+pub fn charge_limit<T: Num>(pm: &PowertrainModel<T>, soc: T) -> T {
     let taper = ((T::one() - soc) / T::from_f64(SOC_TAPER)).clamp(T::zero(), T::one());
     pm.p_charge * taper
 }
@@ -458,7 +473,7 @@ pub fn charge_limit<T: Real>(pm: &PowertrainModel<T>, soc: T) -> T {
 /// inside [`discharge_limit`]) it returns the matched-load current. `r` is
 /// the internal resistance at this SOC ([`internal_resistance`]).
 #[inline(always)]
-pub fn battery_current<T: Real>(voc: T, r: T, p: T) -> T {
+pub fn battery_current<T: Num>(voc: T, r: T, p: T) -> T {
     let four = T::from_f64(4.0);
     let disc = (voc * voc - four * r * p).max(T::zero());
     // 2P / (V + √disc) is the same root as (V − √disc)/2R without cancellation.
@@ -468,7 +483,7 @@ pub fn battery_current<T: Real>(voc: T, r: T, p: T) -> T {
 /// Advance the SOC by one step of terminal power P (UAB (51), η_b on charging).
 /// Returns (current A, I²R loss W).
 #[inline(always)]
-pub fn battery_step<T: Real>(
+pub fn battery_step<T: Num>(
     pm: &PowertrainModel<T>,
     s: &mut PowertrainState<T>,
     p: T,
@@ -477,7 +492,7 @@ pub fn battery_step<T: Real>(
     let voc = open_circuit_voltage(pm, s.soc);
     let r = internal_resistance(pm, s.soc);
     let i = battery_current(voc, r, p);
-    let eta = T::select(i < T::zero(), pm.eta_coulomb, T::one());
+    let eta = T::select(i.lt(T::zero()), pm.eta_coulomb, T::one());
     s.soc -= eta * i * dt / pm.capacity_as;
     (i, i * i * r)
 }
@@ -490,12 +505,12 @@ pub const ENGINE_TAPER: f64 = 0.05;
 /// as the largest torque at speed Ω (N·m); zero below stall, and tapering
 /// linearly to zero over the last 5 % below the largest speed.
 #[inline(always)]
-pub fn engine_max_torque<T: Real>(pm: &PowertrainModel<T>, w: T) -> T {
+pub fn engine_max_torque<T: Num>(pm: &PowertrainModel<T>, w: T) -> T {
     let x = w / pm.e_wp;
     let torque = pm.e_pmax / pm.e_wp * (T::one() + x - x * x);
     let taper =
         ((pm.e_wmax - w) / (T::from_f64(ENGINE_TAPER) * pm.e_wmax)).clamp(T::zero(), T::one());
-    T::select(w >= pm.e_stall, torque.max(T::zero()) * taper, T::zero())
+    T::select(w.ge(pm.e_stall), torque.max(T::zero()) * taper, T::zero())
 }
 
 /// Engine torque of the combustion path at throttle θ ∈ [0, 1] (N·m): through a
@@ -503,7 +518,7 @@ pub fn engine_max_torque<T: Real>(pm: &PowertrainModel<T>, w: T) -> T {
 /// continuous from full load to engine braking; behind a slipping clutch θ T_max(Ω)
 /// (the engine idles on its own, nothing is dragged).
 #[inline(always)]
-pub fn engine_torque<T: Real>(pm: &PowertrainModel<T>, throttle: T, w: T, locked: bool) -> T {
+pub fn engine_torque<T: Num>(pm: &PowertrainModel<T>, throttle: T, w: T, locked: Flag<T>) -> T {
     let fric = T::select(locked, pm.e_friction, T::zero());
     throttle * engine_max_torque(pm, w) - (T::one() - throttle) * fric
 }
@@ -520,7 +535,7 @@ pub fn initial_gear<T: Real>(pm: &PowertrainModel<T>, omega_m: T) -> u32 {
 /// Fuel flow (kg/s) of a fuelled engine delivering torque T ≥ 0 at speed Ω:
 /// BSFC(T/T_max, Ω/Ω_p)·T·Ω plus the idle flow scaled with speed.
 #[inline(always)]
-pub fn fuel_rate<T: Real>(pm: &PowertrainModel<T>, torque: T, w: T) -> T {
+pub fn fuel_rate<T: Num>(pm: &PowertrainModel<T>, torque: T, w: T) -> T {
     let tmax = engine_max_torque(pm, w).max(T::from_f64(ENGINE_TORQUE_FLOOR_NM));
     let tf = (torque / tmax).max(T::zero());
     if let Some(map) = pm.maps.fuel {
@@ -534,15 +549,19 @@ pub fn fuel_rate<T: Real>(pm: &PowertrainModel<T>, torque: T, w: T) -> T {
 /// T/T_max(Ω), clamped at 0): a fuel-flow map as given; a BSFC map times the
 /// delivered power, plus the idle flow as for the built-in map.
 #[inline(always)]
-fn user_fuel_rate<T: Real>(
+fn user_fuel_rate<T: Num>(
     pm: &PowertrainModel<T>,
     map: &crate::maps::Map2,
     torque: T,
     w: T,
     tf: T,
 ) -> T {
-    let x = T::select(pm.fuel_map_torque_relative, tf, torque.max(T::zero()));
-    let v = bilinear_in(map, x, w / pm.fuel_map_scale[0]) * pm.fuel_map_scale[1];
+    let x = if pm.fuel_map_torque_relative {
+        tf
+    } else {
+        torque.max(T::zero())
+    };
+    let v = bilinear_lanes(map, x, w / pm.fuel_map_scale[0]) * pm.fuel_map_scale[1];
     if pm.fuel_map_flow {
         return v.max(T::zero());
     }
@@ -554,7 +573,7 @@ fn user_fuel_rate<T: Real>(
 /// generator load (UAB (48)–(50)). Explicit Euler over dt. Fills the genset
 /// part of `out` and returns the generator electrical power (W, + charging).
 #[inline(always)]
-pub fn genset_step<T: Real>(
+pub fn genset_step<T: Num>(
     pm: &PowertrainModel<T>,
     s: &mut PowertrainState<T>,
     dt: T,
@@ -563,46 +582,58 @@ pub fn genset_step<T: Real>(
     let zero = T::zero();
     let one = T::one();
     let was_on = s.engine_on;
-    if s.soc < pm.soc_min {
-        s.engine_on = true;
-    } else if s.soc > pm.soc_max {
-        s.engine_on = false;
-    }
-    out.engine_start = s.engine_on && !was_on;
+    s.engine_on = s.soc.lt(pm.soc_min) | (!s.soc.gt(pm.soc_max) & was_on);
+    out.engine_start = s.engine_on & !was_on;
     let w = s.engine_speed;
-    let mut t_engine = zero;
+    // Cranking: the generator motors the engine up to idle, fuel off.
+    let cranking = s.engine_on & w.lt(pm.e_idle);
+    let running = s.engine_on & !cranking;
     // Generator torque at the engine shaft (+ loads the engine).
-    let mut t_gen = zero;
-    let mut fuelled = false;
-    if s.engine_on {
-        if w < pm.e_idle {
-            // Cranking: the generator motors the engine up to idle, fuel off.
-            t_gen = -pm.g_crank;
-            s.speed_int = zero;
-        } else {
-            let err = pm.g_speed - w;
-            let tmax = engine_max_torque(pm, w);
-            let u = pm.g_kp * err + pm.g_ki * s.speed_int;
-            let saturated = (u >= one && err > zero) || (u <= zero && err < zero);
-            if !saturated {
-                s.speed_int += err * dt;
-            }
-            let throttle = u.clamp(zero, one);
-            t_engine = throttle * tmax;
-            fuelled = true;
-            // Load ramps in with speed above idle so the engine is not stalled.
-            let ramp = ((w - pm.e_idle) / (pm.g_speed - pm.e_idle)).clamp(zero, one);
-            t_gen = pm.g_power / (pm.g_eff * pm.g_speed) * ramp;
-        }
-    }
+    let (t_engine, t_gen_running) = if running.any() {
+        genset_running(pm, s, dt, running)
+    } else {
+        (zero, zero)
+    };
+    let t_gen = T::select(
+        running,
+        t_gen_running,
+        T::select(cranking, -pm.g_crank, zero),
+    );
+    s.speed_int = T::select(cranking, zero, s.speed_int);
     let friction = pm.e_friction * (w / T::from_f64(ENGINE_FRICTION_SPEED_RADPS)).clamp(zero, one);
-    let p_gen = T::select(t_gen >= zero, t_gen * w * pm.g_eff, t_gen * w / pm.g_eff);
+    let p_gen = T::select(t_gen.ge(zero), t_gen * w * pm.g_eff, t_gen * w / pm.g_eff);
     s.engine_speed = (w + (t_engine - t_gen - friction) / pm.e_inertia * dt).max(zero);
-    out.fuel_rate = T::select(fuelled, fuel_rate(pm, t_engine, w), zero);
-    out.engine_on = fuelled;
+    out.fuel_rate = T::select(running, fuel_rate(pm, t_engine, w), zero);
+    out.engine_on = running;
     out.engine_speed = w;
     s.p_gen = p_gen;
     p_gen
+}
+
+/// The running genset (engine on, at or above idle) in the lanes of
+/// `running`: the PI governor's throttle (its integral held while saturated:
+/// anti-windup), and the engine torque and generator load (N·m), the load
+/// ramping in with speed above idle so the engine is not stalled.
+#[inline(always)]
+fn genset_running<T: Num>(
+    pm: &PowertrainModel<T>,
+    s: &mut PowertrainState<T>,
+    dt: T,
+    running: Flag<T>,
+) -> (T, T) {
+    let zero = T::zero();
+    let one = T::one();
+    let w = s.engine_speed;
+    let err = pm.g_speed - w;
+    let tmax = engine_max_torque(pm, w);
+    let u = pm.g_kp * err + pm.g_ki * s.speed_int;
+    let saturated = (u.ge(one) & err.gt(zero)) | (u.le(zero) & err.lt(zero));
+    s.speed_int = T::select(running & !saturated, s.speed_int + err * dt, s.speed_int);
+    let throttle = u.clamp(zero, one);
+    let t_engine = T::select(running, throttle * tmax, zero);
+    let ramp = ((w - pm.e_idle) / (pm.g_speed - pm.e_idle)).clamp(zero, one);
+    let t_gen = pm.g_power / (pm.g_eff * pm.g_speed) * ramp;
+    (t_engine, t_gen)
 }
 
 /// Combustion path: gearbox shift schedule on engine speed (the upshift speed
@@ -610,7 +641,7 @@ pub fn genset_step<T: Real>(
 /// with a shortest time in gear. `w_engine` is the engine speed the engaged
 /// gear implies.
 #[inline(always)]
-pub fn shift<T: Real>(
+pub fn shift<T: Num>(
     pm: &PowertrainModel<T>,
     s: &mut PowertrainState<T>,
     w_engine: T,
@@ -618,25 +649,33 @@ pub fn shift<T: Real>(
     dt: T,
 ) {
     s.gear_time += dt;
-    if s.gear_time < pm.min_gear_time {
-        return;
-    }
+    let may_shift = !s.gear_time.lt(pm.min_gear_time);
     let up =
         pm.light_upshift + throttle.clamp(T::zero(), T::one()) * (pm.upshift - pm.light_upshift);
-    if w_engine > up && s.gear < pm.n_gears {
-        s.gear += 1;
-        s.gear_time = T::zero();
-    } else if w_engine < pm.downshift && s.gear > 1 {
-        s.gear -= 1;
-        s.gear_time = T::zero();
-    }
+    let gear = T::from_count(s.gear);
+    let top = T::from_f64(pm.n_gears as f64);
+    let one = T::one();
+    let shift_up = may_shift & w_engine.gt(up) & gear.lt(top);
+    let shift_down = may_shift & !shift_up & w_engine.lt(pm.downshift) & gear.gt(one);
+    let next = T::select(
+        shift_up,
+        gear + one,
+        T::select(shift_down, gear - one, gear),
+    );
+    s.gear = next.to_count();
+    s.gear_time = T::select(shift_up | shift_down, T::zero(), s.gear_time);
 }
 
 /// Ratio of the engaged gear.
 #[inline(always)]
-pub fn gear_ratio<T: Real>(pm: &PowertrainModel<T>, gear: u32) -> T {
-    let g = (gear.clamp(1, 6) - 1) as usize;
-    pm.gears[g]
+pub fn gear_ratio<T: Num>(pm: &PowertrainModel<T>, gear: Count<T>) -> T {
+    // pm.gears[clamp(gear, 1, 6) − 1], lane by lane.
+    let g = T::from_count(gear);
+    let mut ratio = pm.gears[0];
+    for (k, r) in pm.gears.iter().enumerate().skip(1) {
+        ratio = T::select(g.ge(T::from_f64((k + 1) as f64)), *r, ratio);
+    }
+    ratio
 }
 
 #[cfg(test)]

@@ -156,11 +156,43 @@ pub trait Num:
     fn clamp(self, lo: Self, hi: Self) -> Self {
         self.max(lo).min(hi)
     }
+
+    /// The scalar type of one lane (`Self` for scalars, `f64` for f64 lanes):
+    /// what table look-ups written over [`Real`] run in, lane by lane.
+    type Scalar: Real;
+    /// `f` of each lane, lane by lane in lane order (a per-lane table look-up
+    /// or search); for scalars exactly `f(self)`.
+    fn map_lanes(self, f: impl FnMut(Self::Scalar) -> Self::Scalar) -> Self;
+    /// `f` of each lane's pair (`self`, `o`), lane by lane in lane order; for
+    /// scalars exactly `f(self, o)`.
+    fn zip_lanes(self, o: Self, f: impl FnMut(Self::Scalar, Self::Scalar) -> Self::Scalar) -> Self;
+    /// `f` of each lane giving two values, lane by lane in lane order; for
+    /// scalars exactly `f(self)`.
+    fn map_lanes2(
+        self,
+        f: impl FnMut(Self::Scalar) -> (Self::Scalar, Self::Scalar),
+    ) -> (Self, Self);
+    /// Lane `l`'s value (scalars: `self`, whatever `l`).
+    fn lane(self, l: usize) -> Self::Scalar;
+    /// Lane `l` is `f(l)`, for each lane in order (scalars: `f(0)`).
+    fn from_lanes(f: impl FnMut(usize) -> Self::Scalar) -> Self;
+
+    /// A small per-variant count of the state (the engaged gear): `u32` for
+    /// scalars, one per lane for lanes (see [`Count`]).
+    type Count: Copy + core::fmt::Debug + Default + Send + Sync;
+    /// The count as a number (exact below 2²⁴ in f32, 2⁵³ in f64).
+    fn from_count(c: Self::Count) -> Self;
+    /// The number (a non-negative integer) as a count, as `as u32` does.
+    fn to_count(self) -> Self::Count;
 }
+
+/// A per-variant count of the model's state in number type `T`: `u32` for
+/// scalars (so the device layout keeps its u32), one per lane for lanes.
+pub type Count<T> = <T as Num>::Count;
 
 /// A scalar [`Num`]: its mask is `bool` and it is ordered, so code written
 /// over `Real` may branch on values (the model's stages not yet on lanes).
-pub trait Real: Num<Mask = bool> + PartialOrd {
+pub trait Real: Num<Mask = bool, Count = u32> + PartialOrd {
     fn to_f64(self) -> f64;
 }
 
@@ -221,6 +253,36 @@ macro_rules! impl_real {
                 }
             }
             $($own)*
+            type Scalar = $t;
+            #[inline(always)]
+            fn map_lanes(self, mut f: impl FnMut($t) -> $t) -> Self {
+                f(self)
+            }
+            #[inline(always)]
+            fn zip_lanes(self, o: Self, mut f: impl FnMut($t, $t) -> $t) -> Self {
+                f(self, o)
+            }
+            #[inline(always)]
+            fn map_lanes2(self, mut f: impl FnMut($t) -> ($t, $t)) -> (Self, Self) {
+                f(self)
+            }
+            #[inline(always)]
+            fn lane(self, _l: usize) -> $t {
+                self
+            }
+            #[inline(always)]
+            fn from_lanes(mut f: impl FnMut(usize) -> $t) -> Self {
+                f(0)
+            }
+            type Count = u32;
+            #[inline(always)]
+            fn from_count(c: u32) -> Self {
+                c as $t
+            }
+            #[inline(always)]
+            fn to_count(self) -> u32 {
+                self as u32
+            }
             #[inline(always)]
             fn sign(self) -> Self {
                 if self > 0.0 {

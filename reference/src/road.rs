@@ -5,7 +5,7 @@
 
 use crate::config::{MagicFormula, RoadKind, RoadSpec, Surface, MAX_PATCHES};
 use crate::params::Params;
-use crate::real::Real;
+use crate::real::{Flag, Num, Real};
 
 crate::model_structs! {
     /// Magic-formula coefficients of one surface (dimensionless): the
@@ -83,6 +83,23 @@ pub fn lateral_shape(s: Surface) -> LateralShape {
     LateralShape { c, e, ky_scale }
 }
 
+impl<T: Num> SurfaceCoef<T> {
+    /// `a` in the lanes where `cond` holds, else `b` (field by field).
+    #[inline(always)]
+    pub fn select(cond: Flag<T>, a: &Self, b: &Self) -> Self {
+        let sel = |x: T, y: T| T::select(cond, x, y);
+        SurfaceCoef {
+            b: sel(a.b, b.b),
+            c: sel(a.c, b.c),
+            d: sel(a.d, b.d),
+            e: sel(a.e, b.e),
+            cy: sel(a.cy, b.cy),
+            ey: sel(a.ey, b.ey),
+            ky_scale: sel(a.ky_scale, b.ky_scale),
+        }
+    }
+}
+
 impl<T: Real> SurfaceCoef<T> {
     /// The coefficients of a surface: seed 002's longitudinal set and [`lateral_shape`].
     pub fn of(s: Surface) -> Self {
@@ -139,52 +156,49 @@ impl<T: Real> RoadModel<T> {
             wave_number: T::from_f64(2.0 * std::f64::consts::PI / r.wave_length_m),
         }
     }
+}
 
-    /// Surface coefficients and friction scale at ground point (x, y).
+impl<T: Num> RoadModel<T> {
+    /// Surface coefficients and friction scale at ground point (x, y), per lane.
     /// `left` says which side scale applies for non-split roads (the wheel's side).
     #[inline(always)]
-    pub fn surface_at(&self, x: T, y: T, left: bool) -> (SurfaceCoef<T>, T) {
+    pub fn surface_at(&self, x: T, y: T, left: Flag<T>) -> (SurfaceCoef<T>, T) {
+        let side_scale = |left: Flag<T>| T::select(left, self.mu_scale_left, self.mu_scale_right);
         match self.kind {
             RoadKind::Split => {
-                let on_left = y > self.split_y;
-                let s = if on_left { self.surf[0] } else { self.surf[1] };
+                let on_left = y.gt(self.split_y);
                 (
-                    s,
-                    T::select(on_left, self.mu_scale_left, self.mu_scale_right),
+                    SurfaceCoef::select(on_left, &self.surf[0], &self.surf[1]),
+                    side_scale(on_left),
                 )
             }
             RoadKind::Transition => {
-                let s = if x < self.transition_x {
-                    self.surf[0]
-                } else {
-                    self.surf[1]
-                };
-                (s, T::select(left, self.mu_scale_left, self.mu_scale_right))
+                let first = x.lt(self.transition_x);
+                (
+                    SurfaceCoef::select(first, &self.surf[0], &self.surf[1]),
+                    side_scale(left),
+                )
             }
             RoadKind::Patches => {
                 let mut s = self.surf[0];
                 for k in (0..self.n_patches).rev() {
                     let r = self.patch_rect[k];
-                    if x >= r[0] && x <= r[1] && y >= r[2] && y <= r[3] {
-                        s = self.patch_surf[k];
-                    }
+                    let inside = x.ge(r[0]) & x.le(r[1]) & y.ge(r[2]) & y.le(r[3]);
+                    s = SurfaceCoef::select(inside, &self.patch_surf[k], &s);
                 }
-                (s, T::select(left, self.mu_scale_left, self.mu_scale_right))
+                (s, side_scale(left))
             }
-            _ => (
-                self.surf[0],
-                T::select(left, self.mu_scale_left, self.mu_scale_right),
-            ),
+            _ => (self.surf[0], side_scale(left)),
         }
     }
 
     /// Road height q (m) and its slope dq/dX at global X.
     #[inline(always)]
     pub fn height_at(&self, x: T) -> (T, T) {
-        let ph = self.wave_number * x;
+        let (sin_ph, cos_ph) = (self.wave_number * x).sin_cos();
         (
-            self.wave_amplitude * ph.sin(),
-            self.wave_amplitude * self.wave_number * ph.cos(),
+            self.wave_amplitude * sin_ph,
+            self.wave_amplitude * self.wave_number * cos_ph,
         )
     }
 }

@@ -36,7 +36,7 @@ use crate::driver::{driver, DriverOut};
 use crate::powertrain::{
     battery_step, fuel_rate, genset_step, motor_electric_power, shift, PowertrainOut,
 };
-use crate::real::Real;
+use crate::real::{Flag, Mask, Num, Real};
 use crate::sim::{Model, State, StepOut};
 use crate::tire::{relaxed_slip_angle, tire_forces, tire_input, TireIn};
 use crate::G_MPS2;
@@ -71,7 +71,7 @@ pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
 /// Stage 1: the driver (driver.rs): steer δ and command at time t; on a drive cycle
 /// the force demand and the schedule's speed.
 #[inline(always)]
-fn driver_inputs<T: Real>(
+pub fn driver_inputs<T: Num>(
     m: &Model<T>,
     s: &mut State<T>,
     o: &mut StepOut<T>,
@@ -85,17 +85,17 @@ fn driver_inputs<T: Real>(
 
 /// The steer angle of each wheel (the rear ones do not steer).
 #[derive(Clone, Copy, Debug)]
-struct SteerAngles<T> {
+pub struct SteerAngles<T> {
     /// tan δ of the bicycle steer angle (for the kinematic path).
-    tan_d: T,
-    sin_d: [T; 4],
-    cos_d: [T; 4],
+    pub tan_d: T,
+    pub sin_d: [T; 4],
+    pub cos_d: [T; 4],
 }
 
 /// Stage 2: Ackermann steer angles of the front wheels (UAB (1)–(2)): cot δ_l = cot δ − B/2L.
 /// Only tan δ_ij is needed: cos δ = 1/√(1 + tan²δ), sin δ = tan δ · cos δ.
 #[inline(always)]
-fn steer_angles<T: Real>(m: &Model<T>, steer: T) -> SteerAngles<T> {
+pub fn steer_angles<T: Num>(m: &Model<T>, steer: T) -> SteerAngles<T> {
     let zero = T::zero();
     let one = T::one();
     let tan_d = steer.tan();
@@ -115,13 +115,13 @@ fn steer_angles<T: Real>(m: &Model<T>, steer: T) -> SteerAngles<T> {
 /// each wheel centre's global position (m) and the road under it (height m,
 /// its rate m/s) for the quarter cars.
 #[derive(Clone, Copy, Debug)]
-struct NormalLoads<T> {
-    mg: T,
-    drag: T,
-    gx: [T; 4],
-    gy: [T; 4],
-    q: [T; 4],
-    qdot: [T; 4],
+pub struct NormalLoads<T> {
+    pub mg: T,
+    pub drag: T,
+    pub gx: [T; 4],
+    pub gy: [T; 4],
+    pub q: [T; 4],
+    pub qdot: [T; 4],
 }
 
 /// Stage 3: normal loads (UAB (3)–(8), (11); docs/model.md §2): `o.fz`,
@@ -130,14 +130,14 @@ struct NormalLoads<T> {
 /// centres, each saturated where a wheel would pull on the road (`body_loads`):
 /// the four loads add up to m g cos α; then the quarter cars' dynamic part.
 #[inline(always)]
-fn normal_loads<T: Real>(m: &Model<T>, s: &State<T>, o: &mut StepOut<T>) -> NormalLoads<T> {
+pub fn normal_loads<T: Num>(m: &Model<T>, s: &State<T>, o: &mut StepOut<T>) -> NormalLoads<T> {
     let zero = T::zero();
     let g = T::from_f64(G_MPS2);
     let mg = m.mass * g;
     let drag = m.drag_k * s.vx * s.vx.abs();
     let fz_body = body_loads(m, s, drag);
     let (sin_h, cos_h) = (s.sin_heading, s.cos_heading);
-    let mut lifted = false;
+    let mut lifted = Flag::<T>::splat(false);
     let mut l = NormalLoads {
         mg,
         drag,
@@ -158,7 +158,7 @@ fn normal_loads<T: Real>(m: &Model<T>, s: &State<T>, o: &mut StepOut<T>) -> Norm
             l.qdot[i] = dq * vwx;
             fz += m.k_t * (qi - s.zu[i]) + m.c_t * (l.qdot[i] - s.vzu[i]);
         }
-        lifted = lifted || fz <= zero;
+        lifted = lifted | fz.le(zero);
         o.fz[i] = fz.max(zero);
     }
     o.lifted = lifted;
@@ -175,7 +175,7 @@ fn normal_loads<T: Real>(m: &Model<T>, s: &State<T>, o: &mut StepOut<T>) -> Norm
 /// on its two outer wheels and the rest of the moment is not reacted). A
 /// lifted wheel carries exactly 0; the sum is m g cos α to rounding.
 #[inline(always)]
-fn body_loads<T: Real>(m: &Model<T>, s: &State<T>, drag: T) -> [T; 4] {
+pub fn body_loads<T: Num>(m: &Model<T>, s: &State<T>, drag: T) -> [T; 4] {
     let half = T::from_f64(0.5);
     let g = T::from_f64(G_MPS2);
     let specific_x = s.ax + g * m.sin_grade;
@@ -205,17 +205,17 @@ fn body_loads<T: Real>(m: &Model<T>, s: &State<T>, drag: T) -> [T; 4] {
 /// Each wheel's rolling radius (m), wheel-plane speed predicted at the end of
 /// the step and lateral speed (m/s), and the slip denominator (m/s).
 #[derive(Clone, Copy, Debug)]
-struct WheelKinematics<T> {
-    radius: [T; 4],
-    v_long: [T; 4],
-    v_lat: [T; 4],
-    den: [T; 4],
+pub struct WheelKinematics<T> {
+    pub radius: [T; 4],
+    pub v_long: [T; 4],
+    pub v_lat: [T; 4],
+    pub den: [T; 4],
 }
 
-impl<T: Real> WheelKinematics<T> {
+impl<T: Num> WheelKinematics<T> {
     /// Slip of wheel i at the end of the step for a wheel speed ω_i + Δω_i.
     #[inline(always)]
-    fn end_slip(&self, i: usize, w: T) -> T {
+    pub fn end_slip(&self, i: usize, w: T) -> T {
         (w * self.radius[i] - self.v_long[i]) / self.den[i]
     }
 }
@@ -224,7 +224,7 @@ impl<T: Real> WheelKinematics<T> {
 /// slips: `o.kappa`, `o.alpha` (the slip angle after the lateral relaxation,
 /// also kept in `s.alpha_lag`).
 #[inline(always)]
-fn slips<T: Real>(
+pub fn slips<T: Num>(
     m: &Model<T>,
     s: &mut State<T>,
     o: &mut StepOut<T>,
@@ -274,19 +274,19 @@ fn slips<T: Real>(
 /// updated by the Newton iterations; rolling resistance (N); whether any
 /// wheel's spin–slip coupling is stiff enough to need Newton iterations.
 #[derive(Clone, Copy, Debug)]
-struct Tires<T> {
-    tins: [TireIn<T>; 4],
-    tau: [T; 4],
-    damping: [T; 4],
-    rolling: [T; 4],
-    stiff: bool,
+pub struct Tires<T: Num> {
+    pub tins: [TireIn<T>; 4],
+    pub tau: [T; 4],
+    pub damping: [T; 4],
+    pub rolling: [T; 4],
+    pub stiff: Flag<T>,
 }
 
 /// Stage 5: friction under each wheel (road), the axle's tire law at the wheel's
 /// load and surface (cornering stiffness and peak friction, `tire::tire_input`),
 /// tire forces and rolling resistance: `o.tire`, `o.mu` (the peak friction at the load).
 #[inline(always)]
-fn tires<T: Real>(
+pub fn tires<T: Num>(
     m: &Model<T>,
     o: &mut StepOut<T>,
     loads: &NormalLoads<T>,
@@ -299,11 +299,13 @@ fn tires<T: Real>(
         tau: [zero; 4],
         damping: [zero; 4],
         rolling: [zero; 4],
-        stiff: false,
+        stiff: Flag::<T>::splat(false),
     };
     for i in 0..4 {
         let (fz, r, vl, dn) = (o.fz[i], w.radius[i], w.v_long[i], w.den[i]);
-        let (sc, scale) = m.road.surface_at(loads.gx[i], loads.gy[i], i % 2 == 0);
+        let (sc, scale) = m
+            .road
+            .surface_at(loads.gx[i], loads.gy[i], Mask::splat(i % 2 == 0));
         let axle = &m.tire[i / 2];
         let tin = tire_input(axle, &sc, scale, fz, o.kappa[i], o.alpha[i]);
         let mu = tin.mu;
@@ -319,7 +321,7 @@ fn tires<T: Real>(
             sc.b * sc.c
         } * mu
             * fz;
-        tr.stiff = tr.stiff || dt * r * r * k0 / dn > m.jw;
+        tr.stiff = tr.stiff | (dt * r * r * k0 / dn).gt(m.jw);
         tr.tau[i] = -r * tf.fx;
         // −∂τ/∂ω = r (∂F_x/∂κ)(r/den); only the stabilising part is implicit.
         tr.damping[i] = (r * r * tf.dfx_dkappa / dn).max(zero);
@@ -332,18 +334,18 @@ fn tires<T: Real>(
 /// The force and yaw moment the tires put on the body (body axes, N and N·m)
 /// and the friction brakes' dissipation (W).
 #[derive(Clone, Copy, Debug)]
-struct BodyForces<T> {
-    fx: T,
-    fy: T,
-    mz: T,
-    p_brake: T,
+pub struct BodyForces<T> {
+    pub fx: T,
+    pub fy: T,
+    pub mz: T,
+    pub p_brake: T,
 }
 
 /// Stage 7: the wheels take their new spins: `o.fx`, `o.drive_torque`, `o.kappa`
 /// and the tires' energy flows at the end of the step; the differentials'
 /// input torques for next step's capacities.
 #[inline(always)]
-fn wheel_update<T: Real>(
+fn wheel_update<T: Num>(
     m: &Model<T>,
     s: &mut State<T>,
     o: &mut StepOut<T>,
@@ -427,7 +429,7 @@ fn powertrain_energy<T: Real>(
     let combustion = pt.kind == Powertrain::Combustion;
     o.motor_torque = tm;
     o.shaft_torque = shaft;
-    o.motor_speed = T::select(combustion, c.w_engine, omega_m);
+    o.motor_speed = if combustion { c.w_engine } else { omega_m };
     o.p_gear_loss = (tm * c.ig - shaft) * omega_m;
     o.p_drag = loads.drag * s.vx;
     o.p_grade = loads.mg * m.sin_grade * s.vx;
@@ -457,7 +459,7 @@ fn powertrain_energy<T: Real>(
         Powertrain::Combustion => {
             // The engine runs all the time: fuelled while it delivers torque or
             // idles behind a slipping clutch; fuel cut while engine braking (T_e ≤ 0).
-            let fuelled = tm > zero || !c.locked;
+            let fuelled = tm.gt(zero) | !c.locked;
             po.engine_on = fuelled;
             po.fuel_rate = T::select(fuelled, fuel_rate(pt, tm.max(zero), c.w_engine), zero);
             po.p_clutch_loss = T::select(c.locked, zero, tm.max(zero) * (c.w_engine - c.w_kin));
@@ -473,7 +475,7 @@ fn powertrain_energy<T: Real>(
 /// felt, explicit update of v_x, v_y, ω_z, then the pose with the new
 /// velocities (UAB (40)–(42)).
 #[inline(always)]
-fn body<T: Real>(
+pub fn body<T: Num>(
     m: &Model<T>,
     s: &mut State<T>,
     o: &mut StepOut<T>,
@@ -499,7 +501,7 @@ fn body<T: Real>(
     o.yaw_accel = yaw_acc;
     roll_pitch(m, s, loads.drag);
     s.heading += s.yaw_rate * dt;
-    let (sin_h, cos_h) = (s.heading.sin(), s.heading.cos());
+    let (sin_h, cos_h) = s.heading.sin_cos();
     s.sin_heading = sin_h;
     s.cos_heading = cos_h;
     s.x += (s.vx * cos_h - s.vy * sin_h) * dt;
@@ -513,7 +515,7 @@ fn body<T: Real>(
 /// each by backward Euler in its linear terms (the drive explicit), stable at
 /// any dt.
 #[inline(always)]
-fn roll_pitch<T: Real>(m: &Model<T>, s: &mut State<T>, drag: T) {
+pub fn roll_pitch<T: Num>(m: &Model<T>, s: &mut State<T>, drag: T) {
     let one = T::one();
     let dt = m.dt;
     let g = T::from_f64(G_MPS2);
@@ -534,19 +536,19 @@ fn roll_pitch<T: Real>(m: &Model<T>, s: &mut State<T>, drag: T) {
 /// Stage 9b: kinematic path (UAB (37)–(39)): tan β = b tan δ / L and speed v_x / cos β,
 /// so Ẋ = v_x (cos φ_t − tan β sin φ_t), Ẏ = v_x (sin φ_t + tan β cos φ_t).
 #[inline(always)]
-fn kinematic_path<T: Real>(m: &Model<T>, s: &mut State<T>, steer: &SteerAngles<T>) {
+pub fn kinematic_path<T: Num>(m: &Model<T>, s: &mut State<T>, steer: &SteerAngles<T>) {
     let dt = m.dt;
     let tan_d = steer.tan_d;
     let tan_beta = m.b * tan_d / m.wheelbase;
     s.kheading += s.vx * tan_d / m.wheelbase * dt;
-    let (sin_k, cos_k) = (s.kheading.sin(), s.kheading.cos());
+    let (sin_k, cos_k) = s.kheading.sin_cos();
     s.kx += s.vx * (cos_k - tan_beta * sin_k) * dt;
     s.ky += s.vx * (sin_k + tan_beta * cos_k) * dt;
 }
 
 /// Stage 9c: quarter cars (UAB (9)–(10)), semi-implicit Euler.
 #[inline(always)]
-fn quarter_cars<T: Real>(m: &Model<T>, s: &mut State<T>, loads: &NormalLoads<T>) {
+pub fn quarter_cars<T: Num>(m: &Model<T>, s: &mut State<T>, loads: &NormalLoads<T>) {
     let dt = m.dt;
     if m.quarter_car {
         for i in 0..4 {

@@ -315,4 +315,59 @@ impl<const N: usize> Num for F64s<N> {
         }
         Self::from_bits(M64s(r))
     }
+
+    type Scalar = f64;
+    #[inline(always)]
+    fn map_lanes(self, mut f: impl FnMut(f64) -> f64) -> Self {
+        let mut r = self.0;
+        for x in r.iter_mut() {
+            *x = f(*x);
+        }
+        F64s(r)
+    }
+    #[inline(always)]
+    fn zip_lanes(self, o: Self, mut f: impl FnMut(f64, f64) -> f64) -> Self {
+        let mut r = self.0;
+        for i in 0..N {
+            r[i] = f(r[i], o.0[i]);
+        }
+        F64s(r)
+    }
+    #[inline(always)]
+    fn map_lanes2(self, mut f: impl FnMut(f64) -> (f64, f64)) -> (Self, Self) {
+        let (mut a, mut b) = (self.0, self.0);
+        for i in 0..N {
+            (a[i], b[i]) = f(self.0[i]);
+        }
+        (F64s(a), F64s(b))
+    }
+    #[inline(always)]
+    fn lane(self, l: usize) -> f64 {
+        self.0[l]
+    }
+    #[inline(always)]
+    fn from_lanes(f: impl FnMut(usize) -> f64) -> Self {
+        Self::from_fn(f)
+    }
+    type Count = U32s<N>;
+    #[inline(always)]
+    fn from_count(c: U32s<N>) -> Self {
+        F64s(core::array::from_fn(|i| c.0[i] as f64))
+    }
+    #[inline(always)]
+    fn to_count(self) -> U32s<N> {
+        U32s(core::array::from_fn(|i| self.0[i] as u32))
+    }
+}
+
+/// One count per lane of an [`F64s`] (the lanes' [`crate::real::Count`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct U32s<const N: usize>(pub [u32; N]);
+
+impl<const N: usize> Default for U32s<N> {
+    /// Every lane 0.
+    #[inline(always)]
+    fn default() -> Self {
+        U32s([0; N])
+    }
 }

@@ -4,7 +4,7 @@
 
 use super::Model;
 use crate::params::{ParamError, Params};
-use crate::real::Real;
+use crate::real::Num;
 use crate::G_MPS2;
 
 /// The sprung mass and its roll and pitch geometry (docs/model.md §2), from
@@ -106,7 +106,7 @@ impl BodyGeometry {
     }
 }
 
-impl<T: Real> Model<T> {
+impl<T: Num> Model<T> {
     /// The body's pitch at rest in equilibrium with the grade and the drag
     /// at the initial speed (rad).
     pub fn initial_pitch(&self) -> T {
