@@ -8,6 +8,9 @@
 //! call's, bit for bit (the sine-with-dwell steer, the one transcendental
 //! function here, within 2 ulp of the amplitude).
 
+// Lane l of every value is compared with the scalar call of lane l.
+#![allow(clippy::needless_range_loop)]
+
 mod agreement_sets;
 
 use agreement_sets::{agreement_set, Rng};

@@ -2,8 +2,12 @@
 //! against the scalar f64 oracle: for every road kind, groups of four
 //! different roads of that kind (surfaces, side scales, split line,
 //! transition, patches, height profile drawn per lane) are asked at random
-//! ground points, points on the boundaries included; each lane's surface,
-//! friction scale, height and slope are the scalar road's, bit for bit.
+//! ground points, points on the boundaries included; each lane's surface and
+//! friction scale are the scalar road's, bit for bit, its height and slope
+//! within 4 ulp of the profile's scale (the lanes' sin/cos, docs/lanes.md).
+
+// Lane l of every value is compared with the scalar call of lane l.
+#![allow(clippy::needless_range_loop)]
 
 use diffsweep_reference::config::{Patch, RoadSpec, MAX_PATCHES};
 use diffsweep_reference::lanes::{F64s, M64s};

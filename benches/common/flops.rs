@@ -175,6 +175,7 @@ macro_rules! counted_cmps {
 
 impl Num for Counted {
     type Mask = bool;
+    diffsweep::reference::scalar_lane_items!(Counted);
     fn from_f64(x: f64) -> Self {
         Counted(x as f32)
     }

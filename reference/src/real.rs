@@ -253,36 +253,7 @@ macro_rules! impl_real {
                 }
             }
             $($own)*
-            type Scalar = $t;
-            #[inline(always)]
-            fn map_lanes(self, mut f: impl FnMut($t) -> $t) -> Self {
-                f(self)
-            }
-            #[inline(always)]
-            fn zip_lanes(self, o: Self, mut f: impl FnMut($t, $t) -> $t) -> Self {
-                f(self, o)
-            }
-            #[inline(always)]
-            fn map_lanes2(self, mut f: impl FnMut($t) -> ($t, $t)) -> (Self, Self) {
-                f(self)
-            }
-            #[inline(always)]
-            fn lane(self, _l: usize) -> $t {
-                self
-            }
-            #[inline(always)]
-            fn from_lanes(mut f: impl FnMut(usize) -> $t) -> Self {
-                f(0)
-            }
-            type Count = u32;
-            #[inline(always)]
-            fn from_count(c: u32) -> Self {
-                c as $t
-            }
-            #[inline(always)]
-            fn to_count(self) -> u32 {
-                self as u32
-            }
+            crate::scalar_lane_items!($t);
             #[inline(always)]
             fn sign(self) -> Self {
                 if self > 0.0 {
@@ -312,3 +283,45 @@ impl_real!(f64 {
     }
 });
 impl_real!(f32 {});
+
+/// The [`Num`] items of the lanes (`Scalar`, `map_lanes`, `zip_lanes`,
+/// `map_lanes2`, `lane`, `from_lanes`, `Count`, `from_count`, `to_count`) for
+/// a scalar [`Real`] type `$t`: one lane, itself. Invoke it inside the type's
+/// `impl Num` (f64, f32 here; other scalar `Num`s such as a counting type).
+#[macro_export]
+macro_rules! scalar_lane_items {
+    ($t:ty) => {
+        type Scalar = $t;
+        #[inline(always)]
+        fn map_lanes(self, mut f: impl FnMut($t) -> $t) -> Self {
+            f(self)
+        }
+        #[inline(always)]
+        fn zip_lanes(self, o: Self, mut f: impl FnMut($t, $t) -> $t) -> Self {
+            f(self, o)
+        }
+        #[inline(always)]
+        fn map_lanes2(self, mut f: impl FnMut($t) -> ($t, $t)) -> (Self, Self) {
+            f(self)
+        }
+        #[inline(always)]
+        fn lane(self, _l: usize) -> $t {
+            self
+        }
+        #[inline(always)]
+        fn from_lanes(mut f: impl FnMut(usize) -> $t) -> Self {
+            f(0)
+        }
+        type Count = u32;
+        /// Exact for counts below 2²⁴ (f32) or 2⁵³ (f64).
+        #[inline(always)]
+        fn from_count(c: u32) -> Self {
+            <$t as $crate::real::Num>::from_f64(c as f64)
+        }
+        /// Truncates, as `as u32` does.
+        #[inline(always)]
+        fn to_count(self) -> u32 {
+            <$t as $crate::real::Real>::to_f64(self) as u32
+        }
+    };
+}

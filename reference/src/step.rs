@@ -412,6 +412,8 @@ fn wheel_update<T: Num>(
 /// Stage 8: the prime mover's outputs, the gear loss, drag and grade power, and the
 /// powertrain's energy states (explicit, after the wheels fixed the torque):
 /// `o.pt`.
+// Written in `Num` operations only; bound `Real` while the driveline solve's
+// `Clutch::locked` (step/driveline_solve.rs) is a `bool` rather than a `Flag<T>`.
 #[inline(always)]
 fn powertrain_energy<T: Real>(
     m: &Model<T>,

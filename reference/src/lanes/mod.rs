@@ -351,6 +351,12 @@ impl<const N: usize> Num for F64s<N> {
     fn from_lanes(f: impl FnMut(usize) -> f64) -> Self {
         Self::from_fn(f)
     }
+    /// Plain addition, as the f64 oracle's (`comp` stays 0): the lanes' sums
+    /// are the oracle's, bit for bit.
+    #[inline(always)]
+    fn compensated_add(sum: &mut Self, _comp: &mut Self, x: Self) {
+        *sum += x;
+    }
     type Count = U32s<N>;
     #[inline(always)]
     fn from_count(c: U32s<N>) -> Self {
@@ -371,5 +377,24 @@ impl<const N: usize> Default for U32s<N> {
     #[inline(always)]
     fn default() -> Self {
         U32s([0; N])
+    }
+}
+
+impl<const N: usize> pack::Lanes<u32> for U32s<N> {
+    #[inline]
+    fn splat_from(s: &u32) -> Self {
+        U32s([*s; N])
+    }
+    #[inline]
+    fn set_lane(&mut self, l: usize, s: &u32) {
+        self.0[l] = *s;
+    }
+    #[inline]
+    fn lane(&self, l: usize) -> u32 {
+        self.0[l]
+    }
+    #[inline]
+    fn fits(&self, _: &u32) -> bool {
+        true
     }
 }
