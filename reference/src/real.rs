@@ -156,11 +156,43 @@ pub trait Num:
     fn clamp(self, lo: Self, hi: Self) -> Self {
         self.max(lo).min(hi)
     }
+
+    /// The scalar type of one lane (`Self` for scalars, `f64` for f64 lanes):
+    /// what table look-ups written over [`Real`] run in, lane by lane.
+    type Scalar: Real;
+    /// `f` of each lane, lane by lane in lane order (a per-lane table look-up
+    /// or search); for scalars exactly `f(self)`.
+    fn map_lanes(self, f: impl FnMut(Self::Scalar) -> Self::Scalar) -> Self;
+    /// `f` of each lane's pair (`self`, `o`), lane by lane in lane order; for
+    /// scalars exactly `f(self, o)`.
+    fn zip_lanes(self, o: Self, f: impl FnMut(Self::Scalar, Self::Scalar) -> Self::Scalar) -> Self;
+    /// `f` of each lane giving two values, lane by lane in lane order; for
+    /// scalars exactly `f(self)`.
+    fn map_lanes2(
+        self,
+        f: impl FnMut(Self::Scalar) -> (Self::Scalar, Self::Scalar),
+    ) -> (Self, Self);
+    /// Lane `l`'s value (scalars: `self`, whatever `l`).
+    fn lane(self, l: usize) -> Self::Scalar;
+    /// Lane `l` is `f(l)`, for each lane in order (scalars: `f(0)`).
+    fn from_lanes(f: impl FnMut(usize) -> Self::Scalar) -> Self;
+
+    /// A small per-variant count of the state (the engaged gear): `u32` for
+    /// scalars, one per lane for lanes (see [`Count`]).
+    type Count: Copy + core::fmt::Debug + Default + Send + Sync;
+    /// The count as a number (exact below 2²⁴ in f32, 2⁵³ in f64).
+    fn from_count(c: Self::Count) -> Self;
+    /// The number (a non-negative integer) as a count, as `as u32` does.
+    fn to_count(self) -> Self::Count;
 }
+
+/// A per-variant count of the model's state in number type `T`: `u32` for
+/// scalars (so the device layout keeps its u32), one per lane for lanes.
+pub type Count<T> = <T as Num>::Count;
 
 /// A scalar [`Num`]: its mask is `bool` and it is ordered, so code written
 /// over `Real` may branch on values (the model's stages not yet on lanes).
-pub trait Real: Num<Mask = bool> + PartialOrd {
+pub trait Real: Num<Mask = bool, Count = u32> + PartialOrd {
     fn to_f64(self) -> f64;
 }
 
@@ -221,6 +253,7 @@ macro_rules! impl_real {
                 }
             }
             $($own)*
+            crate::scalar_lane_items!($t);
             #[inline(always)]
             fn sign(self) -> Self {
                 if self > 0.0 {
@@ -250,3 +283,45 @@ impl_real!(f64 {
     }
 });
 impl_real!(f32 {});
+
+/// The [`Num`] items of the lanes (`Scalar`, `map_lanes`, `zip_lanes`,
+/// `map_lanes2`, `lane`, `from_lanes`, `Count`, `from_count`, `to_count`) for
+/// a scalar [`Real`] type `$t`: one lane, itself. Invoke it inside the type's
+/// `impl Num` (f64, f32 here; other scalar `Num`s such as a counting type).
+#[macro_export]
+macro_rules! scalar_lane_items {
+    ($t:ty) => {
+        type Scalar = $t;
+        #[inline(always)]
+        fn map_lanes(self, mut f: impl FnMut($t) -> $t) -> Self {
+            f(self)
+        }
+        #[inline(always)]
+        fn zip_lanes(self, o: Self, mut f: impl FnMut($t, $t) -> $t) -> Self {
+            f(self, o)
+        }
+        #[inline(always)]
+        fn map_lanes2(self, mut f: impl FnMut($t) -> ($t, $t)) -> (Self, Self) {
+            f(self)
+        }
+        #[inline(always)]
+        fn lane(self, _l: usize) -> $t {
+            self
+        }
+        #[inline(always)]
+        fn from_lanes(mut f: impl FnMut(usize) -> $t) -> Self {
+            f(0)
+        }
+        type Count = u32;
+        /// Exact for counts below 2²⁴ (f32) or 2⁵³ (f64).
+        #[inline(always)]
+        fn from_count(c: u32) -> Self {
+            <$t as $crate::real::Num>::from_f64(c as f64)
+        }
+        /// Truncates, as `as u32` does.
+        #[inline(always)]
+        fn to_count(self) -> u32 {
+            <$t as $crate::real::Real>::to_f64(self) as u32
+        }
+    };
+}
