@@ -31,7 +31,7 @@
 
 use crate::config::{DiffKind, Drive, Layout};
 use crate::params::Params;
-use crate::real::Real;
+use crate::real::{Flag, Mask, Num, Real};
 
 /// Wheel order everywhere: front-left, front-right, rear-left, rear-right.
 pub const FL: usize = 0;
@@ -144,11 +144,18 @@ impl<T: Real> CouplingModel<T> {
             active_max: t(p.active_max_nm),
         }
     }
+}
 
-    /// Whether the capacity depends on the input torque (torque-sensing, clutch ramp).
+impl<T: Num> CouplingModel<T> {
+    /// Whether the capacity depends on the input torque (torque-sensing, clutch
+    /// ramp), per lane (the ramp is a per-variant parameter).
     #[inline(always)]
-    pub fn torque_dependent(&self) -> bool {
-        self.kind == DiffKind::Torsen || (self.kind == DiffKind::ClutchLsd && self.ramp > T::zero())
+    pub fn torque_dependent(&self) -> Flag<T> {
+        match self.kind {
+            DiffKind::Torsen => Flag::<T>::splat(true),
+            DiffKind::ClutchLsd => self.ramp.gt(T::zero()),
+            _ => Flag::<T>::splat(false),
+        }
     }
 
     /// Speed difference of the outputs for wheel speeds ω (rad/s).
@@ -174,7 +181,7 @@ pub struct CouplingBounds<T> {
     pub visc: [T; 3],
 }
 
-impl<T: Real> CouplingBounds<T> {
+impl<T: Num> CouplingBounds<T> {
     /// Coupling `k` is a friction (or lock) element with torque bounds [lo, hi].
     #[inline(always)]
     fn set_friction(&mut self, k: usize, lo: T, hi: T) {
@@ -184,11 +191,28 @@ impl<T: Real> CouplingBounds<T> {
     }
 }
 
+impl<T: Num> CouplingBounds<T> {
+    /// `o` in the lanes of `take`, `self` in the others (the friction flags
+    /// follow the kinds, equal in both).
+    #[inline(always)]
+    pub fn or_where(&self, take: Flag<T>, o: &Self) -> Self {
+        let pick = |a: &[T; 3], b: &[T; 3]| -> [T; 3] {
+            core::array::from_fn(|k| T::select(take, b[k], a[k]))
+        };
+        CouplingBounds {
+            friction: self.friction,
+            lo: pick(&self.lo, &o.lo),
+            hi: pick(&self.hi, &o.hi),
+            visc: pick(&self.visc, &o.visc),
+        }
+    }
+}
+
 /// Bounds and viscous coefficients of the three couplings for this step, from
 /// the input torques of the previous step, the active-clutch capacities and the
 /// slip speeds at the start of the step.
 #[inline(always)]
-pub fn coupling_bounds<T: Real>(
+pub fn coupling_bounds<T: Num>(
     d: &DrivelineModel<T>,
     omega: &[T; 4],
     t_in: &[T; 3],
@@ -228,55 +252,87 @@ pub fn coupling_bounds<T: Real>(
 }
 
 /// One implicit solve of the coupled wheel spins.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct DriveSolve<T> {
+#[derive(Clone, Copy, Debug)]
+pub struct DriveSolve<T: Num> {
     /// Δω of the four wheels.
     pub dw: [T; 4],
     /// Coupling torque at each place (friction, lock or viscous), N·m.
     pub torque: [T; 3],
     /// Slip speed of each coupling at the end of the step, rad/s.
     pub slip_end: [T; 3],
-    /// Which friction couplings ended stuck.
-    pub stick: [bool; 3],
+    /// Which friction couplings ended stuck (per lane).
+    pub stick: [Flag<T>; 3],
+}
+
+impl<T: Num> DriveSolve<T> {
+    /// `o` in the lanes of `take`, `self` in the others.
+    #[inline(always)]
+    pub fn or_where(&self, take: Flag<T>, o: &Self) -> Self {
+        DriveSolve {
+            dw: core::array::from_fn(|i| T::select(take, o.dw[i], self.dw[i])),
+            torque: core::array::from_fn(|k| T::select(take, o.torque[k], self.torque[k])),
+            slip_end: core::array::from_fn(|k| T::select(take, o.slip_end[k], self.slip_end[k])),
+            stick: core::array::from_fn(|k| (take & o.stick[k]) | (!take & self.stick[k])),
+        }
+    }
+}
+
+impl<T: Num> Default for DriveSolve<T> {
+    fn default() -> Self {
+        let zero = T::zero();
+        DriveSolve {
+            dw: [zero; 4],
+            torque: [zero; 3],
+            slip_end: [zero; 3],
+            stick: [Flag::<T>::splat(false); 3],
+        }
+    }
 }
 
 /// ∂Δω/∂T_shaft of a prepared update with its final stick set (for the traction
 /// control): stuck couplings keep their slip speed at zero, slipping ones hold
 /// their torque.
 #[inline(always)]
-pub fn shaft_sensitivity<T: Real>(
+pub fn shaft_sensitivity<T: Num>(
     d: &DrivelineModel<T>,
     dt: T,
     prep: &DrivePrep<T>,
-    stick: &[bool; 3],
+    stick: &[Flag<T>; 3],
 ) -> [T; 4] {
     let zero = T::zero();
     let (x, w) = (&prep.x, &prep.w);
     let mut sens = x[1];
-    if stick[0] || stick[1] || stick[2] {
-        let mut ws = [[zero; 3]; 3];
+    if (stick[0] | stick[1] | stick[2]).any() {
         let mut rs = [zero; 3];
         for j in 0..3 {
-            if stick[j] {
-                let g = &d.coupling[j].g;
-                rs[j] = g[0] * x[1][0] + g[1] * x[1][1] + g[2] * x[1][2] + g[3] * x[1][3];
-                for k in 0..3 {
-                    ws[j][k] = if stick[k] { w[j][k] } else { zero };
-                }
-            } else {
-                ws[j][j] = T::one();
-            }
+            let g = &d.coupling[j].g;
+            let r = g[0] * x[1][0] + g[1] * x[1][1] + g[2] * x[1][2] + g[3] * x[1][3];
+            rs[j] = T::select(stick[j], r, zero);
         }
-        let dt_s = solve3(ws, rs);
+        let dt_s = solve3(stuck_rows(w, stick), rs);
         for k in 0..3 {
-            if stick[k] {
-                for i in 0..4 {
-                    sens[i] -= dt * x[2 + k][i] * dt_s[k];
-                }
+            for i in 0..4 {
+                sens[i] = T::select(stick[k], sens[i] - dt * x[2 + k][i] * dt_s[k], sens[i]);
             }
         }
     }
     sens
+}
+
+/// The matrix of the stuck couplings' system: row j of a stuck coupling holds
+/// W_jk of the stuck k (0 elsewhere), the row of a slipping one is the identity's.
+#[inline(always)]
+fn stuck_rows<T: Num>(w: &[[T; 3]; 3], stick: &[Flag<T>; 3]) -> [[T; 3]; 3] {
+    let zero = T::zero();
+    let one = T::one();
+    let mut ws = [[zero; 3]; 3];
+    for j in 0..3 {
+        for k in 0..3 {
+            let slipping = if j == k { one } else { zero };
+            ws[j][k] = T::select(stick[j], T::select(stick[k], w[j][k], zero), slipping);
+        }
+    }
+    ws
 }
 
 impl<T: Real> DrivelineModel<T> {
@@ -351,7 +407,9 @@ impl<T: Real> DrivelineModel<T> {
             final_rear: T::from_f64(d.final_drive_rear),
         }
     }
+}
 
+impl<T: Num> DrivelineModel<T> {
     /// Motor speed from the wheel speeds (carrier kinematics, UAB (35)–(36), (45)).
     #[inline(always)]
     pub fn motor_speed(&self, omega: &[T; 4]) -> T {
@@ -363,7 +421,7 @@ impl<T: Real> DrivelineModel<T> {
 /// tapering linearly to zero over the last 5 % below the maximum speed (a
 /// step to zero there would make the torque chatter at the speed limit), N·m.
 #[inline(always)]
-pub fn motor_envelope<T: Real>(d: &DrivelineModel<T>, omega_m: T) -> T {
+pub fn motor_envelope<T: Num>(d: &DrivelineModel<T>, omega_m: T) -> T {
     let w = omega_m.abs();
     let by_power = d.peak_power / w.max(T::from_f64(MOTOR_SPEED_FLOOR_RADPS));
     let taper =
@@ -402,6 +460,22 @@ pub struct DrivePrep<T> {
     pub v: [T; 3],
 }
 
+impl<T: Num> DrivePrep<T> {
+    /// `o` in the lanes of `take`, `self` in the others.
+    #[inline(always)]
+    pub fn or_where(&self, take: Flag<T>, o: &Self) -> Self {
+        DrivePrep {
+            x: core::array::from_fn(|r| {
+                core::array::from_fn(|i| T::select(take, o.x[r][i], self.x[r][i]))
+            }),
+            w: core::array::from_fn(|j| {
+                core::array::from_fn(|k| T::select(take, o.w[j][k], self.w[j][k]))
+            }),
+            v: core::array::from_fn(|k| T::select(take, o.v[k], self.v[k])),
+        }
+    }
+}
+
 /// Build and factorise the implicit system of one wheel-spin update.
 ///
 /// The tire torque is linearised about the evaluation point ω + Δω_eval:
@@ -412,7 +486,7 @@ pub struct DrivePrep<T> {
 ///
 /// with the friction torques T_k found by [`finish_driveline`].
 #[inline(always)]
-pub fn prepare_driveline<T: Real>(
+pub fn prepare_driveline<T: Num>(
     d: &DrivelineModel<T>,
     u: &SpinInputs<'_, T>,
     bounds: &CouplingBounds<T>,
@@ -433,23 +507,31 @@ pub fn prepare_driveline<T: Real>(
     for k in 0..3 {
         g_omega[k] = d.coupling[k].slip_speed(omega);
     }
-    let any_visc = bounds.visc[0] != zero || bounds.visc[1] != zero || bounds.visc[2] != zero;
+    // Lanes with a viscous coefficient add the viscous terms (all three, as
+    // the scalar did), the others keep the plain sums.
+    let visc = |k: usize| !bounds.visc[k].eq(zero);
+    let lane_visc = visc(0) | visc(1) | visc(2);
+    let any_visc = lane_visc.any();
     for i in 0..4 {
         for j in 0..4 {
             let mut aij = d.jm * d.c[i] * d.c[j];
             if any_visc {
+                let mut with_visc = aij;
                 for k in 0..3 {
-                    aij += dt * bounds.visc[k] * d.coupling[k].g[i] * d.coupling[k].g[j];
+                    with_visc += dt * bounds.visc[k] * d.coupling[k].g[i] * d.coupling[k].g[j];
                 }
+                aij = T::select(lane_visc, with_visc, aij);
             }
             a[i][j] = aij;
         }
         a[i][i] += jw + dt * damping[i];
         let mut b = d.c[i] * shaft_torque + tau[i] + damping[i] * eval_dw[i];
         if any_visc {
+            let mut with_visc = b;
             for k in 0..3 {
-                b -= bounds.visc[k] * d.coupling[k].g[i] * g_omega[k];
+                with_visc -= bounds.visc[k] * d.coupling[k].g[i] * g_omega[k];
             }
+            b = T::select(lane_visc, with_visc, b);
         }
         rhs[0][i] = dt * b;
         rhs[1][i] = dt * d.c[i];
@@ -476,7 +558,7 @@ pub fn prepare_driveline<T: Real>(
 
 /// Change the shaft torque of a prepared update by `delta` (the system is linear in it).
 #[inline(always)]
-pub fn shift_shaft<T: Real>(d: &DrivelineModel<T>, prep: &mut DrivePrep<T>, delta: T) {
+pub fn shift_shaft<T: Num>(d: &DrivelineModel<T>, prep: &mut DrivePrep<T>, delta: T) {
     for i in 0..4 {
         let xi = prep.x[1][i];
         prep.x[0][i] += delta * xi;
@@ -499,35 +581,36 @@ pub fn shift_shaft<T: Real>(d: &DrivelineModel<T>, prep: &mut DrivePrep<T>, delt
 /// should that not settle, a second attempt starts with every element stuck.
 /// Then Δω and the end slip speeds.
 #[inline(always)]
-pub fn finish_driveline<T: Real>(
+pub fn finish_driveline<T: Num>(
     d: &DrivelineModel<T>,
     dt: T,
     omega: &[T; 4],
     prep: &DrivePrep<T>,
     bounds: &CouplingBounds<T>,
-    guess: &[bool; 3],
+    guess: &[Flag<T>; 3],
 ) -> DriveSolve<T> {
     let zero = T::zero();
     let (x, v) = (&prep.x, &prep.v);
-    let mut t0 = [zero; 3];
-    let stick0: [bool; 3] = core::array::from_fn(|k| guess[k] && bounds.friction[k]);
-    for k in 0..3 {
-        if bounds.friction[k] && !stick0[k] {
-            // Slipping start: at the bound in the direction of the free slip speed.
-            t0[k] = T::select(v[k] > zero, bounds.hi[k], bounds.lo[k]);
-        }
-    }
+    let friction: [Flag<T>; 3] = bounds.friction.map(Flag::<T>::splat);
+    let stick0: [Flag<T>; 3] = core::array::from_fn(|k| guess[k] & friction[k]);
+    // Slipping start: at the bound in the direction of the free slip speed.
+    let t0: [T; 3] = core::array::from_fn(|k| {
+        let at_bound = T::select(v[k].gt(zero), bounds.hi[k], bounds.lo[k]);
+        T::select(friction[k] & !stick0[k], at_bound, zero)
+    });
     let any_friction = bounds.friction[0] || bounds.friction[1] || bounds.friction[2];
     let mut st = ActiveSet {
         stick: stick0,
         t: t0,
-        settled: !any_friction,
+        settled: Flag::<T>::splat(!any_friction),
     };
-    if !st.settled {
+    if !st.settled.all() {
         st = active_set(prep, bounds, st.stick, st.t);
     }
-    if !st.settled {
-        st = active_set(prep, bounds, bounds.friction, [zero; 3]);
+    if !st.settled.all() {
+        // Second attempt, every element stuck, for the lanes that did not settle.
+        let retry = active_set(prep, bounds, friction, [zero; 3]);
+        st = st.or_where(!st.settled, &retry);
     }
     let t = st.t;
     let mut dw = x[0];
@@ -553,85 +636,109 @@ pub fn finish_driveline<T: Real>(
 }
 
 /// The active-set state of the friction solve: which elements stick, the
-/// torques (N·m), and whether the iteration settled.
+/// torques (N·m), and whether the iteration settled (per lane).
 #[derive(Clone, Copy, Debug)]
-pub struct ActiveSet<T> {
-    pub stick: [bool; 3],
+pub struct ActiveSet<T: Num> {
+    pub stick: [Flag<T>; 3],
     pub t: [T; 3],
-    pub settled: bool,
+    pub settled: Flag<T>,
+}
+
+impl<T: Num> ActiveSet<T> {
+    /// `o` in the lanes of `take`, `self` in the others.
+    #[inline(always)]
+    pub fn or_where(&self, take: Flag<T>, o: &Self) -> Self {
+        ActiveSet {
+            stick: core::array::from_fn(|k| (take & o.stick[k]) | (!take & self.stick[k])),
+            t: core::array::from_fn(|k| T::select(take, o.t[k], self.t[k])),
+            settled: (take & o.settled) | (!take & self.settled),
+        }
+    }
 }
 
 /// Up to [`ACTIVE_SET_ITERATIONS`] active-set iterations from (stick, t): one
-/// attempt of [`finish_driveline`].
+/// attempt of [`finish_driveline`]. Each lane stops at its own settled
+/// iteration (its state is then held) while the others go on.
 #[inline(always)]
-pub fn active_set<T: Real>(
+pub fn active_set<T: Num>(
     prep: &DrivePrep<T>,
     bounds: &CouplingBounds<T>,
-    stick_in: [bool; 3],
+    stick_in: [Flag<T>; 3],
     t_in: [T; 3],
 ) -> ActiveSet<T> {
-    let zero = T::zero();
-    let (w, v) = (&prep.w, &prep.v);
-    let mut stick = stick_in;
-    let mut t = t_in;
-    let mut settled = false;
+    let mut st = ActiveSet {
+        stick: stick_in,
+        t: t_in,
+        settled: Flag::<T>::splat(false),
+    };
     for _ in 0..ACTIVE_SET_ITERATIONS {
-        // Solve W_SS T_S = v_S − W_SB T_B (identity rows for the others).
-        let mut ws = [[zero; 3]; 3];
-        let mut rs = [zero; 3];
-        for j in 0..3 {
-            if stick[j] {
-                let mut r = v[j];
-                for k in 0..3 {
-                    if stick[k] {
-                        ws[j][k] = w[j][k];
-                    } else {
-                        r -= w[j][k] * t[k];
-                    }
-                }
-                rs[j] = r;
-            } else {
-                ws[j][j] = T::one();
-                rs[j] = t[j];
-            }
-        }
-        let ts = solve3(ws, rs);
-        for k in 0..3 {
-            if stick[k] {
-                t[k] = ts[k];
-            }
-        }
-        let mut changed = false;
-        for k in 0..3 {
-            if stick[k] && (t[k] > bounds.hi[k] || t[k] < bounds.lo[k]) {
-                t[k] = t[k].clamp(bounds.lo[k], bounds.hi[k]);
-                stick[k] = false;
-                changed = true;
-            }
-        }
-        if !changed {
-            // A slipping element whose end speed reversed must stick instead.
-            for k in 0..3 {
-                if bounds.friction[k] && !stick[k] {
-                    let mut vk = v[k];
-                    for j in 0..3 {
-                        vk -= w[k][j] * t[j];
-                    }
-                    let wrong =
-                        (t[k] >= bounds.hi[k] && vk < zero) || (t[k] <= bounds.lo[k] && vk > zero);
-                    if wrong {
-                        stick[k] = true;
-                        changed = true;
-                    }
-                }
-            }
-        }
-        if !changed {
-            settled = true;
+        let (next, changed) = active_set_iteration(prep, bounds, &st);
+        let running = !st.settled;
+        st = st.or_where(running, &next);
+        st.settled = st.settled | (running & !changed);
+        if st.settled.all() {
             break;
         }
     }
-    ActiveSet { stick, t, settled }
+    st
+}
+
+/// One active-set iteration: solve the stuck elements' torques, release those
+/// beyond a bound; if none was released, stick the slipping ones whose end
+/// speed reversed. The new state and, per lane, whether the set changed.
+#[inline(always)]
+fn active_set_iteration<T: Num>(
+    prep: &DrivePrep<T>,
+    bounds: &CouplingBounds<T>,
+    st: &ActiveSet<T>,
+) -> (ActiveSet<T>, Flag<T>) {
+    let zero = T::zero();
+    let (w, v) = (&prep.w, &prep.v);
+    let mut stick = st.stick;
+    let mut t = st.t;
+    // Solve W_SS T_S = v_S − W_SB T_B (identity rows for the others).
+    let mut rs = [zero; 3];
+    for j in 0..3 {
+        let mut r = v[j];
+        for k in 0..3 {
+            r = T::select(stick[k], r, r - w[j][k] * t[k]);
+        }
+        rs[j] = T::select(stick[j], r, t[j]);
+    }
+    let ts = solve3(stuck_rows(w, &stick), rs);
+    for k in 0..3 {
+        t[k] = T::select(stick[k], ts[k], t[k]);
+    }
+    let mut released = Flag::<T>::splat(false);
+    for k in 0..3 {
+        let beyond = stick[k] & (t[k].gt(bounds.hi[k]) | t[k].lt(bounds.lo[k]));
+        t[k] = T::select(beyond, t[k].clamp(bounds.lo[k], bounds.hi[k]), t[k]);
+        stick[k] = stick[k] & !beyond;
+        released = released | beyond;
+    }
+    let mut changed = released;
+    if !released.all() {
+        // A slipping element whose end speed reversed must stick instead.
+        for k in 0..3 {
+            if bounds.friction[k] {
+                let mut vk = v[k];
+                for j in 0..3 {
+                    vk -= w[k][j] * t[j];
+                }
+                let wrong =
+                    (t[k].ge(bounds.hi[k]) & vk.lt(zero)) | (t[k].le(bounds.lo[k]) & vk.gt(zero));
+                let now_stuck = !released & !stick[k] & wrong;
+                stick[k] = stick[k] | now_stuck;
+                changed = changed | now_stuck;
+            }
+        }
+    }
+    let next = ActiveSet {
+        stick,
+        t,
+        settled: st.settled,
+    };
+    (next, changed)
 }
 
 /// The implicit solve of the coupled wheel spins for layouts without coupling
@@ -639,7 +746,7 @@ pub fn active_set<T: Real>(
 /// M = diag(J_w) + J_m c cᵀ. Coupled layouts use [`prepare_driveline`] then
 /// [`finish_driveline`].
 #[inline(always)]
-pub fn solve_open<T: Real>(d: &DrivelineModel<T>, u: &SpinInputs<'_, T>) -> DriveSolve<T> {
+pub fn solve_open<T: Num>(d: &DrivelineModel<T>, u: &SpinInputs<'_, T>) -> DriveSolve<T> {
     let zero = T::zero();
     let a = spin_matrix(d, u.jw, u.dt, u.damping);
     let rhs: [[T; 4]; 1] = [core::array::from_fn(|i| {
@@ -658,13 +765,13 @@ pub fn solve_open<T: Real>(d: &DrivelineModel<T>, u: &SpinInputs<'_, T>) -> Driv
             d.coupling[1].slip_speed(&end),
             d.coupling[2].slip_speed(&end),
         ],
-        stick: [false; 3],
+        stick: [Flag::<T>::splat(false); 3],
     }
 }
 
 /// The open layouts' system matrix diag(J_w) + J_m c cᵀ + dt K, K = diag(`damping`).
 #[inline(always)]
-fn spin_matrix<T: Real>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &[T; 4]) -> [[T; 4]; 4] {
+fn spin_matrix<T: Num>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &[T; 4]) -> [[T; 4]; 4] {
     let mut a = [[T::zero(); 4]; 4];
     for i in 0..4 {
         for j in 0..4 {
@@ -677,7 +784,7 @@ fn spin_matrix<T: Real>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &[T; 4]) -
 
 /// ∂Δω/∂T_shaft = A⁻¹(dt·c) for layouts without coupling elements.
 #[inline(always)]
-pub fn open_sensitivity<T: Real>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &[T; 4]) -> [T; 4] {
+pub fn open_sensitivity<T: Num>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &[T; 4]) -> [T; 4] {
     let rhs: [[T; 4]; 1] = [core::array::from_fn(|i| dt * d.c[i])];
     solve4_multi(spin_matrix(d, jw, dt, damping), rhs)[0]
 }
@@ -685,7 +792,7 @@ pub fn open_sensitivity<T: Real>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &
 /// Solve the N×N symmetric positive-definite system A X = B for R right-hand
 /// sides by Gaussian elimination (no pivoting is needed for SPD matrices).
 #[inline(always)]
-pub fn solve_spd<T: Real, const N: usize, const R: usize>(
+pub fn solve_spd<T: Num, const N: usize, const R: usize>(
     mut a: [[T; N]; N],
     mut b: [[T; N]; R],
 ) -> [[T; N]; R] {
@@ -718,13 +825,13 @@ pub fn solve_spd<T: Real, const N: usize, const R: usize>(
 
 /// The 4×4 wheel-spin system for several right-hand sides.
 #[inline(always)]
-pub fn solve4_multi<T: Real, const R: usize>(a: [[T; 4]; 4], b: [[T; 4]; R]) -> [[T; 4]; R] {
+pub fn solve4_multi<T: Num, const R: usize>(a: [[T; 4]; 4], b: [[T; 4]; R]) -> [[T; 4]; R] {
     solve_spd(a, b)
 }
 
 /// The 3×3 coupling (Schur complement) system.
 #[inline(always)]
-pub fn solve3<T: Real>(a: [[T; 3]; 3], b: [T; 3]) -> [T; 3] {
+pub fn solve3<T: Num>(a: [[T; 3]; 3], b: [T; 3]) -> [T; 3] {
     solve_spd(a, [b])[0]
 }
 

@@ -13,7 +13,7 @@ use crate::driveline::{
 };
 use crate::driver::DriverOut;
 use crate::powertrain::{engine_max_torque, engine_torque, gear_ratio, limit_by_battery};
-use crate::real::Real;
+use crate::real::{Flag, Mask, Num, Real};
 use crate::sim::{Model, State, StepOut};
 use crate::tire::{combine, long_force, TireOut};
 
@@ -21,10 +21,10 @@ use crate::tire::{combine, long_force, TireOut};
 /// input shaft (ω_m). i_g (1 on the other paths), the kinematic engine speed
 /// i_g ω_m and the engine's (rad/s), and whether the clutch is locked.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Clutch<T> {
+pub(super) struct Clutch<T: Num> {
     pub(super) ig: T,
     pub(super) w_kin: T,
-    pub(super) locked: bool,
+    pub(super) locked: Flag<T>,
     pub(super) w_engine: T,
 }
 
@@ -59,7 +59,7 @@ pub(super) struct Brakes<T> {
 /// predicted for the capacities, the coupling bounds, the prepared system
 /// (coupled layouts), the solution and the point it was linearised about.
 #[derive(Clone, Copy, Debug)]
-struct SpinSolve<T> {
+struct SpinSolve<T: Num> {
     tau_s: [T; 4],
     damp_s: [T; 4],
     predicted: [T; 3],
@@ -69,7 +69,7 @@ struct SpinSolve<T> {
     last_eval_dw: [T; 4],
 }
 
-impl<T: Real> SpinSolve<T> {
+impl<T: Num> SpinSolve<T> {
     /// The wheel-spin update's inputs with this solve's torques and
     /// stiffnesses, linearised about `eval_dw`.
     #[inline(always)]
@@ -96,7 +96,7 @@ impl<T: Real> SpinSolve<T> {
 /// command, the torques, the brakes and the wheel-spin update Δω with the
 /// point the tires were last evaluated at (rad/s).
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Solved<T> {
+pub(super) struct Solved<T: Num> {
     pub(super) omega_m: T,
     pub(super) clutch: Clutch<T>,
     pub(super) command: T,
@@ -180,7 +180,7 @@ fn combustion_clutch<T: Real>(m: &Model<T>, s: &State<T>, omega_m: T) -> Clutch<
     Clutch {
         ig,
         w_kin,
-        locked: w_kin >= pt.e_idle,
+        locked: w_kin.ge(pt.e_idle),
         w_engine: w_kin.max(pt.e_idle),
     }
 }
@@ -196,53 +196,79 @@ fn drive_cycle_demand<T: Real>(
     clutch: &Clutch<T>,
     envelope: T,
 ) -> Demand<T> {
+    let combustion = m.pt.kind == Powertrain::Combustion;
+    if m.drive_cycle && combustion {
+        let max_torque = engine_max_torque(&m.pt, clutch.w_engine);
+        combustion_cycle_demand(m, s, d, clutch, max_torque)
+    } else if m.drive_cycle {
+        electric_cycle_demand(m, s, d, envelope)
+    } else {
+        Demand {
+            command: d.command,
+            brake_demand: T::zero(),
+        }
+    }
+}
+
+/// Stage 6b on the combustion path: engine braking first: the throttle that
+/// gives the wanted wheel torque (T_e = θ (T_max + T_fric) − T_fric through a
+/// locked clutch, `max_torque` = T_max at the engine speed, N·m), the friction
+/// brakes only for what closed-throttle engine braking lacks.
+#[inline(always)]
+fn combustion_cycle_demand<T: Num>(
+    m: &Model<T>,
+    s: &mut State<T>,
+    d: &DriverOut<T>,
+    clutch: &Clutch<T>,
+    max_torque: T,
+) -> Demand<T> {
     let zero = T::zero();
     let one = T::one();
     let pt = &m.pt;
-    let combustion = pt.kind == Powertrain::Combustion;
-    let ig = clutch.ig;
-    let mut command = d.command;
-    let mut brake_demand = zero;
-    if m.drive_cycle && combustion {
-        // Engine braking first: the throttle that gives the wanted wheel torque
-        // (T_e = θ (T_max + T_fric) − T_fric through a locked clutch), the
-        // friction brakes only for what closed-throttle engine braking lacks.
-        let wheel_torque = d.force_demand * m.r0;
-        let eff = pt.gb_eff * m.driveline.eta;
-        let per_te = ig * m.sum_c;
-        let te_req = T::select(
-            wheel_torque >= zero,
-            wheel_torque / (per_te * eff).max(T::from_f64(DEMAND_DIVISOR_FLOOR)),
-            wheel_torque * eff / per_te.max(T::from_f64(DEMAND_DIVISOR_FLOOR)),
-        );
-        let fric = T::select(clutch.locked, pt.e_friction, zero);
-        if te_req >= -fric {
-            let raw = (te_req + fric)
-                / (engine_max_torque(pt, clutch.w_engine) + fric)
-                    .max(T::from_f64(DEMAND_DIVISOR_FLOOR));
-            command = raw.min(one);
-            s.drv.saturated = raw > one && d.force_demand > zero;
-        } else {
-            let rest = -wheel_torque - fric * per_te / eff;
-            command = zero;
-            brake_demand = rest.min(pt.brake_max);
-            s.drv.saturated = rest > pt.brake_max;
-        }
-    } else if m.drive_cycle {
-        let wheel_torque = d.force_demand * m.r0;
-        let capacity = envelope * m.driveline.eta * m.sum_c;
-        if wheel_torque >= zero {
-            let raw = wheel_torque / capacity.max(T::from_f64(DEMAND_DIVISOR_FLOOR));
-            command = raw.min(one);
-            s.drv.saturated = raw > one && d.force_demand > zero;
-        } else {
-            brake_demand = (-wheel_torque).min(pt.brake_max);
-            s.drv.saturated = -wheel_torque > pt.brake_max;
-        }
-    }
+    let floor = T::from_f64(DEMAND_DIVISOR_FLOOR);
+    let wheel_torque = d.force_demand * m.r0;
+    let eff = pt.gb_eff * m.driveline.eta;
+    let per_te = clutch.ig * m.sum_c;
+    let te_req = T::select(
+        wheel_torque.ge(zero),
+        wheel_torque / (per_te * eff).max(floor),
+        wheel_torque * eff / per_te.max(floor),
+    );
+    let fric = T::select(clutch.locked, pt.e_friction, zero);
+    let engine = te_req.ge(-fric);
+    let raw = (te_req + fric) / (max_torque + fric).max(floor);
+    let rest = -wheel_torque - fric * per_te / eff;
+    let over_engine = raw.gt(one) & d.force_demand.gt(zero);
+    let over_brakes = rest.gt(pt.brake_max);
+    s.drv.saturated = (engine & over_engine) | (!engine & over_brakes);
     Demand {
-        command,
-        brake_demand,
+        command: T::select(engine, raw.min(one), zero),
+        brake_demand: T::select(engine, zero, rest.min(pt.brake_max)),
+    }
+}
+
+/// Stage 6b on the electric and ideal paths: a wheel torque demand ≥ 0 is a
+/// fraction of the motor's capacity through the gearing (`envelope`, N·m), a
+/// negative one a brake demand; the command is otherwise the driver's.
+#[inline(always)]
+fn electric_cycle_demand<T: Num>(
+    m: &Model<T>,
+    s: &mut State<T>,
+    d: &DriverOut<T>,
+    envelope: T,
+) -> Demand<T> {
+    let zero = T::zero();
+    let one = T::one();
+    let wheel_torque = d.force_demand * m.r0;
+    let capacity = envelope * m.driveline.eta * m.sum_c;
+    let traction = wheel_torque.ge(zero);
+    let raw = wheel_torque / capacity.max(T::from_f64(DEMAND_DIVISOR_FLOOR));
+    let over_motor = raw.gt(one) & d.force_demand.gt(zero);
+    let over_brakes = (-wheel_torque).gt(m.pt.brake_max);
+    s.drv.saturated = (traction & over_motor) | (!traction & over_brakes);
+    Demand {
+        command: T::select(traction, raw.min(one), d.command),
+        brake_demand: T::select(traction, zero, (-wheel_torque).min(m.pt.brake_max)),
     }
 }
 
@@ -258,60 +284,92 @@ fn prime_mover_torque<T: Real>(
     envelope: T,
     omega_m: T,
 ) -> Torques<T> {
-    let zero = T::zero();
-    let one = T::one();
     let pt = &m.pt;
-    let (command, brake_demand) = (demand.command, demand.brake_demand);
-    let (tm, shaft) = if pt.kind == Powertrain::Combustion {
-        let throttle = command.clamp(zero, one);
+    if pt.kind == Powertrain::Combustion {
+        let throttle = demand.command.clamp(T::zero(), T::one());
         // Full load to engine braking, continuously, through a locked clutch;
         // nothing is dragged through a slipping one.
         let te = engine_torque(pt, throttle, clutch.w_engine, clutch.locked);
-        let eff = pt.gb_eff * m.driveline.eta;
-        let ig = clutch.ig;
-        (te, T::select(te >= zero, te * ig * eff, te * ig / eff))
+        engine_shaft_torque(m, clutch, te)
     } else {
-        let mut tm = command * envelope;
-        // Regeneration first, up to the motor envelope and what the battery
-        // accepts, its share fading out linearly below the fade speed; the
-        // friction brakes take the rest.
-        if brake_demand > zero {
-            let fade = T::select(
-                pt.regen_fade > zero,
-                (s.vx.abs() / pt.regen_fade).min(one),
-                one,
-            );
-            let want = brake_demand * m.driveline.eta / m.sum_c;
-            tm = -(want * fade).min(envelope) * omega_m.sign();
-        }
+        let mut tm = motor_demand_torque(m, s, demand, envelope, omega_m);
         if pt.has_battery {
             tm = limit_by_battery(pt, &s.pt, tm, omega_m);
         }
-        // Gearing efficiency: η in traction, 1/η in regeneration (UAB (44)).
-        let motoring = tm * omega_m >= zero;
-        (
-            tm,
-            T::select(motoring, tm * m.driveline.eta, tm / m.driveline.eta),
-        )
-    };
-    Torques { tm, shaft }
+        motor_shaft_torque(m, tm, omega_m)
+    }
+}
+
+/// The engine torque `te` (N·m) through the gear and the gearing: η in
+/// traction, 1/η when the engine brakes.
+#[inline(always)]
+fn engine_shaft_torque<T: Num>(m: &Model<T>, clutch: &Clutch<T>, te: T) -> Torques<T> {
+    let eff = m.pt.gb_eff * m.driveline.eta;
+    let ig = clutch.ig;
+    Torques {
+        tm: te,
+        shaft: T::select(te.ge(T::zero()), te * ig * eff, te * ig / eff),
+    }
+}
+
+/// The motor torque the command asks of the envelope (N·m), or, when braking,
+/// regeneration first, up to the motor envelope, its share fading out
+/// linearly below the fade speed (the friction brakes take the rest); before
+/// the battery's limits.
+#[inline(always)]
+fn motor_demand_torque<T: Num>(
+    m: &Model<T>,
+    s: &State<T>,
+    demand: &Demand<T>,
+    envelope: T,
+    omega_m: T,
+) -> T {
+    let zero = T::zero();
+    let one = T::one();
+    let pt = &m.pt;
+    let tm = demand.command * envelope;
+    let braking = demand.brake_demand.gt(zero);
+    if !braking.any() {
+        return tm;
+    }
+    let fade = T::select(
+        pt.regen_fade.gt(zero),
+        (s.vx.abs() / pt.regen_fade).min(one),
+        one,
+    );
+    let want = demand.brake_demand * m.driveline.eta / m.sum_c;
+    T::select(braking, -(want * fade).min(envelope) * omega_m.sign(), tm)
+}
+
+/// The motor torque `tm` (N·m) on the shaft through the gearing: η in
+/// traction, 1/η in regeneration (UAB (44)).
+#[inline(always)]
+fn motor_shaft_torque<T: Num>(m: &Model<T>, tm: T, omega_m: T) -> Torques<T> {
+    let motoring = (tm * omega_m).ge(T::zero());
+    Torques {
+        tm,
+        shaft: T::select(motoring, tm * m.driveline.eta, tm / m.driveline.eta),
+    }
 }
 
 /// Stage 6d: friction brakes: what regeneration did not cover, shared by the wheels,
 /// with a regularised sign of the wheel speed (implicit below the floor).
 #[inline(always)]
-fn friction_brakes<T: Real>(m: &Model<T>, s: &State<T>, shaft: T, brake_demand: T) -> Brakes<T> {
+fn friction_brakes<T: Num>(m: &Model<T>, s: &State<T>, shaft: T, brake_demand: T) -> Brakes<T> {
     let zero = T::zero();
-    let regen_wheel = T::select(shaft < zero, -shaft * m.sum_c, zero);
+    let regen_wheel = T::select(shaft.lt(zero), -shaft * m.sum_c, zero);
     let brake_fric = (brake_demand - regen_wheel).max(zero);
     let mut b = Brakes {
         fric: brake_fric,
         tau: [zero; 4],
         k: [zero; 4],
     };
-    if brake_fric > zero {
+    let braking = brake_fric.gt(zero);
+    if braking.any() {
         for i in 0..4 {
-            (b.tau[i], b.k[i]) = brake_at(m, brake_fric, i, s.omega[i]);
+            let (tau, k) = brake_at(m, brake_fric, i, s.omega[i]);
+            b.tau[i] = T::select(braking, tau, zero);
+            b.k[i] = T::select(braking, k, zero);
         }
     }
     b
@@ -320,11 +378,11 @@ fn friction_brakes<T: Real>(m: &Model<T>, s: &State<T>, shaft: T, brake_demand: 
 /// Friction-brake torque of wheel i and its regularisation stiffness
 /// −∂τ_b/∂ω at wheel speed w.
 #[inline(always)]
-fn brake_at<T: Real>(m: &Model<T>, brake_fric: T, i: usize, w: T) -> (T, T) {
+fn brake_at<T: Num>(m: &Model<T>, brake_fric: T, i: usize, w: T) -> (T, T) {
     let one = T::one();
     let b = brake_fric * m.pt.brake_share[i];
     let x = w / m.brake_floor;
-    let k = T::select(x.abs() < one, b / m.brake_floor, T::zero());
+    let k = T::select(x.abs().lt(one), b / m.brake_floor, T::zero());
     (-b * x.clamp(-one, one), k)
 }
 
@@ -332,22 +390,21 @@ fn brake_at<T: Real>(m: &Model<T>, brake_fric: T, i: usize, w: T) -> (T, T) {
 /// at most at its recovery rate, so that each step's cut is a small correction.
 /// Whether it is active this step.
 #[inline(always)]
-fn traction_limit<T: Real>(m: &Model<T>, s: &State<T>, torque: &mut Torques<T>) -> bool {
+fn traction_limit<T: Num>(m: &Model<T>, s: &State<T>, torque: &mut Torques<T>) -> Flag<T> {
     let zero = T::zero();
-    let tc_active = m.slip_limit > zero && torque.shaft > zero;
-    if tc_active {
+    let tc_active = m.slip_limit.gt(zero) & torque.shaft.gt(zero);
+    if tc_active.any() {
         let allowed = s.tc_torque.max(zero) + m.tc_rate * m.dt;
-        if torque.shaft > allowed {
-            torque.tm = torque.tm * allowed / torque.shaft;
-            torque.shaft = allowed;
-        }
+        let cut = tc_active & torque.shaft.gt(allowed);
+        torque.tm = T::select(cut, torque.tm * allowed / torque.shaft, torque.tm);
+        torque.shaft = T::select(cut, allowed, torque.shaft);
     }
     tc_active
 }
 
 /// Stage 6f: active clutches: capacity follows K·|Δω| through the hydraulic lag.
 #[inline(always)]
-fn active_clutches<T: Real>(dl: &DrivelineModel<T>, s: &mut State<T>, dt: T) {
+fn active_clutches<T: Num>(dl: &DrivelineModel<T>, s: &mut State<T>, dt: T) {
     for k in 0..3 {
         let c = &dl.coupling[k];
         if c.kind == DiffKind::Active {
@@ -359,7 +416,7 @@ fn active_clutches<T: Real>(dl: &DrivelineModel<T>, s: &mut State<T>, dt: T) {
 
 /// Tire plus brake torques and stiffnesses of the four wheels.
 #[inline(always)]
-fn with_brakes<T: Real>(tires: &Tires<T>, brakes: &Brakes<T>) -> ([T; 4], [T; 4]) {
+fn with_brakes<T: Num>(tires: &Tires<T>, brakes: &Brakes<T>) -> ([T; 4], [T; 4]) {
     (
         core::array::from_fn(|i| tires.tau[i] + brakes.tau[i]),
         core::array::from_fn(|i| tires.damping[i] + brakes.k[i]),
@@ -376,7 +433,7 @@ fn with_brakes<T: Real>(tires: &Tires<T>, brakes: &Brakes<T>) -> ([T; 4], [T; 4]
 /// (factorised) system, so the traction control and the torque passes only
 /// redo the cheap part.
 #[inline(always)]
-fn first_solve<T: Real>(
+fn first_solve<T: Num>(
     m: &Model<T>,
     dl: &DrivelineModel<T>,
     s: &State<T>,
@@ -389,7 +446,7 @@ fn first_solve<T: Real>(
     let mut predicted = s.diff_input;
     for k in 0..3 {
         let growth = s.diff_input[k] - s.diff_input_prev[k];
-        let rising = s.diff_input[k].abs() > s.diff_input_prev[k].abs();
+        let rising = s.diff_input[k].abs().gt(s.diff_input_prev[k].abs());
         predicted[k] += T::select(rising, growth, T::zero());
     }
     let bounds = coupling_bounds(dl, &s.omega, &predicted, &s.clutch_cap);
@@ -411,13 +468,13 @@ fn first_solve<T: Real>(
 /// with coupling elements keep the prepared (factorised) system, so the
 /// traction control and the torque passes only redo the cheap part.
 #[inline(always)]
-fn solve_spins<T: Real>(
+fn solve_spins<T: Num>(
     spins: &mut SpinSolve<T>,
     m: &Model<T>,
     dl: &DrivelineModel<T>,
     omega: &[T; 4],
     shaft: T,
-    stick: &[bool; 3],
+    stick: &[Flag<T>; 3],
 ) {
     let u = spins.inputs(m, shaft, omega, &spins.last_eval_dw);
     if m.driveline.has_couplings {
@@ -438,43 +495,61 @@ fn traction_control<T: Real>(
     dl: &DrivelineModel<T>,
     s: &mut State<T>,
     w: &WheelKinematics<T>,
-    tc_active: bool,
+    tc_active: Flag<T>,
     torque: &mut Torques<T>,
     spins: &mut SpinSolve<T>,
 ) {
     let zero = T::zero();
-    let dt = m.dt;
-    let over = (0..4).any(|i| w.end_slip(i, s.omega[i] + spins.sol.dw[i]) > m.slip_limit);
-    if tc_active && over {
-        let sens = match &spins.prep {
-            Some(p) => shaft_sensitivity(dl, dt, p, &spins.sol.stick),
-            None => open_sensitivity(dl, m.jw, dt, &spins.damp_s),
-        };
-        let mut cut = zero;
-        for i in 0..4 {
-            let k_end = w.end_slip(i, s.omega[i] + spins.sol.dw[i]);
-            let dk_dt = w.radius[i] / w.den[i] * sens[i];
-            if dk_dt > T::from_f64(TC_SLIP_RATE_FLOOR) && k_end > m.slip_limit {
-                cut = cut.max((k_end - m.slip_limit) / dk_dt);
-            }
-        }
-        let cut = cut.min(torque.shaft);
-        if cut > zero {
+    let k_end: [T; 4] = core::array::from_fn(|i| w.end_slip(i, s.omega[i] + spins.sol.dw[i]));
+    let mut over = Flag::<T>::splat(false);
+    for k in k_end {
+        over = over | k.gt(m.slip_limit);
+    }
+    let limiting = tc_active & over;
+    if limiting.any() {
+        let cut = traction_cut(m, dl, w, &k_end, spins).min(torque.shaft);
+        let cutting = limiting & cut.gt(zero);
+        if cutting.any() {
             let ratio = (torque.shaft - cut) / torque.shaft;
-            torque.shaft -= cut;
-            torque.tm *= ratio;
-            spins.sol = match &mut spins.prep {
+            torque.shaft = T::select(cutting, torque.shaft - cut, torque.shaft);
+            torque.tm = T::select(cutting, torque.tm * ratio, torque.tm);
+            let sol = match &mut spins.prep {
                 Some(p) => {
-                    shift_shaft(dl, p, -cut);
-                    finish_driveline(dl, dt, &s.omega, p, &spins.bounds, &s.stick)
+                    let mut shifted = *p;
+                    shift_shaft(dl, &mut shifted, -cut);
+                    *p = p.or_where(cutting, &shifted);
+                    finish_driveline(dl, m.dt, &s.omega, p, &spins.bounds, &s.stick)
                 }
                 None => solve_open(dl, &spins.inputs(m, torque.shaft, &s.omega, &[zero; 4])),
             };
+            spins.sol = spins.sol.or_where(cutting, &sol);
         }
     }
-    if tc_active {
-        s.tc_torque = torque.shaft;
+    s.tc_torque = T::select(tc_active, torque.shaft, s.tc_torque);
+}
+
+/// The shaft-torque cut (N·m, ≥ 0) that brings every wheel's end-of-step slip
+/// `k_end` (−) down to the limit, by the sensitivity ∂Δω/∂T_shaft of the solve
+/// (wheels whose slip hardly responds are left out).
+#[inline(always)]
+fn traction_cut<T: Num>(
+    m: &Model<T>,
+    dl: &DrivelineModel<T>,
+    w: &WheelKinematics<T>,
+    k_end: &[T; 4],
+    spins: &SpinSolve<T>,
+) -> T {
+    let sens = match &spins.prep {
+        Some(p) => shaft_sensitivity(dl, m.dt, p, &spins.sol.stick),
+        None => open_sensitivity(dl, m.jw, m.dt, &spins.damp_s),
+    };
+    let mut cut = T::zero();
+    for i in 0..4 {
+        let dk_dt = w.radius[i] / w.den[i] * sens[i];
+        let cutting = dk_dt.gt(T::from_f64(TC_SLIP_RATE_FLOOR)) & k_end[i].gt(m.slip_limit);
+        cut = T::select(cutting, cut.max((k_end[i] - m.slip_limit) / dk_dt), cut);
     }
+    cut
 }
 
 /// Stage 6i: Newton iterations: re-evaluate the longitudinal tire force at the new
@@ -483,7 +558,8 @@ fn traction_control<T: Real>(
 /// (dt·r²·∂F/∂κ|₀/v > J_w: low speed, launch); elsewhere the linearised update
 /// suffices. `newton_iterations` is a cap: the iteration stops once no
 /// wheel's end-of-step slip moved by more than NEWTON_TOLERANCE, so a step
-/// that converges does not depend on the cap.
+/// that converges does not depend on the cap. Each lane stops at its own
+/// converged iteration (its values are then held) while the others go on.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn newton_iterations<T: Real>(
@@ -497,28 +573,40 @@ fn newton_iterations<T: Real>(
     shaft: T,
     spins: &mut SpinSolve<T>,
 ) {
-    let zero = T::zero();
-    let iterations = if tires.stiff { m.newton_iterations } else { 0 };
+    let stiff = Flag::<T>::splat(tires.stiff);
+    let mut done = !stiff;
     // Slip of each wheel at its last evaluation (the start of the step first).
     let mut eval_slip = o.kappa;
-    for _ in 0..iterations {
-        reevaluate_tires(m, s, o, w, tires, brakes, spins, &mut eval_slip);
-        (spins.tau_s, spins.damp_s) = with_brakes(tires, brakes);
+    for _ in 0..m.newton_iterations {
+        let run = !done;
+        if !run.any() {
+            break;
+        }
+        reevaluate_tires(m, s, o, w, tires, brakes, spins, &mut eval_slip, run);
+        let (tau_s, damp_s) = with_brakes(tires, brakes);
+        let before = *spins;
+        for i in 0..4 {
+            spins.tau_s[i] = T::select(run, tau_s[i], spins.tau_s[i]);
+            spins.damp_s[i] = T::select(run, damp_s[i], spins.damp_s[i]);
+        }
         let stick = spins.sol.stick;
         solve_spins(spins, m, dl, &s.omega, shaft, &stick);
-        let mut change = zero;
+        spins.sol = before.sol.or_where(run, &spins.sol);
+        if let (Some(p), Some(p0)) = (&mut spins.prep, &before.prep) {
+            *p = p0.or_where(run, p);
+        }
+        let mut change = T::zero();
         for i in 0..4 {
             change = change
                 .max(w.radius[i] * (spins.sol.dw[i] - spins.last_eval_dw[i]).abs() / w.den[i]);
         }
-        if change <= T::from_f64(NEWTON_TOLERANCE) {
-            break;
-        }
+        done = done | (run & change.le(T::from_f64(NEWTON_TOLERANCE)));
     }
 }
 
 /// One Newton iteration's evaluation of the tires (and brakes) at the wheel
-/// speeds of the last solve: `o.tire`, the tires' torques and stiffnesses.
+/// speeds of the last solve, in the lanes of `run`: `o.tire`, the tires'
+/// torques and stiffnesses, the evaluation point and slip.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn reevaluate_tires<T: Real>(
@@ -530,8 +618,10 @@ fn reevaluate_tires<T: Real>(
     brakes: &mut Brakes<T>,
     spins: &mut SpinSolve<T>,
     eval_slip: &mut [T; 4],
+    run: Flag<T>,
 ) {
     let zero = T::zero();
+    let braking = run & brakes.fric.gt(zero);
     for i in 0..4 {
         let mut tin = tires.tins[i];
         let k = w.end_slip(i, s.omega[i] + spins.sol.dw[i]);
@@ -540,14 +630,15 @@ fn reevaluate_tires<T: Real>(
         // tangents taken on the flat parts on either side can send the
         // iteration back and forth across it without converging; from the
         // steepest point it lands short of the root and then converges.
-        if k * eval_slip[i] < zero {
-            spins.last_eval_dw[i] = w.v_long[i] / w.radius[i] - s.omega[i];
-            tin.kappa = zero;
-        } else {
-            spins.last_eval_dw[i] = spins.sol.dw[i];
-            tin.kappa = k;
-        }
-        eval_slip[i] = tin.kappa;
+        let flipped = (k * eval_slip[i]).lt(zero);
+        let eval_dw = T::select(
+            flipped,
+            w.v_long[i] / w.radius[i] - s.omega[i],
+            spins.sol.dw[i],
+        );
+        spins.last_eval_dw[i] = T::select(run, eval_dw, spins.last_eval_dw[i]);
+        tin.kappa = T::select(flipped, zero, k);
+        eval_slip[i] = T::select(run, tin.kappa, eval_slip[i]);
         let (fx0, dfx0) = long_force(&tin, m.tire_exponential);
         let tf = combine(
             fx0,
@@ -557,14 +648,28 @@ fn reevaluate_tires<T: Real>(
             tin.kappa,
             tin.alpha,
         );
-        tires.tau[i] = -w.radius[i] * tf.fx;
-        tires.damping[i] = (w.radius[i] * w.radius[i] * tf.dfx_dkappa / w.den[i]).max(zero);
-        o.tire[i] = tf;
-        if brakes.fric > zero {
+        let damping = (w.radius[i] * w.radius[i] * tf.dfx_dkappa / w.den[i]).max(zero);
+        tires.tau[i] = T::select(run, -w.radius[i] * tf.fx, tires.tau[i]);
+        tires.damping[i] = T::select(run, damping, tires.damping[i]);
+        o.tire[i] = tire_where(run, &tf, &o.tire[i]);
+        if braking.any() {
             // At the same evaluation point as the tire.
-            (brakes.tau[i], brakes.k[i]) =
-                brake_at(m, brakes.fric, i, s.omega[i] + spins.last_eval_dw[i]);
+            let (tau_b, k_b) = brake_at(m, brakes.fric, i, s.omega[i] + spins.last_eval_dw[i]);
+            brakes.tau[i] = T::select(braking, tau_b, brakes.tau[i]);
+            brakes.k[i] = T::select(braking, k_b, brakes.k[i]);
         }
+    }
+}
+
+/// The tire output `t` in the lanes of `take`, `f` in the others.
+#[inline(always)]
+fn tire_where<T: Num>(take: Flag<T>, t: &TireOut<T>, f: &TireOut<T>) -> TireOut<T> {
+    TireOut {
+        fy0: T::select(take, t.fy0, f.fy0),
+        fx: T::select(take, t.fx, f.fx),
+        fy: T::select(take, t.fy, f.fy),
+        dfx_dkappa: T::select(take, t.dfx_dkappa, f.dfx_dkappa),
+        grip: T::select(take, t.grip, f.grip),
     }
 }
 
@@ -593,7 +698,7 @@ pub const NEWTON_TOLERANCE: f64 = 1e-6;
 /// `TORQUE_PASSES`) keep the bias law exact within the step.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn torque_passes<T: Real>(
+fn torque_passes<T: Num>(
     m: &Model<T>,
     dl: &DrivelineModel<T>,
     s: &State<T>,
@@ -603,11 +708,11 @@ fn torque_passes<T: Real>(
     brakes: &Brakes<T>,
     spins: &mut SpinSolve<T>,
 ) {
-    let zero = T::zero();
-    let one = T::one();
     let dt = m.dt;
     if let (true, Some(p)) = (m.driveline.torque_dependent, &spins.prep) {
         let mut inputs = spins.predicted;
+        // Lanes whose passes have ended (converged, or nothing left to re-solve).
+        let mut done = Flag::<T>::splat(false);
         for _ in 0..TORQUE_PASSES {
             let next = diff_inputs(
                 m,
@@ -620,43 +725,57 @@ fn torque_passes<T: Real>(
                 &brakes.k,
                 dt,
             );
-            let mut change = zero;
-            let mut size = one;
-            for k in 0..3 {
-                change = change.max((next[k] - inputs[k]).abs());
-                size = size.max(next[k].abs());
-            }
-            if change <= T::from_f64(TORQUE_PASS_TOLERANCE) * size {
+            let active = !done & !inputs_agree(&next, &inputs);
+            done = !active;
+            if !active.any() {
                 break;
             }
-            inputs = next;
+            inputs = core::array::from_fn(|k| T::select(active, next[k], inputs[k]));
             let next_bounds = coupling_bounds(dl, &s.omega, &inputs, &s.clutch_cap);
-            // Only a torque-dependent element at a bound, or one the new bounds
-            // no longer contain, changes the solution.
-            let mut needed = false;
-            for k in 0..3 {
-                if m.driveline.coupling[k].torque_dependent() {
-                    let t = spins.sol.torque[k];
-                    needed = needed
-                        || !spins.sol.stick[k]
-                        || t > next_bounds.hi[k]
-                        || t < next_bounds.lo[k];
-                }
-            }
-            spins.bounds = next_bounds;
-            if !needed {
+            let needed = resolve_needed(m, &spins.sol, &next_bounds);
+            spins.bounds = spins.bounds.or_where(active, &next_bounds);
+            let resolve = active & needed;
+            done = done | !needed;
+            if !resolve.any() {
                 break;
             }
-            spins.sol = finish_driveline(dl, dt, &s.omega, p, &spins.bounds, &spins.sol.stick);
+            let sol = finish_driveline(dl, dt, &s.omega, p, &spins.bounds, &spins.sol.stick);
+            spins.sol = spins.sol.or_where(resolve, &sol);
         }
     }
+}
+
+/// Whether the differentials' input torques `next` agree with `inputs` (N·m)
+/// to [`TORQUE_PASS_TOLERANCE`] relative to the largest (at least 1 N·m).
+#[inline(always)]
+fn inputs_agree<T: Num>(next: &[T; 3], inputs: &[T; 3]) -> Flag<T> {
+    let mut change = T::zero();
+    let mut size = T::one();
+    for k in 0..3 {
+        change = change.max((next[k] - inputs[k]).abs());
+        size = size.max(next[k].abs());
+    }
+    change.le(T::from_f64(TORQUE_PASS_TOLERANCE) * size)
+}
+
+/// Only a torque-dependent element at a bound, or one the new bounds no longer
+/// contain, changes the solution `sol` (per lane).
+#[inline(always)]
+fn resolve_needed<T: Num>(m: &Model<T>, sol: &DriveSolve<T>, next: &CouplingBounds<T>) -> Flag<T> {
+    let mut needed = Flag::<T>::splat(false);
+    for k in 0..3 {
+        let t = sol.torque[k];
+        let outside = !sol.stick[k] | t.gt(next.hi[k]) | t.lt(next.lo[k]);
+        needed = needed | (m.driveline.coupling[k].torque_dependent() & outside);
+    }
+    needed
 }
 
 /// Input torques of the three differentials (front, center, rear) implied by a
 /// wheel update: each wheel's delivered torque J_w Δω/dt + r F_x(end of step).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn diff_inputs<T: Real>(
+fn diff_inputs<T: Num>(
     m: &Model<T>,
     dw: &[T; 4],
     eval_dw: &[T; 4],
