@@ -17,6 +17,9 @@ use crate::real::{Flag, Mask, Num, Real};
 use crate::sim::{Model, State, StepOut};
 use crate::tire::{combine, long_force, TireOut};
 
+#[cfg(test)]
+mod lanes_tests;
+
 /// The combustion path: engine → launch clutch → gear i_g → the driveline's
 /// input shaft (ω_m). i_g (1 on the other paths), the kinematic engine speed
 /// i_g ω_m and the engine's (rad/s), and whether the clutch is locked.
