@@ -492,6 +492,9 @@ fn solve_spins<T: Num>(
 /// Stage 6h: traction control (ideal slip limiter): cut a positive shaft torque to
 /// what keeps every wheel's end-of-step slip at or below the limit, using the
 /// sensitivity ∂Δω/∂T_shaft of the same solve; then solve again.
+// `x = x | y` rather than `|=`: a `Mask` has no `|=`, and this stage moves to
+// `Num` once `WheelKinematics::end_slip` is on it.
+#[allow(clippy::assign_op_pattern)]
 #[inline(always)]
 fn traction_control<T: Real>(
     m: &Model<T>,
@@ -564,6 +567,9 @@ fn traction_cut<T: Num>(
 /// that converges does not depend on the cap. Each lane stops at its own
 /// converged iteration (its values are then held) while the others go on.
 #[allow(clippy::too_many_arguments)]
+// `x = x | y` rather than `|=`: a `Mask` has no `|=`, and this stage moves to
+// `Num` once `WheelKinematics::end_slip` is on it.
+#[allow(clippy::assign_op_pattern)]
 #[inline(always)]
 fn newton_iterations<T: Real>(
     m: &Model<T>,

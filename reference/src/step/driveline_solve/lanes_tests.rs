@@ -64,7 +64,7 @@ fn scene(p: &Params, cfg: &Config, steps: usize) -> Scene {
     o.t = t;
     let d = driver_inputs(&m, &mut s, &mut o, t);
     let steer = steer_angles(&m, d.steer);
-    let loads = normal_loads(&m, &mut s, &mut o);
+    let loads = normal_loads(&m, &s, &mut o);
     let w = slips(&m, &mut s, &mut o, &steer);
     let tires = tire_stage(&m, &mut o, &loads, &w);
     Scene {
