@@ -28,7 +28,7 @@
 mod agreement_sets;
 
 use agreement_sets::*;
-use diffsweep::reference::lanes::backend::{runs_on_lanes, simulate_lanes, simulate_lanes_at};
+use diffsweep::reference::lanes::backend::{simulate_lanes, simulate_lanes_at};
 use diffsweep::reference::lanes::Level;
 use diffsweep::reference::{
     simulate, simulate_batch, Metric, Model, Params, Status, Variant, VariantResult, METRICS,
@@ -98,13 +98,12 @@ fn chaotic(v: &Variant, want: &VariantResult, bad: &[(usize, f64)]) -> bool {
     bad.iter().all(|b| sensitive.contains(&b.0))
 }
 
-/// How many variants of `vs` the lanes run (the rest: traced, invalid, or
-/// not on lanes yet, run on the oracle).
+/// How many variants of `vs` the lanes run (the rest, traced or invalid,
+/// run on the oracle or are rejected).
 fn on_lanes(vs: &[Variant]) -> usize {
     vs.iter()
         .filter(|v| v.options.trace_decimation.is_none())
-        .filter_map(|v| Model::<f64>::new(&v.params, &v.config).ok())
-        .filter(runs_on_lanes)
+        .filter(|v| Model::<f64>::new(&v.params, &v.config).is_ok())
         .count()
 }
 

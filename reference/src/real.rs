@@ -12,8 +12,9 @@
 //!   mask holds one flag per lane) implement it. Code written over `Num` runs on
 //!   both; it must not branch on values except through [`Mask::any`]/[`Mask::all`].
 //! - [`Real`]: a scalar `Num` (mask `bool`) that is also `PartialOrd`, so code
-//!   written over it may branch on values with `if` and `<`. Everything of the
-//!   model not yet ported is written over `Real`.
+//!   written over it may branch on values with `if` and `<`. The step is
+//!   written over `Num`; what stays on `Real` runs once per variant (deriving
+//!   the model, finishing the metrics) or is a table look-up inside one lane.
 //!
 //! For the scalars every `Num` method is the operation the model used before the
 //! split (the same IEEE operations in the same order), so the f64 oracle's figures

@@ -36,7 +36,7 @@ use crate::driver::{driver, DriverOut};
 use crate::powertrain::{
     battery_step, fuel_rate, genset_step, motor_electric_power, shift, PowertrainOut,
 };
-use crate::real::{Flag, Mask, Num, Real};
+use crate::real::{Flag, Mask, Num};
 use crate::sim::{Model, State, StepOut};
 use crate::tire::{relaxed_slip_angle, tire_forces, tire_input, TireIn};
 use crate::G_MPS2;
@@ -51,7 +51,7 @@ pub use driveline_solve::{
 
 /// Advance one step of `m.dt`: the stages in order.
 #[inline(always)]
-pub fn step<T: Real>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
+pub fn step<T: Num>(m: &Model<T>, s: &mut State<T>, o: &mut StepOut<T>) {
     let t = T::from_f64(s.k as f64) * m.dt;
     o.t = t;
     let d = driver_inputs(m, s, o, t);
@@ -412,10 +412,8 @@ fn wheel_update<T: Num>(
 /// Stage 8: the prime mover's outputs, the gear loss, drag and grade power, and the
 /// powertrain's energy states (explicit, after the wheels fixed the torque):
 /// `o.pt`.
-// Written in `Num` operations only; bound `Real` while the driveline solve's
-// `Clutch::locked` (step/driveline_solve.rs) is a `bool` rather than a `Flag<T>`.
 #[inline(always)]
-fn powertrain_energy<T: Real>(
+fn powertrain_energy<T: Num>(
     m: &Model<T>,
     s: &mut State<T>,
     o: &mut StepOut<T>,

@@ -63,8 +63,7 @@ pub fn simulate_lanes_at(level: Level, variants: &[Variant]) -> Vec<VariantResul
             continue;
         }
         match Model::<f64>::new(&v.params, &v.config) {
-            Ok(m) if runs_on_lanes(&m) => models.push((i, m)),
-            Ok(m) => results[i] = Some(finished_on_scalar(&m, v)),
+            Ok(m) => models.push((i, m)),
             Err(e) => results[i] = Some(VariantResult::failed(Status::Invalid, e.to_string(), 0)),
         }
     }
@@ -86,20 +85,6 @@ pub fn simulate_lanes_at(level: Level, variants: &[Variant]) -> Vec<VariantResul
         .into_iter()
         .map(|r| r.expect("every variant has a result"))
         .collect()
-}
-
-/// Whether the lanes can run `m`. A combustion powertrain whose gearbox has
-/// more than one gear is not on lanes yet: its gear is per-variant integer
-/// state.
-pub fn runs_on_lanes(m: &Model<f64>) -> bool {
-    m.pt.kind != crate::config::Powertrain::Combustion || m.pt.n_gears <= 1
-}
-
-/// The scalar oracle's result for a model the lanes do not run.
-fn finished_on_scalar(m: &Model<f64>, v: &Variant) -> VariantResult {
-    let mut r = crate::sim::run(m, &v.options);
-    crate::plausibility::classify(&v.params, &v.config, &mut r);
-    r
 }
 
 /// The batches of at most [`LANES`] indices into `models`: grouped by
@@ -260,26 +245,14 @@ fn copy_lane(
     acc.set_lane(to, &acc.lane(from));
 }
 
-/// One step of every lane.
+/// One step of every lane: the oracle's `step` over lanes.
 #[inline(always)]
 fn step_lanes(m: &Model<Lane>, s: &mut State<Lane>, o: &mut StepOut<Lane>) {
-    let (s0, o0) = (*s, *o);
-    for l in 0..LANES {
-        let ml = m.lane(l);
-        let mut sl = s0.lane(l);
-        let mut ol = o0.lane(l);
-        step(&ml, &mut sl, &mut ol);
-        s.set_lane(l, &sl);
-        o.set_lane(l, &ol);
-    }
+    step(m, s, o);
 }
 
 /// The metric sums of every lane after a step.
 #[inline(always)]
 fn update_lanes(acc: &mut Accumulator<Lane>, m: &Model<Lane>, s: &State<Lane>, o: &StepOut<Lane>) {
-    for l in 0..LANES {
-        let mut a = acc.lane(l);
-        a.update(&m.lane(l), &s.lane(l), &o.lane(l));
-        acc.set_lane(l, &a);
-    }
+    acc.update(m, s, o);
 }

@@ -13,7 +13,7 @@ use crate::driveline::{
 };
 use crate::driver::DriverOut;
 use crate::powertrain::{engine_max_torque, engine_torque, gear_ratio, limit_by_battery};
-use crate::real::{Flag, Mask, Num, Real};
+use crate::real::{Flag, Mask, Num};
 use crate::sim::{Model, State, StepOut};
 use crate::tire::{combine, long_force, TireOut};
 
@@ -112,7 +112,7 @@ pub(super) struct Solved<T: Num> {
 /// Stage 6: the driveline: prime-mover torque at the current motor speed, brakes,
 /// traction control and the implicit wheel-spin update (driveline.rs).
 #[inline(always)]
-pub(super) fn driveline_solve<T: Real>(
+pub(super) fn driveline_solve<T: Num>(
     m: &Model<T>,
     s: &mut State<T>,
     o: &mut StepOut<T>,
@@ -172,7 +172,7 @@ pub(super) fn driveline_solve<T: Real>(
 /// Stage 6a: the launch clutch slips while i_g ω_m is below idle; the engine's
 /// inertia joins the driveline (J_e i_g²) once it is locked.
 #[inline(always)]
-fn combustion_clutch<T: Real>(m: &Model<T>, s: &State<T>, omega_m: T) -> Clutch<T> {
+fn combustion_clutch<T: Num>(m: &Model<T>, s: &State<T>, omega_m: T) -> Clutch<T> {
     let pt = &m.pt;
     let ig = if pt.kind == Powertrain::Combustion {
         gear_ratio(pt, s.pt.gear)
@@ -192,7 +192,7 @@ fn combustion_clutch<T: Real>(m: &Model<T>, s: &State<T>, omega_m: T) -> Clutch<
 /// (fraction of what the prime mover can give now) or a brake demand; the
 /// other maneuvers keep the driver's command.
 #[inline(always)]
-fn drive_cycle_demand<T: Real>(
+fn drive_cycle_demand<T: Num>(
     m: &Model<T>,
     s: &mut State<T>,
     d: &DriverOut<T>,
@@ -279,7 +279,7 @@ fn electric_cycle_demand<T: Num>(
 /// gearing: the engine through clutch and gear, or the motor within its
 /// envelope and the battery's limits, regenerating first when braking.
 #[inline(always)]
-fn prime_mover_torque<T: Real>(
+fn prime_mover_torque<T: Num>(
     m: &Model<T>,
     s: &State<T>,
     clutch: &Clutch<T>,
@@ -492,11 +492,8 @@ fn solve_spins<T: Num>(
 /// Stage 6h: traction control (ideal slip limiter): cut a positive shaft torque to
 /// what keeps every wheel's end-of-step slip at or below the limit, using the
 /// sensitivity ∂Δω/∂T_shaft of the same solve; then solve again.
-// `x = x | y` rather than `|=`: a `Mask` has no `|=`, and this stage moves to
-// `Num` once `WheelKinematics::end_slip` is on it.
-#[allow(clippy::assign_op_pattern)]
 #[inline(always)]
-fn traction_control<T: Real>(
+fn traction_control<T: Num>(
     m: &Model<T>,
     dl: &DrivelineModel<T>,
     s: &mut State<T>,
@@ -567,11 +564,8 @@ fn traction_cut<T: Num>(
 /// that converges does not depend on the cap. Each lane stops at its own
 /// converged iteration (its values are then held) while the others go on.
 #[allow(clippy::too_many_arguments)]
-// `x = x | y` rather than `|=`: a `Mask` has no `|=`, and this stage moves to
-// `Num` once `WheelKinematics::end_slip` is on it.
-#[allow(clippy::assign_op_pattern)]
 #[inline(always)]
-fn newton_iterations<T: Real>(
+fn newton_iterations<T: Num>(
     m: &Model<T>,
     dl: &DrivelineModel<T>,
     s: &State<T>,
@@ -582,7 +576,7 @@ fn newton_iterations<T: Real>(
     shaft: T,
     spins: &mut SpinSolve<T>,
 ) {
-    let stiff = Flag::<T>::splat(tires.stiff);
+    let stiff = tires.stiff;
     let mut done = !stiff;
     // Slip of each wheel at its last evaluation (the start of the step first).
     let mut eval_slip = o.kappa;
@@ -618,7 +612,7 @@ fn newton_iterations<T: Real>(
 /// torques and stiffnesses, the evaluation point and slip.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn reevaluate_tires<T: Real>(
+fn reevaluate_tires<T: Num>(
     m: &Model<T>,
     s: &State<T>,
     o: &mut StepOut<T>,

@@ -124,7 +124,7 @@ fn packed(sc: &[Scene; N]) -> Packed {
             tau: lanes4(|l, i| sc[l].tires.tau[i]),
             damping: lanes4(|l, i| sc[l].tires.damping[i]),
             rolling: lanes4(|l, i| sc[l].tires.rolling[i]),
-            stiff: false,
+            stiff: M64s::from_fn(|l| sc[l].tires.stiff),
         },
     }
 }
