@@ -103,7 +103,7 @@ impl Backend for CpuBackend {
     /// larger chunk fills more lanes of each group.
     fn preferred_chunk(&self) -> usize {
         if self.lanes {
-            (self.threads * 256).clamp(1024, 16384)
+            (self.threads * 128).clamp(512, 16384)
         } else {
             (self.threads * 64).clamp(256, 8192)
         }

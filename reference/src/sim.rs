@@ -647,7 +647,8 @@ pub fn run<T: Real>(m: &Model<T>, opts: &RunOptions) -> VariantResult {
     }
 }
 
-fn record<T: Real>(data: &mut Vec<f64>, m: &Model<T>, s: &State<T>, o: &StepOut<T>) {
+/// Append one trace row: the channels of `CHANNELS` after a step.
+pub(crate) fn record<T: Real>(data: &mut Vec<f64>, m: &Model<T>, s: &State<T>, o: &StepOut<T>) {
     let mut row = [0.0; N_CHANNELS];
     let f = |x: T| x.to_f64();
     row[Channel::Time as usize] = f(o.t); // time at the start of the step

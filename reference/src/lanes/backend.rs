@@ -21,8 +21,9 @@
 //! Lanes do not interact: no operation mixes lanes, and every masked loop
 //! freezes a lane once it has converged. A variant's result therefore does not
 //! depend on its neighbours, the batch it lands in, the chunking or the thread
-//! count (tests/lanes_backend.rs checks it). Traced variants run on the scalar
-//! oracle (`sim::simulate`), which records the trace.
+//! count (tests/lanes_backend.rs checks it). A traced variant records its
+//! trace from its lane (`sim::record`, the oracle's channels), so tracing
+//! changes none of its figures.
 
 use rayon::prelude::*;
 
@@ -33,9 +34,10 @@ use crate::accumulate::Accumulator;
 use crate::batch::Variant;
 use crate::real::{Mask, Num};
 use crate::sim::{
-    simulate, step, Model, State, Status, StepOut, VariantResult, MAX_SPEED_MPS,
+    record, step, Model, State, Status, StepOut, VariantResult, MAX_SPEED_MPS,
     MAX_WHEEL_SPEED_RADPS,
 };
+use crate::trace::{Trace, N_CHANNELS};
 
 /// Variants per lane group (8 f64: one AVX-512 register, two AVX2 registers).
 pub const LANES: usize = 8;
@@ -58,10 +60,6 @@ pub fn simulate_lanes_at(level: Level, variants: &[Variant]) -> Vec<VariantResul
     let mut results: Vec<Option<VariantResult>> = vec![None; variants.len()];
     let mut models: Vec<(usize, Model<f64>)> = Vec::with_capacity(variants.len());
     for (i, v) in variants.iter().enumerate() {
-        if v.options.trace_decimation.is_some() {
-            results[i] = Some(simulate::<f64>(&v.params, &v.config, &v.options));
-            continue;
-        }
         match Model::<f64>::new(&v.params, &v.config) {
             Ok(m) => models.push((i, m)),
             Err(e) => results[i] = Some(VariantResult::failed(Status::Invalid, e.to_string(), 0)),
@@ -72,7 +70,17 @@ pub fn simulate_lanes_at(level: Level, variants: &[Variant]) -> Vec<VariantResul
         .par_iter()
         .map(|b| {
             let ms: Vec<&Model<f64>> = b.iter().map(|&j| &models[j].1).collect();
-            let out = dispatch(level, Batch { models: &ms });
+            let traces: Vec<Option<u32>> = b
+                .iter()
+                .map(|&j| variants[models[j].0].options.trace_decimation)
+                .collect();
+            let out = dispatch(
+                level,
+                Batch {
+                    models: &ms,
+                    traces: &traces,
+                },
+            );
             b.iter().map(|&j| models[j].0).zip(out).collect()
         })
         .collect();
@@ -127,21 +135,29 @@ fn same_group(rep: &Model<Lane>, first: &Model<f64>, m: &Model<f64>) -> bool {
 /// One batch: up to [`LANES`] scalar models of one group.
 struct Batch<'a> {
     models: &'a [&'a Model<f64>],
+    /// Each model's trace decimation (None: no trace).
+    traces: &'a [Option<u32>],
 }
 
 impl Kernel for Batch<'_> {
     type Output = Vec<VariantResult>;
     #[inline(always)]
     fn run(self) -> Vec<VariantResult> {
-        run_batch(self.models)
+        run_batch(self.models, self.traces)
     }
 }
 
 /// Pack `models` (1..=LANES of one group) into lanes, run each to its own
-/// step count and return one result per model.
+/// step count and return one result per model, with its trace where
+/// `traces` asks for one.
 #[inline(always)]
-fn run_batch(models: &[&Model<f64>]) -> Vec<VariantResult> {
+fn run_batch(models: &[&Model<f64>], traces: &[Option<u32>]) -> Vec<VariantResult> {
     let n = models.len();
+    let mut traces: Vec<Option<Trace>> = traces
+        .iter()
+        .zip(models)
+        .map(|(d, m)| d.map(|dec| new_trace(m, dec)))
+        .collect();
     let scalars: Vec<&Model<f64>> = (0..LANES)
         .map(|l| if l < n { models[l] } else { models[0] })
         .collect();
@@ -175,11 +191,18 @@ fn run_batch(models: &[&Model<f64>]) -> Vec<VariantResult> {
             }
         }
         update_lanes(&mut acc, &m, &s, &o);
+        for (l, tr) in traces.iter_mut().enumerate() {
+            if let Some(tr) = tr.as_mut().filter(|_| running[l]) {
+                if k % u64::from(tr.decimation) == 0 || k + 1 == models[l].n_steps {
+                    record_lane(tr, models[l], &s, &o, l);
+                }
+            }
+        }
         for l in 0..n {
             if !(running[l] && models[l].n_steps == k + 1) {
                 continue;
             }
-            out[l] = Some(finished(&acc, models[l], l));
+            out[l] = Some(finished(&acc, models[l], l, traces[l].take()));
             running[l] = false;
             stopped = true;
         }
@@ -194,19 +217,39 @@ fn run_batch(models: &[&Model<f64>]) -> Vec<VariantResult> {
     }
     out.into_iter()
         .enumerate()
-        .map(|(l, r)| r.unwrap_or_else(|| finished(&acc, models[l], l)))
+        .map(|(l, r)| r.unwrap_or_else(|| finished(&acc, models[l], l, traces[l].take())))
         .collect()
+}
+
+/// An empty trace of `m` recording every `decimation`-th step.
+fn new_trace(m: &Model<f64>, decimation: u32) -> Trace {
+    let dec = decimation.max(1);
+    Trace {
+        decimation: dec,
+        data: Vec::with_capacity(((m.n_steps / u64::from(dec)) as usize + 2) * N_CHANNELS),
+    }
+}
+
+/// One trace row of lane `l` (the oracle's channels, from the lane's state).
+#[inline(never)]
+fn record_lane(tr: &mut Trace, model: &Model<f64>, s: &State<Lane>, o: &StepOut<Lane>, l: usize) {
+    record(&mut tr.data, model, &s.lane(l), &o.lane(l));
 }
 
 /// The result of lane `l`, run to its end: its metrics reduced as the scalar
 /// oracle does.
-fn finished(acc: &Accumulator<Lane>, model: &Model<f64>, l: usize) -> VariantResult {
+fn finished(
+    acc: &Accumulator<Lane>,
+    model: &Model<f64>,
+    l: usize,
+    trace: Option<Trace>,
+) -> VariantResult {
     VariantResult {
         status: Status::Ok,
         metrics: acc.lane(l).finish(model),
         message: None,
         steps: model.n_steps,
-        trace: None,
+        trace,
     }
 }
 
