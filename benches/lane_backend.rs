@@ -5,8 +5,9 @@
 //! 1. Per core (1 thread), variant-steps per second, 10 s launches of the suv
 //!    preset at dt = 1 ms on split friction (left dry, right ice): all-open
 //!    AWD (the workload), and two coupled layouts (Torsen at every
-//!    place; clutch LSD axles with an active centre); lanes against the
-//!    scalar oracle (`simulate_batch`) on the same variants.
+//!    place; clutch LSD axles with an active centre); f64 lanes (`--backend
+//!    cpu`) and f32 lanes (`--backend cpu-f32`) against the scalar oracle
+//!    (`simulate_batch`) on the same variants.
 //! 2. The NumPy peer (benches/peers/numpy_launch.py: a lean 4-wheel open
 //!    launch, explicit Euler, vectorized over 10⁴ variants) in the same
 //!    window, and the lanes' rate over it.
@@ -27,7 +28,9 @@ mod variants;
 
 use std::time::Instant;
 
-use diffsweep_reference::lanes::backend::{simulate_lanes, LANES};
+use diffsweep_reference::lanes::backend::{
+    f32_lanes_at, lanes_at, simulate_lanes, simulate_lanes_f32,
+};
 use diffsweep_reference::lanes::Level;
 use diffsweep_reference::*;
 
@@ -143,11 +146,13 @@ fn ops_per_step(v: &Variant) -> flops::Ops {
 fn per_core(quick: bool, numpy: bool) {
     let level = Level::detect();
     println!(
-        "per core (1 thread), 10 s split-friction launches, dt 1 ms; lanes: {LANES} f64 lanes, {}",
+        "per core (1 thread), 10 s split-friction launches, dt 1 ms; lanes: {} f64 or {} f32 lanes, {}",
+        lanes_at(level),
+        f32_lanes_at(level),
         level.name()
     );
     println!(
-        "layout                         variants   oracle steps/s   lanes steps/s   lanes/oracle"
+        "layout                         variants   oracle steps/s   lanes steps/s   lanes/oracle   f32 lanes steps/s   f32/oracle"
     );
     let n = if quick { 64 } else { 400 };
     let torsen = Layout {
@@ -162,7 +167,7 @@ fn per_core(quick: bool, numpy: bool) {
         rear: DiffKind::ClutchLsd,
         drive: Drive::Awd,
     };
-    let mut open_lanes = 0.0;
+    let mut open_lanes = (0.0, 0.0);
     let mut counted = Vec::new();
     for (name, layout) in [
         ("open ×3", Layout::default()),
@@ -172,12 +177,14 @@ fn per_core(quick: bool, numpy: bool) {
         let vs = split_launches(n, 10.0, layout);
         let oracle = rate(1, 3, &vs, simulate_batch);
         let lanes = rate(1, 3, &vs, simulate_lanes);
-        if open_lanes == 0.0 {
-            open_lanes = lanes;
+        let lanes32 = rate(1, 3, &vs, simulate_lanes_f32);
+        if open_lanes.0 == 0.0 {
+            open_lanes = (lanes, lanes32);
         }
         println!(
-            "{name:<30} {n:>8} {oracle:>16.3e} {lanes:>15.3e} {:>14.2}",
-            lanes / oracle
+            "{name:<30} {n:>8} {oracle:>16.3e} {lanes:>15.3e} {:>14.2} {lanes32:>19.3e} {:>12.2}",
+            lanes / oracle,
+            lanes32 / oracle
         );
         counted.push((name, ops_per_step(&vs[0]), lanes));
     }
@@ -186,8 +193,9 @@ fn per_core(quick: bool, numpy: bool) {
         println!("NumPy peer (1 core, {pv} variants, {pd} s split launch):");
         match numpy_rate(pv, pd) {
             Ok(r) => println!(
-                "  lanes (open ×3) / NumPy: {:.2}  (NumPy {r:.3e} variant-steps/s)",
-                open_lanes / r
+                "  lanes (open ×3) / NumPy: f64 {:.2}, f32 {:.2}  (NumPy {r:.3e} variant-steps/s)",
+                open_lanes.0 / r,
+                open_lanes.1 / r
             ),
             Err(e) => println!("  not measured: {e}"),
         }

@@ -183,43 +183,6 @@ fn quiet() -> GpuOptions {
     }
 }
 
-/// (atol, rtol) of metric `m`, in the metric's unit: its row's `tolerance`
-/// (reference `metrics::Tolerance`) for this step and the reference's
-/// distance travelled; see the module doc.
-fn tolerance(m: usize, dt: f64, reference: &[f64; N_METRICS]) -> (f64, f64) {
-    let distance = reference[Metric::Distance as usize].abs();
-    METRICS[m].tolerance.bounds(dt, distance)
-}
-
-/// Metrics of `got` outside tolerance against `want`, with the error in units
-/// of the tolerance (> 1 is out).
-fn out_of_tolerance(got: &VariantResult, want: &VariantResult, dt: f64) -> Vec<(usize, f64)> {
-    let mut out = Vec::new();
-    if got.status != want.status || want.status != Status::Ok {
-        return out;
-    }
-    for m in 0..N_METRICS {
-        let (g, r) = (got.metrics[m], want.metrics[m]);
-        if g.is_nan() && r.is_nan() {
-            continue;
-        }
-        let (atol, rtol) = tolerance(m, dt, &want.metrics);
-        let tol = atol + rtol * r.abs();
-        let err = (g - r).abs();
-        let ratio = if tol > 0.0 {
-            err / tol
-        } else if err == 0.0 {
-            0.0
-        } else {
-            f64::INFINITY
-        };
-        if ratio.is_nan() || ratio > 1.0 {
-            out.push((m, if ratio.is_nan() { f64::INFINITY } else { ratio }));
-        }
-    }
-    out
-}
-
 fn evidence_dir() -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("gpu_agreement");
     std::fs::create_dir_all(&d).expect("create the evidence directory");
@@ -320,18 +283,15 @@ fn coupling_agreement_on_random_variants() {
 /// parameters every variant uses, and one Newton iteration more or fewer (a
 /// metric that depends on how far the stiff wheel solve is iterated is
 /// ill-conditioned numerically, whatever the arithmetic).
-const PERTURBATIONS: [fn(&mut Params); 7] = [
-    |p| p.vehicle.mass_kg *= 1.0 + 1e-6,
-    |p| p.vehicle.mass_kg *= 1.0 - 1e-6,
-    |p| {
-        p.tire_front.cornering_stiffness_n_per_rad *= 1.0 + 1e-6;
-        p.tire_rear.cornering_stiffness_n_per_rad *= 1.0 + 1e-6;
-    },
-    |p| p.road.mu_scale_right *= 1.0 + 1e-6,
-    |p| p.road.mu_scale_left *= 1.0 + 1e-6,
-    |p| p.sim.newton_iterations = (p.sim.newton_iterations + 1.0).min(8.0),
-    |p| p.sim.newton_iterations = (p.sim.newton_iterations - 1.0).max(0.0),
-];
+fn gpu_perturbations(p: &Params) -> Vec<Params> {
+    let mut out = perturbed(p, 1e-6);
+    for step in [1.0, -1.0] {
+        let mut q = *p;
+        q.sim.newton_iterations = (q.sim.newton_iterations + step).clamp(0.0, 8.0);
+        out.push(q);
+    }
+    out
+}
 
 fn check_agreement(couplings: bool, combustion: bool) {
     check_agreement_with(couplings, combustion, false)
@@ -442,7 +402,7 @@ fn check_agreement_with(couplings: bool, combustion: bool, coupled_powertrains: 
         for m in 0..N_METRICS {
             let (a, b) = (g.metrics[m], r.metrics[m]);
             if a.is_finite() && b.is_finite() {
-                let (atol, rtol) = tolerance(m, dt, &r.metrics);
+                let (atol, rtol) = f32_tolerance(m, dt, &r.metrics);
                 let tol = atol + rtol * b.abs();
                 if tol > 0.0 {
                     worst_ratio[m] = worst_ratio[m].max((a - b).abs() / tol);
@@ -452,7 +412,7 @@ fn check_agreement_with(couplings: bool, combustion: bool, coupled_powertrains: 
                 }
             }
         }
-        let bad = out_of_tolerance(g, r, dt);
+        let bad = out_of_f32_tolerance(g, r, dt);
         if bad.is_empty() {
             within += 1;
         } else {
@@ -468,7 +428,7 @@ fn check_agreement_with(couplings: bool, combustion: bool, coupled_powertrains: 
         let r = &reference[*i];
         let dt = v.params.sim.dt_s;
         let r32 = simulate::<f32>(&v.params, &v.config, &v.options);
-        let mut sensitive: Vec<usize> = out_of_tolerance(&r32, r, dt)
+        let mut sensitive: Vec<usize> = out_of_f32_tolerance(&r32, r, dt)
             .into_iter()
             .map(|b| b.0)
             .collect();
@@ -476,12 +436,10 @@ fn check_agreement_with(couplings: bool, combustion: bool, coupled_powertrains: 
         // Perturbations of 1e-6 (the scale of f32 rounding) of parameters that
         // every variant uses: a metric they move out of tolerance is
         // ill-conditioned at this variant.
-        for perturb in PERTURBATIONS {
-            let mut pert = v.params;
-            perturb(&mut pert);
+        for pert in gpu_perturbations(&v.params) {
             let rp = simulate::<f64>(&pert, &v.config, &v.options);
             status_equal = status_equal && rp.status == r.status;
-            sensitive.extend(out_of_tolerance(&rp, r, dt).into_iter().map(|b| b.0));
+            sensitive.extend(out_of_f32_tolerance(&rp, r, dt).into_iter().map(|b| b.0));
         }
         if !(status_equal && bad.iter().all(|b| sensitive.contains(&b.0))) {
             unexplained.push(*i);
@@ -602,7 +560,7 @@ fn a_wrong_step_count_is_caught() {
     let caught = (0..variants.len())
         .filter(|&i| {
             reference[i].status == Status::Ok
-                && !out_of_tolerance(&on_gpu[i], &reference[i], variants[i].params.sim.dt_s)
+                && !out_of_f32_tolerance(&on_gpu[i], &reference[i], variants[i].params.sim.dt_s)
                     .is_empty()
         })
         .count();
@@ -1021,13 +979,13 @@ fn user_tables_agree_with_the_reference() {
             want[i].message
         );
         let dt = v.params.sim.dt_s;
-        let bad = out_of_tolerance(&got[i], &want[i], dt);
+        let bad = out_of_f32_tolerance(&got[i], &want[i], dt);
         if bad.is_empty() {
             within += 1;
             continue;
         }
         let r32 = simulate::<f32>(&v.params, &v.config, &v.options);
-        let sensitive: Vec<usize> = out_of_tolerance(&r32, &want[i], dt)
+        let sensitive: Vec<usize> = out_of_f32_tolerance(&r32, &want[i], dt)
             .iter()
             .map(|b| b.0)
             .collect();

@@ -19,16 +19,27 @@
 //! (ten thousand ulp, the scale of what 1–3 ulp grow to in a few steps),
 //! moves the same metric beyond the tolerance.
 //!
+//! The f32 lanes (`simulate_lanes_f32`) are held to the GPU's tolerances
+//! (tests/gpu_agreement.rs), with the GPU test's chaos probe: an outlier's
+//! metrics must be moved beyond those tolerances by the scalar f32 model or
+//! by a 1e-6 perturbation of the oracle, and the statuses must be equal. At
+//! least 99 % of the variants must agree on every metric (measured 99.1–99.5 %
+//! on the four sets, the GPU on lavapipe 99.8–100 %: the outliers are energy
+//! integrals of long drive cycles and peaks of chaotic variants, 1.2–4× their
+//! tolerance but for one genset drive cycle that switches differently).
+//!
 //! Further: a variant's result does not depend on its neighbours, the order
 //! of the input, the thread count or the instruction set the lanes were
-//! compiled for (bit for bit).
+//! compiled for (bit for bit), for f64 and f32 lanes alike.
 
 #![allow(clippy::needless_range_loop)]
 
 mod agreement_sets;
 
 use agreement_sets::*;
-use diffsweep::reference::lanes::backend::{simulate_lanes, simulate_lanes_at};
+use diffsweep::reference::lanes::backend::{
+    simulate_lanes, simulate_lanes_at, simulate_lanes_f32, simulate_lanes_f32_at,
+};
 use diffsweep::reference::lanes::Level;
 use diffsweep::reference::{
     simulate, simulate_batch, Metric, Model, Params, Status, Variant, VariantResult, METRICS,
@@ -38,18 +49,15 @@ use diffsweep::reference::{
 /// Relative agreement of f64 lanes with the f64 oracle.
 const REL: f64 = 1e-9;
 
-/// The perturbations of the chaos probe (relative 1e-12).
-const PERTURBATIONS: [fn(&mut Params); 6] = [
-    |p| p.vehicle.mass_kg *= 1.0 + 1e-12,
-    |p| p.vehicle.mass_kg *= 1.0 - 1e-12,
-    |p| {
-        p.tire_front.cornering_stiffness_n_per_rad *= 1.0 + 1e-12;
-        p.tire_rear.cornering_stiffness_n_per_rad *= 1.0 + 1e-12;
-    },
-    |p| p.road.mu_scale_right *= 1.0 + 1e-12,
-    |p| p.road.mu_scale_left *= 1.0 + 1e-12,
-    |p| p.vehicle.mass_kg *= 1.0 + 1e-11,
-];
+/// The chaos probe of the f64 lanes: the shared perturbations at 1e-12 and
+/// the mass scaled by 1 + 1e-11.
+fn lane_perturbations(p: &Params) -> Vec<Params> {
+    let mut out = perturbed(p, 1e-12);
+    let mut q = *p;
+    q.vehicle.mass_kg *= 1.0 + 1e-11;
+    out.push(q);
+    out
+}
 
 /// Metrics of `got` beyond the tolerance against `want`, with the error in
 /// units of the tolerance (> 1 is out).
@@ -82,13 +90,11 @@ fn out_of_tolerance(got: &VariantResult, want: &VariantResult, dt: f64) -> Vec<(
 }
 
 /// Whether the oracle itself moves every metric of `bad` beyond the
-/// tolerance under one of the [`PERTURBATIONS`] (and keeps its status).
+/// tolerance under one of the [`lane_perturbations`] (and keeps its status).
 fn chaotic(v: &Variant, want: &VariantResult, bad: &[(usize, f64)]) -> bool {
     let dt = v.params.sim.dt_s;
     let mut sensitive = Vec::new();
-    for perturb in PERTURBATIONS {
-        let mut p = v.params;
-        perturb(&mut p);
+    for p in lane_perturbations(&v.params) {
         let r = simulate::<f64>(&p, &v.config, &v.options);
         if r.status != want.status {
             return false;
@@ -202,6 +208,106 @@ fn lanes_agree_with_the_oracle_on_coupled_powertrains() {
     check("coupled powertrains", &agreement_set(true, false));
 }
 
+/// The f32 lanes against the f64 oracle at the GPU's tolerances.
+fn check_f32(name: &str, variants: &[Variant]) {
+    let n = variants.len();
+    let t0 = std::time::Instant::now();
+    let lanes = simulate_lanes_f32(variants);
+    let lane_time = t0.elapsed();
+    let oracle = simulate_batch(variants);
+    let (mut within, mut mismatches, mut outliers) = (0usize, Vec::new(), Vec::new());
+    for i in 0..n {
+        let (g, r) = (&lanes[i], &oracle[i]);
+        if g.status != r.status {
+            mismatches.push(i);
+            continue;
+        }
+        if r.status == Status::Invalid {
+            assert_eq!(g.message, r.message, "{name} variant {i}: message");
+        }
+        if matches!(r.status, Status::Invalid | Status::Diverged) {
+            within += 1;
+            continue;
+        }
+        assert_eq!(g.steps, r.steps, "{name} variant {i}: steps");
+        let bad = out_of_f32_tolerance(g, r, variants[i].params.sim.dt_s);
+        if bad.is_empty() {
+            within += 1;
+        } else {
+            outliers.push((i, bad));
+        }
+    }
+    let unexplained: Vec<usize> = outliers
+        .iter()
+        .filter(|(i, bad)| !f32_chaotic(&variants[*i], &oracle[*i], bad))
+        .map(|(i, _)| *i)
+        .collect();
+    let fraction = within as f64 / n as f64;
+    println!(
+        "{name} (f32 lanes): {within}/{n} within the GPU tolerances ({:.2} %); {} outliers, {} unexplained, {} status mismatches; f32 lanes {:.2} s",
+        100.0 * fraction,
+        outliers.len(),
+        unexplained.len(),
+        mismatches.len(),
+        lane_time.as_secs_f64()
+    );
+    for (i, bad) in &outliers {
+        let what: Vec<String> = bad
+            .iter()
+            .map(|(m, r)| format!("{} {r:.1}x", METRICS[*m].name))
+            .collect();
+        println!("  outlier {i}: {}", what.join(", "));
+    }
+    assert!(
+        mismatches.is_empty(),
+        "{name}: f32 lanes and oracle statuses differ at {mismatches:?}"
+    );
+    assert!(
+        unexplained.is_empty(),
+        "{name}: f32 lanes differ beyond the GPU tolerances at {unexplained:?}, not chaotically"
+    );
+    assert!(fraction >= 0.99, "{name}: only {within}/{n} agree");
+}
+
+/// Whether the scalar f32 model, or the oracle under a 1e-6 perturbation,
+/// moves every metric of `bad` beyond the f32 tolerances.
+fn f32_chaotic(v: &Variant, want: &VariantResult, bad: &[(usize, f64)]) -> bool {
+    let dt = v.params.sim.dt_s;
+    let r32 = simulate::<f32>(&v.params, &v.config, &v.options);
+    let mut sensitive: Vec<usize> = out_of_f32_tolerance(&r32, want, dt)
+        .into_iter()
+        .map(|b| b.0)
+        .collect();
+    for p in perturbed(&v.params, 1e-6) {
+        let r = simulate::<f64>(&p, &v.config, &v.options);
+        sensitive.extend(out_of_f32_tolerance(&r, want, dt).into_iter().map(|b| b.0));
+    }
+    bad.iter().all(|b| sensitive.contains(&b.0))
+}
+
+#[test]
+fn f32_lanes_agree_with_the_oracle_on_random_variants() {
+    check_f32("random", &agreement_set(false, false));
+}
+
+#[test]
+fn f32_lanes_agree_with_the_oracle_on_combustion_variants() {
+    check_f32("combustion", &agreement_set(false, true));
+}
+
+#[test]
+fn f32_lanes_agree_with_the_oracle_on_coupled_layouts() {
+    let mut vs = agreement_set(true, false);
+    vs.truncate(vs.len() - N_CYCLE_VARIANTS);
+    coupled_to_ideal(&mut vs);
+    check_f32("couplings", &vs);
+}
+
+#[test]
+fn f32_lanes_agree_with_the_oracle_on_coupled_powertrains() {
+    check_f32("coupled powertrains", &agreement_set(true, false));
+}
+
 fn assert_identical(a: &[VariantResult], b: &[VariantResult], what: &str) {
     assert_eq!(a.len(), b.len());
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
@@ -243,6 +349,31 @@ fn lane_results_do_not_depend_on_neighbours_threads_or_instruction_set() {
     }
     for level in Level::available() {
         let r = simulate_lanes_at(level, &vs);
+        assert_identical(&base, &r, level.name());
+    }
+}
+
+/// The same for the f32 lanes.
+#[test]
+fn f32_lane_results_do_not_depend_on_neighbours_threads_or_instruction_set() {
+    let vs: Vec<Variant> = agreement_set(true, false).into_iter().take(300).collect();
+    let base = simulate_lanes_f32(&vs);
+    let reversed: Vec<Variant> = vs.iter().rev().cloned().collect();
+    let mut back = simulate_lanes_f32(&reversed);
+    back.reverse();
+    assert_identical(&base, &back, "reversed input");
+    let mut pieces = Vec::new();
+    for chunk in vs.chunks(7) {
+        pieces.extend(simulate_lanes_f32(chunk));
+    }
+    assert_identical(&base, &pieces, "chunks of 7");
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
+    assert_identical(&base, &one.install(|| simulate_lanes_f32(&vs)), "1 thread");
+    for level in Level::available() {
+        let r = simulate_lanes_f32_at(level, &vs);
         assert_identical(&base, &r, level.name());
     }
 }

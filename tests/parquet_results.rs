@@ -91,6 +91,10 @@ fn f64_bits(r: &Read, name: &str) -> Vec<u64> {
     })
 }
 
+fn f64s(r: &Read, name: &str) -> Vec<f64> {
+    column(r, name, |c: &Float64Array| c.values().to_vec())
+}
+
 fn strings(r: &Read, name: &str) -> Vec<String> {
     column(r, name, |c: &StringArray| {
         (0..c.len()).map(|i| c.value(i).to_string()).collect()
@@ -208,6 +212,40 @@ fn thread_count_does_not_change_a_byte() {
     run_sweep_ok(&sweep, &a, &["--threads", "1", "--quiet"]);
     run_sweep_ok(&sweep, &b, &["--threads", "2", "--quiet"]);
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}
+
+/// `--backend cpu-f32` records its name, gives every row the f64 lanes'
+/// status, metrics close to theirs (f32 arithmetic: 1e-3 relative for the
+/// distance and final speed of these launches) and the same bytes on 1 and
+/// 2 threads.
+#[test]
+fn f32_lanes_write_their_own_rows() {
+    let (d, sweep) = with_sweep("f32");
+    let [f64_out, a, b] = ["f64", "a", "b"].map(|n| d.0.join(format!("{n}.parquet")));
+    run_sweep_ok(&sweep, &f64_out, &["--quiet", "--backend", "cpu"]);
+    run_sweep_ok(
+        &sweep,
+        &a,
+        &["--quiet", "--backend", "cpu-f32", "--threads", "1"],
+    );
+    run_sweep_ok(
+        &sweep,
+        &b,
+        &["--quiet", "--backend", "cpu-f32", "--threads", "2"],
+    );
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let (r64, r32) = (read(&f64_out), read(&a));
+    assert_eq!(r32.kv["diffsweep.backend"], "cpu-f32");
+    assert_eq!(strings(&r32, "status"), strings(&r64, "status"));
+    for name in ["distance_m", "final_speed_mps"] {
+        let (x, y) = (f64s(&r32, name), f64s(&r64, name));
+        for (i, (a, b)) in x.iter().zip(&y).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-3 * b.abs().max(1.0),
+                "{name} row {i}: f32 lanes {a}, f64 lanes {b}"
+            );
+        }
+    }
 }
 
 /// Shards [0, n) and [n, 2n) run separately hold exactly the rows of [0, 2n).

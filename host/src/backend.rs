@@ -1,12 +1,13 @@
 //! Backends: what simulates a chunk of variants. The runner hands each
 //! backend chunks of [`Variant`]s and writes what comes back, so a backend only
 //! has to turn a slice of variants into the same number of results, in order.
-//! The CPU backend runs the model on SIMD lanes (`lanes::backend`), or the
-//! scalar f64 oracle itself (`--backend reference`), on a rayon pool; the GPU backend
+//! The CPU backend runs the model on SIMD lanes (`lanes::backend`: f64, or
+//! f32 with `--backend cpu-f32`), or the scalar f64 oracle itself
+//! (`--backend reference`), on a rayon pool; the GPU backend
 //! (`crate::gpu::GpuBackend`, WGSL through wgpu) is the other implementation.
 
 use anyhow::{bail, Result};
-use diffsweep_reference::lanes::backend::simulate_lanes;
+use diffsweep_reference::lanes::backend::{simulate_lanes, simulate_lanes_f32};
 use diffsweep_reference::{simulate_batch, Variant, VariantResult};
 
 /// Something that simulates variants.
@@ -30,6 +31,10 @@ pub enum BackendChoice {
     Auto,
     /// The model on the CPU over SIMD lanes (f64), in parallel.
     Cpu,
+    /// The model on the CPU over f32 SIMD lanes (twice as many per
+    /// instruction), in parallel: agrees with the oracle to the GPU's
+    /// tolerances, not to 1e-9.
+    CpuF32,
     /// The scalar f64 oracle on the CPU, in parallel: the model the lanes and
     /// the GPU are tested against, one variant at a time.
     Reference,
@@ -37,26 +42,50 @@ pub enum BackendChoice {
     Gpu,
 }
 
-/// The model in f64 on a dedicated rayon pool: over SIMD lanes, or the
+/// What the CPU backend runs the model on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum CpuKind {
+    /// f64 SIMD lanes (`cpu`).
+    Lanes,
+    /// f32 SIMD lanes (`cpu-f32`).
+    LanesF32,
+    /// The scalar f64 oracle (`reference`).
+    Reference,
+}
+
+/// The names the CPU backends record (`diffsweep.backend`).
+pub const CPU_BACKEND_NAMES: [&str; 3] = ["cpu", "cpu-f32", "reference"];
+
+/// Whether a recorded backend name is one of the CPU's.
+pub fn is_cpu_backend(name: &str) -> bool {
+    CPU_BACKEND_NAMES.contains(&name)
+}
+
+/// The model on a dedicated rayon pool: over SIMD lanes (f64 or f32), or the
 /// scalar oracle.
 pub struct CpuBackend {
     pool: rayon::ThreadPool,
     threads: usize,
-    lanes: bool,
+    kind: CpuKind,
 }
 
 impl CpuBackend {
-    /// The lane backend; `threads`: worker count (None: one per logical CPU).
+    /// The f64 lane backend; `threads`: worker count (None: one per logical CPU).
     pub fn new(threads: Option<usize>) -> Result<Self> {
-        Self::with_lanes(threads, true)
+        Self::of_kind(threads, CpuKind::Lanes)
+    }
+
+    /// The f32 lane backend (`--backend cpu-f32`).
+    pub fn f32_lanes(threads: Option<usize>) -> Result<Self> {
+        Self::of_kind(threads, CpuKind::LanesF32)
     }
 
     /// The scalar oracle (`--backend reference`).
     pub fn reference(threads: Option<usize>) -> Result<Self> {
-        Self::with_lanes(threads, false)
+        Self::of_kind(threads, CpuKind::Reference)
     }
 
-    fn with_lanes(threads: Option<usize>, lanes: bool) -> Result<Self> {
+    fn of_kind(threads: Option<usize>, kind: CpuKind) -> Result<Self> {
         let threads = match threads {
             Some(0) => bail!("--threads must be at least 1"),
             Some(n) => n,
@@ -69,7 +98,7 @@ impl CpuBackend {
         Ok(CpuBackend {
             pool,
             threads,
-            lanes,
+            kind,
         })
     }
 
@@ -80,10 +109,10 @@ impl CpuBackend {
 
 impl Backend for CpuBackend {
     fn name(&self) -> &'static str {
-        if self.lanes {
-            "cpu"
-        } else {
-            "reference"
+        match self.kind {
+            CpuKind::Lanes => CPU_BACKEND_NAMES[0],
+            CpuKind::LanesF32 => CPU_BACKEND_NAMES[1],
+            CpuKind::Reference => CPU_BACKEND_NAMES[2],
         }
     }
 
@@ -92,17 +121,18 @@ impl Backend for CpuBackend {
     }
 
     fn run(&mut self, variants: &[Variant]) -> Result<Vec<VariantResult>> {
-        if self.lanes {
-            Ok(self.pool.install(|| simulate_lanes(variants)))
-        } else {
-            Ok(self.pool.install(|| simulate_batch(variants)))
-        }
+        let simulate = match self.kind {
+            CpuKind::Lanes => simulate_lanes,
+            CpuKind::LanesF32 => simulate_lanes_f32,
+            CpuKind::Reference => simulate_batch,
+        };
+        Ok(self.pool.install(|| simulate(variants)))
     }
 
     /// The lanes group a chunk's variants by their discrete settings: a
     /// larger chunk fills more lanes of each group.
     fn preferred_chunk(&self) -> usize {
-        if self.lanes {
+        if self.kind != CpuKind::Reference {
             (self.threads * 128).clamp(512, 16384)
         } else {
             (self.threads * 64).clamp(256, 8192)
@@ -124,6 +154,7 @@ pub fn select(
     use crate::gpu::{GpuBackend, GpuOptions};
     match choice {
         BackendChoice::Cpu => Ok((Box::new(CpuBackend::new(threads)?), None)),
+        BackendChoice::CpuF32 => Ok((Box::new(CpuBackend::f32_lanes(threads)?), None)),
         BackendChoice::Reference => Ok((Box::new(CpuBackend::reference(threads)?), None)),
         BackendChoice::Auto => {
             let opts = GpuOptions {

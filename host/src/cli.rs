@@ -476,7 +476,7 @@ fn cmd_check(a: &CheckArgs) -> Result<()> {
 
 /// The run-time lines of `diffsweep check`.
 pub fn estimate_text(est: &sweep::estimate::Estimate, device: &str, threads: usize) -> String {
-    let on = if matches!(est.backend, "cpu" | "reference") {
+    let on = if crate::backend::is_cpu_backend(est.backend) {
         format!("{}, {threads} threads", est.backend)
     } else {
         format!("{}, {device}", est.backend)

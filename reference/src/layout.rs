@@ -235,7 +235,7 @@ macro_rules! model_structs {
                 }
             }
 
-            impl<const N: usize> $crate::lanes::pack::Lanes<$name<f64>> for $name<$crate::lanes::F64s<N>> {
+            impl<L: $crate::lanes::pack::LaneNum> $crate::lanes::pack::Lanes<$name<f64>> for $name<L> {
                 fn splat_from(s: &$name<f64>) -> Self {
                     $name {
                         $( $field: $crate::lanes::pack::Lanes::splat_from(&s.$field), )*
@@ -248,8 +248,8 @@ macro_rules! model_structs {
                 }
                 fn lane(&self, l: usize) -> $name<f64> {
                     $name {
-                        $( $field: self.$field.lane(l), )*
-                        $($( $cfield: self.$cfield.lane(l), )*)?
+                        $( $field: $crate::lanes::pack::Lanes::lane(&self.$field, l), )*
+                        $($( $cfield: $crate::lanes::pack::Lanes::lane(&self.$cfield, l), )*)?
                     }
                 }
                 fn fits(&self, s: &$name<f64>) -> bool {
@@ -331,7 +331,7 @@ macro_rules! local_struct {
             }
         }
 
-        impl<const N: usize> $crate::lanes::pack::Lanes<$name<f64>> for $name<$crate::lanes::F64s<N>> {
+        impl<L: $crate::lanes::pack::LaneNum> $crate::lanes::pack::Lanes<$name<f64>> for $name<L> {
             fn splat_from(s: &$name<f64>) -> Self {
                 $name {
                     $( $field: $crate::lanes::pack::Lanes::splat_from(&s.$field), )*
@@ -344,8 +344,8 @@ macro_rules! local_struct {
             }
             fn lane(&self, l: usize) -> $name<f64> {
                 $name {
-                    $( $field: self.$field.lane(l), )*
-                    $($( $cfield: self.$cfield.lane(l), )*)?
+                    $( $field: $crate::lanes::pack::Lanes::lane(&self.$field, l), )*
+                    $($( $cfield: $crate::lanes::pack::Lanes::lane(&self.$cfield, l), )*)?
                 }
             }
             fn fits(&self, s: &$name<f64>) -> bool {

@@ -12,6 +12,7 @@ use diffsweep::reference::{
     Config, DiffKind, Drive, Layout, ManeuverKind, Params, Patch, Powertrain, RoadSpec, RunOptions,
     SpeedControl, Surface, TireModel, Variant, Vertical,
 };
+use diffsweep::reference::{Metric, Status, VariantResult, METRICS, N_METRICS};
 
 #[path = "../common/splitmix.rs"]
 mod splitmix;
@@ -535,4 +536,68 @@ pub fn has_coupling(l: &Layout) -> bool {
     [l.front, l.center, l.rear]
         .iter()
         .any(|k| *k != DiffKind::Open)
+}
+
+/// The chaos probe's perturbations: `p` with one parameter that every variant
+/// uses scaled by 1 ± `rel` (the mass up and down, both axles' cornering
+/// stiffness, each side's friction). A metric that one of them moves beyond
+/// a test's tolerance is ill-conditioned at that variant.
+pub fn perturbed(p: &Params, rel: f64) -> Vec<Params> {
+    let scaled = |f: fn(&mut Params, f64)| {
+        let mut q = *p;
+        f(&mut q, rel);
+        q
+    };
+    vec![
+        scaled(|q, r| q.vehicle.mass_kg *= 1.0 + r),
+        scaled(|q, r| q.vehicle.mass_kg *= 1.0 - r),
+        scaled(|q, r| {
+            q.tire_front.cornering_stiffness_n_per_rad *= 1.0 + r;
+            q.tire_rear.cornering_stiffness_n_per_rad *= 1.0 + r;
+        }),
+        scaled(|q, r| q.road.mu_scale_right *= 1.0 + r),
+        scaled(|q, r| q.road.mu_scale_left *= 1.0 + r),
+    ]
+}
+
+/// (atol, rtol) of metric `m` for f32 arithmetic (the GPU, the f32 lanes)
+/// against the f64 oracle, in the metric's unit: its row's `tolerance`
+/// (reference `metrics::Tolerance`) for this step and the reference's
+/// distance travelled (tests/gpu_agreement.rs's module doc).
+pub fn f32_tolerance(m: usize, dt: f64, reference: &[f64; N_METRICS]) -> (f64, f64) {
+    let distance = reference[Metric::Distance as usize].abs();
+    METRICS[m].tolerance.bounds(dt, distance)
+}
+
+/// Metrics of f32 results `got` outside [`f32_tolerance`] against the
+/// oracle's `want`, with the error in units of the tolerance (> 1 is out).
+pub fn out_of_f32_tolerance(
+    got: &VariantResult,
+    want: &VariantResult,
+    dt: f64,
+) -> Vec<(usize, f64)> {
+    let mut out = Vec::new();
+    if got.status != want.status || want.status != Status::Ok {
+        return out;
+    }
+    for m in 0..N_METRICS {
+        let (g, r) = (got.metrics[m], want.metrics[m]);
+        if g.is_nan() && r.is_nan() {
+            continue;
+        }
+        let (atol, rtol) = f32_tolerance(m, dt, &want.metrics);
+        let tol = atol + rtol * r.abs();
+        let err = (g - r).abs();
+        let ratio = if tol > 0.0 {
+            err / tol
+        } else if err == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        };
+        if ratio.is_nan() || ratio > 1.0 {
+            out.push((m, if ratio.is_nan() { f64::INFINITY } else { ratio }));
+        }
+    }
+    out
 }

@@ -71,7 +71,7 @@ pub fn human_duration(s: f64) -> String {
 
 /// Calibrate `backend` on variants of `plan` and extrapolate to the whole plan.
 pub fn estimate(plan: &Plan, backend: &mut dyn Backend, threads: usize) -> Result<Estimate> {
-    let is_gpu = !matches!(backend.name(), "cpu" | "reference");
+    let is_gpu = !crate::backend::is_cpu_backend(backend.name());
     let wanted = if is_gpu {
         backend.preferred_chunk()
     } else {

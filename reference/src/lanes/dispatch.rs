@@ -92,6 +92,39 @@ pub fn dispatch<K: Kernel>(level: Level, k: K) -> K::Output {
     }
 }
 
+/// Run the kernel of `level` among one per level (they may differ, e.g. in
+/// lane width): each is compiled at its own level only.
+///
+/// # Panics
+/// If this CPU lacks `level` ([`Level::is_available`]).
+#[inline]
+pub fn dispatch_per_level<O, B, A, X>(level: Level, baseline: B, avx2: A, avx512: X) -> O
+where
+    B: Kernel<Output = O>,
+    A: Kernel<Output = O>,
+    X: Kernel<Output = O>,
+{
+    assert!(
+        level.is_available(),
+        "the CPU lacks the instruction set {}",
+        level.name()
+    );
+    match level {
+        Level::Baseline => baseline.run(),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX2 (checked above).
+        Level::Avx2 => unsafe { x86::run_avx2(avx2) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX-512 F (checked above).
+        Level::Avx512 => unsafe { x86::run_avx512(avx512) },
+        #[cfg(not(target_arch = "x86_64"))]
+        _ => {
+            let _ = (avx2, avx512);
+            unreachable!("only the baseline is available off x86-64")
+        }
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::Kernel;

@@ -9,8 +9,9 @@
 //! `model_structs!` and `local_struct!` implement [`Lanes`] for every model
 //! struct field by field (reference/src/layout.rs).
 
-use super::{F64s, M64s};
+use super::{F32s, F64s, M32s, M64s};
 use crate::accumulate::Accumulator;
+use crate::real::Num;
 
 /// A lane form `Self` of the scalar type `S`.
 pub trait Lanes<S>: Sized {
@@ -24,6 +25,59 @@ pub trait Lanes<S>: Sized {
     /// Whether `s`'s group-uniform parts equal this group's (always true for
     /// per-lane values).
     fn fits(&self, s: &S) -> bool;
+}
+
+/// A lane number type whose structs pack from the scalar f64 oracle's:
+/// its values, masks and counts each have a lane form of the scalar's.
+pub trait LaneNum: Num<Mask: Lanes<bool>, Count: Lanes<u32>> + Lanes<f64> {
+    /// The number of lanes.
+    const LANES: usize;
+}
+
+impl<const N: usize> LaneNum for F64s<N> {
+    const LANES: usize = N;
+}
+impl<const N: usize> LaneNum for F32s<N> {
+    const LANES: usize = N;
+}
+
+impl<const N: usize> Lanes<f64> for F32s<N> {
+    /// Rounded to f32 (as `Num::from_f64`); read back exactly.
+    #[inline]
+    fn splat_from(s: &f64) -> Self {
+        F32s::splat(*s as f32)
+    }
+    #[inline]
+    fn set_lane(&mut self, l: usize, s: &f64) {
+        self.0[l] = *s as f32;
+    }
+    #[inline]
+    fn lane(&self, l: usize) -> f64 {
+        f64::from(self.0[l])
+    }
+    #[inline]
+    fn fits(&self, _: &f64) -> bool {
+        true
+    }
+}
+
+impl<const N: usize> Lanes<bool> for M32s<N> {
+    #[inline]
+    fn splat_from(s: &bool) -> Self {
+        M32s::from_fn(|_| *s)
+    }
+    #[inline]
+    fn set_lane(&mut self, l: usize, s: &bool) {
+        self.0[l] = 0u32.wrapping_sub(u32::from(*s));
+    }
+    #[inline]
+    fn lane(&self, l: usize) -> bool {
+        self.0[l] != 0
+    }
+    #[inline]
+    fn fits(&self, _: &bool) -> bool {
+        true
+    }
 }
 
 impl<const N: usize> Lanes<f64> for F64s<N> {
@@ -120,7 +174,7 @@ group_uniform!(
     Option<&'static crate::cycle::DriveCycle>,
 );
 
-impl<const N: usize> Lanes<Accumulator<f64>> for Accumulator<F64s<N>> {
+impl<L: LaneNum> Lanes<Accumulator<f64>> for Accumulator<L> {
     fn splat_from(s: &Accumulator<f64>) -> Self {
         Accumulator {
             m: Lanes::splat_from(&s.m),
@@ -139,11 +193,11 @@ impl<const N: usize> Lanes<Accumulator<f64>> for Accumulator<F64s<N>> {
     }
     fn lane(&self, l: usize) -> Accumulator<f64> {
         Accumulator {
-            m: self.m.lane(l),
-            comp: self.comp.lane(l),
-            weight: self.weight.lane(l),
-            peak_beta_backward: self.peak_beta_backward.lane(l),
-            tan_spin: self.tan_spin.lane(l),
+            m: Lanes::lane(&self.m, l),
+            comp: Lanes::lane(&self.comp, l),
+            weight: Lanes::lane(&self.weight, l),
+            peak_beta_backward: Lanes::lane(&self.peak_beta_backward, l),
+            tan_spin: Lanes::lane(&self.tan_spin, l),
         }
     }
     fn fits(&self, _: &Accumulator<f64>) -> bool {
