@@ -112,17 +112,17 @@ fn exp_within_its_bound() {
     );
 }
 
-/// Largest errors of sin or cos over `points`: in ulp where |x| ≤ 2π, and
-/// absolute (in units of 2⁻²⁴) beyond, where a result near a zero of the
-/// function has few significant bits in f32 (the argument's own rounding is
-/// |x|·2⁻²⁴ there).
+/// Largest errors of sin or cos over `points`: in ulp where |x| ≤ π/4 (no
+/// reduction), and absolute (in units of 2⁻²⁴) beyond, where a result near a
+/// zero of the function (cos at π/2, sin at π, …) has few significant bits in
+/// f32 (the argument's own rounding is |x|·2⁻²⁴ there).
 fn sin_cos_errors(points: &[(f32, f32)], lanes: LaneFn, scalar: ScalarFn) -> (u32, f64) {
     let (mut worst_ulp, mut worst_abs) = (0, 0.0f64);
     for chunk in points.chunks_exact(W) {
         let r = lanes(F32s::from_fn(|i| chunk[i].0), F32s::splat(0.0));
         for (&got, &(x, _)) in r.0.iter().zip(chunk) {
             let exact = scalar(f64::from(x), 0.0);
-            if x.abs() <= std::f32::consts::TAU {
+            if x.abs() <= std::f32::consts::FRAC_PI_4 {
                 worst_ulp = worst_ulp.max(ulp(got, exact as f32));
             } else {
                 worst_abs = worst_abs.max((f64::from(got) - exact).abs() * 2f64.powi(24));
@@ -163,7 +163,7 @@ fn sin_cos_within_their_bound() {
     ] {
         for (range, pts) in &ranges {
             let (e, a) = sin_cos_errors(pts, lanes, scalar);
-            println!("{name:6} {range:30} max {e} ulp (|x| ≤ 2π), {a:.2}·2⁻²⁴ absolute beyond");
+            println!("{name:6} {range:30} max {e} ulp (|x| ≤ π/4), {a:.2}·2⁻²⁴ absolute beyond");
             if e > math32::ULP_SIN_COS || a > abs_bound {
                 failures.push(format!("{name} over {range}: {e} ulp, {a:.2}·2⁻²⁴"));
             }

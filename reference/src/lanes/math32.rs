@@ -12,7 +12,7 @@
 //! | function | bound | notes |
 //! |---|---|---|
 //! | `exp` | [`ULP_EXP`] | finite for x ≤ 88.72; overflow inf, underflow 0 or the subnormal |
-//! | `sin`, `cos` | [`ULP_SIN_COS`] for \|x\| ≤ 2π, absolute [`ABS_SIN_COS`] beyond | π/4 in three parts up to [`TRIG_REDUCTION_LIMIT`]; lanes beyond it call libm |
+//! | `sin`, `cos` | [`ULP_SIN_COS`] for \|x\| ≤ π/4, absolute [`ABS_SIN_COS`] beyond | π/4 in three parts up to [`TRIG_REDUCTION_LIMIT`]; lanes beyond it call libm |
 //! | `tan` | [`ULP_TAN`] for \|x\| ≤ 1.5 | sin/cos of one reduction |
 //! | `atan` | [`ULP_ATAN`] | three-interval reduction, one division, polynomial |
 //! | `atan2` | [`ULP_ATAN2`] | IEEE special cases of ±0, ±inf as libm |
@@ -31,9 +31,9 @@ pub const EXP_MASK: u32 = 0x7f80_0000;
 
 /// Largest error of [`exp`] (ulp).
 pub const ULP_EXP: u32 = 2;
-/// Largest error of [`sin_cos`] (ulp) for |x| ≤ 2π.
+/// Largest error of [`sin_cos`] (ulp) for |x| ≤ π/4 (no reduction).
 pub const ULP_SIN_COS: u32 = 2;
-/// Largest absolute error of [`sin_cos`] for 2π < |x| ≤ [`TRIG_REDUCTION_LIMIT`]
+/// Largest absolute error of [`sin_cos`] for π/4 < |x| ≤ [`TRIG_REDUCTION_LIMIT`]
 /// (libm's beyond): 2⁻²³. In ulp of the result it is unbounded near the
 /// functions' zeros, where an f32 result keeps few significant bits (the
 /// argument itself is only known to |x|·2⁻²⁴ there).

@@ -34,89 +34,56 @@ pub trait LaneNum: Num<Mask: Lanes<bool>, Count: Lanes<u32>> + Lanes<f64> {
     const LANES: usize;
 }
 
-impl<const N: usize> LaneNum for F64s<N> {
-    const LANES: usize = N;
-}
-impl<const N: usize> LaneNum for F32s<N> {
-    const LANES: usize = N;
+/// The lane types of one float type as [`LaneNum`]s: values packed from f64
+/// (`as $f`: f32 lanes round; read back exactly), masks from bool.
+macro_rules! lane_num {
+    ($F:ident, $M:ident, $f:ident, $u:ident) => {
+        impl<const N: usize> LaneNum for $F<N> {
+            const LANES: usize = N;
+        }
+
+        impl<const N: usize> Lanes<f64> for $F<N> {
+            #[inline]
+            fn splat_from(s: &f64) -> Self {
+                $F::splat(*s as $f)
+            }
+            #[inline]
+            fn set_lane(&mut self, l: usize, s: &f64) {
+                self.0[l] = *s as $f;
+            }
+            #[inline]
+            fn lane(&self, l: usize) -> f64 {
+                f64::from(self.0[l])
+            }
+            #[inline]
+            fn fits(&self, _: &f64) -> bool {
+                true
+            }
+        }
+
+        impl<const N: usize> Lanes<bool> for $M<N> {
+            #[inline]
+            fn splat_from(s: &bool) -> Self {
+                $M::from_fn(|_| *s)
+            }
+            #[inline]
+            fn set_lane(&mut self, l: usize, s: &bool) {
+                self.0[l] = <$u>::MIN.wrapping_sub(<$u>::from(*s));
+            }
+            #[inline]
+            fn lane(&self, l: usize) -> bool {
+                self.0[l] != 0
+            }
+            #[inline]
+            fn fits(&self, _: &bool) -> bool {
+                true
+            }
+        }
+    };
 }
 
-impl<const N: usize> Lanes<f64> for F32s<N> {
-    /// Rounded to f32 (as `Num::from_f64`); read back exactly.
-    #[inline]
-    fn splat_from(s: &f64) -> Self {
-        F32s::splat(*s as f32)
-    }
-    #[inline]
-    fn set_lane(&mut self, l: usize, s: &f64) {
-        self.0[l] = *s as f32;
-    }
-    #[inline]
-    fn lane(&self, l: usize) -> f64 {
-        f64::from(self.0[l])
-    }
-    #[inline]
-    fn fits(&self, _: &f64) -> bool {
-        true
-    }
-}
-
-impl<const N: usize> Lanes<bool> for M32s<N> {
-    #[inline]
-    fn splat_from(s: &bool) -> Self {
-        M32s::from_fn(|_| *s)
-    }
-    #[inline]
-    fn set_lane(&mut self, l: usize, s: &bool) {
-        self.0[l] = 0u32.wrapping_sub(u32::from(*s));
-    }
-    #[inline]
-    fn lane(&self, l: usize) -> bool {
-        self.0[l] != 0
-    }
-    #[inline]
-    fn fits(&self, _: &bool) -> bool {
-        true
-    }
-}
-
-impl<const N: usize> Lanes<f64> for F64s<N> {
-    #[inline]
-    fn splat_from(s: &f64) -> Self {
-        F64s::splat(*s)
-    }
-    #[inline]
-    fn set_lane(&mut self, l: usize, s: &f64) {
-        self.0[l] = *s;
-    }
-    #[inline]
-    fn lane(&self, l: usize) -> f64 {
-        self.0[l]
-    }
-    #[inline]
-    fn fits(&self, _: &f64) -> bool {
-        true
-    }
-}
-
-impl<const N: usize> Lanes<bool> for M64s<N> {
-    #[inline]
-    fn splat_from(s: &bool) -> Self {
-        M64s::from_fn(|_| *s)
-    }
-    #[inline]
-    fn set_lane(&mut self, l: usize, s: &bool) {
-        self.0[l] = 0u64.wrapping_sub(u64::from(*s));
-    }
-    #[inline]
-    fn lane(&self, l: usize) -> bool {
-        self.0[l] != 0
-    }
-    #[inline]
-    fn fits(&self, _: &bool) -> bool {
-        true
-    }
-}
+lane_num!(F64s, M64s, f64, u64);
+lane_num!(F32s, M32s, f32, u32);
 
 impl<L: Lanes<S>, S, const K: usize> Lanes<[S; K]> for [L; K] {
     fn splat_from(s: &[S; K]) -> Self {
