@@ -29,6 +29,18 @@ fn motor_speed(d: DrivelineModel, omega: array<f32, 4>) -> f32 {
     return d.c[0] * omega[0] + d.c[1] * omega[1] + d.c[2] * omega[2] + d.c[3] * omega[3];
 }
 
+// Whether the driveline has a torsional compliance: then the motor shaft's
+// speed and the twist are states of their own.
+fn compliant(d: DrivelineModel) -> bool {
+    return d.shaft_stiffness > 0.0 || d.shaft_damping > 0.0;
+}
+
+// The motor shaft's speed (rad/s): the state where the driveline is
+// compliant, else the wheels' kinematic combination Σ c_i ω_i.
+fn shaft_speed(d: DrivelineModel, motor_speed_state: f32, omega: array<f32, 4>) -> f32 {
+    return select(motor_speed(d, omega), motor_speed_state, compliant(d));
+}
+
 // Motor torque envelope: T_peak up to the base speed P/T_peak, P/|ω| above
 // it, tapering linearly to zero over the last 5 % below the maximum speed
 // (N·m).

@@ -289,6 +289,9 @@ fn wheel_update(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<functio
     let last_eval_dw = solved.last_eval_dw;
     let tau_b = solved.brakes.tau;
     let k_b = solved.brakes.k;
+    let shaft_end = compliance_end_of_step(solved.compliance, (*m).driveline, s, dt, solved.torque.shaft, dw);
+    (*s).motor_speed = shaft_end[0];
+    (*s).shaft_twist = shaft_end[1];
     var fx_body = 0.0;
     var fy_body = 0.0;
     var mz = 0.0;
@@ -383,7 +386,7 @@ fn powertrain_energy(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<fu
         let fuelled = tm > 0.0 || !c.locked;
         (*o).pt.engine_on = fuelled;
         (*o).pt.fuel_rate = select(0.0, fuel_rate(m, max(tm, 0.0), c.w_engine), fuelled);
-        let w_next = c.ig * motor_speed((*m).driveline, (*s).omega);
+        let w_next = c.ig * shaft_speed((*m).driveline, (*s).motor_speed, (*s).omega);
         shift(m, s, w_next, solved.command, dt);
     }
 }
@@ -539,8 +542,52 @@ struct SpinSolve {
 // What the driveline solve hands on: motor speed (rad/s), the clutch, the
 // command, the torques, the brakes and the wheel-spin update Δω with the
 // point the tires were last evaluated at (rad/s).
+// The driveline's torsional compliance in this step's implicit update (the
+// reference's `Compliance`): backward Euler on J ω̇_m = T − T_DL with
+// T_DL = K φ + β (ω_m − Σ c_i ω_i) gives the wheel update J_eff = J q/(J + q)
+// and T_eff = (J S + q T)/(J + q), q = (K dt + β) dt, S = K φ + (K dt + β)(ω_m − Σ c_i ω_i).
+struct Compliance {
+    on: bool,
+    share: f32,
+    held: f32,
+    inertia: f32,
+    gain: f32,
+    keep: f32,
+}
+
+fn compliance_of(dl: DrivelineModel, s: ptr<function, State>, dt: f32) -> Compliance {
+    if !compliant(dl) {
+        return Compliance(false, 1.0, 0.0, 0.0, 0.0, 0.0);
+    }
+    let k_step = dl.shaft_stiffness * dt + dl.shaft_damping;
+    let q = k_step * dt;
+    let rate = (*s).motor_speed - motor_speed(dl, (*s).omega);
+    let spring = dl.shaft_stiffness * (*s).shaft_twist + k_step * rate;
+    let den = dl.jm + q;
+    return Compliance(true, q / den, dl.jm * spring / den, dl.jm * q / den, dt / den, dl.jm / den);
+}
+
+// The shaft torque the wheel update sees for a shaft torque t (N·m).
+fn effective_shaft(c: Compliance, t: f32) -> f32 {
+    return select(t, c.held + c.share * t, c.on);
+}
+
+// The end-of-step motor shaft speed (rad/s) and twist (rad) after the wheel
+// update dw with the shaft torque `shaft` (the reference's
+// `Compliance::end_of_step`: the twist rate without cancellation).
+fn compliance_end_of_step(c: Compliance, dl: DrivelineModel, s: ptr<function, State>, dt: f32, shaft: f32, dw: vec4<f32>) -> vec2<f32> {
+    let omega = (*s).omega;
+    let rigid = motor_speed(dl, array<f32, 4>(omega[0] + dw[0], omega[1] + dw[1], omega[2] + dw[2], omega[3] + dw[3]));
+    if !c.on {
+        return vec2<f32>(rigid, 0.0);
+    }
+    let rate = c.gain * (shaft - dl.shaft_stiffness * (*s).shaft_twist) + c.keep * ((*s).motor_speed - rigid);
+    return vec2<f32>(rigid + rate, (*s).shaft_twist + dt * rate);
+}
+
 struct Solved {
     omega_m: f32,
+    compliance: Compliance,
     clutch: Clutch,
     command: f32,
     torque: Torques,
@@ -563,7 +610,7 @@ fn last_stick(s: ptr<function, State>) -> vec3<bool> {
 // traction control and the implicit wheel-spin update (driveline.wgsl).
 fn driveline_solve(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, d: DriverOut, w: WheelKinematics, tires: ptr<function, Tires>) -> Solved {
     var dl = (*m).driveline;
-    let omega_m = motor_speed(dl, (*s).omega);
+    let omega_m = shaft_speed(dl, (*s).motor_speed, (*s).omega);
     let combustion = (*m).pt.kind == POWERTRAIN_COMBUSTION;
     let clutch = combustion_clutch(m, s, omega_m);
     // The motor's torque envelope at this speed (electric and ideal paths):
@@ -581,15 +628,21 @@ fn driveline_solve(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<func
     }
     let tc_active = traction_limit(m, s, &torque);
     active_clutches(dl, s, (*m).dt);
-    var spins = first_solve(m, dl, s, *tires, brakes, torque.shaft);
-    traction_control(m, dl, s, w, tc_active, &torque, &spins);
-    newton_iterations(m, dl, s, o, w, tires, &brakes, torque.shaft, &spins);
+    // A compliant driveline solves the wheels with J_eff and T_eff.
+    let compliance = compliance_of(dl, s, (*m).dt);
+    if compliance.on {
+        dl.jm = compliance.inertia;
+    }
+    var spins = first_solve(m, dl, s, *tires, brakes, effective_shaft(compliance, torque.shaft));
+    traction_control(m, dl, s, w, tc_active, compliance, &torque, &spins);
+    let shaft_eff = effective_shaft(compliance, torque.shaft);
+    newton_iterations(m, dl, s, o, w, tires, &brakes, shaft_eff, &spins);
     torque_passes(m, dl, s, o, w, *tires, brakes, &spins);
     let sol = spins.sol;
     (*s).stick = array<u32, 3>(select(0u, 1u, sol.stick[0]), select(0u, 1u, sol.stick[1]), select(0u, 1u, sol.stick[2]));
     (*o).coupling_torque = array<f32, 3>(sol.torque[0], sol.torque[1], sol.torque[2]);
     (*o).coupling_slip = array<f32, 3>(sol.slip_end[0], sol.slip_end[1], sol.slip_end[2]);
-    return Solved(omega_m, clutch, demand.command, torque, brakes, sol.dw, spins.last_eval_dw);
+    return Solved(omega_m, compliance, clutch, demand.command, torque, brakes, sol.dw, spins.last_eval_dw);
 }
 
 // 6a. The launch clutch slips while i_g ω_m is below idle; the engine's
@@ -767,7 +820,7 @@ fn solve_spins(spins: ptr<function, SpinSolve>, m: ptr<function, Model>, dl: Dri
 // 6h. Traction control (ideal slip limiter): cut a positive shaft torque to
 // what keeps every wheel's end-of-step slip at or below the limit, using the
 // sensitivity ∂Δω/∂T_shaft of the same solve; then solve again.
-fn traction_control(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function, State>, w: WheelKinematics, tc_active: bool, torque: ptr<function, Torques>, spins: ptr<function, SpinSolve>) {
+fn traction_control(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function, State>, w: WheelKinematics, tc_active: bool, compliance: Compliance, torque: ptr<function, Torques>, spins: ptr<function, SpinSolve>) {
     let dt = (*m).dt;
     let omega0 = wheel_speeds(s);
     let coupled = dl.has_couplings != 0u;
@@ -789,16 +842,18 @@ fn traction_control(m: ptr<function, Model>, dl: DrivelineModel, s: ptr<function
                 cut = max(cut, (k_end - (*m).slip_limit) / dk_dt);
             }
         }
+        // The cut the wheels need comes off the motor torque; on a compliant
+        // driveline only its share reaches the wheels this step.
         cut = min(cut, (*torque).shaft);
         if cut > 0.0 {
             let ratio = ((*torque).shaft - cut) / (*torque).shaft;
             (*torque).shaft -= cut;
             (*torque).tm *= ratio;
             if coupled {
-                (*spins).prep = shift_shaft(dl, (*spins).prep, -cut);
+                (*spins).prep = shift_shaft(dl, (*spins).prep, -select(cut, compliance.share * cut, compliance.on));
                 (*spins).sol = finish_driveline(dl, dt, omega0, (*spins).prep, (*spins).bounds, last_stick(s));
             } else {
-                (*spins).sol = solve_open(dl, spin_inputs(spins, m, (*torque).shaft, omega0, vec4<f32>(0.0)));
+                (*spins).sol = solve_open(dl, spin_inputs(spins, m, effective_shaft(compliance, (*torque).shaft), omega0, vec4<f32>(0.0)));
             }
         }
     }

@@ -301,7 +301,7 @@ fn check_agreement_with(couplings: bool, combustion: bool, coupled_powertrains: 
     let Some(mut gpu) = backend(GpuOptions::default()) else {
         return;
     };
-    let mut variants = agreement_set(couplings, combustion);
+    let mut variants = compliant_agreement_set(couplings, combustion);
     if couplings && !coupled_powertrains {
         // The coupling elements' test: the drive-cycle variants (open
         // layouts, the subject of the open test) are left out.

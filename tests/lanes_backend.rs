@@ -187,17 +187,17 @@ fn check(name: &str, variants: &[Variant]) {
 
 #[test]
 fn lanes_agree_with_the_oracle_on_random_variants() {
-    check("random", &agreement_set(false, false));
+    check("random", &compliant_agreement_set(false, false));
 }
 
 #[test]
 fn lanes_agree_with_the_oracle_on_combustion_variants() {
-    check("combustion", &agreement_set(false, true));
+    check("combustion", &compliant_agreement_set(false, true));
 }
 
 #[test]
 fn lanes_agree_with_the_oracle_on_coupled_layouts() {
-    let mut vs = agreement_set(true, false);
+    let mut vs = compliant_agreement_set(true, false);
     vs.truncate(vs.len() - N_CYCLE_VARIANTS);
     coupled_to_ideal(&mut vs);
     check("couplings", &vs);
@@ -205,7 +205,7 @@ fn lanes_agree_with_the_oracle_on_coupled_layouts() {
 
 #[test]
 fn lanes_agree_with_the_oracle_on_coupled_powertrains() {
-    check("coupled powertrains", &agreement_set(true, false));
+    check("coupled powertrains", &compliant_agreement_set(true, false));
 }
 
 /// The f32 lanes against the f64 oracle at the GPU's tolerances.
@@ -287,17 +287,17 @@ fn f32_chaotic(v: &Variant, want: &VariantResult, bad: &[(usize, f64)]) -> bool 
 
 #[test]
 fn f32_lanes_agree_with_the_oracle_on_random_variants() {
-    check_f32("random", &agreement_set(false, false));
+    check_f32("random", &compliant_agreement_set(false, false));
 }
 
 #[test]
 fn f32_lanes_agree_with_the_oracle_on_combustion_variants() {
-    check_f32("combustion", &agreement_set(false, true));
+    check_f32("combustion", &compliant_agreement_set(false, true));
 }
 
 #[test]
 fn f32_lanes_agree_with_the_oracle_on_coupled_layouts() {
-    let mut vs = agreement_set(true, false);
+    let mut vs = compliant_agreement_set(true, false);
     vs.truncate(vs.len() - N_CYCLE_VARIANTS);
     coupled_to_ideal(&mut vs);
     check_f32("couplings", &vs);
@@ -305,7 +305,7 @@ fn f32_lanes_agree_with_the_oracle_on_coupled_layouts() {
 
 #[test]
 fn f32_lanes_agree_with_the_oracle_on_coupled_powertrains() {
-    check_f32("coupled powertrains", &agreement_set(true, false));
+    check_f32("coupled powertrains", &compliant_agreement_set(true, false));
 }
 
 fn assert_identical(a: &[VariantResult], b: &[VariantResult], what: &str) {
@@ -328,7 +328,10 @@ fn assert_identical(a: &[VariantResult], b: &[VariantResult], what: &str) {
 /// batch, the input order, the thread count or the instruction set.
 #[test]
 fn lane_results_do_not_depend_on_neighbours_threads_or_instruction_set() {
-    let vs: Vec<Variant> = agreement_set(true, false).into_iter().take(300).collect();
+    let vs: Vec<Variant> = compliant_agreement_set(true, false)
+        .into_iter()
+        .take(300)
+        .collect();
     let base = simulate_lanes(&vs);
     let reversed: Vec<Variant> = vs.iter().rev().cloned().collect();
     let mut back = simulate_lanes(&reversed);
@@ -356,7 +359,10 @@ fn lane_results_do_not_depend_on_neighbours_threads_or_instruction_set() {
 /// The same for the f32 lanes.
 #[test]
 fn f32_lane_results_do_not_depend_on_neighbours_threads_or_instruction_set() {
-    let vs: Vec<Variant> = agreement_set(true, false).into_iter().take(300).collect();
+    let vs: Vec<Variant> = compliant_agreement_set(true, false)
+        .into_iter()
+        .take(300)
+        .collect();
     let base = simulate_lanes_f32(&vs);
     let reversed: Vec<Variant> = vs.iter().rev().cloned().collect();
     let mut back = simulate_lanes_f32(&reversed);

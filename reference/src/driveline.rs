@@ -99,6 +99,11 @@ crate::model_structs! {
         c: [T; 4],
         /// Motor inertia J_m (kg·m²).
         jm: T,
+        /// Torsional stiffness (N·m/rad) and damping (N·m·s/rad) of the
+        /// driveline's compliance, referred to the motor shaft: K_m = K_w/(Σc)²,
+        /// β_m = β_w/(Σc)² (both 0: rigid).
+        shaft_stiffness: T,
+        shaft_damping: T,
         /// Gearing efficiency η_tr (−).
         eta: T,
         /// Motor envelope: peak torque (N·m), peak power (W), largest speed (rad/s).
@@ -371,6 +376,7 @@ impl<T: Real> DrivelineModel<T> {
         } else {
             1.0
         };
+        let sum_c: f64 = c.iter().sum();
         let coupling: [CouplingModel<T>; 3] = [
             CouplingModel::new(layout.front, g_front, uf, &p.diff.place(FRONT)),
             CouplingModel::new(center_kind, g_center, center_u, &p.diff.place(CENTER)),
@@ -384,6 +390,8 @@ impl<T: Real> DrivelineModel<T> {
             coupling,
             c: c.map(T::from_f64),
             jm: T::from_f64(p.motor.rotor_inertia_kgm2),
+            shaft_stiffness: T::from_f64(d.shaft_stiffness_nmprad / (sum_c * sum_c)),
+            shaft_damping: T::from_f64(d.shaft_damping_nmsprad / (sum_c * sum_c)),
             eta: T::from_f64(d.efficiency),
             peak_torque: T::from_f64(p.motor.peak_torque_nm),
             peak_power: T::from_f64(p.motor.peak_power_w),
@@ -403,6 +411,26 @@ impl<T: Num> DrivelineModel<T> {
     #[inline(always)]
     pub fn motor_speed(&self, omega: &[T; 4]) -> T {
         self.c[0] * omega[0] + self.c[1] * omega[1] + self.c[2] * omega[2] + self.c[3] * omega[3]
+    }
+
+    /// Whether the driveline has a torsional compliance (per lane): then the
+    /// motor shaft's speed and the twist are states of their own.
+    #[inline(always)]
+    pub fn compliant(&self) -> Flag<T> {
+        self.shaft_stiffness.gt(T::zero()) | self.shaft_damping.gt(T::zero())
+    }
+
+    /// The motor shaft's speed (rad/s): the state `motor_speed` where the
+    /// driveline is compliant, else the wheels' kinematic combination Σ c_i ω_i.
+    #[inline(always)]
+    pub fn shaft_speed(&self, motor_speed: T, omega: &[T; 4]) -> T {
+        let rigid = self.motor_speed(omega);
+        let compliant = self.compliant();
+        if compliant.any() {
+            T::select(compliant, motor_speed, rigid)
+        } else {
+            rigid
+        }
     }
 }
 

@@ -315,6 +315,13 @@ params! {
         rear_torque_ratio: "-" = 1.0, [0.01, 100.0];
         /// Mechanical efficiency of the gearing from motor to wheels (η_tr, UAB (44)).
         efficiency: "-" = 0.96, [0.1, 1.0];
+        /// Torsional stiffness of the driveline between the motor shaft (rotor and reduction gear, and through a
+        /// locked clutch the engine) and the wheels, referred to the wheels: the torque at the driven wheels together
+        /// per radian of twist while they turn together (K_w; seed 004's k_DL, seed 003's half-shaft stiffness).
+        /// 0 with no damping = rigid (docs/model.md §6).
+        shaft_stiffness_nmprad: "N·m/rad" = 0.0, [0.0, 1.0e9];
+        /// Torsional damping of the same compliance, referred to the wheels (β_w; seed 004's β_DL).
+        shaft_damping_nmsprad: "N·m·s/rad" = 0.0, [0.0, 1.0e8];
     }
     /// Traction motor: constant torque up to the base speed, constant power above it.
     motor: Motor {

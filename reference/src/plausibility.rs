@@ -123,7 +123,9 @@ fn body_energy_j(m: &Model<f64>, v: f64, yaw_rate: f64) -> f64 {
     0.5 * (m.mass * v * v + m.yaw_inertia * yaw_rate * yaw_rate)
 }
 
-/// Kinetic energy of the wheels and the motor at wheel speeds ω (J).
+/// Kinetic energy of the wheels and the motor at wheel speeds ω (J), the
+/// motor at Σ c_i ω_i (a compliant driveline's twist rate and spring energy
+/// at the end are left to the tolerance).
 fn spin_energy_j(m: &Model<f64>, omega: &[f64; 4]) -> f64 {
     let motor = m.driveline.motor_speed(omega);
     0.5 * (m.jw * omega.iter().map(|w| w * w).sum::<f64>() + m.driveline.jm * motor * motor)

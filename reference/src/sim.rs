@@ -206,6 +206,11 @@ crate::model_structs! {
         vzu: [T; 4],
         /// The driver's controller states.
         drv: DriverState<T>,
+        /// Motor shaft speed (rad/s) and the driveline's twist referred to the
+        /// motor shaft, ∫(ω_m − Σ c_i ω_i) dt (rad): states where the driveline
+        /// is compliant; rigid, Σ c_i ω_i and 0.
+        motor_speed: T,
+        shaft_twist: T,
         /// Shaft torque the traction control allowed in the previous step (N·m).
         tc_torque: T,
         /// Which friction couplings were stuck at the end of the previous step (the
@@ -447,6 +452,8 @@ impl<T: Real> State<T> {
             vzs: [zero; 4],
             zu: [zero; 4],
             vzu: [zero; 4],
+            motor_speed: m.driveline.motor_speed(&omega),
+            shaft_twist: zero,
             tc_torque: m.driveline.peak_torque * m.driveline.eta,
             stick: [true; 3],
             clutch_cap: [zero; 3],

@@ -358,6 +358,12 @@ fn wheel_update<T: Num>(
     let dt = m.dt;
     let (dw, last_eval_dw) = (&solved.dw, &solved.last_eval_dw);
     let (tau_b, k_b) = (&solved.brakes.tau, &solved.brakes.k);
+    let (motor_speed, twist) =
+        solved
+            .compliance
+            .end_of_step(&m.driveline, s, dt, solved.torque.shaft, dw);
+    s.motor_speed = motor_speed;
+    s.shaft_twist = twist;
     let mut fx_body = zero;
     let mut fy_body = zero;
     let mut mz = zero;
@@ -464,7 +470,7 @@ fn powertrain_energy<T: Num>(
             po.fuel_rate = T::select(fuelled, fuel_rate(pt, tm.max(zero), c.w_engine), zero);
             po.p_clutch_loss = T::select(c.locked, zero, tm.max(zero) * (c.w_engine - c.w_kin));
             po.engine_speed = c.w_engine;
-            let w_next = c.ig * m.driveline.motor_speed(&s.omega);
+            let w_next = c.ig * m.driveline.shaft_speed(s.motor_speed, &s.omega);
             shift(pt, &mut s.pt, w_next, solved.command, dt);
         }
     }

@@ -240,6 +240,8 @@ struct CouplingModel {
 struct DrivelineModel {
     c: array<f32, 4>, // Kinematic coefficients (−): ω_m = Σ c_i ω_i, and wheel i receives c_i·T_shaft.
     jm: f32, // Motor inertia J_m (kg·m²).
+    shaft_stiffness: f32, // Torsional stiffness (N·m/rad) and damping (N·m·s/rad) of the driveline's compliance, referred to the motor shaft: K_m = K_w/(Σc)², β_m = β_w/(Σc)² (both 0: rigid).
+    shaft_damping: f32,
     eta: f32, // Gearing efficiency η_tr (−).
     peak_torque: f32, // Motor envelope: peak torque (N·m), peak power (W), largest speed (rad/s).
     peak_power: f32,
@@ -468,6 +470,8 @@ struct State {
     zu: array<f32, 4>,
     vzu: array<f32, 4>,
     drv: DriverState, // The driver's controller states.
+    motor_speed: f32, // Motor shaft speed (rad/s) and the driveline's twist referred to the motor shaft, ∫(ω_m − Σ c_i ω_i) dt (rad): states where the driveline is compliant; rigid, Σ c_i ω_i and 0.
+    shaft_twist: f32,
     tc_torque: f32, // Shaft torque the traction control allowed in the previous step (N·m).
     stick: array<u32, 3>, // Which friction couplings were stuck at the end of the previous step (the warm start of the active-set solve).
     clutch_cap: array<f32, 3>, // Active-clutch capacity at each place (the hydraulic lag's state), N·m.

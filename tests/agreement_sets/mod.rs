@@ -601,3 +601,22 @@ pub fn out_of_f32_tolerance(
     }
     out
 }
+
+/// [`agreement_set`] with half its variants without the traction control on
+/// a compliant driveline (docs/model.md §6: K_w 5·10³–10⁵ N·m/rad, β_w
+/// 0–2000 N·m·s/rad), drawn from a generator of their own per variant.
+/// (The traction control on a compliant driveline is left out: its variants
+/// are sensitive to rounding, docs/gpu.md. tests/model_identity.rs keeps the
+/// plain sets: the rigid driveline's results there stay bit for bit.)
+pub fn compliant_agreement_set(couplings: bool, combustion: bool) -> Vec<Variant> {
+    let mut vs = agreement_set(couplings, combustion);
+    for (i, v) in vs.iter_mut().enumerate() {
+        let mut shafts = Rng(SEED ^ 0x7368_6166_7473_0000 ^ i as u64); // "shafts"
+        if shafts.chance(0.5) && v.params.maneuver.slip_limit == 0.0 {
+            let d = &mut v.params.driveline;
+            d.shaft_stiffness_nmprad = shafts.range(5.0e3, 1.0e5);
+            d.shaft_damping_nmsprad = shafts.range(0.0, 2.0e3);
+        }
+    }
+    vs
+}

@@ -95,12 +95,124 @@ impl<T: Num> SpinSolve<T> {
     }
 }
 
+/// The driveline's torsional compliance in this step's implicit update
+/// (docs/model.md §6). The motor shaft's speed ω_m and the twist φ are
+/// states; backward Euler on J ω̇_m = T − T_DL with
+/// T_DL = K φ + β (ω_m − Σ c_i ω_i) leaves the wheel update its rigid form,
+/// with the inertia J_eff = J q/(J + q) in place of J and the shaft torque
+/// T_eff = (J S + q T)/(J + q) in place of T, where q = (K dt + β) dt and
+/// S = K φ + (K dt + β)(ω_m − Σ c_i ω_i): the spring and damper's torque
+/// with this step's twist and the speeds at its start. (K, β, J at the motor
+/// shaft; K → ∞ gives J_eff → J, T_eff → T.)
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Compliance<T: Num> {
+    /// Where the driveline is compliant (per lane).
+    pub(super) on: Flag<T>,
+    /// q/(J + q) (−): the share of a change of T that reaches the wheels this step.
+    pub(super) share: T,
+    /// J S/(J + q) (N·m): the spring and damper's part of T_eff.
+    pub(super) held: T,
+    /// J_eff (kg·m²).
+    pub(super) inertia: T,
+    /// dt/(J + q) (s/(kg·m²)) and J/(J + q) (−): the end-of-step twist rate's
+    /// weights.
+    gain: T,
+    keep: T,
+}
+
+impl<T: Num> Compliance<T> {
+    /// This step's compliance of the driveline `dl` (J = `dl.jm`, the engine's
+    /// inertia included where its clutch is locked) from the state `s`.
+    #[inline(always)]
+    pub(super) fn new(dl: &DrivelineModel<T>, s: &State<T>, dt: T) -> Self {
+        let on = dl.compliant();
+        let k_step = dl.shaft_stiffness * dt + dl.shaft_damping;
+        let q = k_step * dt;
+        let rate = s.motor_speed - dl.motor_speed(&s.omega);
+        let spring = dl.shaft_stiffness * s.shaft_twist + k_step * rate;
+        let den = dl.jm + q;
+        Compliance {
+            on,
+            share: q / den,
+            held: dl.jm * spring / den,
+            inertia: dl.jm * q / den,
+            gain: dt / den,
+            keep: dl.jm / den,
+        }
+    }
+
+    /// The rigid driveline's (no lane compliant).
+    #[inline(always)]
+    pub(super) fn rigid() -> Self {
+        let zero = T::zero();
+        Compliance {
+            on: Flag::<T>::splat(false),
+            share: T::one(),
+            held: zero,
+            inertia: zero,
+            gain: zero,
+            keep: zero,
+        }
+    }
+
+    /// The shaft torque the wheel update sees for a shaft torque `t` (N·m).
+    #[inline(always)]
+    pub(super) fn effective(&self, t: T) -> T {
+        T::select(self.on, self.held + self.share * t, t)
+    }
+
+    /// The driveline `dl` with the compliant lanes' J_eff.
+    #[inline(always)]
+    fn driveline(&self, dl: &DrivelineModel<T>) -> DrivelineModel<T> {
+        DrivelineModel {
+            jm: T::select(self.on, self.inertia, dl.jm),
+            ..*dl
+        }
+    }
+
+    /// The change of T_eff (N·m) that a change `delta` of T (N·m) makes.
+    #[inline(always)]
+    fn effective_change(&self, delta: T) -> T {
+        T::select(self.on, self.share * delta, delta)
+    }
+
+    /// The end-of-step motor shaft speed (rad/s) and twist (rad) after the
+    /// wheel update `dw` (rad/s) from the state `s` with the shaft torque
+    /// `shaft` (N·m), where compliant: the motor's backward-Euler equation
+    /// with T_DL = K φ + (K dt + β) ṡ gives the twist rate
+    /// ṡ = (dt (T − K φ) + J (ω_m − Σ c_i ω_i(end)))/(J + q) (a form without
+    /// the cancellation of T_DL − K φ, which f32 would amplify by 1/(K dt + β));
+    /// rigid, Σ c_i ω_i and 0.
+    #[inline(always)]
+    pub(super) fn end_of_step(
+        &self,
+        dl: &DrivelineModel<T>,
+        s: &State<T>,
+        dt: T,
+        shaft: T,
+        dw: &[T; 4],
+    ) -> (T, T) {
+        let omega_end: [T; 4] = core::array::from_fn(|i| s.omega[i] + dw[i]);
+        let rigid = dl.motor_speed(&omega_end);
+        if !self.on.any() {
+            return (rigid, T::zero());
+        }
+        let rate = self.gain * (shaft - dl.shaft_stiffness * s.shaft_twist)
+            + self.keep * (s.motor_speed - rigid);
+        (
+            T::select(self.on, rigid + rate, rigid),
+            T::select(self.on, s.shaft_twist + dt * rate, T::zero()),
+        )
+    }
+}
+
 /// What the driveline solve hands on: motor speed (rad/s), the clutch, the
 /// command, the torques, the brakes and the wheel-spin update Δω with the
 /// point the tires were last evaluated at (rad/s).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Solved<T: Num> {
     pub(super) omega_m: T,
+    pub(super) compliance: Compliance<T>,
     pub(super) clutch: Clutch<T>,
     pub(super) command: T,
     pub(super) torque: Torques<T>,
@@ -121,7 +233,7 @@ pub(super) fn driveline_solve<T: Num>(
     tires: &mut Tires<T>,
 ) -> Solved<T> {
     let zero = T::zero();
-    let omega_m = m.driveline.motor_speed(&s.omega);
+    let omega_m = m.driveline.shaft_speed(s.motor_speed, &s.omega);
     let combustion = m.pt.kind == Powertrain::Combustion;
     let clutch = combustion_clutch(m, s, omega_m);
     // The motor's torque envelope at this speed (electric and ideal paths):
@@ -149,9 +261,22 @@ pub(super) fn driveline_solve<T: Num>(
     };
     let tc_active = traction_limit(m, s, &mut torque);
     active_clutches(dl, s, m.dt);
-    let mut spins = first_solve(m, dl, s, tires, &brakes, torque.shaft);
-    traction_control(m, dl, s, w, tc_active, &mut torque, &mut spins);
-    newton_iterations(m, dl, s, o, w, tires, &mut brakes, torque.shaft, &mut spins);
+    // Compliant lanes solve the wheels with J_eff and T_eff.
+    let compliant = dl.compliant();
+    let (compliance, dl_compliant);
+    let dl: &DrivelineModel<T> = if compliant.any() {
+        compliance = Compliance::new(dl, s, m.dt);
+        dl_compliant = compliance.driveline(dl);
+        &dl_compliant
+    } else {
+        compliance = Compliance::rigid();
+        dl
+    };
+    let shaft = compliance.effective(torque.shaft);
+    let mut spins = first_solve(m, dl, s, tires, &brakes, shaft);
+    traction_control(m, dl, s, w, tc_active, &compliance, &mut torque, &mut spins);
+    let shaft_eff = compliance.effective(torque.shaft);
+    newton_iterations(m, dl, s, o, w, tires, &mut brakes, shaft_eff, &mut spins);
     torque_passes(m, dl, s, o, w, tires, &brakes, &mut spins);
     s.stick = spins.sol.stick;
     o.coupling_torque = spins.sol.torque;
@@ -160,6 +285,7 @@ pub(super) fn driveline_solve<T: Num>(
     o.coupling_hi = spins.bounds.hi;
     Solved {
         omega_m,
+        compliance,
         clutch,
         command: demand.command,
         torque,
@@ -492,6 +618,7 @@ fn solve_spins<T: Num>(
 /// Stage 6h: traction control (ideal slip limiter): cut a positive shaft torque to
 /// what keeps every wheel's end-of-step slip at or below the limit, using the
 /// sensitivity ∂Δω/∂T_shaft of the same solve; then solve again.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn traction_control<T: Num>(
     m: &Model<T>,
@@ -499,6 +626,7 @@ fn traction_control<T: Num>(
     s: &mut State<T>,
     w: &WheelKinematics<T>,
     tc_active: Flag<T>,
+    compliance: &Compliance<T>,
     torque: &mut Torques<T>,
     spins: &mut SpinSolve<T>,
 ) {
@@ -510,20 +638,27 @@ fn traction_control<T: Num>(
     }
     let limiting = tc_active & over;
     if limiting.any() {
+        // The cut the wheels need (in T_eff) is taken off the motor torque;
+        // on a compliant driveline only its share reaches the wheels this
+        // step (the spring holds the rest), and the limiter goes on cutting
+        // in the next steps while the slip stays high. (Dividing the cut by
+        // the share, the motor torque that would do it in one step, cuts the
+        // whole torque at every excursion: a bang-bang limit cycle.)
         let cut = traction_cut(m, dl, w, &k_end, spins).min(torque.shaft);
         let cutting = limiting & cut.gt(zero);
         if cutting.any() {
             let ratio = (torque.shaft - cut) / torque.shaft;
             torque.shaft = T::select(cutting, torque.shaft - cut, torque.shaft);
             torque.tm = T::select(cutting, torque.tm * ratio, torque.tm);
+            let shaft_eff = compliance.effective(torque.shaft);
             let sol = match &mut spins.prep {
                 Some(p) => {
                     let mut shifted = *p;
-                    shift_shaft(dl, &mut shifted, -cut);
+                    shift_shaft(dl, &mut shifted, -compliance.effective_change(cut));
                     *p = p.or_where(cutting, &shifted);
                     finish_driveline(dl, m.dt, &s.omega, p, &spins.bounds, &s.stick)
                 }
-                None => solve_open(dl, &spins.inputs(m, torque.shaft, &s.omega, &[zero; 4])),
+                None => solve_open(dl, &spins.inputs(m, shaft_eff, &s.omega, &[zero; 4])),
             };
             spins.sol = spins.sol.or_where(cutting, &sol);
         }
