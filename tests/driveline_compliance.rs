@@ -34,13 +34,13 @@ fn split() -> RoadSpec {
     }
 }
 
-/// Σ c_i of a driveline: the motor speed per wheel speed with all wheels
-/// turning together (the referral of the wheel-side stiffness, docs/model.md §6).
-fn sum_c(p: &Params, layout: Layout) -> f64 {
+/// The driveline's kinematic coefficients c_i (ω_m = Σ c_i ω_i); their sum
+/// is the motor speed per wheel speed with all wheels turning together (the
+/// referral of the wheel-side stiffness, docs/model.md §6).
+fn kinematic_coefficients(p: &Params, layout: Layout) -> [f64; 4] {
     let mut cfg = Config::for_maneuver(ManeuverKind::Launch);
     cfg.layout = layout;
-    let m = Model::<f64>::new(p, &cfg).unwrap();
-    m.driveline.c.iter().sum()
+    Model::<f64>::new(p, &cfg).unwrap().driveline.c
 }
 
 /// Times (s) where `x` crosses zero downwards, by linear interpolation
@@ -72,7 +72,8 @@ fn torsional_mode_matches_the_damped_oscillator() {
     p.maneuver.duration_s = 0.4;
     p.driveline.efficiency = 1.0;
     p.sim.dt_s = 1e-5;
-    let sc = sum_c(&p, layout);
+    let c = kinematic_coefficients(&p, layout);
+    let sc: f64 = c.iter().sum();
     let (k_w, beta_w) = (20_000.0, 20.0);
     p.driveline.shaft_stiffness_nmprad = k_w;
     p.driveline.shaft_damping_nmsprad = beta_w;
@@ -89,11 +90,6 @@ fn torsional_mode_matches_the_damped_oscillator() {
 
     let r = launch(&p, layout, RoadSpec::default(), true);
     let tr = r.trace.as_ref().unwrap();
-    let c = {
-        let mut cfg = Config::for_maneuver(ManeuverKind::Launch);
-        cfg.layout = layout;
-        Model::<f64>::new(&p, &cfg).unwrap().driveline.c
-    };
     let rate: Vec<f64> = (0..tr.rows())
         .map(|i| {
             let row = tr.row(i);
