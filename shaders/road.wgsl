@@ -53,8 +53,20 @@ fn surface_at(m: ptr<function, Model>, x: f32, y: f32, left: bool) -> SurfaceAt 
     }
 }
 
-// Road height q (m) and its slope dq/dX at global X.
-fn height_at(m: ptr<function, Model>, x: f32) -> Height {
+// Road height q (m) and its slope dq/dX at global X under the wheels of
+// `side` (0 left, 1 right): the sine, plus that side's roughness.
+fn height_at(m: ptr<function, Model>, x: f32, side: u32) -> Height {
     let ph = (*m).road.wave_number * x;
-    return Height((*m).road.wave_amplitude * sin(ph), (*m).road.wave_amplitude * (*m).road.wave_number * cos(ph));
+    var q = (*m).road.wave_amplitude * sin(ph);
+    var dq = (*m).road.wave_amplitude * (*m).road.wave_number * cos(ph);
+    if (*m).road.rough != 0u {
+        for (var k = 0u; k < ROUGH_BANDS; k++) {
+            let a = (*m).road.rough_amplitude[side][k];
+            let n = (*m).road.rough_wave_number[side][k];
+            let pb = n * x + (*m).road.rough_phase[side][k];
+            q += a * sin(pb);
+            dq += a * n * cos(pb);
+        }
+    }
+    return Height(q, dq);
 }

@@ -103,8 +103,9 @@ fn steer_angles(m: ptr<function, Model>, steer: f32) -> SteerAngles {
 }
 
 // What the normal-load stage hands on besides o.fz: weight and drag (N),
-// each wheel centre's global position (m) and the road under it (height m,
-// its rate m/s) for the quarter cars.
+// each wheel centre's global position (m), the road under it (height m, its
+// rate m/s), and for the quarter cars the unsprung masses' motion and the
+// forces on the unsprung masses and the body.
 struct NormalLoads {
     mg: f32,
     drag: f32,
@@ -112,60 +113,126 @@ struct NormalLoads {
     gy: vec4<f32>,
     q: vec4<f32>,
     qdot: vec4<f32>,
+    axles: AxleMotion,
+    unsprung_net: vec4<f32>,
+    heave: f32,
+}
+
+// The axles' own roll per axle and pitch from the unsprung masses' heights,
+// with their rates (the reference's `AxleMotion`).
+struct AxleMotion {
+    roll: vec2<f32>,
+    roll_rate: vec2<f32>,
+    pitch: f32,
+    pitch_rate: f32,
+}
+
+// The axles' motion from the unsprung states; level without the quarter cars.
+fn axle_motion(m: ptr<function, Model>, s: ptr<function, State>) -> AxleMotion {
+    if (*m).quarter_car == 0u {
+        return AxleMotion(vec2<f32>(0.0), vec2<f32>(0.0), 0.0, 0.0);
+    }
+    let half = 0.5;
+    let zu = (*s).zu;
+    let vzu = (*s).vzu;
+    let bf = (*m).half_track[0];
+    let br = (*m).half_track[1];
+    let l = (*m).wheelbase;
+    return AxleMotion(
+        vec2<f32>((zu[0] - zu[1]) * half / bf, (zu[2] - zu[3]) * half / br),
+        vec2<f32>((vzu[0] - vzu[1]) * half / bf, (vzu[2] - vzu[3]) * half / br),
+        (zu[2] + zu[3] - zu[0] - zu[1]) * half / l,
+        (vzu[2] + vzu[3] - vzu[0] - vzu[1]) * half / l,
+    );
 }
 
 // 3. Normal loads (UAB (3)–(8), (11); docs/model.md §2): o.fz, o.lifted. The
 // axle loads and each axle's left/right transfer from the body's pitch and
-// roll and the direct parts through the pitch and roll centres, saturated
-// where a wheel would pull on the road (body_loads): the four loads add up to
-// m g cos α; then the quarter cars' dynamic part.
+// roll and the direct parts through the pitch and roll centres (body_loads):
+// on rigid corners the wheels' loads, saturated so that they add up to
+// m g cos α; with the quarter cars what the suspension and links put on each
+// corner, the wheels' loads the tires' (ride_loads).
 fn normal_loads(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>) -> NormalLoads {
     let g = G_MPS2;
     let mg = (*m).mass * g;
     let drag = (*m).drag_k * (*s).vx * abs((*s).vx);
-    let fz_qs = body_loads(m, s, drag);
+    let axles = axle_motion(m, s);
+    let fz_body = body_loads(m, s, axles, drag);
     let sin_h = (*s).sin_heading;
     let cos_h = (*s).cos_heading;
-    var lifted = false;
-    var l = NormalLoads(mg, drag, vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
-    for (var i = 0u; i < 4u; i++) {
-        l.gx[i] = (*s).x + (*m).wx[i] * cos_h - (*m).wy[i] * sin_h;
-        l.gy[i] = (*s).y + (*m).wx[i] * sin_h + (*m).wy[i] * cos_h;
-        var fz = fz_qs[i];
-        if (*m).quarter_car != 0u {
-            let h = height_at(m, l.gx[i]);
-            // Global X velocity of the wheel centre.
-            let vwx = ((*s).vx - (*s).yaw_rate * (*m).wy[i]) * cos_h - ((*s).vy + (*s).yaw_rate * (*m).wx[i]) * sin_h;
-            l.q[i] = h.q;
-            l.qdot[i] = h.dq * vwx;
-            fz += (*m).k_t * (h.q - (*s).zu[i]) + (*m).c_t * (l.qdot[i] - (*s).vzu[i]);
+    var l = NormalLoads(mg, drag, vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), axles, vec4<f32>(0.0), 0.0);
+    if (*m).quarter_car != 0u {
+        ride_loads(m, s, o, fz_body, &l);
+    } else {
+        var lifted = false;
+        for (var i = 0u; i < 4u; i++) {
+            l.gx[i] = (*s).x + (*m).wx[i] * cos_h - (*m).wy[i] * sin_h;
+            l.gy[i] = (*s).y + (*m).wx[i] * sin_h + (*m).wy[i] * cos_h;
+            lifted = lifted || fz_body[i] <= 0.0;
+            (*o).fz[i] = max(fz_body[i], 0.0);
         }
-        lifted = lifted || fz <= 0.0;
-        (*o).fz[i] = max(fz, 0.0);
+        (*o).lifted = lifted;
     }
-    (*o).lifted = lifted;
     return l;
 }
 
-// The four wheel loads the body puts down (N; FL, FR, RL, RR), before the
-// quarter cars: the longitudinal transfer to the rear axle saturated so that
-// neither axle load falls below 0; per axle the transfer to the right wheel
-// saturated at half the axle load, the roll moment an axle cannot take handed
-// to the other (front, rear, front again). A lifted wheel carries exactly 0.
-fn body_loads(m: ptr<function, Model>, s: ptr<function, State>, drag: f32) -> vec4<f32> {
+// The quarter cars' part of stage 3 (the reference's `ride_loads`): the road
+// under each wheel (its side's profile), the tire's load (0 where it would
+// pull), the heave spring's force on the body and the net force on each
+// unsprung mass.
+fn ride_loads(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepOut>, corner: vec4<f32>, l: ptr<function, NormalLoads>) {
+    let sin_h = (*s).sin_heading;
+    let cos_h = (*s).cos_heading;
+    let w = (*m).heave_share;
+    let zu = (*s).zu;
+    let vzu = (*s).vzu;
+    let zu_mean = w[0] * zu[0] + w[1] * zu[1] + w[2] * zu[2] + w[3] * zu[3];
+    let vzu_mean = w[0] * vzu[0] + w[1] * vzu[1] + w[2] * vzu[2] + w[3] * vzu[3];
+    (*l).heave = (*m).heave_stiffness * (zu_mean - (*s).heave) + (*m).heave_damping * (vzu_mean - (*s).heave_rate);
+    var lifted = false;
+    for (var i = 0u; i < 4u; i++) {
+        (*l).gx[i] = (*s).x + (*m).wx[i] * cos_h - (*m).wy[i] * sin_h;
+        (*l).gy[i] = (*s).y + (*m).wx[i] * sin_h + (*m).wy[i] * cos_h;
+        let h = height_at(m, (*l).gx[i], i % 2u);
+        // Global X velocity of the wheel centre.
+        let vwx = ((*s).vx - (*s).yaw_rate * (*m).wy[i]) * cos_h - ((*s).vy + (*s).yaw_rate * (*m).wx[i]) * sin_h;
+        (*l).q[i] = h.q;
+        (*l).qdot[i] = h.dq * vwx;
+        let tire = (*m).fz_static[i] + (*m).k_t * (h.q - (*s).zu[i]) + (*m).c_t * ((*l).qdot[i] - (*s).vzu[i]);
+        lifted = lifted || tire <= 0.0;
+        (*o).fz[i] = max(tire, 0.0);
+        (*l).unsprung_net[i] = (*o).fz[i] - corner[i] - (*m).heave_share[i] * (*l).heave;
+    }
+    (*o).lifted = lifted;
+}
+
+// The four loads the body puts down (N; FL, FR, RL, RR), through rigid
+// corners onto the road or through the suspension and links onto the
+// unsprung masses (the reference's `body_loads`): the longitudinal transfer
+// and per axle the transfer to the right wheel from the body's pitch and
+// roll relative to the axles'. On rigid corners saturated so that no load
+// falls below 0, the roll moment an axle cannot take handed to the other
+// (front, rear, front again); with the quarter cars not saturated.
+fn body_loads(m: ptr<function, Model>, s: ptr<function, State>, axles: AxleMotion, drag: f32) -> vec4<f32> {
     let half = 0.5;
     let specific_x = (*s).ax + G_MPS2 * (*m).sin_grade;
-    let pitch_moment = (*m).pitch_stiffness * (*s).pitch + (*m).pitch_damping * (*s).pitch_rate;
+    let pitch_moment = (*m).pitch_stiffness * ((*s).pitch - axles.pitch) + (*m).pitch_damping * ((*s).pitch_rate - axles.pitch_rate);
     let moment_x = (*m).pitch_direct * specific_x + drag * (*m).pitch_centre - pitch_moment;
-    let shift = min(max(moment_x / (*m).wheelbase, -(*m).fz_axle[1]), (*m).fz_axle[0]);
-    let half_front = half * ((*m).fz_axle[0] - shift);
-    let half_rear = half * ((*m).fz_axle[1] + shift);
-    let roll_front = (*m).roll_direct[0] * (*s).ay + (*m).roll_stiffness[0] * (*s).roll + (*m).roll_damping[0] * (*s).roll_rate;
-    let roll_rear = (*m).roll_direct[1] * (*s).ay + (*m).roll_stiffness[1] * (*s).roll + (*m).roll_damping[1] * (*s).roll_rate;
+    let roll_front = (*m).roll_direct[0] * (*s).ay + (*m).roll_stiffness[0] * ((*s).roll - axles.roll[0]) + (*m).roll_damping[0] * ((*s).roll_rate - axles.roll_rate[0]);
+    let roll_rear = (*m).roll_direct[1] * (*s).ay + (*m).roll_stiffness[1] * ((*s).roll - axles.roll[1]) + (*m).roll_damping[1] * ((*s).roll_rate - axles.roll_rate[1]);
     let bf = (*m).half_track[0];
     let br = (*m).half_track[1];
     let want_front = roll_front / (bf + bf);
     let want_rear = roll_rear / (br + br);
+    if (*m).quarter_car != 0u {
+        let shift_free = moment_x / (*m).wheelbase;
+        let hf = half * ((*m).fz_axle[0] - shift_free);
+        let hr = half * ((*m).fz_axle[1] + shift_free);
+        return vec4<f32>(hf - want_front, hf + want_front, hr - want_rear, hr + want_rear);
+    }
+    let shift = min(max(moment_x / (*m).wheelbase, -(*m).fz_axle[1]), (*m).fz_axle[0]);
+    let half_front = half * ((*m).fz_axle[0] - shift);
+    let half_rear = half * ((*m).fz_axle[1] + shift);
     let front0 = min(max(want_front, -half_front), half_front);
     let rear_want = want_rear + (want_front - front0) * bf / br;
     let rear = min(max(rear_want, -half_rear), half_rear);
@@ -419,7 +486,7 @@ fn body(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
     (*o).ax = ax;
     (*o).ay = ay;
     (*o).yaw_accel = yaw_acc;
-    roll_pitch(m, s, loads.drag);
+    roll_pitch(m, s, loads);
     let kh = kahan_add((*s).heading, (*s).heading_comp, (*s).yaw_rate * dt);
     (*s).heading = kh.sum;
     (*s).heading_comp = kh.comp;
@@ -437,19 +504,28 @@ fn body(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<function, StepO
 
 // The sprung mass's roll and pitch (part of stage 9), driven by the
 // accelerations the load transfer uses, each by backward Euler in its linear
-// terms (the drive explicit), stable at any dt.
-fn roll_pitch(m: ptr<function, Model>, s: ptr<function, State>, drag: f32) {
+// terms (the drive explicit), stable at any dt; with the quarter cars the
+// axles' roll and pitch join the drives.
+fn roll_pitch(m: ptr<function, Model>, s: ptr<function, State>, loads: NormalLoads) {
     let dt = (*m).dt;
+    let ax = loads.axles;
     let k = (*m).roll_stiffness_net;
     let c = (*m).roll_damping[0] + (*m).roll_damping[1];
     let h = dt / (*m).roll_inertia;
-    let drive = (*m).roll_arm_mass * (*s).ay - k * (*s).roll;
+    var drive = (*m).roll_arm_mass * (*s).ay - k * (*s).roll;
+    if (*m).quarter_car != 0u {
+        drive += (*m).roll_stiffness[0] * ax.roll[0] + (*m).roll_damping[0] * ax.roll_rate[0];
+        drive += (*m).roll_stiffness[1] * ax.roll[1] + (*m).roll_damping[1] * ax.roll_rate[1];
+    }
     (*s).roll_rate = ((*s).roll_rate + h * drive) / (1.0 + h * (c + dt * k));
     (*s).roll += (*s).roll_rate * dt;
     let kp = (*m).pitch_stiffness_net;
     let hp = dt / (*m).pitch_inertia;
     let specific_x = (*s).ax + G_MPS2 * (*m).sin_grade;
-    let drive_p = -((*m).pitch_arm_mass * specific_x + drag * (*m).pitch_drag_arm) - kp * (*s).pitch;
+    var drive_p = -((*m).pitch_arm_mass * specific_x + loads.drag * (*m).pitch_drag_arm) - kp * (*s).pitch;
+    if (*m).quarter_car != 0u {
+        drive_p += (*m).pitch_stiffness * ax.pitch + (*m).pitch_damping * ax.pitch_rate;
+    }
     (*s).pitch_rate = ((*s).pitch_rate + hp * drive_p) / (1.0 + hp * ((*m).pitch_damping + dt * kp));
     (*s).pitch += (*s).pitch_rate * dt;
 }
@@ -473,18 +549,17 @@ fn kinematic_path(m: ptr<function, Model>, s: ptr<function, State>, steer: Steer
     (*s).ky_comp = kky.comp;
 }
 
-// 9c. Quarter cars (UAB (9)–(10)), semi-implicit Euler.
+// 9c. Quarter cars (UAB (9)–(10), coupled to the body), semi-implicit
+// Euler: each unsprung mass under its net force, and the body's heave.
 fn quarter_cars(m: ptr<function, Model>, s: ptr<function, State>, loads: NormalLoads) {
     let dt = (*m).dt;
     if (*m).quarter_car != 0u {
         for (var i = 0u; i < 4u; i++) {
-            let fs = (*m).k_s * ((*s).zu[i] - (*s).zs[i]) + (*m).c_s * ((*s).vzu[i] - (*s).vzs[i]);
-            let ft = (*m).k_t * (loads.q[i] - (*s).zu[i]) + (*m).c_t * (loads.qdot[i] - (*s).vzu[i]);
-            (*s).vzs[i] += fs / (*m).m_sprung[i] * dt;
-            (*s).vzu[i] += (ft - fs) / (*m).m_unsprung * dt;
-            (*s).zs[i] += (*s).vzs[i] * dt;
+            (*s).vzu[i] += loads.unsprung_net[i] / (*m).m_unsprung * dt;
             (*s).zu[i] += (*s).vzu[i] * dt;
         }
+        (*s).heave_rate += loads.heave / (*m).sprung_mass * dt;
+        (*s).heave += (*s).heave_rate * dt;
     }
 }
 

@@ -498,6 +498,58 @@ fn seed004_torque_sensing_on_the_rear_axle_yaws_more_than_on_the_front() {
     assert!(rear.get(Metric::PeakSideslip) > front.get(Metric::PeakSideslip));
 }
 
+/// Seed 004's extreme double step steer with wide open throttle (its
+/// Figures 24–25; the settings of `sweeps/seed004_double_step_steer.toml`,
+/// which the seed does not give): the body sideslip's minimum and maximum
+/// (deg) over the run, and the final speed (m/s), of layout `name`.
+fn seed004_double_step(name: &str) -> (f64, f64, f64) {
+    let mut p = preset("suv").unwrap();
+    p.maneuver.slip_limit = 0.0;
+    p.maneuver.throttle = 1.0;
+    p.maneuver.initial_speed_mps = 20.0;
+    p.maneuver.steer_amplitude_rad = 0.05;
+    p.maneuver.steer_rate_radps = 0.6;
+    p.maneuver.steer_start_s = 0.5;
+    p.maneuver.dwell_s = 1.0;
+    p.maneuver.duration_s = 5.0;
+    let (p, layout) = preset_layout(&p, name);
+    let mut cfg = Config::for_maneuver(ManeuverKind::DoubleStepSteer);
+    cfg.speed_control = SpeedControl::Throttle;
+    cfg.layout = layout;
+    let m = Model::<f64>::new(&p, &cfg).unwrap();
+    let mut s = State::initial(&m);
+    let mut o = StepOut::default();
+    let (mut low, mut high) = (0.0f64, 0.0f64);
+    for _ in 0..m.n_steps {
+        step(&m, &mut s, &mut o);
+        let beta = (s.vy / s.vx.abs().max(1.0)).atan().to_degrees();
+        low = low.min(beta);
+        high = high.max(beta);
+    }
+    (low, high, s.vx)
+}
+
+#[test]
+fn seed004_double_step_steer_front_drive_is_the_most_stable() {
+    // Seed 004 (Fig. 25): "The front wheel driven car seems to be the most
+    // stable", i.e. the smallest sideslip excursion; the rear-driven car,
+    // oversteering under full throttle, spins.
+    let range = |(low, high, _): (f64, f64, f64)| high - low;
+    let fwd = seed004_double_step("fwd");
+    let rwd = seed004_double_step("rwd");
+    println!(
+        "seed 004 double step steer, WOT: FWD sideslip [{:.2}, {:.2}]°, RWD [{:.2}, {:.2}]° (final v_x {:.1} m/s)",
+        fwd.0, fwd.1, rwd.0, rwd.1, rwd.2
+    );
+    assert!(range(rwd) > 10.0 * range(fwd), "RWD {rwd:?} vs FWD {fwd:?}");
+    for name in S004_4WD {
+        let r = seed004_double_step(name);
+        println!("  {name}: sideslip [{:.2}, {:.2}]°", r.0, r.1);
+        assert!(range(r) > range(fwd), "{name}: {r:?} vs FWD {fwd:?}");
+        assert!(range(r) < range(rwd), "{name}: {r:?} vs RWD {rwd:?}");
+    }
+}
+
 #[test]
 fn layouts_parse_from_presets_and_tables() {
     use diffsweep_reference::files::{parse_layout, Source};

@@ -302,6 +302,10 @@ fn loops_in_the_shaders_are_the_ones_the_budget_counts() {
         ("metrics_finish", 1),
         // the patch scan
         ("surface_at", 1),
+        // the quarter cars' wheel loop (in place of normal_loads' on rigid
+        // corners) and the roughness bands under each wheel
+        ("ride_loads", 1),
+        ("height_at", 1),
         // the step loop and the NaN fill at divergence
         ("main", 2),
     ]
@@ -312,25 +316,26 @@ fn loops_in_the_shaders_are_the_ones_the_budget_counts() {
         loops, expected,
         "the shaders' loops changed: update gpu::loop_iterations_per_step and this table"
     );
-    // All open: 7 wheel loops + Newton (outer and inner) + patches + the step loop.
+    // All open: 7 wheel loops + Newton (outer and inner) + patches + the
+    // roughness bands (8 + 1 per wheel) + the step loop.
     assert_eq!(
         gpu::loop_iterations_per_step(0, 0, false),
-        1 + 7 * 5 + 4 + 1
+        1 + 7 * 5 + 4 + 4 * 9 + 1
     );
     assert_eq!(
         gpu::loop_iterations_per_step(8, 8, false),
-        1 + 7 * 5 + 4 * 9 + 9 + 8 * 5
+        1 + 7 * 5 + 4 * 9 + 4 * 9 + 9 + 8 * 5
     );
     // With couplings: + torque passes (6 + 1) + friction solves (first,
     // traction control, one per Newton iteration, one per torque pass), each
     // of two active-set attempts of 8 + 1 iterations.
     assert_eq!(
         gpu::loop_iterations_per_step(0, 0, true),
-        1 + 7 * 5 + 4 + 1 + 7 + 8 * 2 * 9
+        1 + 7 * 5 + 4 + 4 * 9 + 1 + 7 + 8 * 2 * 9
     );
     assert_eq!(
         gpu::loop_iterations_per_step(8, 8, true),
-        121 + 7 + 16 * 2 * 9
+        157 + 7 + 16 * 2 * 9
     );
     for (coupled, cap) in [
         (false, gpu::MAX_STEPS_PER_DISPATCH),

@@ -10,70 +10,9 @@
 
 use diffsweep_reference::*;
 
-/// The body's geometry as the closed forms need it, from the parameters.
-struct Closed {
-    /// Total mass (kg), sprung mass (kg), unsprung mass of a corner (kg).
-    mass: f64,
-    ms: f64,
-    mu: f64,
-    /// Unloaded radius r_0 (m), tracks (m), wheelbase (m).
-    r0: f64,
-    track: [f64; 2],
-    wheelbase: f64,
-    /// Sprung share per axle (kg) and roll-centre heights (m).
-    share: [f64; 2],
-    centre: [f64; 2],
-    /// Sprung CG above the roll axis h' (m), roll stiffness per axle (N·m/rad).
-    arm: f64,
-    stiffness: [f64; 2],
-}
-
-impl Closed {
-    fn of(p: &Params) -> Self {
-        let (v, b) = (&p.vehicle, &p.body);
-        let mass = v.mass_kg; // the default ideal powertrain: no pack
-        let mu = p.suspension.unsprung_mass_kg;
-        let r0 = p.tire.unloaded_radius_m;
-        let l = v.cg_to_front_m + v.cg_to_rear_m;
-        let ms = mass - 4.0 * mu;
-        // m h_g = m_s h_s + 4 m_u r_0.
-        let hs = (mass * v.cg_height_m - 4.0 * mu * r0) / ms;
-        // The sprung CG lies where the whole CG and the unsprung masses put it.
-        let xs = -(2.0 * mu * v.cg_to_front_m - 2.0 * mu * v.cg_to_rear_m) / ms;
-        let share = [
-            ms * (v.cg_to_rear_m + xs) / l,
-            ms * (v.cg_to_front_m - xs) / l,
-        ];
-        let centre = [b.roll_centre_height_front_m, b.roll_centre_height_rear_m];
-        // Roll axis through the two roll centres, at the sprung CG.
-        let axis = centre[0] + (centre[1] - centre[0]) * (v.cg_to_front_m - xs) / l;
-        Closed {
-            mass,
-            ms,
-            mu,
-            r0,
-            track: [v.track_front_m, v.track_rear_m],
-            wheelbase: l,
-            share,
-            centre,
-            arm: hs - axis,
-            stiffness: [b.roll_stiffness_front_nmprad, b.roll_stiffness_rear_nmprad],
-        }
-    }
-
-    /// Roll gradient φ/a_y = m_s h' / (K_φf + K_φr − m_s g h') (rad per m/s²).
-    fn roll_gradient(&self) -> f64 {
-        self.ms * self.arm / (self.stiffness[0] + self.stiffness[1] - self.ms * G_MPS2 * self.arm)
-    }
-
-    /// Steady transfer to the outer wheel of axle j at lateral acceleration
-    /// a_y (N): (m_s,j h_rj + 2 m_u r_0) a_y + K_φj φ, over the track.
-    fn axle_transfer(&self, j: usize, ay: f64) -> f64 {
-        let roll = self.roll_gradient() * ay;
-        ((self.share[j] * self.centre[j] + 2.0 * self.mu * self.r0) * ay + self.stiffness[j] * roll)
-            / self.track[j]
-    }
-}
+#[path = "common/body_closed.rs"]
+mod body_closed;
+use body_closed::Closed;
 
 /// A steady turn of 100 m at lateral acceleration `ay`: the step loop run
 /// for 12 s, then the body roll, the lateral acceleration and each axle's

@@ -1,7 +1,7 @@
 //! The road (`RoadModel::surface_at`, `RoadModel::height_at`) on f64 lanes
 //! against the scalar f64 oracle: for every road kind, groups of four
 //! different roads of that kind (surfaces, side scales, split line,
-//! transition, patches, height profile drawn per lane) are asked at random
+//! transition, patches, height profile and roughness drawn per lane) are asked at random
 //! ground points, points on the boundaries included; each lane's surface and
 //! friction scale are the scalar road's, bit for bit, its height and slope
 //! within 4 ulp of the profile's scale (the lanes' sin/cos, docs/lanes.md).
@@ -11,7 +11,7 @@
 
 use diffsweep_reference::config::{Patch, RoadSpec, MAX_PATCHES};
 use diffsweep_reference::lanes::{F64s, M64s};
-use diffsweep_reference::road::{RoadModel, SurfaceCoef};
+use diffsweep_reference::road::{RoadModel, SurfaceCoef, ROUGH_BANDS};
 use diffsweep_reference::tire::gather_surfaces;
 use diffsweep_reference::{preset, Mask, Params};
 
@@ -26,8 +26,8 @@ const GROUPS: usize = 200;
 const POINTS: usize = 50;
 
 /// A road of kind `kind` (0 uniform, 1 split, 2 transition, 3 patches with
-/// `n_patches` patches) with its parameters drawn.
-fn random_road(r: &mut Rng, kind: usize, n_patches: usize) -> RoadModel<f64> {
+/// `n_patches` patches) with its parameters drawn, rough if `rough` is 1.
+fn random_road(r: &mut Rng, kind: usize, n_patches: usize, rough: f64) -> RoadModel<f64> {
     let mut p: Params = preset("suv").unwrap();
     p.road.mu_scale_left = r.range(0.2, 1.5);
     p.road.mu_scale_right = r.range(0.2, 1.5);
@@ -35,6 +35,8 @@ fn random_road(r: &mut Rng, kind: usize, n_patches: usize) -> RoadModel<f64> {
     p.road.transition_x_m = r.range(-5.0, 5.0);
     p.road.wave_amplitude_m = r.range(0.0, 0.1);
     p.road.wave_length_m = r.range(0.5, 20.0);
+    p.road.roughness_m3 = rough * r.range(1e-6, 1e-3);
+    p.road.profile_seed = r.range(0.0, 1e6).floor();
     let spec = match kind {
         0 => RoadSpec::Uniform {
             surface: r.surface(),
@@ -68,8 +70,17 @@ fn lanes(f: impl FnMut(usize) -> f64) -> F64s<L> {
     F64s::from_fn(f)
 }
 
+/// A per-side, per-band table of the roads, road `l` in lane `l`.
+fn bands<const B: usize>(
+    roads: &[RoadModel<f64>; L],
+    table: impl Fn(&RoadModel<f64>) -> &[[f64; B]; 2],
+) -> [[F64s<L>; B]; 2] {
+    core::array::from_fn(|side| core::array::from_fn(|k| lanes(|l| table(&roads[l])[side][k])))
+}
+
 /// The roads of a group, road `l` in lane `l` (they share kind and patch count).
 fn gather(roads: &[RoadModel<f64>; L]) -> RoadModel<F64s<L>> {
+    let bands = |t: fn(&RoadModel<f64>) -> &[[f64; ROUGH_BANDS]; 2]| bands(roads, t);
     let surf = |k: usize| gather_surfaces(core::array::from_fn(|l| &roads[l].surf[k]));
     let patch_surf = core::array::from_fn(|k| {
         gather_surfaces(core::array::from_fn(|l| &roads[l].patch_surf[k]))
@@ -88,6 +99,10 @@ fn gather(roads: &[RoadModel<f64>; L]) -> RoadModel<F64s<L>> {
         transition_x: lanes(|l| roads[l].transition_x),
         wave_amplitude: lanes(|l| roads[l].wave_amplitude),
         wave_number: lanes(|l| roads[l].wave_number),
+        rough: roads[0].rough,
+        rough_amplitude: bands(|r| &r.rough_amplitude),
+        rough_wave_number: bands(|r| &r.rough_wave_number),
+        rough_phase: bands(|r| &r.rough_phase),
     }
 }
 
@@ -123,7 +138,7 @@ fn road_on_lanes_is_the_scalar_road_in_every_lane() {
         for g in 0..GROUPS {
             let n_patches = if kind == 3 { g % (MAX_PATCHES + 1) } else { 0 };
             let roads: [RoadModel<f64>; L] =
-                core::array::from_fn(|_| random_road(&mut r, kind, n_patches));
+                core::array::from_fn(|_| random_road(&mut r, kind, n_patches, (g % 2) as f64));
             let lane_road = gather(&roads);
             for _ in 0..POINTS {
                 let xs: [f64; L] = core::array::from_fn(|l| {
@@ -148,7 +163,8 @@ fn road_on_lanes_is_the_scalar_road_in_every_lane() {
                 let (x, y) = (F64s(xs), F64s(ys));
                 let left = M64s::from_fn(|l| sides[l]);
                 let (sc, scale) = lane_road.surface_at(x, y, left);
-                let (q, dq) = lane_road.height_at(x);
+                let side = r.below(2);
+                let (q, dq) = lane_road.height_at(x, side);
                 let (sc_one_side, _) = lane_road.surface_at(x, y, M64s::splat(true));
                 for l in 0..L {
                     let what = format!("kind {kind}, group {g}, lane {l}, ({}, {})", xs[l], ys[l]);
@@ -157,9 +173,19 @@ fn road_on_lanes_is_the_scalar_road_in_every_lane() {
                     assert_eq!(s_scale.to_bits(), scale.0[l].to_bits(), "{what}: scale");
                     let (s_sc, _) = roads[l].surface_at(xs[l], ys[l], true);
                     same_surface(&s_sc, &sc_one_side, l, &what);
-                    let (s_q, s_dq) = roads[l].height_at(xs[l]);
-                    // The lanes' sin/cos are not libm's: within a few ulp of the amplitude.
-                    let amp = roads[l].wave_amplitude * (1.0 + roads[l].wave_number);
+                    let (s_q, s_dq) = roads[l].height_at(xs[l], side);
+                    // The lanes' sin/cos are not libm's: within a few ulp of
+                    // the amplitudes (of the slope: times the wave numbers);
+                    // the phases are the same operations, so the same bits.
+                    let rd = &roads[l];
+                    let amp = rd.wave_amplitude * (1.0 + rd.wave_number)
+                        + (0..ROUGH_BANDS)
+                            .map(|k| {
+                                let (a, n) =
+                                    (rd.rough_amplitude[side][k], rd.rough_wave_number[side][k]);
+                                a * (1.0 + n)
+                            })
+                            .sum::<f64>();
                     assert!(
                         (s_q - q.0[l]).abs() <= 4.0 * f64::EPSILON * amp,
                         "{what}: q"

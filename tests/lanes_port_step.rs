@@ -24,7 +24,7 @@ use diffsweep_reference::lanes::F64s;
 use diffsweep_reference::sim::{step, Model, State, StepOut};
 use diffsweep_reference::step::{
     body, body_loads, driver_inputs, kinematic_path, normal_loads, quarter_cars, roll_pitch, slips,
-    steer_angles, tires, BodyForces, NormalLoads, SteerAngles, Tires, WheelKinematics,
+    steer_angles, tires, AxleMotion, BodyForces, NormalLoads, SteerAngles, Tires, WheelKinematics,
 };
 use diffsweep_reference::{Num, PARAMS};
 
@@ -118,7 +118,16 @@ fn steer_pack(s: [&SteerAngles<f64>; L]) -> SteerAngles<F> {
     }
 }
 
-type LoadsTuple = (f64, f64, [f64; 4], [f64; 4], [f64; 4], [f64; 4]);
+type LoadsTuple = (
+    f64,
+    f64,
+    [f64; 4],
+    [f64; 4],
+    [f64; 4],
+    [f64; 4],
+    [f64; 4],
+    f64,
+);
 fn loads_lane(x: &NormalLoads<F>, l: usize) -> LoadsTuple {
     (
         lane_f(x.mg, l),
@@ -127,10 +136,21 @@ fn loads_lane(x: &NormalLoads<F>, l: usize) -> LoadsTuple {
         lane_a(&x.gy, l),
         lane_a(&x.q, l),
         lane_a(&x.qdot, l),
+        lane_a(&x.unsprung_net, l),
+        lane_f(x.heave, l),
     )
 }
 fn loads_scalar(x: &NormalLoads<f64>) -> LoadsTuple {
-    (x.mg, x.drag, x.gx, x.gy, x.q, x.qdot)
+    (
+        x.mg,
+        x.drag,
+        x.gx,
+        x.gy,
+        x.q,
+        x.qdot,
+        x.unsprung_net,
+        x.heave,
+    )
 }
 fn loads_pack(x: [&NormalLoads<f64>; L]) -> NormalLoads<F> {
     NormalLoads {
@@ -140,6 +160,14 @@ fn loads_pack(x: [&NormalLoads<f64>; L]) -> NormalLoads<F> {
         gy: packed(x.map(|v| &v.gy)),
         q: packed(x.map(|v| &v.q)),
         qdot: packed(x.map(|v| &v.qdot)),
+        axles: AxleMotion {
+            roll: packed(x.map(|v| &v.axles.roll)),
+            roll_rate: packed(x.map(|v| &v.axles.roll_rate)),
+            pitch: F64s::from_fn(|l| x[l].axles.pitch),
+            pitch_rate: F64s::from_fn(|l| x[l].axles.pitch_rate),
+        },
+        unsprung_net: packed(x.map(|v| &v.unsprung_net)),
+        heave: F64s::from_fn(|l| x[l].heave),
     }
 }
 
@@ -274,7 +302,7 @@ fn scalar_stages(
     let (mut s, mut o, mut acc) = *run;
     let d = driver_inputs(m, &mut s, &mut o, k as f64 * m.dt);
     let steer = steer_angles(m, d.steer);
-    let fz_body = body_loads(m, &s, m.drag_k * s.vx * s.vx.abs());
+    let fz_body = body_loads(m, &s, &AxleMotion::of(m, &s), m.drag_k * s.vx * s.vx.abs());
     let loads = normal_loads(m, &s, &mut o);
     let w = slips(m, &mut s, &mut o, &steer);
     let tr = tires(m, &mut o, &loads, &w);
@@ -287,7 +315,7 @@ fn scalar_stages(
     let (s_before, o_before) = (s, o);
     body(m, &mut s, &mut o, &loads, &f);
     let (mut s_rp, mut s_kp, mut s_qc) = (s_before, s_before, s_before);
-    roll_pitch(m, &mut s_rp, loads.drag);
+    roll_pitch(m, &mut s_rp, &loads);
     kinematic_path(m, &mut s_kp, &steer);
     quarter_cars(m, &mut s_qc, &loads);
     acc.update(m, &s, &o);
@@ -361,7 +389,12 @@ fn stages_on_lanes_are_the_scalar_stages_in_every_lane() {
         }
         let steer_in = F64s::from_fn(|l| sc[l].d.steer);
         let steer = steer_angles(&ml, steer_in);
-        let fz_body = body_loads(&ml, &sl0, ml.drag_k * sl0.vx * sl0.vx.abs());
+        let fz_body = body_loads(
+            &ml,
+            &sl0,
+            &AxleMotion::of(&ml, &sl0),
+            ml.drag_k * sl0.vx * sl0.vx.abs(),
+        );
         let mut ol_loads = ol0;
         let loads = normal_loads(&ml, &sl0, &mut ol_loads);
         let loads_tol = if quarter_car { TRANSCENDENTAL_TOL } else { 0.0 };
@@ -485,7 +518,7 @@ fn stages_on_lanes_are_the_scalar_stages_in_every_lane() {
         let (mut s_body, mut o_body) = (sb, ob);
         body(&ml, &mut s_body, &mut o_body, &loads_p, &f);
         let (mut s_rp, mut s_kp, mut s_qc) = (sb, sb, sb);
-        roll_pitch(&ml, &mut s_rp, loads_p.drag);
+        roll_pitch(&ml, &mut s_rp, &loads_p);
         kinematic_path(&ml, &mut s_kp, &steer_p);
         quarter_cars(&ml, &mut s_qc, &loads_p);
         let mut acc_s = acc_l;

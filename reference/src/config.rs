@@ -460,7 +460,8 @@ vocabulary! {
     Vertical as "vertical model" {
         /// Quasi-static load transfer only (UAB (3)–(8)).
         Static = "static",
-        /// Plus 2-DOF quarter-car dynamics per corner over the road-height profile (UAB (9)–(11)).
+        /// Plus a quarter car per corner (UAB (9)–(11)) under the body's heave, roll and pitch, over each side's
+        /// road-height profile.
         QuarterCar = "quarter_car",
     }
 }

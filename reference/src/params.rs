@@ -455,6 +455,13 @@ params! {
         wave_amplitude_m: "m" = 0.0, [0.0, 0.5];
         /// Wavelength of the sinusoidal road-height profile.
         wave_length_m: "m" = 10.0, [0.1, 1000.0];
+        /// Roughness of each side's own height profile: ISO 8608's displacement PSD at n₀ = 0.1 cycles/m, G_d(n₀),
+        /// with G_d(n) = G_d(n₀)(n/n₀)⁻² over 0.011–2.8 cycles/m (class A 16e-6, B 64e-6, C 256e-6, D 1024e-6;
+        /// 0 = smooth). Used with `vertical = quarter_car` (docs/model.md §2).
+        roughness_m3: "m³" = 0.0, [0.0, 0.1];
+        /// Seed of the rough profiles: equal values give the same left and right profiles, any other value others
+        /// (sweep it to draw roads).
+        profile_seed: "-" = 0.0, [-1.0e15, 1.0e15];
     }
     /// Maneuver inputs (what each maneuver uses is listed in docs/model.md).
     maneuver: Maneuver {

@@ -1,11 +1,21 @@
 //! Road: friction coefficient per wheel from its ground position (uniform,
-//! split, transition, patches), side friction scales, grade and height profile.
+//! split, transition, patches), side friction scales, grade and height
+//! profile (a sine under both sides plus a seeded ISO 8608 roughness of its
+//! own under each side).
 //!
 //! Kernel name: `road` (shaders/road.wgsl mirrors this file).
 
 use crate::config::{MagicFormula, RoadKind, RoadSpec, Surface, MAX_PATCHES};
 use crate::params::Params;
 use crate::real::{Flag, Num, Real};
+
+/// Roughness bands per side: one octave each from [`ROUGH_LOWEST_CPM`] up.
+pub const ROUGH_BANDS: usize = 8;
+/// Lowest spatial frequency of the roughness (cycles/m): ISO 8608's 0.011;
+/// eight octaves reach 2.82, the top of its range.
+pub const ROUGH_LOWEST_CPM: f64 = 0.011;
+/// ISO 8608's reference spatial frequency n₀ (cycles/m).
+pub const ROUGH_REFERENCE_CPM: f64 = 0.1;
 
 crate::model_structs! {
     /// Magic-formula coefficients of one surface (dimensionless): the
@@ -51,6 +61,13 @@ crate::model_structs! {
         wave_amplitude: T,
         /// 2π / wavelength (rad/m).
         wave_number: T,
+        /// Whether the roughness is on (`road.roughness_m3` > 0).
+        rough: bool,
+        /// Roughness of the left (0) and right (1) side, one sinusoid per
+        /// octave band: amplitude (m), wave number (rad/m), phase (rad).
+        rough_amplitude: [[T; ROUGH_BANDS]; 2],
+        rough_wave_number: [[T; ROUGH_BANDS]; 2],
+        rough_phase: [[T; ROUGH_BANDS]; 2],
     }
 }
 
@@ -142,6 +159,8 @@ impl<T: Real> RoadModel<T> {
             }
         };
         let r = &p.road;
+        let bands = [0, 1].map(|side| roughness_bands(r.roughness_m3, r.profile_seed, side));
+        let band = |f: fn(&RoughBand) -> f64| bands.map(|b| b.map(|x| T::from_f64(f(&x))));
         RoadModel {
             kind,
             surf,
@@ -154,8 +173,56 @@ impl<T: Real> RoadModel<T> {
             transition_x: T::from_f64(r.transition_x_m),
             wave_amplitude: T::from_f64(r.wave_amplitude_m),
             wave_number: T::from_f64(2.0 * std::f64::consts::PI / r.wave_length_m),
+            rough: r.roughness_m3 > 0.0,
+            rough_amplitude: band(|b| b.amplitude_m),
+            rough_wave_number: band(|b| b.wave_number_radpm),
+            rough_phase: band(|b| b.phase_rad),
         }
     }
+}
+
+/// One sinusoid of a side's roughness: amplitude (m), wave number (rad/m)
+/// and phase (rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RoughBand {
+    pub amplitude_m: f64,
+    pub wave_number_radpm: f64,
+    pub phase_rad: f64,
+}
+
+/// The roughness of one side (0 left, 1 right) of a road of ISO 8608
+/// displacement PSD G_d(n) = G_d(n₀) (n/n₀)⁻² (`roughness` = G_d(n₀), m³),
+/// drawn from `seed`: in octave band k, [n_k, 2 n_k] with n_k = 0.011·2ᵏ
+/// cycles/m, one sinusoid whose variance A²/2 is the band's power
+/// ∫ G_d dn = G_d(n₀) n₀² (1/n_k − 1/(2 n_k)), at a spatial frequency drawn
+/// with density ∝ G_d in the band (n = n_k/(1 − u/2), u uniform), so that the
+/// expected spectrum over seeds is G_d itself, and a phase drawn uniform in
+/// [0, 2π). Each side and band has its own draws (docs/model.md §2, "Road
+/// profile"), so the two sides are independent and their frequencies differ.
+pub fn roughness_bands(roughness: f64, seed: f64, side: usize) -> [RoughBand; ROUGH_BANDS] {
+    let tau = 2.0 * std::f64::consts::PI;
+    core::array::from_fn(|k| {
+        let draw = |what: u64| {
+            let key = seed.to_bits() ^ mix64(((side as u64) << 16) | ((k as u64) << 4) | what);
+            (mix64(key) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n_low = ROUGH_LOWEST_CPM * (1u64 << k) as f64;
+        let power = roughness * ROUGH_REFERENCE_CPM.powi(2) * (1.0 / n_low - 0.5 / n_low);
+        RoughBand {
+            amplitude_m: (2.0 * power).sqrt(),
+            wave_number_radpm: tau * n_low / (1.0 - 0.5 * draw(1)),
+            phase_rad: tau * draw(2),
+        }
+    })
+}
+
+/// SplitMix64's output function (Steele, Lea and Flood, OOPSLA 2014): a
+/// bijective 64-bit mix, here the road's draws from its seed.
+fn mix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
 }
 
 impl<T: Num> RoadModel<T> {
@@ -192,13 +259,24 @@ impl<T: Num> RoadModel<T> {
         }
     }
 
-    /// Road height q (m) and its slope dq/dX at global X.
+    /// Road height q (m) and its slope dq/dX at global X under the wheels
+    /// of `side` (0 left, 1 right): the sine, plus that side's roughness.
     #[inline(always)]
-    pub fn height_at(&self, x: T) -> (T, T) {
+    pub fn height_at(&self, x: T, side: usize) -> (T, T) {
         let (sin_ph, cos_ph) = (self.wave_number * x).sin_cos();
-        (
-            self.wave_amplitude * sin_ph,
-            self.wave_amplitude * self.wave_number * cos_ph,
-        )
+        let mut q = self.wave_amplitude * sin_ph;
+        let mut dq = self.wave_amplitude * self.wave_number * cos_ph;
+        if self.rough {
+            for k in 0..ROUGH_BANDS {
+                let (a, n) = (
+                    self.rough_amplitude[side][k],
+                    self.rough_wave_number[side][k],
+                );
+                let (sin_b, cos_b) = (n * x + self.rough_phase[side][k]).sin_cos();
+                q += a * sin_b;
+                dq += a * n * cos_b;
+            }
+        }
+        (q, dq)
     }
 }

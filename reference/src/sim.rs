@@ -100,16 +100,17 @@ crate::model_structs! {
         tire_exponential: bool,
         /// Quarter-car vertical dynamics (else static).
         quarter_car: bool,
-        /// Static corner loads on level ground (N), for the quarter-car sprung masses.
+        /// Static corner loads on level ground (N): the quarter cars' tire loads at z_u = q.
         fz_static: [T; 4],
-        /// Sprung mass of each corner (kg).
-        m_sprung: [T; 4],
+        /// The quarter cars' heave spring, K_h = 4 k_s (N/m), and damper,
+        /// C_h = 4 c_s (N·s/m), between the body and the unsprung masses'
+        /// mean height Σ w_i z_u,i, and the weights w_i: the static load shares (−).
+        heave_stiffness: T,
+        heave_damping: T,
+        heave_share: [T; 4],
         /// Unsprung mass of a corner (kg).
         m_unsprung: T,
-        /// Suspension spring (N/m) and damper (N·s/m); tire vertical
-        /// stiffness (N/m) and damping (N·s/m).
-        k_s: T,
-        c_s: T,
+        /// Tire vertical stiffness (N/m) and damping (N·s/m).
         k_t: T,
         c_t: T,
         /// Motor, differentials and couplings.
@@ -199,9 +200,10 @@ crate::model_structs! {
         /// Body pitch θ (rad; ISO 8855, > 0 nose down) and its rate (rad/s).
         pitch: T,
         pitch_rate: T,
-        /// Quarter-car states per corner: sprung and unsprung displacement (m) and velocity (m/s).
-        zs: [T; 4],
-        vzs: [T; 4],
+        /// Quarter cars: body heave z (m, up, from static) and its rate (m/s);
+        /// each unsprung mass's height z_u (m, from static) and its rate (m/s).
+        heave: T,
+        heave_rate: T,
         zu: [T; 4],
         vzu: [T; 4],
         /// The driver's controller states.
@@ -273,7 +275,6 @@ impl<T: Real> Model<T> {
             fz_axle[1] / 2.0,
         ];
         let s = &p.suspension;
-        let m_sprung = fz_static.map(|f| (f / g - s.unsprung_mass_kg).max(0.1 * f / g));
         let m = &p.maneuver;
         let t = |x: f64| T::from_f64(x);
         let drive_cycle = cfg.maneuver == ManeuverKind::DriveCycle;
@@ -346,10 +347,10 @@ impl<T: Real> Model<T> {
             tire_exponential: cfg.tire_model == crate::config::TireModel::Exponential,
             quarter_car: cfg.vertical == Vertical::QuarterCar,
             fz_static: fz_static.map(t),
-            m_sprung: m_sprung.map(t),
+            heave_stiffness: t(4.0 * s.spring_npm),
+            heave_damping: t(4.0 * s.damper_nspm),
+            heave_share: fz_static.map(|f| t(f / (mass * g))),
             m_unsprung: t(s.unsprung_mass_kg),
-            k_s: t(s.spring_npm),
-            c_s: t(s.damper_nspm),
             k_t: t(s.tire_stiffness_npm),
             c_t: t(s.tire_damping_nspm),
             driveline: dline,
@@ -448,8 +449,8 @@ impl<T: Real> State<T> {
             roll_rate: zero,
             pitch: m.initial_pitch(),
             pitch_rate: zero,
-            zs: [zero; 4],
-            vzs: [zero; 4],
+            heave: zero,
+            heave_rate: zero,
             zu: [zero; 4],
             vzu: [zero; 4],
             motor_speed: m.driveline.motor_speed(&omega),

@@ -10,7 +10,9 @@
 //! 2. `steer_angles`: Ackermann angles of the front wheels (UAB (1)–(2));
 //! 3. `normal_loads`: static split, longitudinal and lateral transfer from the
 //!    body's pitch and roll and the previous step's accelerations, saturated
-//!    so the loads add up (`body_loads`), quarter-car dynamic part (UAB (3)–(11));
+//!    so the loads add up (`body_loads`); with the quarter cars, the tires'
+//!    loads over the road profile and the forces on the unsprung masses and
+//!    the body (`ride_loads`, UAB (3)–(11));
 //! 4. `slips`: rolling radii (UAB (13)), wheel-centre velocities (UAB
 //!    (22)–(23)), slips κ and α;
 //! 5. `tires`: friction under each wheel (road), tire forces (magic formula or
@@ -112,8 +114,9 @@ pub fn steer_angles<T: Num>(m: &Model<T>, steer: T) -> SteerAngles<T> {
 }
 
 /// What the normal-load stage hands on besides `o.fz`: weight and drag (N),
-/// each wheel centre's global position (m) and the road under it (height m,
-/// its rate m/s) for the quarter cars.
+/// each wheel centre's global position (m), the road under it (height m, its
+/// rate m/s), and for the quarter cars the unsprung masses' motion and the
+/// forces on the unsprung masses and the body.
 #[derive(Clone, Copy, Debug)]
 pub struct NormalLoads<T> {
     pub mg: T,
@@ -122,22 +125,73 @@ pub struct NormalLoads<T> {
     pub gy: [T; 4],
     pub q: [T; 4],
     pub qdot: [T; 4],
+    /// The axles' roll and pitch from the unsprung masses (0 without the
+    /// quarter cars).
+    pub axles: AxleMotion<T>,
+    /// Quarter cars: net vertical force on each unsprung mass, the tire's
+    /// load less what the suspension and the links put on the corner (N, up).
+    pub unsprung_net: [T; 4],
+    /// Quarter cars: the suspension's heave force on the body (N, up).
+    pub heave: T,
+}
+
+/// The axles' own roll per axle and pitch, from the unsprung masses'
+/// heights, with their rates: φ_u,j = (z_u,left − z_u,right)/t_j (rad,
+/// > 0 right side down, as the body's), θ_u = (z̄_u,rear − z̄_u,front)/L
+/// (rad, > 0 nose down). The suspension's springs and dampers act on the
+/// body's roll and pitch relative to these (docs/model.md §2, "Ride").
+#[derive(Clone, Copy, Debug)]
+pub struct AxleMotion<T> {
+    pub roll: [T; 2],
+    pub roll_rate: [T; 2],
+    pub pitch: T,
+    pub pitch_rate: T,
+}
+
+impl<T: Num> AxleMotion<T> {
+    /// The axles' motion from the unsprung states; level (all 0) without
+    /// the quarter cars.
+    #[inline(always)]
+    pub fn of(m: &Model<T>, s: &State<T>) -> Self {
+        let zero = T::zero();
+        if !m.quarter_car {
+            return AxleMotion {
+                roll: [zero; 2],
+                roll_rate: [zero; 2],
+                pitch: zero,
+                pitch_rate: zero,
+            };
+        }
+        let half = T::from_f64(0.5);
+        let roll = |z: &[T; 4], j: usize| (z[2 * j] - z[2 * j + 1]) * half / m.half_track[j];
+        let pitch = |z: &[T; 4]| (z[2] + z[3] - z[0] - z[1]) * half / m.wheelbase;
+        AxleMotion {
+            roll: [roll(&s.zu, 0), roll(&s.zu, 1)],
+            roll_rate: [roll(&s.vzu, 0), roll(&s.vzu, 1)],
+            pitch: pitch(&s.zu),
+            pitch_rate: pitch(&s.vzu),
+        }
+    }
 }
 
 /// Stage 3: normal loads (UAB (3)–(8), (11); docs/model.md §2): `o.fz`,
 /// `o.lifted`. The axle loads and each axle's left/right transfer from the
 /// body's pitch and roll and the direct parts through the pitch and roll
-/// centres, each saturated where a wheel would pull on the road (`body_loads`):
-/// the four loads add up to m g cos α; then the quarter cars' dynamic part.
+/// centres (`body_loads`). On rigid corners these are the wheels' loads,
+/// each saturated where a wheel would pull on the road: the four add up to
+/// m g cos α. With the quarter cars they are what the suspension and links
+/// put on each corner (with the heave spring's share); the wheel's load is
+/// its tire's force, k_t (q − z_u) + c_t (q̇ − ż_u) on the static load,
+/// 0 where the tire leaves the road (`ride_loads`).
 #[inline(always)]
 pub fn normal_loads<T: Num>(m: &Model<T>, s: &State<T>, o: &mut StepOut<T>) -> NormalLoads<T> {
     let zero = T::zero();
     let g = T::from_f64(G_MPS2);
     let mg = m.mass * g;
     let drag = m.drag_k * s.vx * s.vx.abs();
-    let fz_body = body_loads(m, s, drag);
+    let axles = AxleMotion::of(m, s);
+    let fz_body = body_loads(m, s, &axles, drag);
     let (sin_h, cos_h) = (s.sin_heading, s.cos_heading);
-    let mut lifted = Flag::<T>::splat(false);
     let mut l = NormalLoads {
         mg,
         drag,
@@ -145,51 +199,108 @@ pub fn normal_loads<T: Num>(m: &Model<T>, s: &State<T>, o: &mut StepOut<T>) -> N
         gy: [zero; 4],
         q: [zero; 4],
         qdot: [zero; 4],
+        axles,
+        unsprung_net: [zero; 4],
+        heave: zero,
     };
-    for i in 0..4 {
-        l.gx[i] = s.x + m.wx[i] * cos_h - m.wy[i] * sin_h;
-        l.gy[i] = s.y + m.wx[i] * sin_h + m.wy[i] * cos_h;
-        let mut fz = fz_body[i];
-        if m.quarter_car {
-            let (qi, dq) = m.road.height_at(l.gx[i]);
-            // Global X velocity of the wheel centre.
-            let vwx = (s.vx - s.yaw_rate * m.wy[i]) * cos_h - (s.vy + s.yaw_rate * m.wx[i]) * sin_h;
-            l.q[i] = qi;
-            l.qdot[i] = dq * vwx;
-            fz += m.k_t * (qi - s.zu[i]) + m.c_t * (l.qdot[i] - s.vzu[i]);
+    if m.quarter_car {
+        ride_loads(m, s, o, &fz_body, &mut l);
+    } else {
+        let mut lifted = Flag::<T>::splat(false);
+        for i in 0..4 {
+            l.gx[i] = s.x + m.wx[i] * cos_h - m.wy[i] * sin_h;
+            l.gy[i] = s.y + m.wx[i] * sin_h + m.wy[i] * cos_h;
+            lifted = lifted | fz_body[i].le(zero);
+            o.fz[i] = fz_body[i].max(zero);
         }
-        lifted = lifted | fz.le(zero);
-        o.fz[i] = fz.max(zero);
+        o.lifted = lifted;
     }
-    o.lifted = lifted;
     l
 }
 
-/// The four wheel loads the body puts down (N; FL, FR, RL, RR), before the
-/// quarter cars: the longitudinal transfer to the rear axle, M_x/L with
-/// M_x = (m_s h_p + 4 m_u r_0)(a_x + g sin α) + P_w h_p − (K_θ θ + C_θ θ̇),
-/// saturated so that neither axle load falls below 0; per axle j the transfer
-/// to the right wheel, ΔF_j = ((m_s,j h_rj + 2 m_u r_0) a_y + K_φj φ + C_φj φ̇)/t_j,
-/// saturated at half the axle load, and the roll moment an axle cannot take
-/// handed to the other (front, rear, front again: if both saturate the car is
-/// on its two outer wheels and the rest of the moment is not reacted). A
-/// lifted wheel carries exactly 0; the sum is m g cos α to rounding.
+/// The quarter cars' part of stage 3: the road under each wheel (its side's
+/// profile at the wheel centre's global X), the tire's load on the road
+/// (`o.fz`, 0 and `o.lifted` where the tire would pull), the heave
+/// spring's force F_h = K_h (z̄_u − z) + C_h (ż̄_u − ż) on the body
+/// (z̄_u = Σ w_i z_u,i, w_i the static load shares) and the net force on
+/// each unsprung mass: its tire's load less `corner` and w_i F_h.
 #[inline(always)]
-pub fn body_loads<T: Num>(m: &Model<T>, s: &State<T>, drag: T) -> [T; 4] {
+fn ride_loads<T: Num>(
+    m: &Model<T>,
+    s: &State<T>,
+    o: &mut StepOut<T>,
+    corner: &[T; 4],
+    l: &mut NormalLoads<T>,
+) {
+    let zero = T::zero();
+    let (sin_h, cos_h) = (s.sin_heading, s.cos_heading);
+    let (mut zu_mean, mut vzu_mean) = (zero, zero);
+    for i in 0..4 {
+        zu_mean += m.heave_share[i] * s.zu[i];
+        vzu_mean += m.heave_share[i] * s.vzu[i];
+    }
+    l.heave = m.heave_stiffness * (zu_mean - s.heave) + m.heave_damping * (vzu_mean - s.heave_rate);
+    let mut lifted = Flag::<T>::splat(false);
+    for i in 0..4 {
+        l.gx[i] = s.x + m.wx[i] * cos_h - m.wy[i] * sin_h;
+        l.gy[i] = s.y + m.wx[i] * sin_h + m.wy[i] * cos_h;
+        let (qi, dq) = m.road.height_at(l.gx[i], i % 2);
+        // Global X velocity of the wheel centre.
+        let vwx = (s.vx - s.yaw_rate * m.wy[i]) * cos_h - (s.vy + s.yaw_rate * m.wx[i]) * sin_h;
+        l.q[i] = qi;
+        l.qdot[i] = dq * vwx;
+        let tire = m.fz_static[i] + m.k_t * (qi - s.zu[i]) + m.c_t * (l.qdot[i] - s.vzu[i]);
+        lifted = lifted | tire.le(zero);
+        o.fz[i] = tire.max(zero);
+        l.unsprung_net[i] = o.fz[i] - corner[i] - m.heave_share[i] * l.heave;
+    }
+    o.lifted = lifted;
+}
+
+/// The four loads the body puts down (N; FL, FR, RL, RR), through rigid
+/// corners onto the road or through the suspension and links onto the
+/// unsprung masses: the longitudinal transfer to the rear axle, M_x/L with
+/// M_x = (m_s h_p + 4 m_u r_0)(a_x + g sin α) + P_w h_p − (K_θ θ_s + C_θ θ̇_s);
+/// per axle j the transfer to the right wheel,
+/// ΔF_j = ((m_s,j h_rj + 2 m_u r_0) a_y + K_φj φ_s,j + C_φj φ̇_s,j)/t_j; θ_s
+/// and φ_s,j the body's pitch and roll relative to the axles' (`AxleMotion`;
+/// on rigid corners the body's own). On rigid corners each is saturated so
+/// that neither axle load falls below 0 and no wheel load below 0, the roll
+/// moment an axle cannot take handed to the other (front, rear, front again:
+/// if both saturate the car is on its two outer wheels and the rest of the
+/// moment is not reacted): a lifted wheel carries exactly 0, the sum is
+/// m g cos α to rounding. The suspension and links can pull: with the quarter
+/// cars nothing is saturated (the tires are, `ride_loads`).
+#[inline(always)]
+pub fn body_loads<T: Num>(m: &Model<T>, s: &State<T>, axles: &AxleMotion<T>, drag: T) -> [T; 4] {
     let half = T::from_f64(0.5);
     let g = T::from_f64(G_MPS2);
     let specific_x = s.ax + g * m.sin_grade;
-    let pitch_moment = m.pitch_stiffness * s.pitch + m.pitch_damping * s.pitch_rate;
+    let pitch_moment = m.pitch_stiffness * (s.pitch - axles.pitch)
+        + m.pitch_damping * (s.pitch_rate - axles.pitch_rate);
     let moment_x = m.pitch_direct * specific_x + drag * m.pitch_centre - pitch_moment;
-    let shift = (moment_x / m.wheelbase).clamp(-m.fz_axle[1], m.fz_axle[0]);
-    let half_front = half * (m.fz_axle[0] - shift);
-    let half_rear = half * (m.fz_axle[1] + shift);
     let roll_moment = |j: usize| {
-        m.roll_direct[j] * s.ay + m.roll_stiffness[j] * s.roll + m.roll_damping[j] * s.roll_rate
+        m.roll_direct[j] * s.ay
+            + m.roll_stiffness[j] * (s.roll - axles.roll[j])
+            + m.roll_damping[j] * (s.roll_rate - axles.roll_rate[j])
     };
     let (bf, br) = (m.half_track[0], m.half_track[1]);
     let want_front = roll_moment(0) / (bf + bf);
     let want_rear = roll_moment(1) / (br + br);
+    if m.quarter_car {
+        let shift = moment_x / m.wheelbase;
+        let half_front = half * (m.fz_axle[0] - shift);
+        let half_rear = half * (m.fz_axle[1] + shift);
+        return [
+            half_front - want_front,
+            half_front + want_front,
+            half_rear - want_rear,
+            half_rear + want_rear,
+        ];
+    }
+    let shift = (moment_x / m.wheelbase).clamp(-m.fz_axle[1], m.fz_axle[0]);
+    let half_front = half * (m.fz_axle[0] - shift);
+    let half_rear = half * (m.fz_axle[1] + shift);
     let front = want_front.clamp(-half_front, half_front);
     let rear_want = want_rear + (want_front - front) * bf / br;
     let rear = rear_want.clamp(-half_rear, half_rear);
@@ -505,7 +616,7 @@ pub fn body<T: Num>(
     o.ax = ax;
     o.ay = ay;
     o.yaw_accel = yaw_acc;
-    roll_pitch(m, s, loads.drag);
+    roll_pitch(m, s, loads);
     s.heading += s.yaw_rate * dt;
     let (sin_h, cos_h) = s.heading.sin_cos();
     s.sin_heading = sin_h;
@@ -519,22 +630,32 @@ pub fn body<T: Num>(
 /// I_φ φ̈ = m_s h' a_y − (K_φ − m_s g cos α h') φ − C_φ φ̇ and
 /// I_θ θ̈ = −m_s h_p' (a_x + g sin α) − P_w (h_w − h_p) − (K_θ − m_s g cos α h_p') θ − C_θ θ̇,
 /// each by backward Euler in its linear terms (the drive explicit), stable at
-/// any dt.
+/// any dt. With the quarter cars the springs and dampers act on the angles
+/// relative to the axles' (`AxleMotion`): Σ_j (K_φj φ_u,j + C_φj φ̇_u,j) and
+/// K_θ θ_u + C_θ θ̇_u join the drives.
 #[inline(always)]
-pub fn roll_pitch<T: Num>(m: &Model<T>, s: &mut State<T>, drag: T) {
+pub fn roll_pitch<T: Num>(m: &Model<T>, s: &mut State<T>, loads: &NormalLoads<T>) {
     let one = T::one();
     let dt = m.dt;
     let g = T::from_f64(G_MPS2);
+    let ax = &loads.axles;
     let k = m.roll_stiffness_net;
     let c = m.roll_damping[0] + m.roll_damping[1];
     let h = dt / m.roll_inertia;
-    let drive = m.roll_arm_mass * s.ay - k * s.roll;
+    let mut drive = m.roll_arm_mass * s.ay - k * s.roll;
+    if m.quarter_car {
+        drive += m.roll_stiffness[0] * ax.roll[0] + m.roll_damping[0] * ax.roll_rate[0];
+        drive += m.roll_stiffness[1] * ax.roll[1] + m.roll_damping[1] * ax.roll_rate[1];
+    }
     s.roll_rate = (s.roll_rate + h * drive) / (one + h * (c + dt * k));
     s.roll += s.roll_rate * dt;
     let k = m.pitch_stiffness_net;
     let h = dt / m.pitch_inertia;
     let specific_x = s.ax + g * m.sin_grade;
-    let drive = -(m.pitch_arm_mass * specific_x + drag * m.pitch_drag_arm) - k * s.pitch;
+    let mut drive = -(m.pitch_arm_mass * specific_x + loads.drag * m.pitch_drag_arm) - k * s.pitch;
+    if m.quarter_car {
+        drive += m.pitch_stiffness * ax.pitch + m.pitch_damping * ax.pitch_rate;
+    }
     s.pitch_rate = (s.pitch_rate + h * drive) / (one + h * (m.pitch_damping + dt * k));
     s.pitch += s.pitch_rate * dt;
 }
@@ -552,18 +673,19 @@ pub fn kinematic_path<T: Num>(m: &Model<T>, s: &mut State<T>, steer: &SteerAngle
     s.ky += s.vx * (sin_k + tan_beta * cos_k) * dt;
 }
 
-/// Stage 9c: quarter cars (UAB (9)–(10)), semi-implicit Euler.
+/// Stage 9c: quarter cars (UAB (9)–(10), coupled to the body: docs/model.md
+/// §2, "Ride"), semi-implicit Euler: each unsprung mass under its net force
+/// (`ride_loads`), m_u z̈_u,i = R_z,i − P_i − w_i F_h, and the body's heave,
+/// m_s z̈ = F_h (roll and pitch in `roll_pitch`).
 #[inline(always)]
 pub fn quarter_cars<T: Num>(m: &Model<T>, s: &mut State<T>, loads: &NormalLoads<T>) {
     let dt = m.dt;
     if m.quarter_car {
         for i in 0..4 {
-            let fs = m.k_s * (s.zu[i] - s.zs[i]) + m.c_s * (s.vzu[i] - s.vzs[i]);
-            let ft = m.k_t * (loads.q[i] - s.zu[i]) + m.c_t * (loads.qdot[i] - s.vzu[i]);
-            s.vzs[i] += fs / m.m_sprung[i] * dt;
-            s.vzu[i] += (ft - fs) / m.m_unsprung * dt;
-            s.zs[i] += s.vzs[i] * dt;
+            s.vzu[i] += loads.unsprung_net[i] / m.m_unsprung * dt;
             s.zu[i] += s.vzu[i] * dt;
         }
+        s.heave_rate += loads.heave / m.sprung_mass * dt;
+        s.heave += s.heave_rate * dt;
     }
 }

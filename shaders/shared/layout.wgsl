@@ -6,6 +6,7 @@
 
 const WORKGROUP_SIZE: u32 = 64u;
 const MAX_PATCHES: u32 = 8u;
+const ROUGH_BANDS: u32 = 8u;
 const N_METRICS: u32 = 47u;
 const STATUS_RUNNING: u32 = 0u;
 const STATUS_OK: u32 = 1u;
@@ -266,6 +267,10 @@ struct RoadModel {
     transition_x: f32, // Transition road: distance X where the second surface starts (m).
     wave_amplitude: f32, // Height profile amplitude (m).
     wave_number: f32, // 2π / wavelength (rad/m).
+    rough: u32, // Whether the roughness is on (`road.roughness_m3` > 0).
+    rough_amplitude: array<array<f32, 8>, 2>, // Roughness of the left (0) and right (1) side, one sinusoid per octave band: amplitude (m), wave number (rad/m), phase (rad).
+    rough_wave_number: array<array<f32, 8>, 2>,
+    rough_phase: array<array<f32, 8>, 2>,
 }
 
 // Maneuver inputs in the model's number type.
@@ -391,12 +396,12 @@ struct Model {
     tire: array<TireAxleModel, 2>, // Tire-force law of the front (0) and rear (1) tires.
     tire_exponential: u32, // Exponential tire law (else the magic formula).
     quarter_car: u32, // Quarter-car vertical dynamics (else static).
-    fz_static: array<f32, 4>, // Static corner loads on level ground (N), for the quarter-car sprung masses.
-    m_sprung: array<f32, 4>, // Sprung mass of each corner (kg).
+    fz_static: array<f32, 4>, // Static corner loads on level ground (N): the quarter cars' tire loads at z_u = q.
+    heave_stiffness: f32, // The quarter cars' heave spring, K_h = 4 k_s (N/m), and damper, C_h = 4 c_s (N·s/m), between the body and the unsprung masses' mean height Σ w_i z_u,i, and the weights w_i: the static load shares (−).
+    heave_damping: f32,
+    heave_share: array<f32, 4>,
     m_unsprung: f32, // Unsprung mass of a corner (kg).
-    k_s: f32, // Suspension spring (N/m) and damper (N·s/m); tire vertical stiffness (N/m) and damping (N·s/m).
-    c_s: f32,
-    k_t: f32,
+    k_t: f32, // Tire vertical stiffness (N/m) and damping (N·s/m).
     c_t: f32,
     driveline: DrivelineModel, // Motor, differentials and couplings.
     road: RoadModel, // Surfaces and height profile.
@@ -465,8 +470,8 @@ struct State {
     roll_rate: f32,
     pitch: f32, // Body pitch θ (rad; ISO 8855, > 0 nose down) and its rate (rad/s).
     pitch_rate: f32,
-    zs: array<f32, 4>, // Quarter-car states per corner: sprung and unsprung displacement (m) and velocity (m/s).
-    vzs: array<f32, 4>,
+    heave: f32, // Quarter cars: body heave z (m, up, from static) and its rate (m/s); each unsprung mass's height z_u (m, from static) and its rate (m/s).
+    heave_rate: f32,
     zu: array<f32, 4>,
     vzu: array<f32, 4>,
     drv: DriverState, // The driver's controller states.

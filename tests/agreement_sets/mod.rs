@@ -162,6 +162,11 @@ pub fn random_variant_with(rng: &mut Rng, i: usize, combustion: bool) -> Variant
     if vertical == Vertical::QuarterCar {
         r.wave_amplitude_m = rng.range(0.0, 0.03);
         r.wave_length_m = rng.range(3.0, 20.0);
+        if rng.chance(0.5) {
+            // ISO 8608 classes A to D.
+            r.roughness_m3 = 10f64.powf(rng.range(-5.0, -3.0));
+            r.profile_seed = rng.below(1000) as f64;
+        }
     }
     let m = &mut p.maneuver;
     m.duration_s = rng.range(1.0, 3.0);

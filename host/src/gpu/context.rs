@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 use super::layout::{self, Accumulator, Dispatch, Model, Outcome, State, WORKGROUP_SIZE};
 use super::pipeline::Pipelines;
 use super::{shaders, AdapterSummary, GpuError};
+use diffsweep_reference::road::ROUGH_BANDS;
 
 /// Mesa's lavapipe (22.x) stops a shader invocation after this many loop
 /// iterations, all loops together, silently: no error, no device loss, just an
@@ -28,6 +29,9 @@ pub const LOOP_BUDGET: u32 = 65_535;
 ///   the traction-control cut, `wheel_update`, `quarter_cars`) and metrics
 ///   (peaks): 7 × (4 + 1);
 /// - the patch scan, per wheel: 4 × (`n_patches` + 1);
+/// - the roughness bands under each wheel (quarter cars on a rough road;
+///   their wheel loop `ride_loads` replaces `normal_loads`'):
+///   4 × (`ROUGH_BANDS` + 1);
 /// - Newton: (`newton` + 1) outer, each with a wheel loop of 4 + 1;
 /// - only where the layout has a coupling element (`coupled`):
 ///   - the torque passes of torque-dependent capacities: `TORQUE_PASSES` + 1;
@@ -41,7 +45,8 @@ pub const LOOP_BUDGET: u32 = 65_535;
 /// sums of comparisons) and the drive cycle's segment search (16 halvings), so
 /// the powertrain and drive-cycle port adds no loop.
 pub const fn loop_iterations_per_step(newton: u32, n_patches: u32, coupled: bool) -> u32 {
-    let open = 1 + 7 * 5 + 4 * (n_patches + 1) + (newton + 1) + newton * 5;
+    let open =
+        1 + 7 * 5 + 4 * (n_patches + 1) + 4 * (ROUGH_BANDS as u32 + 1) + (newton + 1) + newton * 5;
     if coupled {
         let solves = 2 + newton + layout::TORQUE_PASSES;
         open + (layout::TORQUE_PASSES + 1) + solves * 2 * (layout::ACTIVE_SET_ITERATIONS + 1)

@@ -216,6 +216,7 @@ pub fn constants() -> Vec<Constant> {
     let mut c = vec![
         u32_const("WORKGROUP_SIZE", WORKGROUP_SIZE),
         u32_const("MAX_PATCHES", MAX_PATCHES as u32),
+        u32_const("ROUGH_BANDS", diffsweep_reference::road::ROUGH_BANDS as u32),
         u32_const("N_METRICS", N_METRICS as u32),
         u32_const("STATUS_RUNNING", STATUS_RUNNING),
         u32_const("STATUS_OK", STATUS_OK),
