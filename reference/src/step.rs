@@ -137,9 +137,9 @@ pub struct NormalLoads<T> {
 
 /// The axles' own roll per axle and pitch, from the unsprung masses'
 /// heights, with their rates: φ_u,j = (z_u,left − z_u,right)/t_j (rad,
-/// > 0 right side down, as the body's), θ_u = (z̄_u,rear − z̄_u,front)/L
-/// (rad, > 0 nose down). The suspension's springs and dampers act on the
-/// body's roll and pitch relative to these (docs/model.md §2, "Ride").
+/// positive right side down, as the body's), θ_u = (z̄_u,rear − z̄_u,front)/L
+/// (rad, positive nose down). The suspension's springs and dampers act on
+/// the body's roll and pitch relative to these (docs/model.md §2, "Ride").
 #[derive(Clone, Copy, Debug)]
 pub struct AxleMotion<T> {
     pub roll: [T; 2],
