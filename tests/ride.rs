@@ -138,17 +138,17 @@ fn straight_run(v: f64, duration: f64, road: impl Fn(&mut Params)) -> (Params, C
 struct C(f64, f64);
 
 impl C {
-    fn mul(self, o: C) -> C {
+    fn times(self, o: C) -> C {
         C(self.0 * o.0 - self.1 * o.1, self.0 * o.1 + self.1 * o.0)
     }
-    fn div(self, o: C) -> C {
+    fn over(self, o: C) -> C {
         let d = o.0 * o.0 + o.1 * o.1;
         C(
             (self.0 * o.0 + self.1 * o.1) / d,
             (self.1 * o.0 - self.0 * o.1) / d,
         )
     }
-    fn sub(self, o: C) -> C {
+    fn minus(self, o: C) -> C {
         C(self.0 - o.0, self.1 - o.1)
     }
     fn abs(self) -> f64 {
@@ -174,9 +174,9 @@ fn quarter_car_transmissibility(m1: f64, p: &Params, omega: f64) -> (f64, f64) {
     let a12 = C(-ks, -omega * cs);
     let a22 = C(ks + kt - w2 * mu, omega * (cs + ct));
     let road = C(kt, omega * ct);
-    let det = a11.mul(a22).sub(a12.mul(a12));
-    let body = C(0.0, 0.0).sub(a12.mul(road)).div(det);
-    let wheel = a11.mul(road).div(det);
+    let det = a11.times(a22).minus(a12.times(a12));
+    let body = C(0.0, 0.0).minus(a12.times(road)).over(det);
+    let wheel = a11.times(road).over(det);
     (body.abs(), wheel.abs())
 }
 
