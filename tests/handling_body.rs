@@ -12,34 +12,7 @@ use diffsweep_reference::*;
 
 #[path = "common/body_closed.rs"]
 mod body_closed;
-use body_closed::Closed;
-
-/// A steady turn of 100 m at lateral acceleration `ay`: the step loop run
-/// for 12 s, then the body roll, the lateral acceleration and each axle's
-/// half load difference averaged over the last 2 s.
-fn steady_turn(p: &Params, ay: f64) -> (f64, f64, [f64; 2]) {
-    let mut p = *p;
-    p.maneuver.initial_speed_mps = (ay * 100.0).sqrt();
-    p.maneuver.radius_m = 100.0;
-    p.maneuver.duration_s = 12.0;
-    p.maneuver.steer_start_s = 0.5;
-    let cfg = Config::for_maneuver(ManeuverKind::SteadyTurn);
-    let m = Model::<f64>::new(&p, &cfg).expect("valid vehicle");
-    let mut s = State::initial(&m);
-    let mut o = StepOut::default();
-    let (mut roll, mut lat, mut dz, mut n) = (0.0, 0.0, [0.0; 2], 0.0);
-    for k in 0..m.n_steps {
-        step(&m, &mut s, &mut o);
-        if k >= m.n_steps - 2000 {
-            roll += s.roll;
-            lat += o.ay;
-            dz[0] += 0.5 * (o.fz[1] - o.fz[0]);
-            dz[1] += 0.5 * (o.fz[3] - o.fz[2]);
-            n += 1.0;
-        }
-    }
-    (roll / n, lat / n, dz.map(|x| x / n))
-}
+use body_closed::{steady_turn, Closed};
 
 #[test]
 fn steady_roll_and_axle_transfer_match_the_closed_forms() {
@@ -55,7 +28,7 @@ fn steady_roll_and_axle_transfer_match_the_closed_forms() {
     for (name, p) in cases {
         let c = Closed::of(&p);
         for ay in [2.0, 4.0, 6.0] {
-            let (roll, lat, dz) = steady_turn(&p, ay);
+            let (roll, lat, dz) = steady_turn(&p, ay, Vertical::Static);
             let want = c.roll_gradient() * lat;
             let e = roll / want - 1.0;
             println!(

@@ -17,7 +17,7 @@ use std::f64::consts::PI;
 
 #[path = "common/body_closed.rs"]
 mod body_closed;
-use body_closed::Closed;
+use body_closed::{steady_turn, Closed};
 
 /// ISO 8608 class C's G_d(n₀) (m³).
 const CLASS_C_M3: f64 = 256e-6;
@@ -244,34 +244,6 @@ fn heave_on_a_sine_road_follows_the_quarter_car_closed_form() {
     }
 }
 
-/// A steady turn of 100 m at lateral acceleration `ay` on quarter cars: the
-/// step loop run for 12 s, then the body roll, the lateral acceleration and
-/// each axle's half load difference averaged over the last 2 s.
-fn steady_turn_on_quarter_cars(p: &Params, ay: f64) -> (f64, f64, [f64; 2]) {
-    let mut p = *p;
-    p.maneuver.initial_speed_mps = (ay * 100.0).sqrt();
-    p.maneuver.radius_m = 100.0;
-    p.maneuver.duration_s = 12.0;
-    p.maneuver.steer_start_s = 0.5;
-    let mut cfg = Config::for_maneuver(ManeuverKind::SteadyTurn);
-    cfg.vertical = Vertical::QuarterCar;
-    let m = Model::<f64>::new(&p, &cfg).expect("valid vehicle");
-    let mut s = State::initial(&m);
-    let mut o = StepOut::default();
-    let (mut roll, mut lat, mut dz, mut n) = (0.0, 0.0, [0.0; 2], 0.0);
-    for k in 0..m.n_steps {
-        step(&m, &mut s, &mut o);
-        if k >= m.n_steps - 2000 {
-            roll += s.roll;
-            lat += o.ay;
-            dz[0] += 0.5 * (o.fz[1] - o.fz[0]);
-            dz[1] += 0.5 * (o.fz[3] - o.fz[2]);
-            n += 1.0;
-        }
-    }
-    (roll / n, lat / n, dz.map(|x| x / n))
-}
-
 #[test]
 fn steady_roll_on_compliant_tires_matches_its_closed_form() {
     let mut soft = preset("suv").unwrap();
@@ -280,7 +252,7 @@ fn steady_roll_on_compliant_tires_matches_its_closed_form() {
         let c = Closed::of(&p);
         let kt = p.suspension.tire_stiffness_npm;
         for ay in [2.0, 4.0, 6.0] {
-            let (roll, lat, dz) = steady_turn_on_quarter_cars(&p, ay);
+            let (roll, lat, dz) = steady_turn(&p, ay, Vertical::QuarterCar);
             let (want, transfer) = c.on_tires(kt, lat);
             let rigid = c.roll_gradient() * lat;
             let e = roll / want - 1.0;

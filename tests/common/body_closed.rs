@@ -1,9 +1,12 @@
 //! The body's geometry and the closed forms of its steady roll and load
 //! transfer (docs/model.md §2), written from the parameters, not taken from
-//! the model: shared by the body and ride tests.
+//! the model, and the steady turn they are checked on: shared by the body and
+//! ride tests.
 #![allow(dead_code)]
 
-use diffsweep_reference::{Params, G_MPS2};
+use diffsweep_reference::{
+    step, Config, ManeuverKind, Model, Params, State, StepOut, Vertical, G_MPS2,
+};
 
 /// The body's geometry as the closed forms need it, from the parameters.
 pub struct Closed {
@@ -98,4 +101,32 @@ impl Closed {
         let roll = rhs / lhs * ay;
         (roll, [0, 1].map(|j| (d[j] * ay + k[j] * roll) / e[j]))
     }
+}
+
+/// A steady turn of 100 m at lateral acceleration `ay`: the step loop run
+/// for 12 s on the normal-load model `vertical`, then the body roll, the lateral acceleration and each axle's
+/// half load difference averaged over the last 2 s.
+pub fn steady_turn(p: &Params, ay: f64, vertical: Vertical) -> (f64, f64, [f64; 2]) {
+    let mut p = *p;
+    p.maneuver.initial_speed_mps = (ay * 100.0).sqrt();
+    p.maneuver.radius_m = 100.0;
+    p.maneuver.duration_s = 12.0;
+    p.maneuver.steer_start_s = 0.5;
+    let mut cfg = Config::for_maneuver(ManeuverKind::SteadyTurn);
+    cfg.vertical = vertical;
+    let m = Model::<f64>::new(&p, &cfg).expect("valid vehicle");
+    let mut s = State::initial(&m);
+    let mut o = StepOut::default();
+    let (mut roll, mut lat, mut dz, mut n) = (0.0, 0.0, [0.0; 2], 0.0);
+    for k in 0..m.n_steps {
+        step(&m, &mut s, &mut o);
+        if k >= m.n_steps - 2000 {
+            roll += s.roll;
+            lat += o.ay;
+            dz[0] += 0.5 * (o.fz[1] - o.fz[0]);
+            dz[1] += 0.5 * (o.fz[3] - o.fz[2]);
+            n += 1.0;
+        }
+    }
+    (roll / n, lat / n, dz.map(|x| x / n))
 }
