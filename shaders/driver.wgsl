@@ -81,17 +81,60 @@ fn steer_profile(d: DriverModel, t: f32) -> f32 {
     }
 }
 
+// What the driver sees of the vehicle this step (reference `Sensed`).
+struct Sensed {
+    vx: f32, // Longitudinal speed (m/s, body x).
+    yaw_rate: f32, // Yaw rate (rad/s).
+    y: f32, // Global Y of the centre of gravity (m).
+    sin_heading: f32, // sin and cos of the heading ψ (−).
+    cos_heading: f32,
+}
+
+// The lane hold's steer (rad) and yaw-rate integral (rad) (reference `lane_hold`).
+struct LaneHold {
+    steer: f32,
+    yaw_int: f32,
+}
+
+// The lane hold of the straight maneuvers: pure pursuit of the point on the
+// start line Y = 0 a preview distance L_p ahead in X; steer L κ plus the PI
+// on the yaw-rate error v κ − r, limited; the integral holds while the steer
+// is at its limit and the error drives it further. With L_p = 0: steer 0,
+// integral unchanged.
+fn lane_hold(d: DriverModel, yaw_int: f32, seen: Sensed, dt: f32) -> LaneHold {
+    if !(d.lane_preview > 0.0) {
+        return LaneHold(0.0, yaw_int);
+    }
+    let lp = max(d.lane_preview, LANE_PREVIEW_FLOOR_M);
+    let x_t = lp * seen.cos_heading - seen.y * seen.sin_heading;
+    let y_t = -(lp * seen.sin_heading + seen.y * seen.cos_heading);
+    let curvature = (y_t + y_t) / (x_t * x_t + y_t * y_t);
+    let err = seen.vx * curvature - seen.yaw_rate;
+    let lim = LANE_HOLD_STEER_LIMIT_RAD;
+    let raw = d.wheelbase * curvature + d.yaw_kp * err + d.yaw_ki * yaw_int;
+    let saturated = (raw > lim && err > 0.0) || (raw < -lim && err < 0.0);
+    let integral = select(yaw_int + err * dt, yaw_int, saturated);
+    let steer = clamp(d.wheelbase * curvature + d.yaw_kp * err + d.yaw_ki * integral,
+        -LANE_HOLD_STEER_LIMIT_RAD, LANE_HOLD_STEER_LIMIT_RAD);
+    return LaneHold(steer, integral);
+}
+
 // The driver's inputs at time t, and the controller-state update. `cyc` is
 // the drive cycle's sample at t (cycle.wgsl; unused by the other maneuvers).
-fn driver(d: DriverModel, s_in: DriverState, t: f32, vx: f32, yaw_rate: f32, dt: f32, cyc: CycleSample) -> DriverOut {
+fn driver(d: DriverModel, s_in: DriverState, t: f32, seen: Sensed, dt: f32, cyc: CycleSample) -> DriverOut {
     var s = s_in;
     var steer: f32;
+    let vx = seen.vx;
     if d.kind == MANEUVER_STEADY_TURN {
         // Feed-forward L/R plus PI on the yaw-rate error; yaw-rate target v/R.
         let r_ref = d.v_hold / d.radius;
-        let err = r_ref - yaw_rate;
+        let err = r_ref - seen.yaw_rate;
         s.yaw_int += err * dt;
         steer = d.wheelbase / d.radius + d.yaw_kp * err + d.yaw_ki * s.yaw_int;
+    } else if d.kind == MANEUVER_LAUNCH || d.kind == MANEUVER_COAST_DOWN || d.kind == MANEUVER_DRIVE_CYCLE {
+        let hold = lane_hold(d, s.yaw_int, seen, dt);
+        steer = hold.steer;
+        s.yaw_int = hold.yaw_int;
     } else {
         steer = steer_profile(d, t);
     }
@@ -113,7 +156,7 @@ fn driver(d: DriverModel, s_in: DriverState, t: f32, vx: f32, yaw_rate: f32, dt:
         if v_ref <= 0.0 && vx < hold {
             force = min(force, -d.mass * hold - abs(d.grade_force));
         }
-        return DriverOut(0.0, 0.0, force, v_ref, s);
+        return DriverOut(steer, 0.0, force, v_ref, s);
     }
     var command: f32;
     switch d.speed_control {

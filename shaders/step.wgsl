@@ -71,7 +71,8 @@ fn driver_inputs(m: ptr<function, Model>, s: ptr<function, State>, o: ptr<functi
     if (*m).drive_cycle != 0u {
         cyc = cycle_sample((*m).cycle_offset, (*m).cycle_len, t);
     }
-    let d = driver((*m).driver, (*s).drv, t, (*s).vx, (*s).yaw_rate, (*m).dt, cyc);
+    let seen = Sensed((*s).vx, (*s).yaw_rate, (*s).y, (*s).sin_heading, (*s).cos_heading);
+    let d = driver((*m).driver, (*s).drv, t, seen, (*m).dt, cyc);
     (*s).drv = d.state;
     (*o).steer = d.steer;
     (*o).v_ref = d.v_ref;

@@ -420,6 +420,46 @@ fn seed002_case2_split_friction_torsen_outpulls_open() {
     assert!(ts.get(Metric::FinalSpeed) > 2.0 * open.get(Metric::FinalSpeed));
 }
 
+/// (largest |Y| (m), final heading (rad), mean steer over the second half (rad))
+/// of a traced run.
+fn lane_figures(r: &VariantResult) -> (f64, f64, f64) {
+    let tr = r.trace.as_ref().unwrap();
+    let n = tr.rows();
+    let y = (0..n)
+        .map(|i| tr.row(i)[Channel::Y as usize].abs())
+        .fold(0.0, f64::max);
+    let steer = (n / 2..n)
+        .map(|i| tr.row(i)[Channel::Steer as usize])
+        .sum::<f64>()
+        / (n - n / 2) as f64;
+    (y, tr.row(n - 1)[Channel::Heading as usize], steer)
+}
+
+/// The lane hold (`maneuver.lane_preview_m`) on split friction, ice left:
+/// without it a launch of seed 002's Torsen (TBR 3) car, traction control
+/// off, 40 % pedal, yaws towards the ice (the tarmac wheels pull harder;
+/// at full pedal its right wheels reach the ice within 1.2 s); with it the
+/// driver counter-steers (to the right, δ < 0) and the car stays on its
+/// line, a tenth or less of the free car's offset.
+#[test]
+fn lane_hold_keeps_a_torsen_launch_on_its_line_on_split_friction() {
+    let (mut p, layout) = preset_layout(&preset("seed002").unwrap(), "s002_torsen_torsen");
+    p.maneuver.duration_s = 4.0;
+    p.maneuver.slip_limit = 0.0;
+    p.maneuver.throttle = 0.4;
+    let free = run(&p, layout, split(), ManeuverKind::Launch, true);
+    p.maneuver.lane_preview_m = 10.0;
+    let held = run(&p, layout, split(), ManeuverKind::Launch, true);
+    let (y_free, psi_free, _) = lane_figures(&free);
+    let (y_held, psi_held, steer_held) = lane_figures(&held);
+    println!(
+        "Torsen launch on split friction, 4 s, 40 % pedal: steer 0: |Y| up to {y_free:.2} m, heading {psi_free:.3} rad; \
+         lane hold (10 m): |Y| up to {y_held:.3} m, heading {psi_held:.4} rad, mean steer {steer_held:.4} rad"
+    );
+    assert!(y_free > 0.3 && psi_free > 0.03);
+    assert!(y_held < 0.1 * y_free && psi_held.abs() < 0.1 * psi_free && steer_held < 0.0);
+}
+
 #[test]
 fn seed002_case1_low_then_high_friction_open_and_torsen_are_close() {
     let road = RoadSpec::Transition {

@@ -206,11 +206,10 @@ fn compliant_launches_converge_in_dt_without_traction_control() {
     }
 }
 
-/// Mean Σ F_x (N) over 1–3 s of a traced launch (rows every `dt`): the
-/// sustained traction, after the ice wheels have spun up.
-fn sustained_traction(r: &VariantResult, dt: f64) -> f64 {
+/// Mean Σ F_x (N) over `from_s`–`to_s` of a traced launch (rows every `dt`).
+fn mean_traction(r: &VariantResult, dt: f64, from_s: f64, to_s: f64) -> f64 {
     let tr = r.trace.as_ref().unwrap();
-    let (i0, i1) = ((1.0 / dt) as usize, (3.0 / dt) as usize);
+    let (i0, i1) = ((from_s / dt) as usize, (to_s / dt) as usize);
     let sum: f64 = (i0..i1)
         .map(|i| {
             (0..4)
@@ -221,13 +220,27 @@ fn sustained_traction(r: &VariantResult, dt: f64) -> f64 {
     sum / (i1 - i0) as f64
 }
 
-/// Seed 002 case 2 as the paper ran it, without the traction control: once
-/// the ice wheels have spun up, the open axles sustain 1410 N (the seed's
-/// figure) within 25 %, rigid or compliant. (The peak traction is the
-/// spin-up's, ≈ 4.7 kN: the open axles give the tarmac wheels the torque
-/// that accelerates the ice wheels and the motor.)
+/// Largest |Y| (m) of the centre of gravity over a traced run.
+fn max_lateral_offset(r: &VariantResult) -> f64 {
+    let tr = r.trace.as_ref().unwrap();
+    (0..tr.rows())
+        .map(|i| tr.row(i)[Channel::Y as usize].abs())
+        .fold(0.0, f64::max)
+}
+
+/// Seed 002 case 2 as the paper ran it, without the traction control, with
+/// a driver who holds the car on its start line (lane hold, 10 m preview;
+/// the seed's car goes straight) and presses the pedal 40 %, rigid or
+/// compliant. At full pedal a Torsen axle passes TBR/(1 + TBR) of its
+/// 2.2 kN·m to the tarmac wheel, above its grip (≈ 3.8 kN at 0.28 m): the
+/// front tarmac wheel spins, the front axle steers nothing and the car
+/// yaws onto the ice. At 40 % the tarmac share stays within the grip for
+/// TBR ≤ 5, and the ice wheels still spin up (the seed's case). Over 3–4 s
+/// the open axles sustain 1410 N (the seed's figure) within 25 %, and the
+/// Torsen axles at least 0.9 (1 + TBR)/2 times that for TBR 2, 3 and 5: each
+/// tarmac wheel carries TBR times its ice partner's torque.
 #[test]
-fn seed002_case2_open_axles_sustain_the_seed_traction_without_traction_control() {
+fn seed002_case2_open_and_torsen_axles_sustain_the_seed_traction_without_traction_control() {
     for (k_w, beta_w) in [(0.0, 0.0), (2.0e4, 500.0)] {
         let mut open = 0.0;
         for (layout_name, tbr) in [
@@ -237,8 +250,10 @@ fn seed002_case2_open_axles_sustain_the_seed_traction_without_traction_control()
             ("s002_torsen_torsen", Some(5.0)),
         ] {
             let (mut p, layout) = with_layout("seed002", layout_name);
-            p.maneuver.duration_s = 3.0;
+            p.maneuver.duration_s = 4.0;
             p.maneuver.slip_limit = 0.0;
+            p.maneuver.lane_preview_m = 10.0;
+            p.maneuver.throttle = 0.4;
             p.driveline.shaft_stiffness_nmprad = k_w;
             p.driveline.shaft_damping_nmsprad = beta_w;
             if let Some(t) = tbr {
@@ -246,22 +261,35 @@ fn seed002_case2_open_axles_sustain_the_seed_traction_without_traction_control()
                 p.diff.rear_tbr = t;
             }
             let r = launch(&p, layout, split(), true);
-            let sustained = sustained_traction(&r, p.sim.dt_s);
+            let sustained = mean_traction(&r, p.sim.dt_s, 3.0, 4.0);
+            let offset = max_lateral_offset(&r);
+            // On its split: the wheels 0.75 m either side of the line stay on their side.
+            assert!(offset < 0.25, "{layout_name} {tbr:?}: |Y| up to {offset} m");
             match tbr {
                 None => {
                     open = sustained;
                     println!(
-                        "K_w {k_w}, β_w {beta_w}: open axles sustain {sustained:.0} N (seed 002: 1410 N), peak {:.0} N",
-                        r.get(Metric::PeakTraction)
+                        "K_w {k_w}, β_w {beta_w}: open axles sustain {sustained:.0} N over 3–4 s (seed 002: 1410 N), \
+                         peak {:.0} N, final speed {:.2} m/s, |Y| ≤ {offset:.3} m",
+                        r.get(Metric::PeakTraction),
+                        r.get(Metric::FinalSpeed)
                     );
                     assert!((sustained / 1410.0 - 1.0).abs() < 0.25);
                 }
-                Some(t) => println!(
-                    "K_w {k_w}, β_w {beta_w}: Torsen TBR {t} sustains {sustained:.0} N, {:.2}× open \
-                     (quasi-static (1 + TBR)/2 = {:.1})",
-                    sustained / open,
-                    (1.0 + t) / 2.0
-                ),
+                Some(t) => {
+                    let bound = 0.9 * (1.0 + t) / 2.0;
+                    println!(
+                        "K_w {k_w}, β_w {beta_w}: Torsen TBR {t} sustains {sustained:.0} N, {:.2}× open \
+                         (at least 0.9 (1 + TBR)/2 = {bound:.2}), final speed {:.2} m/s, |Y| ≤ {offset:.3} m",
+                        sustained / open,
+                        r.get(Metric::FinalSpeed)
+                    );
+                    assert!(
+                        sustained / open >= bound,
+                        "TBR {t}: {} × open",
+                        sustained / open
+                    );
+                }
             }
         }
     }

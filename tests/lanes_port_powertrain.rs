@@ -15,7 +15,7 @@ mod agreement_sets;
 
 use agreement_sets::{agreement_set, Rng};
 use diffsweep_reference::cycle::DriveCycle;
-use diffsweep_reference::driver::{driver, DriverModel, DriverOut, DriverState};
+use diffsweep_reference::driver::{driver, DriverModel, DriverOut, DriverState, Sensed};
 use diffsweep_reference::lanes::{F64s, M64s, U32s};
 use diffsweep_reference::maps::ComponentMaps;
 use diffsweep_reference::powertrain::{
@@ -155,6 +155,7 @@ fn gather_driver(ms: [&DriverModel<f64>; L]) -> DriverModel<F> {
             yaw_kp,
             yaw_ki,
             wheelbase,
+            lane_preview,
             cycle_kp,
             cycle_ki,
             cycle_kd,
@@ -505,19 +506,28 @@ fn driver_on_lanes_is_the_scalar_driver_in_every_lane() {
             let what = format!("group {g} ({:?}), t = {t}", dm.kind);
             let vx = draw(&mut r, |r, _| r.range(-1.0, 40.0));
             let yaw = draw(&mut r, |r, _| r.range(-1.0, 1.0));
+            let y = draw(&mut r, |r, _| r.range(-3.0, 3.0));
+            let heading = draw(&mut r, |r, _| r.range(-0.5, 0.5));
             let sat = M64s::from_fn(|l| (k + l) % 3 == 0);
             sv.saturated = sat;
-            let out = driver(
-                &dm,
-                &mut sv,
-                F64s::splat(t),
-                F64s(vx),
-                F64s(yaw),
-                F64s::splat(dt),
-            );
+            let seen = Sensed {
+                vx: F64s(vx),
+                yaw_rate: F64s(yaw),
+                y: F64s(y),
+                sin_heading: F64s(heading.map(f64::sin)),
+                cos_heading: F64s(heading.map(f64::cos)),
+            };
+            let out = driver(&dm, &mut sv, F64s::splat(t), &seen, F64s::splat(dt));
             for l in 0..L {
                 states[l].saturated = sat.lane(l);
-                let o = driver(dms[l], &mut states[l], t, vx[l], yaw[l], dt);
+                let seen_l = Sensed {
+                    vx: vx[l],
+                    yaw_rate: yaw[l],
+                    y: y[l],
+                    sin_heading: heading[l].sin(),
+                    cos_heading: heading[l].cos(),
+                };
+                let o = driver(dms[l], &mut states[l], t, &seen_l, dt);
                 let tol = 2.0 * f64::EPSILON * dms[l].amplitude.abs();
                 same_driver(&o, &out, l, &what, tol);
                 same(

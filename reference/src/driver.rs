@@ -13,6 +13,12 @@ pub const SINE_DWELL_SECOND_PEAK: f64 = 0.75;
 /// Shortest pedal rise time a throttle ramp is divided by (s).
 pub const PEDAL_RISE_FLOOR_S: f64 = 1e-9;
 
+/// Shortest lane-hold preview distance the pure pursuit divides by (m).
+pub const LANE_PREVIEW_FLOOR_M: f64 = 1e-3;
+
+/// Largest road-wheel steer angle the lane-holding driver commands (rad).
+pub const LANE_HOLD_STEER_LIMIT_RAD: f64 = 0.7;
+
 crate::model_structs! {
     /// Maneuver inputs in the model's number type.
     pub struct DriverModel<T> => DriverModelGpu {
@@ -44,8 +50,11 @@ crate::model_structs! {
         /// proportional (s) and integral (−).
         yaw_kp: T,
         yaw_ki: T,
-        /// Wheelbase (m; for the steady-turn feed-forward L/R).
+        /// Wheelbase (m; for the steady-turn feed-forward L/R and the lane hold's L κ).
         wheelbase: T,
+        /// Lane hold of the straight maneuvers: preview distance of the pure
+        /// pursuit (m; 0 = no steering).
+        lane_preview: T,
         /// Drive cycle: the driver's PID gains on the speed error, giving the
         /// demanded acceleration: proportional (1/s), integral (1/s²) and
         /// derivative (−), and the feed-forward factor on the schedule's
@@ -73,7 +82,7 @@ crate::model_structs! {
     pub struct DriverState<T> => DriverStateGpu {
         /// Integral of the speed error (m).
         speed_int: T,
-        /// Integral of the yaw-rate error (rad).
+        /// Integral of the yaw-rate error (rad; steady turn and lane hold).
         yaw_int: T,
         /// Drive cycle: previous speed error (m/s).
         cycle_err_prev: T,
@@ -86,6 +95,20 @@ crate::model_structs! {
         /// the segment instead, cycle.wgsl).
         cycle_cursor: usize,
     }
+}
+
+/// What the driver sees of the vehicle this step.
+#[derive(Clone, Copy, Debug)]
+pub struct Sensed<T> {
+    /// Longitudinal speed (m/s, body x).
+    pub vx: T,
+    /// Yaw rate (rad/s).
+    pub yaw_rate: T,
+    /// Global Y of the centre of gravity (m).
+    pub y: T,
+    /// sin and cos of the heading ψ (−).
+    pub sin_heading: T,
+    pub cos_heading: T,
 }
 
 /// What the driver commands this step.
@@ -152,28 +175,61 @@ pub fn steer_profile<T: Num>(d: &DriverModel<T>, t: T) -> T {
     T::select(tau.le(zero), zero, steer)
 }
 
+/// The lane hold of the straight maneuvers: pure pursuit (Coulter 1992) of
+/// the point on the start line Y = 0 a preview distance L_p ahead of the
+/// centre of gravity in X. That point lies at (x_t, y_t) in the body frame;
+/// the arc through it has curvature κ = 2 y_t/(x_t² + y_t²), and the driver
+/// steers L κ plus the steady turn's PI on the yaw-rate error v κ − r, limited
+/// to ±LANE_HOLD_STEER_LIMIT_RAD (rad); the integral holds while the steer is
+/// at its limit and the error drives it further (anti-windup: front wheels
+/// that spin steer nothing). With L_p = 0 the steer is 0 and the integral
+/// stays as it is.
+#[inline(always)]
+fn lane_hold<T: Num>(d: &DriverModel<T>, s: &mut DriverState<T>, seen: &Sensed<T>, dt: T) -> T {
+    let zero = T::zero();
+    let on = d.lane_preview.gt(zero);
+    let lp = d.lane_preview.max(T::from_f64(LANE_PREVIEW_FLOOR_M));
+    // The goal (X + L_p, 0) relative to the CG is (L_p, −Y); rotated into the body frame.
+    let x_t = lp * seen.cos_heading - seen.y * seen.sin_heading;
+    let y_t = -(lp * seen.sin_heading + seen.y * seen.cos_heading);
+    let curvature = (y_t + y_t) / (x_t * x_t + y_t * y_t);
+    let err = seen.vx * curvature - seen.yaw_rate;
+    let limit = T::from_f64(LANE_HOLD_STEER_LIMIT_RAD);
+    let raw = d.wheelbase * curvature + d.yaw_kp * err + d.yaw_ki * s.yaw_int;
+    let saturated = (raw.gt(limit) & err.gt(zero)) | (raw.lt(-limit) & err.lt(zero));
+    let integral = T::select(saturated, s.yaw_int, s.yaw_int + err * dt);
+    s.yaw_int = T::select(on, integral, s.yaw_int);
+    let steer =
+        (d.wheelbase * curvature + d.yaw_kp * err + d.yaw_ki * integral).clamp(-limit, limit);
+    T::select(on, steer, zero)
+}
+
 /// The driver's inputs at time t, and the controller-state update.
 #[inline(always)]
 pub fn driver<T: Num>(
     d: &DriverModel<T>,
     s: &mut DriverState<T>,
     t: T,
-    vx: T,
-    yaw_rate: T,
+    seen: &Sensed<T>,
     dt: T,
 ) -> DriverOut<T> {
     let one = T::one();
-    let steer = if d.kind == ManeuverKind::SteadyTurn {
-        // Feed-forward L/R plus PI on the yaw-rate error; yaw-rate target v/R.
-        let r_ref = d.v_hold / d.radius;
-        let err = r_ref - yaw_rate;
-        s.yaw_int += err * dt;
-        d.wheelbase / d.radius + d.yaw_kp * err + d.yaw_ki * s.yaw_int
-    } else {
-        steer_profile(d, t)
+    let vx = seen.vx;
+    let steer = match d.kind {
+        ManeuverKind::SteadyTurn => {
+            // Feed-forward L/R plus PI on the yaw-rate error; yaw-rate target v/R.
+            let r_ref = d.v_hold / d.radius;
+            let err = r_ref - seen.yaw_rate;
+            s.yaw_int += err * dt;
+            d.wheelbase / d.radius + d.yaw_kp * err + d.yaw_ki * s.yaw_int
+        }
+        ManeuverKind::Launch | ManeuverKind::CoastDown | ManeuverKind::DriveCycle => {
+            lane_hold(d, s, seen, dt)
+        }
+        _ => steer_profile(d, t),
     };
     if d.kind == ManeuverKind::DriveCycle {
-        return drive_cycle(d, s, t, vx, dt);
+        return drive_cycle(d, s, t, vx, steer, dt);
     }
     let command = match d.speed_control {
         SpeedControl::Throttle => {
@@ -218,12 +274,14 @@ fn cycle_target<T: Num>(d: &DriverModel<T>, s: &mut DriverState<T>, t: T) -> (T,
 /// The drive cycle's driver: PID on the speed error plus the feed-forward of
 /// the schedule's acceleration and the known road load, as a tractive-force
 /// demand; the integral holds while the last demand saturated (anti-windup).
+/// `steer` is the lane hold's.
 #[inline(always)]
 fn drive_cycle<T: Num>(
     d: &DriverModel<T>,
     s: &mut DriverState<T>,
     t: T,
     vx: T,
+    steer: T,
     dt: T,
 ) -> DriverOut<T> {
     let zero = T::zero();
@@ -247,7 +305,7 @@ fn drive_cycle<T: Num>(
         force,
     );
     DriverOut {
-        steer: zero,
+        steer,
         command: zero,
         force_demand: force,
         v_ref,

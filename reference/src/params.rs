@@ -496,10 +496,16 @@ params! {
         slip_limit: "-" = 0.12, [0.0, 10.0];
         /// Time in which the traction control may restore the full motor torque after a cut.
         tc_recovery_s: "s" = 0.1, [0.001, 100.0];
-        /// Proportional gain of the steady-turn yaw-rate controller (rad of steer per rad/s of error).
+        /// Proportional gain of the yaw-rate controller of the steady turn and the lane hold (rad of steer per rad/s
+        /// of error).
         yaw_kp: "s" = 0.05, [0.0, 100.0];
-        /// Integral gain of the steady-turn yaw-rate controller (rad of steer per rad of accumulated error).
+        /// Integral gain of the yaw-rate controller of the steady turn and the lane hold (rad of steer per rad of
+        /// accumulated error).
         yaw_ki: "-" = 0.4, [0.0, 1000.0];
+        /// Straight maneuvers (launch, coast down, drive cycle): the driver steers to hold the start line Y = 0, by
+        /// pure pursuit of the point on it this far ahead and the yaw-rate controller of `yaw_kp`, `yaw_ki`; 0 = the
+        /// steer stays at 0 (open loop).
+        lane_preview_m: "m" = 0.0, [0.0, 1000.0];
         /// Drive-cycle driver: proportional gain on the speed error (demanded acceleration per m/s of error).
         cycle_kp: "1/s" = 1.2, [0.0, 1000.0];
         /// Drive-cycle driver: integral gain (demanded acceleration per m of accumulated error).

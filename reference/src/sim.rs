@@ -372,6 +372,7 @@ impl<T: Real> Model<T> {
                 yaw_kp: t(m.yaw_kp),
                 yaw_ki: t(m.yaw_ki),
                 wheelbase: t(l),
+                lane_preview: t(m.lane_preview_m),
                 cycle: if drive_cycle { cfg.cycle } else { None },
                 cycle_kp: t(m.cycle_kp),
                 cycle_ki: t(m.cycle_ki),

@@ -34,7 +34,7 @@
 
 use crate::config::Powertrain;
 use crate::driveline::{CENTER, FRONT, REAR};
-use crate::driver::{driver, DriverOut};
+use crate::driver::{driver, DriverOut, Sensed};
 use crate::powertrain::{
     battery_step, fuel_rate, genset_step, motor_electric_power, shift, PowertrainOut,
 };
@@ -79,7 +79,14 @@ pub fn driver_inputs<T: Num>(
     o: &mut StepOut<T>,
     t: T,
 ) -> DriverOut<T> {
-    let d = driver(&m.driver, &mut s.drv, t, s.vx, s.yaw_rate, m.dt);
+    let seen = Sensed {
+        vx: s.vx,
+        yaw_rate: s.yaw_rate,
+        y: s.y,
+        sin_heading: s.sin_heading,
+        cos_heading: s.cos_heading,
+    };
+    let d = driver(&m.driver, &mut s.drv, t, &seen, m.dt);
     o.steer = d.steer;
     o.v_ref = d.v_ref;
     d

@@ -43,6 +43,8 @@ const R_BY1: f32 = 10.6;
 const R_BY2: f32 = 7.8;
 const SINE_DWELL_SECOND_PEAK: f32 = 0.75;
 const PEDAL_RISE_FLOOR_S: f32 = 1e-9;
+const LANE_PREVIEW_FLOOR_M: f32 = 0.001;
+const LANE_HOLD_STEER_LIMIT_RAD: f32 = 0.7;
 const MOTOR_SPEED_FLOOR_RADPS: f32 = 1e-6;
 const MOTOR_TAPER: f32 = 0.05;
 const TC_SLIP_RATE_FLOOR: f32 = 1e-12;
@@ -290,7 +292,8 @@ struct DriverModel {
     speed_ki: f32,
     yaw_kp: f32, // Yaw-rate PI gains of the steady turn, giving the steer angle: proportional (s) and integral (−).
     yaw_ki: f32,
-    wheelbase: f32, // Wheelbase (m; for the steady-turn feed-forward L/R).
+    wheelbase: f32, // Wheelbase (m; for the steady-turn feed-forward L/R and the lane hold's L κ).
+    lane_preview: f32, // Lane hold of the straight maneuvers: preview distance of the pure pursuit (m; 0 = no steering).
     cycle_kp: f32, // Drive cycle: the driver's PID gains on the speed error, giving the demanded acceleration: proportional (1/s), integral (1/s²) and derivative (−), and the feed-forward factor on the schedule's acceleration (−).
     cycle_ki: f32,
     cycle_kd: f32,
@@ -429,7 +432,7 @@ struct Model {
 // Controller states carried between steps.
 struct DriverState {
     speed_int: f32, // Integral of the speed error (m).
-    yaw_int: f32, // Integral of the yaw-rate error (rad).
+    yaw_int: f32, // Integral of the yaw-rate error (rad; steady turn and lane hold).
     cycle_err_prev: f32, // Drive cycle: previous speed error (m/s).
     saturated: u32, // Drive cycle: whether the last demand saturated (set by the step; the integral then holds: anti-windup).
 }

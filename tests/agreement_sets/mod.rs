@@ -198,6 +198,12 @@ pub fn random_variant_with(rng: &mut Rng, i: usize, combustion: bool) -> Variant
         rng.range(0.05, 0.3)
     };
     m.tc_recovery_s = rng.range(0.05, 0.3);
+    // Half the launches and coast-downs hold their lane (from a generator of
+    // its own: the rest of each variant is as without it).
+    let mut lane = Rng(SEED ^ 0x6c61_6e65 ^ i as u64); // "lane"
+    if matches!(maneuver, ManeuverKind::Launch | ManeuverKind::CoastDown) && lane.chance(0.5) {
+        m.lane_preview_m = lane.range(3.0, 30.0);
+    }
     p.sim.dt_s = [0.0005, 0.001, 0.002][rng.below(3)];
     p.sim.newton_iterations = rng.below(9) as f64;
     p.sim.slip_speed_floor_mps = rng.range(0.3, 1.0);
@@ -436,6 +442,11 @@ pub fn random_cycle_variant(rng: &mut Rng, i: usize, combustion: bool) -> Varian
         0.0
     };
     m.cycle_feedforward = rng.range(0.8, 1.2);
+    // A quarter of the cycles with the lane hold (own generator, as above).
+    let mut lane = Rng(SEED ^ 0x6379_6c61_6e65 ^ i as u64); // "cylane"
+    if lane.chance(0.25) {
+        m.lane_preview_m = lane.range(5.0, 30.0);
+    }
     let cycle = cycles[i % cycles.len()];
     m.cycle_repeats = if i.is_multiple_of(8) && cycle.duration_s() <= 30.0 {
         2.0

@@ -260,6 +260,8 @@ pub fn constants() -> Vec<Constant> {
         f32_const("R_BY2", tire::R_BY2),
         f32_const("SINE_DWELL_SECOND_PEAK", dr::SINE_DWELL_SECOND_PEAK),
         f32_const("PEDAL_RISE_FLOOR_S", dr::PEDAL_RISE_FLOOR_S),
+        f32_const("LANE_PREVIEW_FLOOR_M", dr::LANE_PREVIEW_FLOOR_M),
+        f32_const("LANE_HOLD_STEER_LIMIT_RAD", dr::LANE_HOLD_STEER_LIMIT_RAD),
         f32_const("MOTOR_SPEED_FLOOR_RADPS", dl::MOTOR_SPEED_FLOOR_RADPS),
         f32_const("MOTOR_TAPER", dl::MOTOR_TAPER),
         f32_const("TC_SLIP_RATE_FLOOR", sim::TC_SLIP_RATE_FLOOR),
