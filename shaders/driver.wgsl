@@ -111,11 +111,12 @@ fn lane_hold(d: DriverModel, yaw_int: f32, seen: Sensed, dt: f32) -> LaneHold {
     let curvature = (y_t + y_t) / (x_t * x_t + y_t * y_t);
     let err = seen.vx * curvature - seen.yaw_rate;
     let lim = LANE_HOLD_STEER_LIMIT_RAD;
-    let raw = d.wheelbase * curvature + d.yaw_kp * err + d.yaw_ki * yaw_int;
+    // Feed-forward L κ plus the proportional term, before the integral's.
+    let ahead = d.wheelbase * curvature + d.yaw_kp * err;
+    let raw = ahead + d.yaw_ki * yaw_int;
     let saturated = (raw > lim && err > 0.0) || (raw < -lim && err < 0.0);
     let integral = select(yaw_int + err * dt, yaw_int, saturated);
-    let steer = clamp(d.wheelbase * curvature + d.yaw_kp * err + d.yaw_ki * integral,
-        -LANE_HOLD_STEER_LIMIT_RAD, LANE_HOLD_STEER_LIMIT_RAD);
+    let steer = clamp(ahead + d.yaw_ki * integral, -lim, lim);
     return LaneHold(steer, integral);
 }
 

@@ -195,12 +195,13 @@ fn lane_hold<T: Num>(d: &DriverModel<T>, s: &mut DriverState<T>, seen: &Sensed<T
     let curvature = (y_t + y_t) / (x_t * x_t + y_t * y_t);
     let err = seen.vx * curvature - seen.yaw_rate;
     let limit = T::from_f64(LANE_HOLD_STEER_LIMIT_RAD);
-    let raw = d.wheelbase * curvature + d.yaw_kp * err + d.yaw_ki * s.yaw_int;
+    // Feed-forward L κ plus the proportional term, before the integral's.
+    let ahead = d.wheelbase * curvature + d.yaw_kp * err;
+    let raw = ahead + d.yaw_ki * s.yaw_int;
     let saturated = (raw.gt(limit) & err.gt(zero)) | (raw.lt(-limit) & err.lt(zero));
     let integral = T::select(saturated, s.yaw_int, s.yaw_int + err * dt);
     s.yaw_int = T::select(on, integral, s.yaw_int);
-    let steer =
-        (d.wheelbase * curvature + d.yaw_kp * err + d.yaw_ki * integral).clamp(-limit, limit);
+    let steer = (ahead + d.yaw_ki * integral).clamp(-limit, limit);
     T::select(on, steer, zero)
 }
 
