@@ -201,7 +201,17 @@ impl<T: Num> Accumulator<T> {
         let dt = model.dt;
         let t_end = o.t + dt;
         let tan_spin = self.tan_spin;
-        let beta = sample(model, s, o, tan_spin, |k, v| self.reduce(k, v, dt, t_end));
+        // Always inlined, so that each metric's reduction is one constant case
+        // (left out of line, the closure matched on the metric at run time, and
+        // in the lane kernels without their instruction set).
+        let beta = sample(
+            model,
+            s,
+            o,
+            tan_spin,
+            #[inline(always)]
+            |k, v| self.reduce(k, v, dt, t_end),
+        );
         let peak = self.peak_beta_backward;
         self.peak_beta_backward = T::select(beta.gt(peak), beta, peak);
     }

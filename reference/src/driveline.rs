@@ -33,7 +33,7 @@ mod active_set;
 
 use crate::config::{DiffKind, Drive, Layout};
 use crate::params::Params;
-use crate::real::{Flag, Mask, Num, Real};
+use crate::real::{each, Flag, Mask, Num, Real};
 
 use active_set::stuck_rows;
 pub use active_set::{active_set, finish_driveline, ActiveSet};
@@ -206,9 +206,7 @@ impl<T: Num> CouplingBounds<T> {
     /// follow the kinds, equal in both).
     #[inline(always)]
     pub fn or_where(&self, take: Flag<T>, o: &Self) -> Self {
-        let pick = |a: &[T; 3], b: &[T; 3]| -> [T; 3] {
-            core::array::from_fn(|k| T::select(take, b[k], a[k]))
-        };
+        let pick = |a: &[T; 3], b: &[T; 3]| -> [T; 3] { each(|k| T::select(take, b[k], a[k])) };
         CouplingBounds {
             friction: self.friction,
             lo: pick(&self.lo, &o.lo),
@@ -279,10 +277,10 @@ impl<T: Num> DriveSolve<T> {
     #[inline(always)]
     pub fn or_where(&self, take: Flag<T>, o: &Self) -> Self {
         DriveSolve {
-            dw: core::array::from_fn(|i| T::select(take, o.dw[i], self.dw[i])),
-            torque: core::array::from_fn(|k| T::select(take, o.torque[k], self.torque[k])),
-            slip_end: core::array::from_fn(|k| T::select(take, o.slip_end[k], self.slip_end[k])),
-            stick: core::array::from_fn(|k| (take & o.stick[k]) | (!take & self.stick[k])),
+            dw: each(|i| T::select(take, o.dw[i], self.dw[i])),
+            torque: each(|k| T::select(take, o.torque[k], self.torque[k])),
+            slip_end: each(|k| T::select(take, o.slip_end[k], self.slip_end[k])),
+            stick: each(|k| (take & o.stick[k]) | (!take & self.stick[k])),
         }
     }
 }
@@ -482,13 +480,9 @@ impl<T: Num> DrivePrep<T> {
     #[inline(always)]
     pub fn or_where(&self, take: Flag<T>, o: &Self) -> Self {
         DrivePrep {
-            x: core::array::from_fn(|r| {
-                core::array::from_fn(|i| T::select(take, o.x[r][i], self.x[r][i]))
-            }),
-            w: core::array::from_fn(|j| {
-                core::array::from_fn(|k| T::select(take, o.w[j][k], self.w[j][k]))
-            }),
-            v: core::array::from_fn(|k| T::select(take, o.v[k], self.v[k])),
+            x: each(|r| each(|i| T::select(take, o.x[r][i], self.x[r][i]))),
+            w: each(|j| each(|k| T::select(take, o.w[j][k], self.w[j][k]))),
+            v: each(|k| T::select(take, o.v[k], self.v[k])),
         }
     }
 }
@@ -598,7 +592,7 @@ pub fn shift_shaft<T: Num>(d: &DrivelineModel<T>, prep: &mut DrivePrep<T>, delta
 pub fn solve_open<T: Num>(d: &DrivelineModel<T>, u: &SpinInputs<'_, T>) -> DriveSolve<T> {
     let zero = T::zero();
     let a = spin_matrix(d, u.jw, u.dt, u.damping);
-    let rhs: [[T; 4]; 1] = [core::array::from_fn(|i| {
+    let rhs: [[T; 4]; 1] = [each(|i| {
         u.dt * (d.c[i] * u.shaft_torque + u.tau[i] + u.damping[i] * u.eval_dw[i])
     })];
     let x = solve4_multi(a, rhs);
@@ -634,7 +628,7 @@ fn spin_matrix<T: Num>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &[T; 4]) ->
 /// ∂Δω/∂T_shaft = A⁻¹(dt·c) for layouts without coupling elements.
 #[inline(always)]
 pub fn open_sensitivity<T: Num>(d: &DrivelineModel<T>, jw: T, dt: T, damping: &[T; 4]) -> [T; 4] {
-    let rhs: [[T; 4]; 1] = [core::array::from_fn(|i| dt * d.c[i])];
+    let rhs: [[T; 4]; 1] = [each(|i| dt * d.c[i])];
     solve4_multi(spin_matrix(d, jw, dt, damping), rhs)[0]
 }
 

@@ -326,3 +326,17 @@ macro_rules! scalar_lane_items {
         }
     };
 }
+
+/// `[f(0), f(1), …, f(K − 1)]`, as `core::array::from_fn` but always inlined
+/// together with `f`. In the lane kernels `from_fn`'s closure wrapper was at
+/// times left out of line (it is inlined by heuristics, and the kernels are
+/// large), and then compiled without the dispatch level's instructions. The
+/// values are the same; only where the code runs differs.
+#[inline(always)]
+pub fn each<T: Copy + Default, const K: usize>(mut f: impl FnMut(usize) -> T) -> [T; K] {
+    let mut r = [T::default(); K];
+    for (i, x) in r.iter_mut().enumerate() {
+        *x = f(i);
+    }
+    r
+}

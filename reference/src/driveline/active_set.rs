@@ -5,7 +5,7 @@
 
 use super::{solve3, CouplingBounds, DrivePrep, DriveSolve, DrivelineModel, ACTIVE_SET_ITERATIONS};
 use crate::config::DiffKind;
-use crate::real::{Flag, Mask, Num};
+use crate::real::{each, Flag, Mask, Num};
 
 /// The friction torques of a prepared update: a box-constrained problem on the
 /// end-of-step slip speeds (stick: gᵀ(ω + Δω) = 0 with T within [lo, hi]; slip:
@@ -26,9 +26,9 @@ pub fn finish_driveline<T: Num>(
     let zero = T::zero();
     let (x, v) = (&prep.x, &prep.v);
     let friction: [Flag<T>; 3] = bounds.friction.map(Flag::<T>::splat);
-    let stick0: [Flag<T>; 3] = core::array::from_fn(|k| guess[k] & friction[k]);
+    let stick0: [Flag<T>; 3] = each(|k| guess[k] & friction[k]);
     // Slipping start: at the bound in the direction of the free slip speed.
-    let t0: [T; 3] = core::array::from_fn(|k| {
+    let t0: [T; 3] = each(|k| {
         let at_bound = T::select(v[k].gt(zero), bounds.hi[k], bounds.lo[k]);
         T::select(friction[k] & !stick0[k], at_bound, zero)
     });
@@ -53,7 +53,7 @@ pub fn finish_driveline<T: Num>(
             dw[i] -= dt * x[2 + k][i] * t[k];
         }
     }
-    let end: [T; 4] = core::array::from_fn(|i| omega[i] + dw[i]);
+    let end: [T; 4] = each(|i| omega[i] + dw[i]);
     let mut out = DriveSolve {
         dw,
         torque: t,
@@ -83,8 +83,8 @@ impl<T: Num> ActiveSet<T> {
     #[inline(always)]
     pub fn or_where(&self, take: Flag<T>, o: &Self) -> Self {
         ActiveSet {
-            stick: core::array::from_fn(|k| (take & o.stick[k]) | (!take & self.stick[k])),
-            t: core::array::from_fn(|k| T::select(take, o.t[k], self.t[k])),
+            stick: each(|k| (take & o.stick[k]) | (!take & self.stick[k])),
+            t: each(|k| T::select(take, o.t[k], self.t[k])),
             settled: (take & o.settled) | (!take & self.settled),
         }
     }

@@ -13,7 +13,7 @@ use crate::driveline::{
 };
 use crate::driver::DriverOut;
 use crate::powertrain::{engine_max_torque, engine_torque, gear_ratio, limit_by_battery};
-use crate::real::{Flag, Mask, Num};
+use crate::real::{each, Flag, Mask, Num};
 use crate::sim::{Model, State, StepOut};
 use crate::tire::{combine, long_force, TireOut};
 
@@ -192,7 +192,7 @@ impl<T: Num> Compliance<T> {
         shaft: T,
         dw: &[T; 4],
     ) -> (T, T) {
-        let omega_end: [T; 4] = core::array::from_fn(|i| s.omega[i] + dw[i]);
+        let omega_end: [T; 4] = each(|i| s.omega[i] + dw[i]);
         let rigid = dl.motor_speed(&omega_end);
         if !self.on.any() {
             return (rigid, T::zero());
@@ -547,8 +547,8 @@ fn active_clutches<T: Num>(dl: &DrivelineModel<T>, s: &mut State<T>, dt: T) {
 #[inline(always)]
 fn with_brakes<T: Num>(tires: &Tires<T>, brakes: &Brakes<T>) -> ([T; 4], [T; 4]) {
     (
-        core::array::from_fn(|i| tires.tau[i] + brakes.tau[i]),
-        core::array::from_fn(|i| tires.damping[i] + brakes.k[i]),
+        each(|i| tires.tau[i] + brakes.tau[i]),
+        each(|i| tires.damping[i] + brakes.k[i]),
     )
 }
 
@@ -631,7 +631,7 @@ fn traction_control<T: Num>(
     spins: &mut SpinSolve<T>,
 ) {
     let zero = T::zero();
-    let k_end: [T; 4] = core::array::from_fn(|i| w.end_slip(i, s.omega[i] + spins.sol.dw[i]));
+    let k_end: [T; 4] = each(|i| w.end_slip(i, s.omega[i] + spins.sol.dw[i]));
     let mut over = Flag::<T>::splat(false);
     for k in k_end {
         over = over | k.gt(m.slip_limit);
@@ -722,15 +722,17 @@ fn newton_iterations<T: Num>(
         }
         reevaluate_tires(m, s, o, w, tires, brakes, spins, &mut eval_slip, run);
         let (tau_s, damp_s) = with_brakes(tires, brakes);
-        let before = *spins;
+        // The solution and prepared system before this iteration, kept for the
+        // lanes that do not run it.
+        let (sol0, prep0) = (spins.sol, spins.prep);
         for i in 0..4 {
             spins.tau_s[i] = T::select(run, tau_s[i], spins.tau_s[i]);
             spins.damp_s[i] = T::select(run, damp_s[i], spins.damp_s[i]);
         }
         let stick = spins.sol.stick;
         solve_spins(spins, m, dl, &s.omega, shaft, &stick);
-        spins.sol = before.sol.or_where(run, &spins.sol);
-        if let (Some(p), Some(p0)) = (&mut spins.prep, &before.prep) {
+        spins.sol = sol0.or_where(run, &spins.sol);
+        if let (Some(p), Some(p0)) = (&mut spins.prep, &prep0) {
             *p = p0.or_where(run, p);
         }
         let mut change = T::zero();
@@ -868,7 +870,7 @@ fn torque_passes<T: Num>(
             if !active.any() {
                 break;
             }
-            inputs = core::array::from_fn(|k| T::select(active, next[k], inputs[k]));
+            inputs = each(|k| T::select(active, next[k], inputs[k]));
             let next_bounds = coupling_bounds(dl, &s.omega, &inputs, &s.clutch_cap);
             let needed = resolve_needed(m, &spins.sol, &next_bounds);
             spins.bounds = spins.bounds.or_where(active, &next_bounds);
